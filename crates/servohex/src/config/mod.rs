@@ -1,0 +1,345 @@
+//! Parameter sets: TOML files deserialised with serde, then validated value by value.
+//!
+//! All values are SI (m, kg, s, Pa absolute, K, V). Unknown keys are rejected with the key's
+//! name; every range check names the dotted field, the value and the allowed range
+//! ([`validate`]). Presets ship inside the Python package (`python/servohex/presets`) and are
+//! compiled into the library ([`presets`]) so the Rust side can load them by name too.
+
+mod presets;
+mod validate;
+
+pub use presets::{preset_names, preset_toml};
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// 3-vector in a config file.
+pub type Vec3 = [f64; 3];
+/// 3×3 matrix in a config file, row by row.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// A complete, validated parameter set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Short name (the preset name for shipped presets).
+    pub name: String,
+    /// One line on what this machine is.
+    #[serde(default)]
+    pub description: String,
+    /// Gravitational acceleration, acting along −z of the inertial frame R (m/s²).
+    pub gravity: f64,
+    pub geometry: Geometry,
+    pub table: RigidBody,
+    /// Optional payload rigidly fixed to the table; added to the table body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<RigidBody>,
+    pub leg: Leg,
+    /// Per-leg replacements of the housing and piston bodies.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub leg_overrides: Vec<LegOverride>,
+    /// Servopneumatic actuators (Hahn); exactly one of `pneumatic`, `hydraulic` is present.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pneumatic: Option<Pneumatic>,
+    /// Servohydraulic actuators (Nanua).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydraulic: Option<Hydraulic>,
+    /// Friction of each actuator (viscous plus Stribeck).
+    pub friction: Friction,
+    /// End stops at z = 0 and z = stroke.
+    pub end_stops: EndStops,
+    pub simulation: Simulation,
+}
+
+/// Joint type of a leg, named from base to table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LegType {
+    /// Universal joint at the base, prismatic joint, spherical joint at the table (Hahn).
+    #[serde(rename = "UPS")]
+    Ups,
+    /// Universal joints at both ends, cylindrical joint between them (Nanua).
+    #[serde(rename = "UPU")]
+    Upu,
+}
+
+/// Joint layout of the platform.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Geometry {
+    pub leg_type: LegType,
+    /// Base joint centres B_i in R (m); one row per leg, 6 ≤ n ≤ 8.
+    pub base_joints: Vec<Vec3>,
+    /// Table joint centres P_i in L0, relative to the reference point P0 (m).
+    pub table_joints: Vec<Vec3>,
+    /// Fixed (first) axis of each base universal joint, in R; need not be unit length.
+    pub base_joint_axes: Vec<Vec3>,
+    /// Fixed (first) axis of each table universal joint, in L0 (UPU legs only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub table_joint_axes: Vec<Vec3>,
+    /// Home pose p0 = (x, y, z, phi, theta, psi) (m, rad; Bryant angles).
+    pub home_pose: [f64; 6],
+}
+
+/// Mass properties of one rigid body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigidBody {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the body frame (m).
+    pub com: Vec3,
+    /// Inertia tensor about the centre of mass, in the body frame (kg m²).
+    pub inertia: Mat3,
+}
+
+/// What all legs share: lengths, stroke and the two moving bodies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Leg {
+    /// Distance from base joint centre to table joint centre at z = 0 (m).
+    pub length_at_zero: f64,
+    /// Actuator stroke (m): 0 ≤ z ≤ stroke.
+    pub stroke: f64,
+    /// Cylinder housing: body frame origin at the base joint centre, z along the leg
+    /// (base → table), x along the housing-side universal-joint axis.
+    pub housing: RigidBody,
+    /// Piston with rod: body frame origin at the table joint centre, axes as the housing's
+    /// (UPS) or from the table universal joint (UPU).
+    pub piston: RigidBody,
+}
+
+/// Replaces the housing and/or piston of one leg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LegOverride {
+    /// Leg index, 0-based.
+    pub leg: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub housing: Option<RigidBody>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub piston: Option<RigidBody>,
+}
+
+/// Servopneumatic cylinder, 5/3 proportional valve and air supply (Hahn sec. 2.2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pneumatic {
+    /// Supply pressure p_S (Pa, absolute).
+    pub supply_pressure: f64,
+    /// Exhaust pressure p_R (Pa, absolute).
+    pub exhaust_pressure: f64,
+    /// Ambient pressure acting on open rod ends (Pa, absolute).
+    pub ambient_pressure: f64,
+    /// Supply and chamber gas temperature T_S (K).
+    pub temperature: f64,
+    /// Specific gas constant R (J/(kg K)).
+    pub gas_constant: f64,
+    /// Isentropic exponent κ.
+    pub kappa: f64,
+    /// Polytropic exponent of the chamber processes (κ for isentropic, 1 for isothermal).
+    pub polytropic_exponent: f64,
+    /// Piston diameter (m).
+    pub bore: f64,
+    /// Rod diameter on the chamber-I side (m); 0 for a single-rod cylinder.
+    pub rod_diameter_i: f64,
+    /// Rod diameter on the chamber-II side (m).
+    pub rod_diameter_ii: f64,
+    /// Dead volume of chamber I at z = 0 (m³).
+    pub dead_volume_i: f64,
+    /// Dead volume of chamber II at z = stroke (m³).
+    pub dead_volume_ii: f64,
+    pub valve: PneumaticValve,
+}
+
+/// 5/3 proportional valve: LV (Hahn 10b) or TV (10a), orifices (12c, 12d), flow (12e).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PneumaticValve {
+    /// Valve gain k_v: spool displacement per command (m/V).
+    pub gain: f64,
+    /// Command saturation |u| ≤ u_max (V).
+    pub command_max: f64,
+    /// Spool stroke limit |x_v| ≤ x_v,max (m).
+    pub spool_max: f64,
+    /// Natural frequency ω_v (rad/s) of LV.
+    pub natural_frequency: f64,
+    /// Damping ratio ζ_v of LV.
+    pub damping: f64,
+    /// Diameter d_n of the control edges, A_n = π d_n |x_v| (m).
+    pub edge_diameter: f64,
+    /// Discharge coefficient α_D of the control edges.
+    pub discharge_coefficient: f64,
+    /// Flow function value ψ0 below the critical pressure ratio (Hahn 12e).
+    pub psi0: f64,
+    /// Critical pressure ratio p_crit (Hahn 12e).
+    pub critical_pressure_ratio: f64,
+    /// Underlap of each control edge (m); 0 is the zero-overlap valve of Hahn.
+    pub underlap: f64,
+}
+
+/// Servohydraulic cylinder and valves (Nanua appendix B).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hydraulic {
+    /// Supply pressure p_s (Pa).
+    pub supply_pressure: f64,
+    /// Return pressure p_r (Pa).
+    pub return_pressure: f64,
+    /// Cavitation floor: chamber pressures are kept above it by the fluid model (Pa).
+    pub cavitation_pressure: f64,
+    /// Effective bulk modulus β (Pa).
+    pub bulk_modulus: f64,
+    /// Piston diameter (m).
+    pub bore: f64,
+    /// Rod diameter (m), on the retracting chamber's side.
+    pub rod_diameter: f64,
+    /// Dead volume of each chamber at its end stop (m³).
+    pub dead_volume: f64,
+    /// Orifice flow gain K_s of Q = K_s x_s √Δp (m² / (s √Pa)) (Nanua b2).
+    pub flow_gain: f64,
+    /// Internal leakage coefficient K_l (m³/(s Pa)) (Nanua b2).
+    pub leakage: f64,
+    /// Pressure difference below which √Δp is regularised (Pa).
+    pub sqrt_regularisation: f64,
+    /// Maximum spool opening, shared by both valves (m).
+    pub spool_max: f64,
+    pub servovalve: Servovalve,
+    pub proportional_valve: ProportionalValve,
+}
+
+/// Two-stage flow-control servovalve (Moog Type 30 class), spool-position feedback.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Servovalve {
+    /// Rated current (A); |i| ≤ rated current.
+    pub rated_current: f64,
+    /// Natural frequency of the current → spool dynamics (rad/s).
+    pub natural_frequency: f64,
+    /// Damping ratio of the current → spool dynamics.
+    pub damping: f64,
+}
+
+/// Proportional valve: spool position commanded directly, second-order lag.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProportionalValve {
+    /// Natural frequency (rad/s).
+    pub natural_frequency: f64,
+    /// Damping ratio.
+    pub damping: f64,
+}
+
+/// Friction per actuator: viscous plus Stribeck, smoothed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Friction {
+    /// Viscous coefficient d_k (N s/m).
+    pub viscous: f64,
+    /// Coulomb force F_C (N).
+    pub coulomb: f64,
+    /// Static (breakaway) force F_S ≥ F_C (N).
+    pub static_force: f64,
+    /// Stribeck velocity v_S (m/s).
+    pub stribeck_velocity: f64,
+    /// Velocity scale of the tanh that smooths the sign at zero velocity (m/s).
+    pub smoothing_velocity: f64,
+}
+
+/// Stiff spring–damper end stops at z = 0 and z = stroke.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EndStops {
+    /// Contact stiffness (N/m).
+    pub stiffness: f64,
+    /// Contact damping (N s/m).
+    pub damping: f64,
+}
+
+/// Defaults of the sampled-data loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Simulation {
+    /// Controller sample time T_s (s).
+    pub sample_time: f64,
+    /// Fixed-step RK4 substeps per sample.
+    pub substeps: usize,
+}
+
+impl Config {
+    /// Parses and validates a TOML parameter set.
+    pub fn from_toml(text: &str) -> Result<Config> {
+        let cfg: Config = toml::from_str(text).map_err(|e| {
+            let msg = e.message().to_string();
+            Error::config(
+                "toml",
+                e.span().map(|s| format!("bytes {}..{}", s.start, s.end)).unwrap_or_default(),
+                msg,
+            )
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Loads a shipped preset by name.
+    pub fn preset(name: &str) -> Result<Config> {
+        let text = preset_toml(name).ok_or_else(|| {
+            Error::config("preset", name, format!("one of {}", preset_names().join(", ")))
+        })?;
+        Config::from_toml(text)
+    }
+
+    /// Writes the parameter set as TOML (comments of the source file are not kept).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a Config always serialises")
+    }
+
+    /// Returns a copy with `dotted.key = value` replaced (value given as TOML, e.g. `"40.0"`,
+    /// `"[0, 0, 0.5, 0, 0, 0]"`, `"\"UPS\""`), validated again.
+    pub fn replace(&self, overrides: &[(&str, &str)]) -> Result<Config> {
+        let mut root = toml::Table::try_from(self).expect("a Config always serialises");
+        for (key, value_text) in overrides {
+            let value = parse_toml_value(key, value_text)?;
+            set_dotted(&mut root, key, value)?;
+        }
+        let text = toml::to_string(&root).expect("a TOML table always serialises");
+        Config::from_toml(&text)
+    }
+
+    /// Number of legs n.
+    pub fn n_legs(&self) -> usize {
+        self.geometry.base_joints.len()
+    }
+}
+
+fn parse_toml_value(key: &str, text: &str) -> Result<toml::Value> {
+    let doc = format!("v = {text}");
+    let mut table: toml::Table = toml::from_str(&doc)
+        .map_err(|e| Error::config(key, text, format!("a TOML value ({})", e.message())))?;
+    Ok(table.remove("v").expect("parsed key v"))
+}
+
+fn set_dotted(root: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut table = root;
+    for (depth, part) in parts.iter().enumerate() {
+        let last = depth + 1 == parts.len();
+        if last {
+            table.insert((*part).to_string(), value);
+            return Ok(());
+        }
+        let entry = table
+            .entry((*part).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = match entry {
+            toml::Value::Table(t) => t,
+            _ => {
+                return Err(Error::config(
+                    key,
+                    *part,
+                    "a path through tables (this part is a value, not a table)",
+                ))
+            }
+        };
+    }
+    Err(Error::config(key, "", "a non-empty dotted key"))
+}

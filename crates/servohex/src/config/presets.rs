@@ -1,0 +1,17 @@
+//! The shipped presets, compiled in from the Python package's `presets/` folder so that the
+//! Rust library, its tests and its benchmarks load exactly the files users get.
+
+const PRESETS: &[(&str, &str)] = &[
+    ("hahn-map", include_str!("../../../../python/servohex/presets/hahn-map.toml")),
+    ("nanua-hydraulic", include_str!("../../../../python/servohex/presets/nanua-hydraulic.toml")),
+];
+
+/// Names of the shipped presets.
+pub fn preset_names() -> Vec<&'static str> {
+    PRESETS.iter().map(|(n, _)| *n).collect()
+}
+
+/// TOML text of a shipped preset.
+pub fn preset_toml(name: &str) -> Option<&'static str> {
+    PRESETS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}

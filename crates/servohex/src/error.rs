@@ -1,0 +1,42 @@
+//! One error type for the whole library. Every message names the quantity, the value and
+//! what was expected, so that a user can fix the input without reading the source.
+
+use thiserror::Error;
+
+/// Errors of servohex. Nothing in the library panics on user input; it returns one of these.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Error {
+    /// A configuration value is outside its allowed range, or the file is malformed.
+    #[error("config: {field} = {value}: {expected}")]
+    Config {
+        field: String,
+        value: String,
+        expected: String,
+    },
+    /// A pose is not admissible (stroke limits, singular Bryant angles, singular legs).
+    #[error("pose: {0}")]
+    Pose(String),
+    /// Forward kinematics did not converge, or converged outside the workspace.
+    #[error("forward kinematics: {0}")]
+    ForwardKinematics(String),
+    /// A linear system of the mechanics is singular or not positive definite.
+    #[error("mechanics: {0}")]
+    Mechanics(String),
+    /// An argument of a function has the wrong size or an inadmissible value.
+    #[error("argument: {0}")]
+    Argument(String),
+}
+
+/// Result alias used throughout the library.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// A configuration error naming the dotted field, the offending value and the allowed range.
+    pub fn config(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
+        Error::Config {
+            field: field.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}

@@ -1,0 +1,186 @@
+//! Poses, Bryant angles and the kinematic matrices of the table (Hahn eqs. 2a, 2b).
+//!
+//! Frames: inertial R at the base centre, z up. Table frame L0 at the reference point P0.
+//! Pose p0 = (x, y, z, φ, θ, ψ) with Bryant (Cardan x-y'-z'') angles,
+//! A^{RL0} = Rx(φ) Ry(θ) Rz(ψ). Velocity v0 = (ṙ in R, ω in L0); ṗ0 = T0(p0) v0 with
+//! T0 = diag(I3, H0 A^{RL0}) (Hahn 2b).
+//!
+//! Everything here is generic over the scalar so that num-dual types differentiate it.
+
+use crate::error::{Error, Result};
+use nalgebra::{Matrix3, RealField, Vector3, Vector6};
+
+/// |cos θ| below this is treated as the Bryant-angle singularity θ = ±90°.
+pub const BRYANT_SINGULARITY_COS: f64 = 1e-6;
+
+/// Converts an f64 constant into the scalar type.
+#[inline(always)]
+pub fn c<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+/// Skew-symmetric matrix: `skew(a) * b = a × b` (Hahn's tilde operator).
+#[inline]
+pub fn skew<T: RealField + Copy>(a: &Vector3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    Matrix3::new(z, -a.z, a.y, a.z, z, -a.x, -a.y, a.x, z)
+}
+
+/// A^{RL0} = Rx(φ) Ry(θ) Rz(ψ): maps vectors from L0 to R.
+#[inline]
+pub fn rotation<T: RealField + Copy>(phi: T, theta: T, psi: T) -> Matrix3<T> {
+    let (s1, c1) = phi.sin_cos();
+    let (s2, c2) = theta.sin_cos();
+    let (s3, c3) = psi.sin_cos();
+    Matrix3::new(
+        c2 * c3,
+        -c2 * s3,
+        s2,
+        c1 * s3 + s1 * s2 * c3,
+        c1 * c3 - s1 * s2 * s3,
+        -s1 * c2,
+        s1 * s3 - c1 * s2 * c3,
+        s1 * c3 + c1 * s2 * s3,
+        c1 * c2,
+    )
+}
+
+/// Translation and rotation part of a pose.
+#[inline]
+pub fn split_pose<T: RealField + Copy>(p0: &Vector6<T>) -> (Vector3<T>, Matrix3<T>) {
+    (Vector3::new(p0[0], p0[1], p0[2]), rotation(p0[3], p0[4], p0[5]))
+}
+
+/// H0^{-1}(η): ω in R from the angle rates, ω^R = H0^{-1} η̇ (Hahn 2b).
+#[inline]
+pub fn h0_inverse<T: RealField + Copy>(phi: T, theta: T) -> Matrix3<T> {
+    let (s1, c1) = phi.sin_cos();
+    let (s2, c2) = theta.sin_cos();
+    let (z, o) = (T::zero(), T::one());
+    Matrix3::new(o, z, s2, z, c1, -s1 * c2, z, s1, c1 * c2)
+}
+
+/// H0(η): η̇ = H0 ω^R (Hahn 2b). Fails near θ = ±90°.
+#[inline]
+pub fn h0<T: RealField + Copy>(phi: T, theta: T) -> Result<Matrix3<T>> {
+    let (s1, c1) = phi.sin_cos();
+    let (s2, c2) = theta.sin_cos();
+    check_bryant(c2, theta)?;
+    let (z, o) = (T::zero(), T::one());
+    Ok(Matrix3::new(
+        o,
+        s1 * s2 / c2,
+        -c1 * s2 / c2,
+        z,
+        c1,
+        s1,
+        z,
+        -s1 / c2,
+        c1 / c2,
+    ))
+}
+
+/// η̇ = K(η) ω^{L0}, K = H0 A^{RL0}: the lower-right block of T0 (Hahn 2b).
+#[inline]
+pub fn angle_rates_from_body<T: RealField + Copy>(theta: T, psi: T) -> Result<Matrix3<T>> {
+    let (s2, c2) = theta.sin_cos();
+    let (s3, c3) = psi.sin_cos();
+    check_bryant(c2, theta)?;
+    let z = T::zero();
+    Ok(Matrix3::new(
+        c3 / c2,
+        -s3 / c2,
+        z,
+        s3,
+        c3,
+        z,
+        -c3 * s2 / c2,
+        s2 * s3 / c2,
+        T::one(),
+    ))
+}
+
+/// ω^{L0} = K^{-1}(η) η̇, the inverse of [`angle_rates_from_body`]; never singular.
+#[inline]
+pub fn body_rates_from_angles<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<T> {
+    let (s2, c2) = theta.sin_cos();
+    let (s3, c3) = psi.sin_cos();
+    let z = T::zero();
+    Matrix3::new(c2 * c3, s3, z, -c2 * s3, c3, z, s2, z, T::one())
+}
+
+/// T0(p0) = diag(I3, H0 A^{RL0}) as a 6×6 matrix: ṗ0 = T0 v0 (Hahn 2b).
+pub fn t0<T: RealField + Copy>(p0: &Vector6<T>) -> Result<nalgebra::Matrix6<T>> {
+    let k = angle_rates_from_body(p0[4], p0[5])?;
+    let mut t = nalgebra::Matrix6::identity();
+    t.fixed_view_mut::<3, 3>(3, 3).copy_from(&k);
+    Ok(t)
+}
+
+/// v0 from ṗ0: v0 = T0^{-1} ṗ0 (never singular).
+pub fn velocity_from_pose_rate<T: RealField + Copy>(p0: &Vector6<T>, p0_dot: &Vector6<T>) -> Vector6<T> {
+    let k_inv = body_rates_from_angles(p0[4], p0[5]);
+    let w = k_inv * Vector3::new(p0_dot[3], p0_dot[4], p0_dot[5]);
+    Vector6::new(p0_dot[0], p0_dot[1], p0_dot[2], w.x, w.y, w.z)
+}
+
+fn check_bryant<T: RealField + Copy>(cos_theta: T, theta: T) -> Result<()> {
+    if cos_theta.abs() < c(BRYANT_SINGULARITY_COS) {
+        return Err(Error::Pose(format!(
+            "theta = {:.6} rad is at the Bryant-angle singularity (|cos theta| < {:e}); \
+             keep theta away from ±pi/2",
+            theta.to_subset().unwrap_or(f64::NAN),
+            BRYANT_SINGULARITY_COS
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn rotation_is_rx_ry_rz() {
+        let (a, b, g) = (0.3, -0.2, 0.7);
+        let rx = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), a);
+        let ry = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), b);
+        let rz = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), g);
+        let expected = (rx * ry * rz).into_inner();
+        assert_relative_eq!(rotation(a, b, g), expected, epsilon = 1e-14);
+    }
+
+    #[test]
+    fn angle_rate_maps_are_inverse_and_match_h0() {
+        let (phi, theta, psi) = (0.4, -0.3, 1.1);
+        let k = angle_rates_from_body(theta, psi).unwrap();
+        let k_inv = body_rates_from_angles(theta, psi);
+        assert_relative_eq!(k * k_inv, Matrix3::identity(), epsilon = 1e-13);
+        let h = h0(phi, theta).unwrap();
+        assert_relative_eq!(h * h0_inverse(phi, theta), Matrix3::identity(), epsilon = 1e-13);
+        // K = H0 A^{RL0}
+        assert_relative_eq!(h * rotation(phi, theta, psi), k, epsilon = 1e-13);
+    }
+
+    #[test]
+    fn angular_velocity_matches_finite_difference_of_rotation() {
+        let eta = Vector3::new(0.2, 0.5, -0.4);
+        let eta_dot = Vector3::new(0.7, -1.1, 0.3);
+        let h = 1e-6;
+        let a = |e: Vector3<f64>| rotation(e.x, e.y, e.z);
+        let a_dot = (a(eta + eta_dot * h) - a(eta - eta_dot * h)) / (2.0 * h);
+        // Ȧ = A skew(ω^{L0})
+        let w_skew = a(eta).transpose() * a_dot;
+        let w = Vector3::new(w_skew[(2, 1)], w_skew[(0, 2)], w_skew[(1, 0)]);
+        let expected = body_rates_from_angles(eta.y, eta.z) * eta_dot;
+        assert_relative_eq!(w, expected, epsilon = 1e-8);
+    }
+
+    #[test]
+    fn bryant_singularity_is_an_error_naming_theta() {
+        let err = h0(0.1, std::f64::consts::FRAC_PI_2).unwrap_err();
+        assert!(err.to_string().contains("theta"), "{err}");
+        assert!(t0(&Vector6::new(0.0, 0.0, 0.5, 0.0, -std::f64::consts::FRAC_PI_2, 0.0)).is_err());
+    }
+}

@@ -1,0 +1,19 @@
+//! servohex: simulation and control of parallel robots (6-DOF platforms, multi-axes test
+//! facilities) driven by servopneumatic and servohydraulic actuators.
+//!
+//! Layers (a room knows only the rooms below it): [`geometry`] → [`platform`] →
+//! [`kinematics`] → mechanics, actuators → plants → control → simulation → metrics.
+//! Conventions: SI units; frames R (inertial, z up) and L0 (table); Bryant angles; v0 = (ṙ in
+//! R, ω in L0) as in Hahn (2b). The seeds are cited as `(Hahn eq. 12a)`, `(Nanua eq. b6)`.
+
+pub mod config;
+pub mod error;
+pub mod geometry;
+pub mod platform;
+
+pub use config::Config;
+pub use error::{Error, Result};
+pub use platform::Platform;
+
+/// Largest number of legs a platform may have (6 non-redundant, 7 and 8 redundant).
+pub const MAX_LEGS: usize = 8;
