@@ -6,9 +6,12 @@
 //! Conventions: SI units; frames R (inertial, z up) and L0 (table); Bryant angles; v0 = (ṙ in
 //! R, ω in L0) as in Hahn (2b). The seeds are cited as `(Hahn eq. 12a)`, `(Nanua eq. b6)`.
 
+pub mod actuator;
 pub mod config;
 pub mod error;
 pub mod geometry;
+pub mod kinematics;
+pub mod mechanics;
 pub mod platform;
 
 pub use config::Config;

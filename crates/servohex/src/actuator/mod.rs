@@ -1,0 +1,1 @@
+//! Servopneumatic and servohydraulic actuators: valves, chambers, friction, end stops.

@@ -1,0 +1,1 @@
+//! Mechanics of the platform: RM, NM, LM and the full-coordinate reference DAE.
