@@ -1,0 +1,1 @@
+//! Kinematics of the platform: inverse and forward kinematics, Jacobians, leg motion, workspace checks.
