@@ -1,0 +1,105 @@
+//! Inverse kinematics z = t_t(p0) and the Jacobian J_t6 (Hahn eq. 3a).
+//!
+//! Leg i runs from the base joint centre B_i (in R) to the table joint centre
+//! S_i = r + A^{RL0} a_i, with a_i = P_i in L0. Its length is L_i = |S_i − B_i| and its
+//! displacement z_i = L_i − L_0 (L_0 = length at z = 0). With v0 = (ṙ in R, ω in L0):
+//!
+//! ż_i = u_iᵀ ṙ + (a_i × A^{L0R} u_i)ᵀ ω  ⇒  row i of J_t6 = [u_iᵀ, (a_i × A^{L0R} u_i)ᵀ],
+//!
+//! z̈_i = J_t6,i v̇0 + u_iᵀ A (ω × (ω × a_i)) + (|Ṡ_i|² − ż_i²) / L_i   (the J̇_t6 v0 term).
+
+use super::{LegMatrix, LegVector};
+use crate::error::{Error, Result};
+use crate::geometry::{c, split_pose};
+use crate::platform::Platform;
+use nalgebra::{Matrix3, RealField, Vector3, Vector6};
+
+/// Geometry of one leg at a pose, all vectors in R.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegGeometry<T: RealField + Copy> {
+    /// Base joint centre B_i.
+    pub base: Vector3<T>,
+    /// Table joint centre S_i.
+    pub top: Vector3<T>,
+    /// A^{RL0} a_i: from P0 to S_i.
+    pub arm: Vector3<T>,
+    /// Leg vector l_i = S_i − B_i.
+    pub vector: Vector3<T>,
+    /// Leg length L_i = |l_i|.
+    pub length: T,
+    /// Unit vector u_i = l_i / L_i, base → table.
+    pub unit: Vector3<T>,
+}
+
+/// Result of the inverse kinematics at one pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InverseKinematics<T: RealField + Copy> {
+    /// Number of legs.
+    pub n: usize,
+    /// Pose p0 it was computed at.
+    pub pose: Vector6<T>,
+    /// A^{RL0}.
+    pub rotation: Matrix3<T>,
+    /// Per-leg geometry (entries ≥ n are zero).
+    pub legs: [LegGeometry<T>; crate::MAX_LEGS],
+    /// Actuator displacements z_i = L_i − L_0 (entries ≥ n are zero).
+    pub z: LegVector<T>,
+}
+
+/// z = t_t(p0) with the leg vectors (Hahn 3a). Fails if a leg has zero length; stroke limits
+/// are checked separately ([`super::check_pose`]).
+pub fn inverse_kinematics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>) -> Result<InverseKinematics<T>> {
+    let (r, a) = split_pose(p0);
+    let zero = Vector3::zeros();
+    let empty = LegGeometry { base: zero, top: zero, arm: zero, vector: zero, length: T::zero(), unit: zero };
+    let mut legs = [empty; crate::MAX_LEGS];
+    let mut z = LegVector::zeros();
+    let l0: T = c(platform.length_at_zero);
+    for i in 0..platform.n {
+        let base = platform.base_joints[i].map(c::<T>);
+        let arm = a * platform.table_joints[i].map(c::<T>);
+        let top = r + arm;
+        let vector = top - base;
+        let length = vector.norm();
+        if !(length > c(1e-12)) {
+            return Err(Error::Pose(format!("leg {i} has zero length: base and table joints coincide")));
+        }
+        legs[i] = LegGeometry { base, top, arm, vector, length, unit: vector / length };
+        z[i] = length - l0;
+    }
+    Ok(InverseKinematics { n: platform.n, pose: *p0, rotation: a, legs, z })
+}
+
+/// J_t6(p0) with ż = J_t6 v0 (Hahn 3a); rows ≥ n are zero.
+pub fn jacobian<T: RealField + Copy>(ik: &InverseKinematics<T>) -> LegMatrix<T> {
+    let mut j = LegMatrix::zeros();
+    let at = ik.rotation.transpose();
+    for i in 0..ik.n {
+        let leg = &ik.legs[i];
+        let a_l0 = at * leg.arm; // a_i in L0
+        let moment = a_l0.cross(&(at * leg.unit));
+        j[(i, 0)] = leg.unit.x;
+        j[(i, 1)] = leg.unit.y;
+        j[(i, 2)] = leg.unit.z;
+        j[(i, 3)] = moment.x;
+        j[(i, 4)] = moment.y;
+        j[(i, 5)] = moment.z;
+    }
+    j
+}
+
+/// The velocity-product term J̇_t6 v0 of z̈ = J_t6 v̇0 + J̇_t6 v0.
+pub fn jacobian_dot_v<T: RealField + Copy>(ik: &InverseKinematics<T>, v0: &Vector6<T>) -> LegVector<T> {
+    let mut out = LegVector::zeros();
+    let rdot = Vector3::new(v0[0], v0[1], v0[2]);
+    let w_l0 = Vector3::new(v0[3], v0[4], v0[5]);
+    let w = ik.rotation * w_l0; // ω in R
+    for i in 0..ik.n {
+        let leg = &ik.legs[i];
+        let sdot = rdot + w.cross(&leg.arm);
+        let zdot = leg.unit.dot(&sdot);
+        let centripetal = w.cross(&w.cross(&leg.arm));
+        out[i] = leg.unit.dot(&centripetal) + (sdot.norm_squared() - zdot * zdot) / leg.length;
+    }
+    out
+}
