@@ -1,8 +1,17 @@
-//! Python bindings of servohex: conversion only, no logic of its own.
+//! Python bindings of servohex: conversion only, no logic of its own. Docstrings live in
+//! the Python package (`python/servohex`), which wraps these classes.
 use pyo3::prelude::*;
+
+mod config;
+mod conv;
+mod errors;
+mod platform;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    config::register(m)?;
+    platform::register(m)?;
     Ok(())
 }

@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod kinematics;
 pub mod mechanics;
 pub mod platform;
+pub mod sim;
 
 pub use config::Config;
 pub use error::{Error, Result};

@@ -76,8 +76,8 @@ pub fn jacobian<T: RealField + Copy>(ik: &InverseKinematics<T>) -> LegMatrix<T> 
     let at = ik.rotation.transpose();
     for i in 0..ik.n {
         let leg = &ik.legs[i];
-        let a_l0 = at * leg.arm; // a_i in L0
-        let moment = a_l0.cross(&(at * leg.unit));
+        // (a_i × A^{L0R} u_i) = A^{L0R} (A a_i × u_i): one rotation instead of two
+        let moment = at * leg.arm.cross(&leg.unit);
         j[(i, 0)] = leg.unit.x;
         j[(i, 1)] = leg.unit.y;
         j[(i, 2)] = leg.unit.z;

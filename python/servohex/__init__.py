@@ -1,0 +1,37 @@
+"""servohex: simulation and control of parallel robots (6-DOF platforms, multi-axes test
+facilities) driven by servopneumatic and servohydraulic actuators.
+
+>>> import servohex as sx
+>>> cfg = sx.load("hahn-map")
+>>> platform = sx.Platform(cfg)
+>>> z = platform.inverse_kinematics(cfg.to_dict()["geometry"]["home_pose"])
+
+All numerics run in the Rust core (``servohex._core``); this package adds the Python API,
+the ``servohex`` command line and, later, figures and result files. SI units throughout.
+"""
+
+from ._core import (
+    ArgumentError,
+    ConfigError,
+    ForwardKinematicsError,
+    MechanicsError,
+    PoseError,
+    ServohexError,
+    __version__,
+)
+from .config import Config, load, presets
+from .platform import Platform
+
+__all__ = [
+    "ArgumentError",
+    "Config",
+    "ConfigError",
+    "ForwardKinematicsError",
+    "MechanicsError",
+    "Platform",
+    "PoseError",
+    "ServohexError",
+    "__version__",
+    "load",
+    "presets",
+]

@@ -1,0 +1,56 @@
+"""The catalogue of model names (as in Hahn 2005 and Nanua) and which of them this version
+implements. A model counts as available when the Python entry point that runs it exists."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+__all__ = ["MODELS", "Model"]
+
+
+@dataclass(frozen=True)
+class Model:
+    """One model: its name, what part of the plant it describes, and one line on it."""
+
+    name: str
+    kind: str
+    description: str
+    #: dotted path inside the servohex package of the function or method that runs it
+    entry_point: str
+
+    @property
+    def available(self) -> bool:
+        """Whether this installed version implements the model."""
+        module, _, attrs = self.entry_point.partition(":")
+        try:
+            obj = importlib.import_module(f"servohex.{module}")
+        except ImportError:
+            return False
+        for attr in attrs.split("."):
+            obj = getattr(obj, attr, None)
+            if obj is None:
+                return False
+        return True
+
+
+MODELS: tuple[Model, ...] = (
+    Model("IK/FK", "kinematics", "inverse and forward kinematics, J_t6, stroke and conditioning checks (Hahn 3a-3d)",
+          "platform:Platform.forward_kinematics"),
+    Model("NM", "mechanics", "13 rigid bodies (table, housings, pistons) projected onto the table's 6 DOF (Hahn 4a-4d)",
+          "platform:Platform.forward_dynamics"),
+    Model("RM", "mechanics", "the table alone as one rigid body, legs massless (Hahn 7, 8)",
+          "platform:Platform.forward_dynamics"),
+    Model("LM", "mechanics", "linearisation of RM or NM about an equilibrium (Hahn 9)",
+          "platform:Platform.linearize"),
+    Model("NM-DAE", "mechanics", "reference: the same 13 bodies in full coordinates with Lagrange multipliers",
+          "platform:Platform.joint_forces"),
+    Model("TV", "valve", "5/3 proportional valve, spool follows the command without lag (Hahn 10a)",
+          "actuator:actuator_bench"),
+    Model("LV", "valve", "5/3 proportional valve with second-order spool dynamics (Hahn 10b)",
+          "actuator:actuator_bench"),
+    Model("NP", "pneumatics", "nonlinear chamber pressures with orifice mass flows (Hahn 11, 12)",
+          "actuator:actuator_bench"),
+    Model("LP", "pneumatics", "chamber pressures linearised about an operating point",
+          "actuator:actuator_linearize"),
+)
