@@ -70,25 +70,27 @@ proptest! {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
 
-    /// ż = J_t6 v0 and z̈ = J_t6 v̇0 + J̇_t6 v0 against central differences along the motion.
+    /// ż = J_t6 v0 against central differences of z along the motion, and J̇_t6 v0 against
+    /// central differences of J_t6 v0 along the same motion (v0 constant on the path).
     #[test]
     fn jacobian_and_its_derivative_match_finite_differences(d in pose_strategy(), v in prop::array::uniform6(-1.0..1.0f64)) {
         for name in ["hahn-map", "nanua-hydraulic"] {
             let p = platform(name);
             let pose = around_home(&p, d);
             let v0 = Vector6::new(v[0], v[1], v[2], 2.0 * v[3], 2.0 * v[4], 2.0 * v[5]);
-            let h = 1e-4;
-            let z = |q: &Vector6<f64>| inverse_kinematics(&p, q).unwrap().z;
-            let (zp, zm, z0) = (z(&pose_at(&pose, &v0, h)), z(&pose_at(&pose, &v0, -h)), z(&pose));
-            let ik = inverse_kinematics(&p, &pose).unwrap();
+            let h = 1e-5;
+            let (plus, minus) = (pose_at(&pose, &v0, h), pose_at(&pose, &v0, -h));
+            let ik_at = |q: &Vector6<f64>| inverse_kinematics(&p, q).unwrap();
+            let (ikp, ikm) = (ik_at(&plus), ik_at(&minus));
+            let ik = ik_at(&pose);
             let zdot = jacobian(&ik) * v0;
             let zddot = jacobian_dot_v(&ik, &v0);
+            let (jvp, jvm) = (jacobian(&ikp) * v0, jacobian(&ikm) * v0);
             for i in 0..p.n {
-                let fd1 = (zp[i] - zm[i]) / (2.0 * h);
-                let fd2 = (zp[i] - 2.0 * z0[i] + zm[i]) / (h * h);
+                let fd1 = (ikp.z[i] - ikm.z[i]) / (2.0 * h);
+                let fd2 = (jvp[i] - jvm[i]) / (2.0 * h);
                 prop_assert!(rel_err(zdot[i], fd1, zdot.amax()) < 1e-7, "{name} leg {i}: J v {} vs fd {}", zdot[i], fd1);
-                // second differences lose digits: h² ≈ 1e-8 against ε ≈ 1e-16 · z
-                prop_assert!(rel_err(zddot[i], fd2, zddot.amax().max(1e-3)) < 1e-4, "{name} leg {i}: Jdot v {} vs fd {}", zddot[i], fd2);
+                prop_assert!(rel_err(zddot[i], fd2, zddot.amax()) < 1e-7, "{name} leg {i}: Jdot v {} vs fd {}", zddot[i], fd2);
             }
         }
     }
