@@ -1,0 +1,243 @@
+//! A mechanics model (NM or RM) driven by n identical actuators: NMNPLV (Hahn 17a), RMNP
+//! (Hahn 18, with TV), the LV/TV variants, and Nanua's hydraulic plant NMHY.
+//!
+//! State layout: x = (p0 (6), v0 (6), a_1, …, a_n) with a_i the state of actuator i in the
+//! actuator's own order ([`crate::actuator::Actuator::STATE_NAMES`]), i.e. per leg p_I, p_II,
+//! T_I, T_II, x_v, ẋ_v for the pneumatic actuator and its four states for the hydraulic one.
+//! Hahn (17a) groups the same quantities by kind (p0, v0, p_I, p_II, x_v, ẋ_v); keeping each
+//! actuator contiguous lets one actuator routine serve every leg.
+//!
+//! Leg force on the table along the leg: F_i = F_p,i − F_f(ż_i) + F_stop(z_i, ż_i) — pressure
+//! force, friction (viscous plus Stribeck, this includes Hahn's D_k ż of 2f) and end stop.
+
+use super::sensors::ALL_SENSORS;
+use super::{Outputs, Plant, SensorKind, State};
+use crate::actuator::{end_stop, friction, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics, STANDARD_ATMOSPHERE};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::geometry::t0;
+use crate::kinematics::{jacobian_dot_v, inverse_kinematics, LegVector};
+use crate::mechanics::{self, Model};
+use crate::platform::Platform;
+use nalgebra::Vector6;
+use num_dual::Dual64;
+
+/// What the plant needs of an actuator beyond [`Actuator`]: a rest state at given pressures.
+pub trait RestActuator: Actuator + Send + Sync {
+    /// Flat rest state at chamber pressures (p_I, p_II), valve centred.
+    fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]);
+    /// The sum p_I + p_II held at an equilibrium (Pa): supply plus return pressure.
+    fn pressure_sum(&self) -> f64;
+    /// Short name of the actuator and valve for plant names.
+    fn letters(&self) -> &'static str;
+}
+
+impl RestActuator for PneumaticModel {
+    fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]) {
+        out[..Self::N_STATES].copy_from_slice(&self.rest_state(p_i, p_ii).to_array());
+    }
+    fn pressure_sum(&self) -> f64 {
+        self.supply_pressure + self.exhaust_pressure
+    }
+    fn letters(&self) -> &'static str {
+        match self.dynamics {
+            ValveDynamics::Lv => "NPLV",
+            ValveDynamics::Tv => "NPTV",
+        }
+    }
+}
+
+impl RestActuator for HydraulicModel {
+    fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]) {
+        out[..Self::N_STATES].copy_from_slice(&self.rest_state(p_i, p_ii).to_array());
+    }
+    fn pressure_sum(&self) -> f64 {
+        self.supply_pressure + self.return_pressure
+    }
+    fn letters(&self) -> &'static str {
+        "HY"
+    }
+}
+
+/// Mechanics + n actuators of kind `A` + friction + end stops.
+#[derive(Debug, Clone)]
+pub struct ActuatedPlant<A: RestActuator> {
+    pub platform: Platform,
+    pub mechanics: Model,
+    pub actuator: A,
+    pub friction: FrictionModel,
+    pub end_stop: EndStopModel,
+}
+
+impl ActuatedPlant<PneumaticModel> {
+    /// NMNPLV, NMNPTV, RMNPLV or RMNP for a pneumatic configuration.
+    pub fn pneumatic(config: &Config, mechanics: Model, valve: ValveDynamics, formulation: ChamberFormulation) -> Result<Self> {
+        Ok(ActuatedPlant {
+            platform: Platform::new(config)?,
+            mechanics,
+            actuator: PneumaticModel::new(config, valve, formulation)?,
+            friction: FrictionModel::new(&config.friction),
+            end_stop: EndStopModel::new(&config.end_stops, config.leg.stroke),
+        })
+    }
+}
+
+impl ActuatedPlant<HydraulicModel> {
+    /// NMHY or RMHY for a hydraulic configuration.
+    pub fn hydraulic(config: &Config, mechanics: Model, valve: HydraulicValveKind) -> Result<Self> {
+        Ok(ActuatedPlant {
+            platform: Platform::new(config)?,
+            mechanics,
+            actuator: HydraulicModel::new(config, valve, STANDARD_ATMOSPHERE)?,
+            friction: FrictionModel::new(&config.friction),
+            end_stop: EndStopModel::new(&config.end_stops, config.leg.stroke),
+        })
+    }
+}
+
+impl<A: RestActuator> ActuatedPlant<A> {
+    #[inline]
+    fn offset(i: usize) -> usize {
+        12 + i * A::N_STATES
+    }
+
+    /// Stages 1–4 of the right-hand side: returns (dynamics terms, leg forces, v̇0).
+    #[inline]
+    fn evaluate(&self, x: &State, u: &LegVector<f64>, dx: Option<&mut State>) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        // kinematics and mechanics terms at (p0, v0)
+        let d = mechanics::dynamics(&self.platform, self.mechanics, &p0, &v0)?;
+        let mut force = LegVector::zeros();
+        let mut dx = dx;
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            let xa = &x.as_slice()[o..o + A::N_STATES];
+            // actuator state rates
+            if let Some(dx) = dx.as_deref_mut() {
+                self.actuator.rates(xa, d.z[i], d.z_dot[i], u[i], &mut dx.as_mut_slice()[o..o + A::N_STATES]);
+            }
+            let (p_i, p_ii) = self.actuator.pressures(xa);
+            if !(p_i > 0.0 && p_ii > 0.0) {
+                return Err(Error::Argument(format!("leg {i}: chamber pressure outside physical bounds: p_I = {p_i} Pa, p_II = {p_ii} Pa")));
+            }
+            // leg forces: pressure − friction + end stop
+            force[i] = self.actuator.pressure_force(xa) - friction::force(&self.friction, d.z_dot[i]) + end_stop::force(&self.end_stop, d.z[i], d.z_dot[i]);
+        }
+        // mechanics: M v̇0 = −q_G − q_W + J_t6ᵀ F
+        let v0_dot = d.acceleration(&force)?;
+        Ok((d, force, v0_dot))
+    }
+}
+
+impl<A: RestActuator> Plant for ActuatedPlant<A> {
+    fn name(&self) -> String {
+        format!("{}{}", self.mechanics.name(), self.actuator.letters())
+    }
+
+    fn n_legs(&self) -> usize {
+        self.platform.n
+    }
+
+    fn n_states(&self) -> usize {
+        12 + self.platform.n * A::N_STATES
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = ["x [m]", "y [m]", "z [m]", "phi [rad]", "theta [rad]", "psi [rad]"].iter().map(|s| s.to_string()).collect();
+        names.extend(["xdot [m/s]", "ydot [m/s]", "zdot [m/s]", "omega_x [rad/s]", "omega_y [rad/s]", "omega_z [rad/s]"].iter().map(|s| s.to_string()));
+        for i in 0..self.platform.n {
+            for s in A::STATE_NAMES {
+                names.push(format!("leg{i}.{s}"));
+            }
+        }
+        names
+    }
+
+    fn full_command(&self) -> f64 {
+        self.actuator.full_command()
+    }
+
+    fn equilibrium(&self, pose: &Vector6<f64>) -> Result<State> {
+        let forces = mechanics::static_leg_forces(&self.platform, self.mechanics, pose)?;
+        let mut x = State::zeros();
+        x.fixed_rows_mut::<6>(0).copy_from(pose);
+        let sum = self.actuator.pressure_sum();
+        let mut buf = [0.0; 8];
+        for i in 0..self.platform.n {
+            // F_p(p_I, sum − p_I) is affine in p_I: solve F_p = F_i from two evaluations
+            let f_at = |p_i: f64, buf: &mut [f64; 8]| {
+                self.actuator.rest(p_i, sum - p_i, buf);
+                self.actuator.pressure_force(&buf[..])
+            };
+            let (a, b) = (0.5 * sum, 0.5 * sum + 1.0e5);
+            let (fa, fb) = (f_at(a, &mut buf), f_at(b, &mut buf));
+            let p_i = a + (forces[i] - fa) * (b - a) / (fb - fa);
+            let p_ii = sum - p_i;
+            if !(p_i > 0.0 && p_ii > 0.0) {
+                return Err(Error::Pose(format!(
+                    "leg {i}: holding the pose needs {:.1} N, beyond what the actuator can hold at rest (p_I = {p_i:.0} Pa, p_II = {p_ii:.0} Pa)",
+                    forces[i]
+                )));
+            }
+            self.actuator.rest(p_i, p_ii, &mut buf);
+            let o = Self::offset(i);
+            x.as_mut_slice()[o..o + A::N_STATES].copy_from_slice(&buf[..A::N_STATES]);
+        }
+        Ok(x)
+    }
+
+    fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()> {
+        let (_, _, v0_dot) = self.evaluate(x, u, Some(dx))?;
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
+        dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
+        Ok(())
+    }
+
+    fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
+        let (d, force, v0_dot) = self.evaluate(x, u, None)?;
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        let t = t0(&p0)?;
+        let pose_rate = t * v0;
+        // p̈0 = Ṫ0 v0 + T0 v̇0, Ṫ0 v0 by one dual evaluation along ṗ0
+        let p_dual = Vector6::from_fn(|k, _| Dual64::new(p0[k], pose_rate[k]));
+        let t_dot_v = t0(&p_dual)? * v0.map(Dual64::from);
+        let pose_acceleration = Vector6::from_fn(|k, _| t_dot_v[k].eps) + t * v0_dot;
+        let ik = inverse_kinematics(&self.platform, &p0)?;
+        let z_ddot = d.jacobian * v0_dot + jacobian_dot_v(&ik, &v0);
+        let mut out = Outputs {
+            pose: p0,
+            pose_rate,
+            pose_acceleration,
+            velocity: v0,
+            velocity_rate: v0_dot,
+            z: d.z,
+            z_dot: d.z_dot,
+            z_ddot,
+            p_i: LegVector::zeros(),
+            p_ii: LegVector::zeros(),
+            spool: LegVector::zeros(),
+            force,
+            contact: [0; crate::MAX_LEGS],
+        };
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            let xa = &x.as_slice()[o..o + A::N_STATES];
+            (out.p_i[i], out.p_ii[i]) = self.actuator.pressures(xa);
+            out.spool[i] = self.actuator.spool(xa, u[i]);
+            out.contact[i] = match end_stop::contact(&self.end_stop, d.z[i]) {
+                end_stop::Contact::Lower => -1,
+                end_stop::Contact::Upper => 1,
+                end_stop::Contact::Free => 0,
+            };
+        }
+        Ok(out)
+    }
+
+    fn sensors(&self) -> &'static [SensorKind] {
+        ALL_SENSORS
+    }
+}

@@ -1,0 +1,268 @@
+//! Sensors: what a controller may read of the plant, each optionally with sample-and-hold,
+//! quantisation and white noise (fixed seed).
+//!
+//! A measured value is y_k = q(x(t_h) + n_k) where t_h is the last hold instant (every
+//! `hold` samples), n_k ~ N(0, σ²) drawn from a seeded generator, and q rounds to multiples of
+//! the quantum. With the defaults (σ = 0, quantum 0, hold 1) a sensor is ideal.
+
+use super::Outputs;
+use crate::error::{Error, Result};
+use crate::kinematics::LegVector;
+use nalgebra::Vector6;
+
+/// A quantity a controller can ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SensorKind {
+    /// Actuator displacements z (m).
+    ActuatorPosition,
+    /// Actuator velocities ż (m/s).
+    ActuatorVelocity,
+    /// Actuator accelerations z̈ (m/s²).
+    ActuatorAcceleration,
+    /// Chamber pressures p_I, p_II (Pa).
+    ChamberPressure,
+    /// Spool positions (m).
+    SpoolPosition,
+    /// Table pose p0, measured directly (m, rad).
+    TablePose,
+    /// Table velocity v0 and pose rate ṗ0.
+    TableVelocity,
+    /// Table accelerations v̇0, p̈0.
+    TableAcceleration,
+}
+
+impl SensorKind {
+    /// Name used in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::ActuatorPosition => "actuator position z",
+            SensorKind::ActuatorVelocity => "actuator velocity zdot",
+            SensorKind::ActuatorAcceleration => "actuator acceleration zddot",
+            SensorKind::ChamberPressure => "chamber pressures",
+            SensorKind::SpoolPosition => "spool position",
+            SensorKind::TablePose => "table pose",
+            SensorKind::TableVelocity => "table velocity",
+            SensorKind::TableAcceleration => "table acceleration",
+        }
+    }
+}
+
+/// Every sensor kind.
+pub const ALL_SENSORS: &[SensorKind] = &[
+    SensorKind::ActuatorPosition,
+    SensorKind::ActuatorVelocity,
+    SensorKind::ActuatorAcceleration,
+    SensorKind::ChamberPressure,
+    SensorKind::SpoolPosition,
+    SensorKind::TablePose,
+    SensorKind::TableVelocity,
+    SensorKind::TableAcceleration,
+];
+
+/// Checks that a plant provides every sensor a controller needs.
+pub fn require(plant_name: &str, available: &[SensorKind], needed: &[SensorKind]) -> Result<()> {
+    for s in needed {
+        if !available.contains(s) {
+            return Err(Error::Argument(format!("plant {plant_name} has no {} sensor, which the controller needs", s.name())));
+        }
+    }
+    Ok(())
+}
+
+/// Imperfections of one sensor kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSpec {
+    /// Standard deviation of additive white noise (sensor units).
+    pub noise: f64,
+    /// Quantisation step (sensor units); 0 for none.
+    pub quantum: f64,
+    /// Sample-and-hold: a new value every `hold` controller samples (≥ 1).
+    pub hold: usize,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        SensorSpec { noise: 0.0, quantum: 0.0, hold: 1 }
+    }
+}
+
+impl SensorSpec {
+    /// Validates the spec, naming `kind` in the message.
+    pub fn validate(&self, kind: SensorKind) -> Result<()> {
+        if !(self.noise.is_finite() && self.noise >= 0.0) {
+            return Err(Error::Argument(format!("{} noise = {}: expected a finite value >= 0", kind.name(), self.noise)));
+        }
+        if !(self.quantum.is_finite() && self.quantum >= 0.0) {
+            return Err(Error::Argument(format!("{} quantum = {}: expected a finite value >= 0", kind.name(), self.quantum)));
+        }
+        if self.hold == 0 {
+            return Err(Error::Argument(format!("{} hold = 0: expected an integer >= 1", kind.name())));
+        }
+        Ok(())
+    }
+}
+
+/// What a controller reads at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurements {
+    pub z: LegVector<f64>,
+    pub z_dot: LegVector<f64>,
+    pub z_ddot: LegVector<f64>,
+    pub p_i: LegVector<f64>,
+    pub p_ii: LegVector<f64>,
+    pub spool: LegVector<f64>,
+    /// Table pose p0.
+    pub pose: Vector6<f64>,
+    /// v0.
+    pub velocity: Vector6<f64>,
+    /// ṗ0.
+    pub pose_rate: Vector6<f64>,
+    /// v̇0.
+    pub velocity_rate: Vector6<f64>,
+    /// p̈0.
+    pub pose_acceleration: Vector6<f64>,
+}
+
+impl Measurements {
+    /// Ideal measurements of the plant outputs.
+    pub fn ideal(o: &Outputs) -> Measurements {
+        Measurements {
+            z: o.z,
+            z_dot: o.z_dot,
+            z_ddot: o.z_ddot,
+            p_i: o.p_i,
+            p_ii: o.p_ii,
+            spool: o.spool,
+            pose: o.pose,
+            velocity: o.velocity,
+            pose_rate: o.pose_rate,
+            velocity_rate: o.velocity_rate,
+            pose_acceleration: o.pose_acceleration,
+        }
+    }
+}
+
+/// Seeded Gaussian noise (xorshift64* with Box–Muller), reproducible across platforms.
+#[derive(Debug, Clone)]
+pub struct NoiseSource {
+    state: u64,
+    spare: Option<f64>,
+}
+
+impl NoiseSource {
+    /// A generator with a fixed seed.
+    pub fn new(seed: u64) -> NoiseSource {
+        NoiseSource { state: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1, spare: None }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.state ^= self.state >> 12;
+        self.state ^= self.state << 25;
+        self.state ^= self.state >> 27;
+        let r = self.state.wrapping_mul(0x2545_F491_4F6C_DD1D);
+        ((r >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// A standard normal sample.
+    pub fn normal(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt();
+        let a = 2.0 * std::f64::consts::PI * u2;
+        self.spare = Some(r * a.sin());
+        r * a.cos()
+    }
+}
+
+/// The sensor chain of a run: applies noise, quantisation and hold per sensor kind.
+#[derive(Debug, Clone)]
+pub struct SensorChain {
+    specs: [SensorSpec; 8],
+    noise: NoiseSource,
+    held: Option<Measurements>,
+    sample: usize,
+}
+
+impl SensorChain {
+    /// Ideal sensors.
+    pub fn ideal() -> SensorChain {
+        SensorChain { specs: [SensorSpec::default(); 8], noise: NoiseSource::new(1), held: None, sample: 0 }
+    }
+
+    /// Sensors with the given imperfections (kinds not listed are ideal) and noise seed.
+    pub fn new(specs: &[(SensorKind, SensorSpec)], seed: u64) -> Result<SensorChain> {
+        let mut chain = SensorChain::ideal();
+        chain.noise = NoiseSource::new(seed);
+        for (kind, spec) in specs {
+            spec.validate(*kind)?;
+            chain.specs[index(*kind)] = *spec;
+        }
+        Ok(chain)
+    }
+
+    /// The measurements a controller reads at this sample.
+    pub fn measure(&mut self, outputs: &Outputs) -> Measurements {
+        let truth = Measurements::ideal(outputs);
+        let previous = self.held.unwrap_or(truth);
+        let mut m = truth;
+        let k = self.sample;
+        self.sample += 1;
+        macro_rules! apply {
+            ($kind:expr, $($field:ident),+) => {{
+                let spec = self.specs[index($kind)];
+                if k % spec.hold != 0 {
+                    $( m.$field = previous.$field; )+
+                } else {
+                    $( for v in m.$field.iter_mut() { *v = self.corrupt(*v, &spec); } )+
+                }
+            }};
+        }
+        apply!(SensorKind::ActuatorPosition, z);
+        apply!(SensorKind::ActuatorVelocity, z_dot);
+        apply!(SensorKind::ActuatorAcceleration, z_ddot);
+        apply!(SensorKind::ChamberPressure, p_i, p_ii);
+        apply!(SensorKind::SpoolPosition, spool);
+        apply!(SensorKind::TablePose, pose);
+        apply!(SensorKind::TableVelocity, velocity, pose_rate);
+        apply!(SensorKind::TableAcceleration, velocity_rate, pose_acceleration);
+        self.held = Some(m);
+        m
+    }
+
+    fn corrupt(&mut self, v: f64, spec: &SensorSpec) -> f64 {
+        let noisy = if spec.noise > 0.0 { v + spec.noise * self.noise.normal() } else { v };
+        if spec.quantum > 0.0 {
+            (noisy / spec.quantum).round() * spec.quantum
+        } else {
+            noisy
+        }
+    }
+}
+
+fn index(kind: SensorKind) -> usize {
+    ALL_SENSORS.iter().position(|k| *k == kind).expect("every kind is listed")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_is_standard_normal_and_reproducible() {
+        let mut a = NoiseSource::new(7);
+        let xs: Vec<f64> = (0..20_000).map(|_| a.normal()).collect();
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64;
+        assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "mean {mean} var {var}");
+        let mut b = NoiseSource::new(7);
+        assert_eq!(b.normal(), xs[0]);
+    }
+
+    #[test]
+    fn bad_sensor_spec_names_the_sensor() {
+        let err = SensorChain::new(&[(SensorKind::ActuatorPosition, SensorSpec { hold: 0, ..Default::default() })], 1).unwrap_err().to_string();
+        assert!(err.contains("actuator position"), "{err}");
+    }
+}
