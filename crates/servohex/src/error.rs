@@ -22,6 +22,9 @@ pub enum Error {
     /// A linear system of the mechanics is singular or not positive definite.
     #[error("mechanics: {0}")]
     Mechanics(String),
+    /// A simulation stopped: the time, and what went wrong (quantity and value).
+    #[error("simulation stopped at t = {time} s: {message}")]
+    Simulation { time: f64, message: String },
     /// An argument of a function has the wrong size or an inadmissible value.
     #[error("argument: {0}")]
     Argument(String),

@@ -8,11 +8,14 @@
 
 pub mod actuator;
 pub mod config;
+pub mod control;
 pub mod error;
 pub mod geometry;
 pub mod kinematics;
 pub mod mechanics;
+pub mod plant;
 pub mod platform;
+pub mod signals;
 pub mod sim;
 
 pub use config::Config;

@@ -49,6 +49,8 @@ pub struct Config {
     /// End stops at z = 0 and z = stroke.
     pub end_stops: EndStops,
     pub simulation: Simulation,
+    /// Controller parameters.
+    pub control: Control,
 }
 
 /// Joint type of a leg, named from base to table.
@@ -263,6 +265,23 @@ pub struct Simulation {
     pub sample_time: f64,
     /// Fixed-step RK4 substeps per sample.
     pub substeps: usize,
+}
+
+/// Controller parameters, one table per controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Control {
+    pub pd: PdGains,
+}
+
+/// PD on the actuator displacements: u_i = k_p (z_d,i − z_i) + k_d (ż_d,i − ż_i).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PdGains {
+    /// Proportional gain (valve command per metre: V/m, A/m or m/m).
+    pub kp: f64,
+    /// Derivative gain (valve command per m/s).
+    pub kd: f64,
 }
 
 impl Config {

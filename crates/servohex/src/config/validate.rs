@@ -212,6 +212,8 @@ impl Config {
         if self.simulation.substeps == 0 {
             return Err(Error::config("simulation.substeps", 0, "an integer >= 1"));
         }
+        positive("control.pd.kp", self.control.pd.kp)?;
+        non_negative("control.pd.kd", self.control.pd.kd)?;
         self.validate_home_pose()
     }
 

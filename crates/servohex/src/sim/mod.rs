@@ -1,5 +1,9 @@
 //! The sampled-data simulation loop and its integrators.
 
+pub mod batch;
 pub mod integrator;
+pub mod run;
 
+pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
+pub use run::{simulate, Event, Integrator, Recording, RunOptions, RunResult};

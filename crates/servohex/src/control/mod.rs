@@ -1,0 +1,25 @@
+//! Controllers: at every sample a controller reads the sensors it declared and the reference
+//! (pose and its derivatives up to jerk) and writes the valve commands.
+
+pub mod pd;
+pub mod prefilter;
+
+pub use pd::Pd;
+pub use prefilter::{kinematic_prefilter, LegReference};
+
+use crate::error::Result;
+use crate::kinematics::LegVector;
+use crate::plant::{Measurements, SensorKind};
+use crate::signals::Reference;
+
+/// A sampled-data controller: u_k = κ(t_k, y_k, r_k, controller state).
+///
+/// `step` is called once per sample period and must not allocate.
+pub trait Controller: Send {
+    /// The controller's name as in the papers, e.g. "PD".
+    fn name(&self) -> &'static str;
+    /// Sensors the controller reads; a plant that lacks one is an error before the run.
+    fn sensors(&self) -> &'static [SensorKind];
+    /// Valve commands `u` at time `t` from the measurements and the reference.
+    fn step(&mut self, t: f64, measured: &Measurements, reference: &Reference, u: &mut LegVector<f64>) -> Result<()>;
+}
