@@ -1,0 +1,500 @@
+//! `servohex::signals` for Python: one constructor per signal kind (all parameters explicit
+//! and keyword-only; the defaults and their documentation live in `python/servohex/signals.py`,
+//! which a test checks against `signal_defaults()`), the `Signal` handle with batch sampling,
+//! the AT2 reader and the feasibility check. Conversion only.
+
+use crate::config::PyConfig;
+use crate::conv;
+use crate::errors::to_py;
+use nalgebra::Vector6;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use servohex::signals::{
+    self as sig, Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams,
+    Earthquake, EarthquakeParams, EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep,
+    SineSweepParams, Step, StepParams, SyntheticParams, Tabulated,
+};
+use servohex::{Error, Platform};
+use std::sync::Arc;
+
+type Arr2<'py> = Bound<'py, PyArray2<f64>>;
+
+/// A signal shared with the simulation bindings: `inner` is what `sim` samples.
+#[pyclass(frozen, module = "servohex._core", name = "Signal")]
+pub struct PySignal {
+    pub inner: Arc<dyn Signal>,
+    kind: String,
+    details: Py<PyDict>,
+}
+
+impl PySignal {
+    fn new(kind: &str, inner: Arc<dyn Signal>, details: Bound<'_, PyDict>) -> PySignal {
+        PySignal { inner, kind: kind.to_string(), details: details.unbind() }
+    }
+}
+
+#[pymethods]
+impl PySignal {
+    #[getter]
+    fn kind(&self) -> &str {
+        &self.kind
+    }
+
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    // a fresh copy of the construction details (earthquake report, corner times, ...)
+    #[getter]
+    fn details<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.details.bind(py).copy()
+    }
+
+    // times (N,) => pose, velocity, acceleration, jerk, each (N, 6)
+    fn sample<'py>(&self, py: Python<'py>, times: PyReadonlyArray1<'py, f64>) -> (Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>) {
+        let t = times.as_array();
+        let refs: Vec<sig::Reference> = py.detach(|| t.iter().map(|&t| self.inner.sample(t)).collect());
+        let pick = |f: fn(&sig::Reference) -> &Vector6<f64>| {
+            Array2::from_shape_fn((refs.len(), 6), |(k, i)| f(&refs[k])[i]).into_pyarray(py)
+        };
+        (pick(|r| &r.pose), pick(|r| &r.velocity), pick(|r| &r.acceleration), pick(|r| &r.jerk))
+    }
+
+    // pose + shift, derivatives unchanged
+    fn shifted(&self, py: Python<'_>, shift: PyReadonlyArray1<'_, f64>) -> PyResult<PySignal> {
+        let shift = conv::pose(&shift, "shift")?;
+        let inner: Arc<dyn Signal> = Arc::new(Shifted { inner: self.inner.clone(), shift });
+        Ok(PySignal { inner, kind: self.kind.clone(), details: self.details.bind(py).copy()?.unbind() })
+    }
+}
+
+fn finish<S: Signal + 'static>(kind: &str, s: servohex::Result<S>, details: impl FnOnce(&S, &Bound<'_, PyDict>) -> PyResult<()>, py: Python<'_>) -> PyResult<PySignal> {
+    let s = s.map_err(to_py)?;
+    let d = PyDict::new(py);
+    details(&s, &d)?;
+    Ok(PySignal::new(kind, Arc::new(s), d))
+}
+
+fn vec6(v: &Vector6<f64>) -> Vec<f64> {
+    v.iter().copied().collect()
+}
+
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (home, *, records, seed, record_length, record_dt, ground_frequency, ground_damping,
+    filter_frequency, filter_damping, max_frequency, rise, strong_end, decay, peak_ground_acceleration,
+    duration, start, time_scale, baseline_order, taper, band, filter_order, ramp, displacement_limit,
+    acceleration_limit, grid_step))]
+fn signal_earthquake(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    records: Option<Vec<Option<(String, f64, PyReadonlyArray1<'_, f64>)>>>,
+    seed: u64,
+    record_length: f64,
+    record_dt: f64,
+    ground_frequency: f64,
+    ground_damping: f64,
+    filter_frequency: f64,
+    filter_damping: f64,
+    max_frequency: f64,
+    rise: f64,
+    strong_end: f64,
+    decay: f64,
+    peak_ground_acceleration: f64,
+    duration: f64,
+    start: Option<f64>,
+    time_scale: f64,
+    baseline_order: usize,
+    taper: f64,
+    band: [f64; 2],
+    filter_order: u32,
+    ramp: f64,
+    displacement_limit: [f64; 3],
+    acceleration_limit: [f64; 3],
+    grid_step: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let source = match records {
+        None => EarthquakeSource::Synthetic(SyntheticParams {
+            seed,
+            length: record_length,
+            dt: record_dt,
+            ground_frequency,
+            ground_damping,
+            filter_frequency,
+            filter_damping,
+            max_frequency,
+            rise,
+            strong_end,
+            decay,
+            peak_acceleration: peak_ground_acceleration,
+        }),
+        Some(list) => {
+            if list.len() != 3 {
+                return Err(to_py(Error::Argument(format!("records has {} entries, expected 3 (x, y, z)", list.len()))));
+            }
+            let mut out: [Option<GroundMotion>; 3] = [None, None, None];
+            for (slot, rec) in out.iter_mut().zip(list) {
+                if let Some((name, dt, acc)) = rec {
+                    *slot = Some(GroundMotion::new(name, dt, acc.as_array().to_vec()).map_err(to_py)?);
+                }
+            }
+            EarthquakeSource::Records(out)
+        }
+    };
+    let params = EarthquakeParams {
+        source,
+        duration,
+        start,
+        time_scale,
+        baseline_order,
+        taper,
+        band,
+        filter_order,
+        ramp,
+        displacement_limit,
+        acceleration_limit,
+        grid_step,
+    };
+    let s = py.detach(|| Earthquake::new(home, params));
+    finish("earthquake", s, |s, d| {
+        let r = s.report();
+        d.set_item("names", r.names.to_vec())?;
+        d.set_item("start", r.start)?;
+        d.set_item("scale", r.scale.to_vec())?;
+        d.set_item("binding", r.binding.iter().map(|b| b.as_str()).collect::<Vec<_>>())?;
+        d.set_item("peak_displacement", r.peak_displacement.to_vec())?;
+        d.set_item("peak_acceleration", r.peak_acceleration.to_vec())?;
+        d.set_item("grid_step", r.grid_step)
+    }, py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, f_start, f_end, rate, displacement, acceleration, phase, ramp))]
+#[allow(clippy::too_many_arguments)]
+fn signal_sine_sweep(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    f_start: f64,
+    f_end: f64,
+    rate: f64,
+    displacement: [f64; 6],
+    acceleration: [f64; 6],
+    phase: [f64; 6],
+    ramp: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = SineSweepParams { f_start, f_end, rate, displacement, acceleration, phase, ramp };
+    finish("sine_sweep", SineSweep::new(home, p), |s, d| d.set_item("crossover", s.crossover().to_vec()), py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, radius, axis, turns, period, ramp, approach))]
+#[allow(clippy::too_many_arguments)]
+fn signal_circle(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    radius: f64,
+    axis: [f64; 3],
+    turns: f64,
+    period: f64,
+    ramp: f64,
+    approach: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = CircleParams { radius, axis, turns, period, ramp, approach };
+    finish("circle", Circle::new(home, p), |_, _| Ok(()), py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, radius, turns, period, ramp, approach))]
+fn signal_ball(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    radius: f64,
+    turns: f64,
+    period: f64,
+    ramp: f64,
+    approach: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = BallParams { radius, turns, period, ramp, approach };
+    finish("ball", Ball::new(home, p), |_, _| Ok(()), py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, radius, height, axis, turns, period, ramp, approach))]
+#[allow(clippy::too_many_arguments)]
+fn signal_cylinder(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    radius: f64,
+    height: f64,
+    axis: [f64; 3],
+    turns: f64,
+    period: f64,
+    ramp: f64,
+    approach: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = CylinderParams { radius, height, axis, turns, period, ramp, approach };
+    finish("cylinder", Cylinder::new(home, p), |_, _| Ok(()), py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, edge, move_time, dwell, order))]
+fn signal_cube_corners(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    edge: f64,
+    move_time: f64,
+    dwell: f64,
+    order: Vec<usize>,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = CubeCornersParams { edge, move_time, dwell, order };
+    finish("cube_corners", CubeCorners::new(home, p), |s, d| {
+        let corners: Vec<(f64, Vec<f64>)> = s.corners().iter().map(|(t, p)| (*t, vec6(p))).collect();
+        d.set_item("corners", corners)
+    }, py)
+}
+
+#[pyfunction]
+#[pyo3(signature = (home, *, height, dof, time, rise_time, ideal, duration))]
+#[allow(clippy::too_many_arguments)]
+fn signal_step(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    height: f64,
+    dof: usize,
+    time: f64,
+    rise_time: f64,
+    ideal: bool,
+    duration: f64,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let p = StepParams { height, dof, time, rise_time, ideal, duration };
+    finish("step", Step::new(home, p), |s, d| {
+        d.set_item("transition", s.transition())?;
+        d.set_item("ideal", s.is_ideal())
+    }, py)
+}
+
+// times (N,), pose/velocity/acceleration[/jerk] (N, 6) offsets from home
+#[pyfunction]
+#[pyo3(signature = (home, times, pose, velocity, acceleration, jerk))]
+fn signal_tabulated(
+    py: Python<'_>,
+    home: PyReadonlyArray1<'_, f64>,
+    times: PyReadonlyArray1<'_, f64>,
+    pose: PyReadonlyArray2<'_, f64>,
+    velocity: PyReadonlyArray2<'_, f64>,
+    acceleration: PyReadonlyArray2<'_, f64>,
+    jerk: Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<PySignal> {
+    let home = conv::pose(&home, "home")?;
+    let jerk = match jerk {
+        Some(j) => Some(conv::poses(&j, "jerk")?),
+        None => None,
+    };
+    let s = Tabulated::new(
+        home,
+        times.as_array().to_vec(),
+        conv::poses(&pose, "pose")?,
+        conv::poses(&velocity, "velocity")?,
+        conv::poses(&acceleration, "acceleration")?,
+        jerk,
+    );
+    finish("tabulated", s, |s, d| d.set_item("order", s.order()), py)
+}
+
+// path => (name, dt, acceleration (N,) in m/s²)
+#[pyfunction]
+fn read_at2<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(String, f64, Bound<'py, PyArray1<f64>>)> {
+    let g = sig::read_at2(&path).map_err(to_py)?;
+    Ok((g.name, g.dt, g.acceleration.to_pyarray(py)))
+}
+
+// component (0, 1, 2) => (name, dt, acceleration (N,) in m/s²)
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (component, *, seed, record_length, record_dt, ground_frequency, ground_damping,
+    filter_frequency, filter_damping, max_frequency, rise, strong_end, decay, peak_ground_acceleration))]
+fn synthetic_ground_motion<'py>(
+    py: Python<'py>,
+    component: usize,
+    seed: u64,
+    record_length: f64,
+    record_dt: f64,
+    ground_frequency: f64,
+    ground_damping: f64,
+    filter_frequency: f64,
+    filter_damping: f64,
+    max_frequency: f64,
+    rise: f64,
+    strong_end: f64,
+    decay: f64,
+    peak_ground_acceleration: f64,
+) -> PyResult<(String, f64, Bound<'py, PyArray1<f64>>)> {
+    let p = SyntheticParams {
+        seed,
+        length: record_length,
+        dt: record_dt,
+        ground_frequency,
+        ground_damping,
+        filter_frequency,
+        filter_damping,
+        max_frequency,
+        rise,
+        strong_end,
+        decay,
+        peak_acceleration: peak_ground_acceleration,
+    };
+    let g = sig::synthetic_ground_motion(&p, component).map_err(to_py)?;
+    Ok((g.name, g.dt, g.acceleration.to_pyarray(py)))
+}
+
+// => dict of the report, or PoseError at the first violation
+#[pyfunction]
+#[pyo3(signature = (config, signal, *, step, stroke_margin, min_singularity_margin, max_actuator_speed))]
+fn signal_feasibility<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    signal: &Bound<'py, PySignal>,
+    step: f64,
+    stroke_margin: f64,
+    min_singularity_margin: f64,
+    max_actuator_speed: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let platform = Platform::new(&config.get().inner).map_err(to_py)?;
+    let limits = FeasibilityLimits { step, stroke_margin, min_singularity_margin, max_actuator_speed };
+    let inner = signal.get().inner.clone();
+    let r = py.detach(|| sig::check_feasibility(&platform, inner.as_ref(), &limits)).map_err(to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("samples", r.samples)?;
+    d.set_item("min_stroke_margin", r.min_stroke_margin)?;
+    d.set_item("min_singularity_margin", r.min_singularity_margin)?;
+    d.set_item("max_actuator_speed", r.max_actuator_speed)?;
+    Ok(d)
+}
+
+// the Rust defaults of every signal, keyed by kind then by the Python parameter name
+#[pyfunction]
+fn signal_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    let eq = EarthquakeParams::default();
+    let syn = SyntheticParams::default();
+    let d = PyDict::new(py);
+    d.set_item("seed", syn.seed)?;
+    d.set_item("record_length", syn.length)?;
+    d.set_item("record_dt", syn.dt)?;
+    d.set_item("ground_frequency", syn.ground_frequency)?;
+    d.set_item("ground_damping", syn.ground_damping)?;
+    d.set_item("filter_frequency", syn.filter_frequency)?;
+    d.set_item("filter_damping", syn.filter_damping)?;
+    d.set_item("max_frequency", syn.max_frequency)?;
+    d.set_item("rise", syn.rise)?;
+    d.set_item("strong_end", syn.strong_end)?;
+    d.set_item("decay", syn.decay)?;
+    d.set_item("peak_ground_acceleration", syn.peak_acceleration)?;
+    d.set_item("duration", eq.duration)?;
+    d.set_item("start", eq.start)?;
+    d.set_item("time_scale", eq.time_scale)?;
+    d.set_item("baseline_order", eq.baseline_order)?;
+    d.set_item("taper", eq.taper)?;
+    d.set_item("band", eq.band.to_vec())?;
+    d.set_item("filter_order", eq.filter_order)?;
+    d.set_item("ramp", eq.ramp)?;
+    d.set_item("displacement_limit", eq.displacement_limit.to_vec())?;
+    d.set_item("acceleration_limit", eq.acceleration_limit.to_vec())?;
+    d.set_item("grid_step", eq.grid_step)?;
+    out.set_item("earthquake", d)?;
+
+    let s = SineSweepParams::default();
+    let d = PyDict::new(py);
+    d.set_item("f_start", s.f_start)?;
+    d.set_item("f_end", s.f_end)?;
+    d.set_item("rate", s.rate)?;
+    d.set_item("displacement", s.displacement.to_vec())?;
+    d.set_item("acceleration", s.acceleration.to_vec())?;
+    d.set_item("phase", s.phase.to_vec())?;
+    d.set_item("ramp", s.ramp)?;
+    out.set_item("sine_sweep", d)?;
+
+    let c = CircleParams::default();
+    let d = PyDict::new(py);
+    d.set_item("radius", c.radius)?;
+    d.set_item("axis", c.axis.to_vec())?;
+    d.set_item("turns", c.turns)?;
+    d.set_item("period", c.period)?;
+    d.set_item("ramp", c.ramp)?;
+    d.set_item("approach", c.approach)?;
+    out.set_item("circle", d)?;
+
+    let b = BallParams::default();
+    let d = PyDict::new(py);
+    d.set_item("radius", b.radius)?;
+    d.set_item("turns", b.turns)?;
+    d.set_item("period", b.period)?;
+    d.set_item("ramp", b.ramp)?;
+    d.set_item("approach", b.approach)?;
+    out.set_item("ball", d)?;
+
+    let c = CylinderParams::default();
+    let d = PyDict::new(py);
+    d.set_item("radius", c.radius)?;
+    d.set_item("height", c.height)?;
+    d.set_item("axis", c.axis.to_vec())?;
+    d.set_item("turns", c.turns)?;
+    d.set_item("period", c.period)?;
+    d.set_item("ramp", c.ramp)?;
+    d.set_item("approach", c.approach)?;
+    out.set_item("cylinder", d)?;
+
+    let c = CubeCornersParams::default();
+    let d = PyDict::new(py);
+    d.set_item("edge", c.edge)?;
+    d.set_item("move_time", c.move_time)?;
+    d.set_item("dwell", c.dwell)?;
+    d.set_item("order", c.order)?;
+    out.set_item("cube_corners", d)?;
+
+    let s = StepParams::default();
+    let d = PyDict::new(py);
+    d.set_item("height", s.height)?;
+    d.set_item("dof", s.dof)?;
+    d.set_item("time", s.time)?;
+    d.set_item("rise_time", s.rise_time)?;
+    d.set_item("ideal", s.ideal)?;
+    d.set_item("duration", s.duration)?;
+    out.set_item("step", d)?;
+
+    let f = FeasibilityLimits::default();
+    let d = PyDict::new(py);
+    d.set_item("step", f.step)?;
+    d.set_item("stroke_margin", f.stroke_margin)?;
+    d.set_item("min_singularity_margin", f.min_singularity_margin)?;
+    d.set_item("max_actuator_speed", f.max_actuator_speed)?;
+    out.set_item("feasibility", d)?;
+    Ok(out)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySignal>()?;
+    m.add_function(wrap_pyfunction!(signal_earthquake, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_sine_sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_circle, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_ball, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_cylinder, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_cube_corners, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_step, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_tabulated, m)?)?;
+    m.add_function(wrap_pyfunction!(read_at2, m)?)?;
+    m.add_function(wrap_pyfunction!(synthetic_ground_motion, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_feasibility, m)?)?;
+    m.add_function(wrap_pyfunction!(signal_defaults, m)?)?;
+    Ok(())
+}

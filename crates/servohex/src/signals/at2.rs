@@ -1,0 +1,128 @@
+//! Reader of PEER NGA strong-motion acceleration files (`.AT2`).
+//!
+//! Layout: four header lines — (1) database name, (2) event, date, station, component,
+//! (3) the quantity and its units ("ACCELERATION TIME SERIES IN UNITS OF G"), (4) the number
+//! of points and the time step, either as `NPTS=  3700, DT=   .0100 SEC` (NGA-West2) or as
+//! `3700    0.01000   NPTS, DT` (older files) — followed by the accelerations in g, any
+//! number per line (usually five, Fortran E format, Fortran `D` exponents accepted). The
+//! values are converted to m/s² with g₀ = 9.80665 m/s².
+//!
+//! Every defect is an [`Error::Argument`] naming the file and the line: a header line missing,
+//! a velocity or displacement file given instead, NPTS or DT unreadable or not positive, a
+//! token that is not a finite number, fewer or more values than NPTS.
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Standard gravity (m/s²), the unit "g" of the records.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// A recorded or synthetic ground acceleration, one component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundMotion {
+    /// Description (the event line of an AT2 file, or "synthetic ...").
+    pub name: String,
+    /// Sample time step (s).
+    pub dt: f64,
+    /// Ground acceleration at t = k dt (m/s²).
+    pub acceleration: Vec<f64>,
+}
+
+impl GroundMotion {
+    /// Validates a ground motion given as samples (m/s²) at step `dt` (s).
+    pub fn new(name: impl Into<String>, dt: f64, acceleration: Vec<f64>) -> Result<GroundMotion> {
+        let name = name.into();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(Error::Argument(format!("ground motion {name}: dt = {dt}: expected > 0 (s)")));
+        }
+        if acceleration.len() < 2 {
+            return Err(Error::Argument(format!(
+                "ground motion {name}: {} samples: expected at least 2",
+                acceleration.len()
+            )));
+        }
+        if let Some(k) = acceleration.iter().position(|a| !a.is_finite()) {
+            return Err(Error::Argument(format!(
+                "ground motion {name}: acceleration[{k}] = {}: expected a finite number (m/s²)",
+                acceleration[k]
+            )));
+        }
+        Ok(GroundMotion { name, dt, acceleration })
+    }
+
+    /// Length of the record (s).
+    pub fn length(&self) -> f64 {
+        self.dt * (self.acceleration.len() - 1) as f64
+    }
+}
+
+/// Reads a PEER NGA `.AT2` file.
+pub fn read_at2(path: impl AsRef<Path>) -> Result<GroundMotion> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::Argument(format!("AT2 file {}: cannot be read: {e}", path.display())))?;
+    parse_at2(&text, &path.display().to_string())
+}
+
+/// Parses the text of a PEER NGA `.AT2` file; `source` names it in error messages.
+pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
+    let err = |line: usize, msg: String| Error::Argument(format!("AT2 file {source}: line {line}: {msg}"));
+    let lines: Vec<&str> = text.lines().collect();
+    if lines.len() < 4 {
+        return Err(err(
+            lines.len() + 1,
+            format!("the header has {} of its 4 lines (name, event, units, NPTS and DT)", lines.len()),
+        ));
+    }
+    let units = lines[2].to_ascii_uppercase();
+    if units.contains("VELOCITY") || units.contains("DISPLACEMENT") {
+        return Err(err(3, format!("'{}' is not an acceleration record (expected an .AT2 file in units of g)", lines[2].trim())));
+    }
+    let (npts, dt) = parse_npts_dt(lines[3]).ok_or_else(|| {
+        err(4, format!("cannot read NPTS and DT from '{}' (expected 'NPTS= 3700, DT= .0100 SEC' or '3700 0.0100 NPTS, DT')", lines[3].trim()))
+    })?;
+    if !(npts >= 2.0 && npts.fract() == 0.0) {
+        return Err(err(4, format!("NPTS = {npts}: expected a whole number >= 2")));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(err(4, format!("DT = {dt}: expected > 0 (s)")));
+    }
+    let npts = npts as usize;
+    let mut acc = Vec::with_capacity(npts);
+    for (k, line) in lines.iter().enumerate().skip(4) {
+        for token in line.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()) {
+            let value = parse_number(token)
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| err(k + 1, format!("cannot read '{token}' as a number (acceleration in g)")))?;
+            if acc.len() == npts {
+                return Err(err(k + 1, format!("more values than NPTS = {npts}")));
+            }
+            acc.push(value * STANDARD_GRAVITY);
+        }
+    }
+    if acc.len() < npts {
+        return Err(err(lines.len(), format!("the file ends after {} of NPTS = {npts} values", acc.len())));
+    }
+    let name = lines[1].trim();
+    let name = if name.is_empty() { source } else { name };
+    GroundMotion::new(name, dt, acc)
+}
+
+fn parse_number(token: &str) -> Option<f64> {
+    token.replace(['D', 'd'], "E").parse::<f64>().ok()
+}
+
+// "NPTS=  3700, DT=   .0100 SEC" or "3700    0.0100    NPTS, DT"
+fn parse_npts_dt(line: &str) -> Option<(f64, f64)> {
+    let upper = line.to_ascii_uppercase();
+    let after = |key: &str| -> Option<f64> {
+        let rest = &upper[upper.find(key)? + key.len()..];
+        let token = rest.trim_start().split(|c: char| c.is_whitespace() || c == ',').next()?;
+        parse_number(token)
+    };
+    if upper.contains("NPTS=") || upper.contains("DT=") {
+        return Some((after("NPTS=")?, after("DT=")?));
+    }
+    let mut numbers = upper.split(|c: char| c.is_whitespace() || c == ',').filter_map(parse_number);
+    Some((numbers.next()?, numbers.next()?))
+}
