@@ -17,8 +17,10 @@ from ._core import (
     MechanicsError,
     PoseError,
     ServohexError,
+    SimulationError,
     __version__,
 )
+from . import signals
 from .config import Config, load, presets
 from .platform import Platform
 
@@ -31,7 +33,9 @@ __all__ = [
     "Platform",
     "PoseError",
     "ServohexError",
+    "SimulationError",
     "__version__",
     "load",
     "presets",
+    "signals",
 ]

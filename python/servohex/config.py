@@ -44,9 +44,32 @@ def load(name_or_path: str | os.PathLike[str]) -> Config:
             unknown key, or a value outside its range.
         FileNotFoundError: the path does not exist.
     """
-    if isinstance(name_or_path, os.PathLike) or _looks_like_path(str(name_or_path)):
-        return Config.from_toml(Path(name_or_path).read_text(encoding="utf-8"))
-    return Config(_core.Config.preset(str(name_or_path)))
+    text = str(name_or_path)
+    is_path = isinstance(name_or_path, os.PathLike) or _looks_like_path(text)
+    if not is_path and text not in _core.preset_names() and Path(text).is_file():
+        is_path = True
+    if is_path:
+        path = Path(name_or_path)
+        return _from_toml(path.read_text(encoding="utf-8"), str(path))
+    return Config(_core.Config.preset(text))
+
+
+_SPAN = re.compile(r"^bytes (\d+)\.\.(\d+)$")
+
+
+def _from_toml(text: str, source: str | None) -> Config:
+    try:
+        return Config(_core.Config.from_toml(text))
+    except _core.ConfigError as exc:
+        # a parse error carries a byte span of the text: say line and column instead
+        span = _SPAN.match(getattr(exc, "value", "")) if getattr(exc, "field", None) == "toml" else None
+        if span is None:
+            raise
+        start = len(text.encode("utf-8")[: int(span.group(1))].decode("utf-8", errors="ignore"))
+        line = text.count("\n", 0, start) + 1
+        column = start - (text.rfind("\n", 0, start) + 1) + 1
+        where = f"{source}, line {line}, column {column}" if source else f"line {line}, column {column}"
+        raise _config_error("toml", where, exc.expected, quote=False) from None
 
 
 def _looks_like_path(text: str) -> bool:
@@ -70,8 +93,13 @@ class Config:
 
     @classmethod
     def from_toml(cls, text: str) -> Config:
-        """Parses and validates a parameter set written as TOML."""
-        return cls(_core.Config.from_toml(text))
+        """Parses and validates a parameter set written as TOML.
+
+        Raises:
+            ConfigError: malformed TOML, an unknown or missing key, a value of the wrong
+                type (the message gives the line and column), or a value out of range.
+        """
+        return _from_toml(text, None)
 
     @property
     def name(self) -> str:
@@ -132,7 +160,27 @@ class Config:
         items += list(_flatten(tables, ""))
         current = self.to_dict()
         pairs = [(key, _toml_value(key, value, _lookup(current, key))) for key, value in items]
-        return Config(self._inner.replace(pairs))
+        try:
+            return Config(self._inner.replace(pairs))
+        except _core.ConfigError as exc:
+            if getattr(exc, "field", None) != "toml":
+                raise
+            culprit = self._failing_override(pairs)
+            if culprit is None:
+                raise
+            key, text, expected = culprit
+            raise _config_error(key, text, expected, quote=False) from None
+
+    def _failing_override(self, pairs: list[tuple[str, str]]) -> tuple[str, str, str] | None:
+        # a type error or unknown key is reported by the TOML parser with a position in the
+        # rewritten file, not with the key: find the override that fails on its own
+        for key, text in pairs:
+            try:
+                self._inner.replace([(key, text)])
+            except _core.ConfigError as exc:
+                if getattr(exc, "field", None) == "toml":
+                    return key, text, exc.expected
+        return None
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Config):
@@ -170,9 +218,10 @@ def _lookup(tree: Any, key: str) -> Any:
     return tree
 
 
-def _config_error(field: str, value: Any, expected: str) -> _core.ConfigError:
-    err = _core.ConfigError(f"config: {field} = {value!r}: {expected}")
-    err.field, err.value, err.expected = field, repr(value), expected
+def _config_error(field: str, value: Any, expected: str, quote: bool = True) -> _core.ConfigError:
+    text = repr(value) if quote else str(value)
+    err = _core.ConfigError(f"config: {field} = {text}: {expected}")
+    err.field, err.value, err.expected = field, text, expected
     return err
 
 

@@ -16,12 +16,15 @@ class Model:
     name: str
     kind: str
     description: str
-    #: dotted path inside the servohex package of the function or method that runs it
-    entry_point: str
+    #: ``"module:attr.attr"`` inside the servohex package of the function or method that
+    #: runs it from Python; None while no Python entry point exists
+    entry_point: str | None
 
     @property
     def available(self) -> bool:
-        """Whether this installed version implements the model."""
+        """Whether this installed version runs the model from Python."""
+        if self.entry_point is None:
+            return False
         module, _, attrs = self.entry_point.partition(":")
         try:
             obj = importlib.import_module(f"servohex.{module}")
@@ -45,12 +48,17 @@ MODELS: tuple[Model, ...] = (
           "platform:Platform.linearize"),
     Model("NM-DAE", "mechanics", "reference: the same 13 bodies in full coordinates with Lagrange multipliers",
           "platform:Platform.joint_forces"),
-    Model("TV", "valve", "5/3 proportional valve, spool follows the command without lag (Hahn 10a)",
+    Model("TV", "pneumatic valve", "5/3 proportional valve, spool follows the command without lag (Hahn 10a)",
           "actuator:actuator_bench"),
-    Model("LV", "valve", "5/3 proportional valve with second-order spool dynamics (Hahn 10b)",
+    Model("LV", "pneumatic valve", "5/3 proportional valve with second-order spool dynamics (Hahn 10b)",
           "actuator:actuator_bench"),
-    Model("NP", "pneumatics", "nonlinear chamber pressures with orifice mass flows (Hahn 11, 12)",
+    Model("NP", "pneumatics", "nonlinear chamber pressures (and temperatures) with orifice mass flows (Hahn 11-14)",
           "actuator:actuator_bench"),
-    Model("LP", "pneumatics", "chamber pressures linearised about an operating point",
-          "actuator:actuator_linearize"),
+    Model("LP", "pneumatics", "chamber pressures linearised about an operating point (Hahn 15)", None),
+    Model("servovalve", "hydraulic valve", "two-stage flow-control servovalve, current command (Nanua app. B)",
+          "actuator:actuator_bench"),
+    Model("proportional", "hydraulic valve", "proportional valve, spool-position command (Nanua app. B)",
+          "actuator:actuator_bench"),
+    Model("hydraulic", "hydraulics", "cylinder chambers with oil compressibility and orifice flows (Nanua b1-b10)",
+          "actuator:actuator_bench"),
 )

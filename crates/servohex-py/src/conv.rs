@@ -1,20 +1,23 @@
 //! numpy <-> nalgebra conversion. The Python layer always passes C-contiguous float64 arrays
 //! with a leading batch axis; shapes are checked here once more so that nothing panics.
 
-use crate::errors::ArgumentError;
+use crate::errors::to_py;
 use numpy::ndarray::{Array2, Array3, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector6};
 use pyo3::prelude::*;
+use servohex::Error;
+
+/// Owned float64 numpy arrays handed back to Python.
+pub type Out2<'py> = Bound<'py, PyArray2<f64>>;
+pub type Out3<'py> = Bound<'py, PyArray3<f64>>;
+pub type Out4<'py> = Bound<'py, numpy::PyArray4<f64>>;
 
 // (B, cols) array => view, or ArgumentError naming the argument
 pub fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what: &str) -> PyResult<ArrayView2<'a, f64>> {
     let v = a.as_array();
     if v.ncols() != cols {
-        return Err(ArgumentError::new_err(format!(
-            "argument: {what} has {} columns, expected {cols}",
-            v.ncols()
-        )));
+        return Err(to_py(Error::Argument(format!("{what} has {} columns, expected {cols}", v.ncols()))));
     }
     Ok(v)
 }
@@ -28,28 +31,28 @@ pub fn poses(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<Vector6<
 pub fn pose(a: &PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<Vector6<f64>> {
     let v = a.as_array();
     if v.len() != 6 {
-        return Err(ArgumentError::new_err(format!("argument: {what} has {} entries, expected 6", v.len())));
+        return Err(to_py(Error::Argument(format!("{what} has {} entries, expected 6", v.len()))));
     }
     Ok(Vector6::from_iterator(v.iter().copied()))
 }
 
 // first n entries of each leg vector => (B, n)
-pub fn leg_rows<'py, const M: usize>(py: Python<'py>, v: &[SVector<f64, M>], n: usize) -> Bound<'py, PyArray2<f64>> {
+pub fn leg_rows<'py, const M: usize>(py: Python<'py>, v: &[SVector<f64, M>], n: usize) -> Out2<'py> {
     Array2::from_shape_fn((v.len(), n), |(b, i)| v[b][i]).into_pyarray(py)
 }
 
 // first n rows of each leg matrix => (B, n, 6)
-pub fn leg_matrices<'py, const M: usize>(py: Python<'py>, v: &[SMatrix<f64, M, 6>], n: usize) -> Bound<'py, PyArray3<f64>> {
+pub fn leg_matrices<'py, const M: usize>(py: Python<'py>, v: &[SMatrix<f64, M, 6>], n: usize) -> Out3<'py> {
     Array3::from_shape_fn((v.len(), n, 6), |(b, i, k)| v[b][(i, k)]).into_pyarray(py)
 }
 
 // one 3x3 matrix per (batch, leg) => (B, n, 3, 3)
-pub fn matrices3<'py>(py: Python<'py>, v: &[Vec<Matrix3<f64>>]) -> Bound<'py, numpy::PyArray4<f64>> {
+pub fn matrices3<'py>(py: Python<'py>, v: &[Vec<Matrix3<f64>>]) -> Out4<'py> {
     let n = v.first().map_or(0, |m| m.len());
     numpy::ndarray::Array4::from_shape_fn((v.len(), n, 3, 3), |(b, i, r, c)| v[b][i][(r, c)]).into_pyarray(py)
 }
 
 // (B, 6) rows => (B, 6) array
-pub fn pose_rows<'py>(py: Python<'py>, v: &[Vector6<f64>]) -> Bound<'py, PyArray2<f64>> {
+pub fn pose_rows<'py>(py: Python<'py>, v: &[Vector6<f64>]) -> Out2<'py> {
     Array2::from_shape_fn((v.len(), 6), |(b, k)| v[b][k]).into_pyarray(py)
 }

@@ -34,6 +34,12 @@ create_exception!(
 );
 create_exception!(
     servohex,
+    SimulationError,
+    ServohexError,
+    "A simulation stopped: the message names the time and what went wrong. Attribute: time (s)."
+);
+create_exception!(
+    servohex,
     ArgumentError,
     ServohexError,
     "An argument has the wrong size or an inadmissible value."
@@ -57,6 +63,13 @@ pub fn to_py(e: Error) -> PyErr {
         Error::Pose(_) => PoseError::new_err(msg),
         Error::ForwardKinematics(_) => ForwardKinematicsError::new_err(msg),
         Error::Mechanics(_) => MechanicsError::new_err(msg),
+        Error::Simulation { time, .. } => {
+            let err = SimulationError::new_err(msg);
+            Python::attach(|py| {
+                let _ = err.value(py).setattr("time", time);
+            });
+            err
+        }
         Error::Argument(_) => ArgumentError::new_err(msg),
     }
 }
@@ -68,6 +81,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PoseError", py.get_type::<PoseError>())?;
     m.add("ForwardKinematicsError", py.get_type::<ForwardKinematicsError>())?;
     m.add("MechanicsError", py.get_type::<MechanicsError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("ArgumentError", py.get_type::<ArgumentError>())?;
     Ok(())
 }

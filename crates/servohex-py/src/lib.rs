@@ -1,11 +1,13 @@
 //! Python bindings of servohex: conversion only, no logic of its own. Docstrings live in
-//! the Python package (`python/servohex`), which wraps these classes.
+//! the Python package (`python/servohex`), which wraps these classes and functions.
 use pyo3::prelude::*;
 
+mod actuator;
 mod config;
 mod conv;
 mod errors;
 mod platform;
+mod signals;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -13,5 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     config::register(m)?;
     platform::register(m)?;
+    actuator::register(m)?;
+    signals::register(m)?;
     Ok(())
 }

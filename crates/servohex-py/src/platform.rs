@@ -2,13 +2,13 @@
 //! axis B) and loops over it; the Python layer adds and removes that axis.
 
 use crate::config::PyConfig;
-use crate::conv;
-use crate::errors::{to_py, ArgumentError};
-use numpy::{PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
+use crate::conv::{self, Out2, Out3, Out4};
+use crate::errors::to_py;
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::kinematics::{self as kin, FkOptions};
-use servohex::Platform;
+use servohex::{Error, Platform};
 
 #[pyclass(frozen, module = "servohex._core", name = "Platform")]
 pub struct PyPlatform {
@@ -43,7 +43,7 @@ impl PyPlatform {
     }
 
     // (B, 6) => z (B, n)
-    fn inverse_kinematics<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn inverse_kinematics<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<Out2<'py>> {
         let z = conv::poses(&poses, "pose")?
             .iter()
             .map(|p| kin::inverse_kinematics(&self.inner, p).map(|ik| ik.z))
@@ -53,7 +53,7 @@ impl PyPlatform {
     }
 
     // (B, 6) => J_t6 (B, n, 6)
-    fn jacobian<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    fn jacobian<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<Out3<'py>> {
         let j = conv::poses(&poses, "pose")?
             .iter()
             .map(|p| kin::inverse_kinematics(&self.inner, p).map(|ik| kin::jacobian(&ik)))
@@ -68,10 +68,10 @@ impl PyPlatform {
         py: Python<'py>,
         poses: PyReadonlyArray2<'py, f64>,
         velocities: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    ) -> PyResult<Out2<'py>> {
         let (p, v) = (conv::poses(&poses, "pose")?, conv::poses(&velocities, "vel")?);
         if p.len() != v.len() {
-            return Err(ArgumentError::new_err(format!("argument: {} poses but {} velocities", p.len(), v.len())));
+            return Err(to_py(Error::Argument(format!("{} poses but {} velocities", p.len(), v.len()))));
         }
         let out = p
             .iter()
@@ -93,7 +93,7 @@ impl PyPlatform {
         tolerance: f64,
         max_iterations: usize,
         stroke_tolerance: f64,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Vec<usize>, Vec<f64>)> {
+    ) -> PyResult<(Out2<'py>, Vec<usize>, Vec<f64>)> {
         let options = FkOptions { tolerance, max_iterations, stroke_tolerance };
         let z = conv::rows(&z, self.inner.n, "z")?;
         let mut guess = conv::pose(&guess, "guess")?;
@@ -144,7 +144,7 @@ impl PyPlatform {
         &self,
         py: Python<'py>,
         poses: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray4<f64>>, Bound<'py, PyArray4<f64>>)> {
+    ) -> PyResult<(Out4<'py>, Out4<'py>)> {
         let n = self.inner.n;
         let (mut housing, mut piston) = (Vec::new(), Vec::new());
         for p in conv::poses(&poses, "pose")? {

@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import info, kinematics
+from . import actuator, info, kinematics
 
-COMMANDS = (info, kinematics)
+COMMANDS = (info, kinematics, actuator)
 
 PROG = "servohex"
 
@@ -29,7 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Simulation and control of parallel robots driven by servopneumatic and "
         "servohydraulic actuators.",
-        epilog="example:\n  servohex info\n  servohex kinematics --preset hahn-map --pose 0 0 0.52 0 0.05 0",
+        epilog="examples:\n  servohex info\n  servohex kinematics --preset hahn-map --pose 0 0 0.52 0 0.05 0\n"
+        "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     console.print(table)
 
     table = Table(title="models", title_justify="left")
-    for column in ("name", "part", "available", "description"):
+    for column in ("name", "part", "in Python", "description"):
         table.add_column(column)
     for model in MODELS:
         table.add_row(model.name, model.kind, "yes" if model.available else "not yet", model.description)

@@ -43,9 +43,9 @@ def run(args: argparse.Namespace) -> int:
 
     console = Console(highlight=False)
     console.print(f"{cfg.name}: {platform.n_legs} {cfg.leg_type} legs, stroke {platform.stroke:g} m")
-    labels = ("x", "y", "z", "phi", "theta", "psi")
-    units = ("m",) * 3 + ("rad",) * 3
-    console.print("pose  " + "  ".join(f"{k} = {v:.6g} {u}" for k, v, u in zip(labels, pose, units)))
+    position = ", ".join(f"{v:.6g}" for v in pose[:3])
+    angles = ", ".join(f"{v:.6g}" for v in pose[3:])
+    console.print(f"pose (x, y, z) = ({position}) m, (phi, theta, psi) = ({angles}) rad", soft_wrap=True)
 
     table = Table()
     for column in ("leg", "z (m)", "stroke margin (m)", "nearest end", "status"):
@@ -56,15 +56,20 @@ def run(args: argparse.Namespace) -> int:
         status = f"outside by {outside[i]['amount']:.6f} m" if i in outside else "ok"
         table.add_row(str(i), f"{z:.6f}", f"{margin:.6f}", end, status)
     console.print(table)
-    console.print(f"smallest stroke margin      {report['min_margin']:.6f} m")
-    console.print(f"Jacobian condition          {report['condition']:.4g}  (J_t6, rotations scaled by the joint radius)")
-    console.print(f"singularity margin          {report['singularity_margin']:.4g}  (smallest singular value)")
+    lines = [
+        f"smallest stroke margin  {report['min_margin']:.6f} m",
+        f"Jacobian condition      {report['condition']:.4g}  (J_t6, rotations scaled by the table joint radius)",
+        f"singularity margin      {report['singularity_margin']:.4g}  (smallest singular value of that J_t6)",
+    ]
+    for line in lines:
+        console.print(line, soft_wrap=True)
 
     if report["violations"]:
         v = report["violations"][0]
-        fail(PoseError(f"pose: leg {v['leg']} is outside its stroke: z = {v['z']:.6f} m exceeds {v['limit']} by {v['amount']:.6f} m"))
+        message = f"leg {v['leg']} is outside its stroke: z = {v['z']:.6f} m exceeds {v['limit']} by {v['amount']:.6f} m"
+        fail(PoseError(f"pose: {message}"))
         return 1
     solved = platform.forward_kinematics(report["z"], guess=platform.home_pose)
     error = float(np.linalg.norm(solved - pose))
-    console.print(f"FK round trip error         {error:.3e}  (IK, then FK from the home pose; |p0 - pose|)")
+    console.print(f"FK round trip error     {error:.3e}  (|FK(IK(pose)) - pose|, FK started at the home pose)", soft_wrap=True)
     return 0

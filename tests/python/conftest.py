@@ -1,0 +1,31 @@
+import numpy as np
+import pytest
+
+import servohex as sx
+
+# per preset: half-widths of the random pose box around the home pose (m, rad)
+POSE_BOX = {
+    "hahn-map": np.array([0.04, 0.04, 0.04, 0.12, 0.12, 0.2]),
+    "nanua-hydraulic": np.array([0.1, 0.1, 0.1, 0.12, 0.12, 0.2]),
+}
+
+
+@pytest.fixture(params=sx.presets())
+def preset(request):
+    return request.param
+
+
+@pytest.fixture
+def platform(preset):
+    return sx.Platform(sx.load(preset))
+
+
+def random_poses(platform, count, seed=0):
+    """Random poses inside the stroke limits, uniformly in a box around the home pose."""
+    rng = np.random.default_rng(seed)
+    box = POSE_BOX[platform.config.name]
+    poses = platform.home_pose + rng.uniform(-1.0, 1.0, size=(4 * count, 6)) * box
+    report = platform.check_pose(poses)
+    inside = poses[(report["min_margin"] > 1e-3) & (report["singularity_margin"] > 1e-2)]
+    assert len(inside) >= count, "the pose box is too large for the workspace"
+    return inside[:count]

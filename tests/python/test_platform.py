@@ -1,0 +1,123 @@
+import numpy as np
+import pytest
+
+import servohex as sx
+from conftest import random_poses
+
+
+def test_shapes_single_and_batch(platform):
+    n = platform.n_legs
+    home = platform.home_pose
+    assert home.shape == (6,)
+    assert platform.inverse_kinematics(home).shape == (n,)
+    assert platform.jacobian(home).shape == (n, 6)
+    assert platform.jacobian_dot_v(home, np.zeros(6)).shape == (n,)
+    poses = random_poses(platform, 7)
+    z = platform.inverse_kinematics(poses)
+    assert z.shape == (7, n)
+    assert platform.jacobian(poses).shape == (7, n, 6)
+    assert platform.jacobian_dot_v(poses, np.ones((7, 6))).shape == (7, n)
+    assert platform.forward_kinematics(z).shape == (7, 6)
+    frames = platform.leg_frames(poses)
+    assert frames["housing"].shape == frames["piston"].shape == (7, n, 3, 3)
+    report = platform.check_pose(poses)
+    assert report["z"].shape == report["stroke_margin"].shape == (7, n)
+    assert report["condition"].shape == report["min_margin"].shape == (7,)
+    assert len(report["violations"]) == 7
+    # a batch row equals the single-pose result
+    np.testing.assert_array_equal(z[3], platform.inverse_kinematics(poses[3]))
+    np.testing.assert_array_equal(platform.jacobian(poses)[3], platform.jacobian(poses[3]))
+
+
+def test_fk_inverts_ik_on_random_poses(platform):
+    poses = random_poses(platform, 500, seed=1)
+    z = platform.inverse_kinematics(poses)
+    # one pose at a time, from the home pose
+    for pose, zi in zip(poses[:100], z[:100]):
+        solved = platform.forward_kinematics(zi, guess=platform.home_pose)
+        assert np.linalg.norm(solved - pose) < 1e-10
+    # a batch, each row from the previous solution
+    solved = platform.forward_kinematics(z)
+    assert np.abs(solved - poses).max() < 1e-10
+
+
+def test_fk_defaults_to_the_last_solution(platform):
+    poses = random_poses(platform, 2, seed=2)
+    platform.forward_kinematics(platform.inverse_kinematics(poses[0]))
+    np.testing.assert_allclose(platform.forward_kinematics(platform.inverse_kinematics(poses[1])), poses[1], atol=1e-10)
+
+
+def test_jacobian_maps_velocity_to_leg_rates(platform):
+    pose = random_poses(platform, 1, seed=3)[0]
+    # pose rate from v0 = (r_dot, omega in L0): p_dot = T0 v0 with K(theta, psi) (Hahn 2b)
+    v0 = np.array([0.1, -0.2, 0.05, 0.3, -0.1, 0.2])
+    theta, psi = pose[4], pose[5]
+    k = np.array(
+        [
+            [np.cos(psi) / np.cos(theta), -np.sin(psi) / np.cos(theta), 0.0],
+            [np.sin(psi), np.cos(psi), 0.0],
+            [-np.cos(psi) * np.tan(theta), np.sin(psi) * np.tan(theta), 1.0],
+        ]
+    )
+    p_dot = np.concatenate([v0[:3], k @ v0[3:]])
+    h = 1e-6
+    z_dot = (platform.inverse_kinematics(pose + h * p_dot) - platform.inverse_kinematics(pose - h * p_dot)) / (2 * h)
+    np.testing.assert_allclose(platform.jacobian(pose) @ v0, z_dot, rtol=1e-7, atol=1e-9)
+
+
+def test_home_pose_is_inside_the_stroke(platform):
+    report = platform.check_pose(platform.home_pose)
+    assert report["violations"] == []
+    assert 0 < report["min_margin"] <= platform.stroke / 2
+    assert report["condition"] >= 1.0
+    assert report["singularity_margin"] > 0.0
+    assert isinstance(report["condition"], float)
+
+
+def test_pose_outside_the_stroke_is_reported_and_raises_on_a_trajectory():
+    platform = sx.Platform(sx.load("hahn-map"))
+    high = platform.home_pose + np.array([0, 0, 0.2, 0, 0, 0])
+    report = platform.check_pose(high)
+    assert {v["leg"] for v in report["violations"]} == set(range(6))
+    assert all(v["limit"] == "z = stroke" and v["amount"] > 0 for v in report["violations"])
+    assert report["min_margin"] < 0
+    with pytest.raises(sx.PoseError, match=r"t = 0\.5 s: leg \d is outside its stroke"):
+        platform.check_trajectory([0.0, 0.5], [platform.home_pose, high])
+    platform.check_trajectory([0.0, 0.5], [platform.home_pose, platform.home_pose])
+
+
+def test_bryant_singularity_is_a_pose_error():
+    platform = sx.Platform(sx.load("hahn-map"))
+    with pytest.raises(sx.PoseError, match="theta"):
+        platform.check_pose([0, 0, 0.5, 0, np.pi / 2, 0])
+
+
+def test_fk_of_an_impossible_z_raises(platform):
+    with pytest.raises(sx.ForwardKinematicsError, match="leg 0: z = .* outside the stroke"):
+        platform.forward_kinematics(np.full(platform.n_legs, platform.stroke * 1.5))
+    # alternate legs at the two end stops: the solver reports failure instead of a pose
+    z = np.tile([platform.stroke, 0.0], platform.n_legs // 2)
+    with pytest.raises(sx.ForwardKinematicsError, match=r"residual \d\.\d+e-\d+ m"):
+        platform.forward_kinematics(z, guess=platform.home_pose)
+    # the iteration cap
+    far = platform.inverse_kinematics(random_poses(platform, 1, seed=4)[0])
+    with pytest.raises(sx.ForwardKinematicsError, match="no convergence after 1 iterations"):
+        platform.forward_kinematics(far, guess=platform.home_pose, max_iterations=1)
+
+
+def test_bad_shapes_raise_argument_errors(platform):
+    with pytest.raises(sx.ArgumentError, match=r"pose has shape \(5,\)"):
+        platform.inverse_kinematics(np.zeros(5))
+    with pytest.raises(sx.ArgumentError, match="z has shape"):
+        platform.forward_kinematics(np.zeros((2, 2, 6)))
+    with pytest.raises(sx.ArgumentError):
+        platform.jacobian("not a pose")
+    with pytest.raises(TypeError):
+        sx.Platform("hahn-map")
+
+
+def test_exception_hierarchy():
+    for cls in (sx.ConfigError, sx.PoseError, sx.ForwardKinematicsError, sx.MechanicsError, sx.SimulationError, sx.ArgumentError):
+        assert issubclass(cls, sx.ServohexError)
+        assert cls.__module__ == "servohex"
+    assert issubclass(sx.ServohexError, Exception)
