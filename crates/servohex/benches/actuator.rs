@@ -1,4 +1,123 @@
+//! Actuator right-hand sides: one and six actuators, pneumatic (LV valve, two chambers,
+//! friction, pressure force) and hydraulic (servovalve, two chambers, friction, force).
+//! Run: cargo bench -p servohex --bench actuator -- --measurement-time 3 --warm-up-time 1
+
 use criterion::{criterion_group, criterion_main, Criterion};
-fn placeholder(_c: &mut Criterion) {}
-criterion_group!(benches, placeholder);
+use servohex::actuator::friction::{self, FrictionModel};
+use servohex::actuator::hydraulic::{self, HydraulicModel, HydraulicState};
+use servohex::actuator::linear_pneumatics::{lp_actuator, LpOperatingPoint};
+use servohex::actuator::pneumatic::{self, ChamberFormulation, Np, PneumaticModel, PneumaticState};
+use servohex::actuator::servovalve::HydraulicValveKind;
+use servohex::actuator::valve::{SpoolSide, ValveDynamics};
+use servohex::actuator::STANDARD_ATMOSPHERE;
+use servohex::Config;
+use std::hint::black_box;
+
+/// One pneumatic leg: state rates, pressure force minus friction.
+#[inline(never)]
+fn pneumatic_leg(m: &PneumaticModel, f: &FrictionModel, s: &PneumaticState<f64>, z: f64, zdot: f64, u: f64) -> (PneumaticState<f64>, f64) {
+    let d = pneumatic::derivatives(m, s, z, zdot, u);
+    (d, pneumatic::pressure_force(m, s.p_i, s.p_ii) - friction::force(f, zdot))
+}
+
+#[inline(never)]
+fn hydraulic_leg(m: &HydraulicModel, f: &FrictionModel, s: &HydraulicState<f64>, z: f64, zdot: f64, i: f64) -> (HydraulicState<f64>, f64) {
+    let d = hydraulic::derivatives(m, s, z, zdot, i);
+    (d, hydraulic::state_force(m, s) - friction::force(f, zdot))
+}
+
+fn pneumatic_benches(c: &mut Criterion) {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let fr = FrictionModel::new(&cfg.friction);
+    for (name, formulation) in [("thermal", ChamberFormulation::Thermal), ("hahn", ChamberFormulation::Hahn)] {
+        let m = PneumaticModel::new(&cfg, ValveDynamics::Lv, formulation).unwrap();
+        let s = PneumaticState { p_i: 3.2e5, p_ii: 4.5e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
+        c.bench_function(&format!("pneumatic_rhs_1_{name}"), |b| {
+            b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.12), black_box(1.5)))
+        });
+    }
+    // near rest the Stribeck exponentials are evaluated (|ż| < √40 v_S)
+    let m = PneumaticModel::new(&cfg, ValveDynamics::Lv, ChamberFormulation::Thermal).unwrap();
+    let s = PneumaticState { p_i: 3.2e5, p_ii: 4.5e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
+    c.bench_function("pneumatic_rhs_1_thermal_slow", |b| {
+        b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.002), black_box(1.5)))
+    });
+    let np = Np::new(&cfg, ValveDynamics::Lv, ChamberFormulation::Thermal).unwrap();
+    let n = np.n;
+    let mut x = vec![0.0; np.state_len()];
+    for k in 0..n {
+        let s = PneumaticState {
+            p_i: 3.0e5 + 2e4 * k as f64,
+            p_ii: 4.6e5 - 1e4 * k as f64,
+            temp_i: 293.0,
+            temp_ii: 293.0,
+            x_v: -4e-4 + 1.6e-4 * k as f64,
+            v_v: 0.01,
+        };
+        np.pack(&s, &mut x, k);
+    }
+    let z = [0.05, 0.08, 0.1, 0.12, 0.15, 0.18];
+    let zdot = [0.1, -0.1, 0.05, -0.05, 0.2, -0.2];
+    let u = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
+    let mut dx = vec![0.0; np.state_len()];
+    let mut forces = [0.0; 6];
+    c.bench_function("pneumatic_rhs_6_thermal", |b| {
+        b.iter(|| {
+            np.derivatives(black_box(&z), black_box(&zdot), black_box(&u), black_box(&x), &mut dx).unwrap();
+            np.pressure_forces(&x, &mut forces).unwrap();
+            for k in 0..n {
+                forces[k] -= friction::force(&fr, zdot[k]);
+            }
+            black_box((&dx, &forces));
+        })
+    });
+    let states: [PneumaticState<f64>; 6] = std::array::from_fn(|k| np.unpack(&x, k));
+    let mut out = [(states[0], 0.0); 6];
+    c.bench_function("pneumatic_rhs_6_legs_thermal", |b| {
+        b.iter(|| {
+            let st = black_box(&states);
+            for k in 0..6 {
+                out[k] = pneumatic_leg(&np.legs[k], &fr, &st[k], black_box(z[k]), black_box(zdot[k]), black_box(u[k]));
+            }
+            black_box(&out);
+        })
+    });
+    let op = LpOperatingPoint { p_i: 4.2e5, p_ii: 3.1e5, z: 0.08, zdot: 0.05, u: 1.2 };
+    c.bench_function("lp_1_ad", |b| b.iter(|| lp_actuator(&np.legs[0], black_box(&op), SpoolSide::Extend).unwrap()));
+}
+
+fn hydraulic_benches(c: &mut Criterion) {
+    let cfg = Config::preset("nanua-hydraulic").unwrap();
+    let fr = FrictionModel::new(&cfg.friction);
+    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Servovalve, STANDARD_ATMOSPHERE).unwrap();
+    let s = HydraulicState { p_i: 9.0e6, p_ii: 6.0e6, x_s: 2e-4, v_s: 0.01 };
+    c.bench_function("hydraulic_rhs_1", |b| {
+        b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.1), black_box(0.006)))
+    });
+    c.bench_function("hydraulic_rhs_1_slow", |b| {
+        b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.002), black_box(0.006)))
+    });
+    let legs = [m; 6];
+    let states: [HydraulicState<f64>; 6] = std::array::from_fn(|k| HydraulicState {
+        p_i: 8.0e6 + 1e6 * k as f64,
+        p_ii: 7.0e6 - 5e5 * k as f64,
+        x_s: -3e-4 + 1.2e-4 * k as f64,
+        v_s: 0.0,
+    });
+    let z = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35];
+    let zdot = [0.1, -0.1, 0.05, -0.05, 0.2, -0.2];
+    let i = [-0.01, -0.005, 0.0, 0.004, 0.008, 0.012];
+    let mut out = [(HydraulicState { p_i: 0.0, p_ii: 0.0, x_s: 0.0, v_s: 0.0 }, 0.0); 6];
+    c.bench_function("hydraulic_rhs_6", |b| {
+        b.iter(|| {
+            let st = black_box(&states);
+            for k in 0..6 {
+                out[k] = hydraulic_leg(&legs[k], &fr, &st[k], black_box(z[k]), black_box(zdot[k]), black_box(i[k]));
+            }
+            black_box(&out);
+        })
+    });
+}
+
+criterion_group!(benches, pneumatic_benches, hydraulic_benches);
 criterion_main!(benches);

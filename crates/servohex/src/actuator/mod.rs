@@ -1,1 +1,145 @@
 //! Servopneumatic and servohydraulic actuators: valves, chambers, friction, end stops.
+//!
+//! One concern per file:
+//! - [`valve`]: the pneumatic 5/3 valve, TV and LV (Hahn 10a, 10b), orifice areas (12c, 12d);
+//! - [`pneumatic`]: mass flows (12a, 12b, 12e), chambers (11, 13), bilinear form (13), force,
+//!   NP for n actuators (14);
+//! - [`linear_pneumatics`]: LP (15) by forward-mode AD;
+//! - [`hydraulic`]: orifice flows, chambers, cavitation floor, cylinder force (Nanua b1–b10);
+//! - [`servovalve`]: two-stage servovalve and proportional valve (Nanua app. B);
+//! - [`friction`]: viscous plus smoothed Stribeck friction;
+//! - [`end_stop`]: stiff one-sided stops at z = 0 and z = stroke;
+//! - [`mod@bench`]: a single actuator pushing a mass, integrated by fixed-step RK4.
+//!
+//! Conventions: SI, pressures absolute. z is the piston position from the chamber-I stop;
+//! chamber I extends the leg; the force along the leg is positive extending. Models are
+//! immutable parameter structs built once from a validated [`crate::Config`]; the hot
+//! functions are free functions `(&model, state, z, ż, command) => rates` that allocate
+//! nothing and are generic over the scalar (`f64` or a num-dual type).
+//!
+//! The force on the piston is F = F_p − F_f + F_stop: the pressure force
+//! ([`pneumatic::pressure_force`], [`hydraulic::pressure_force`]), minus the friction
+//! ([`friction::force`], which contains the viscous d_k ż), plus the end-stop force
+//! ([`end_stop::force`]).
+
+pub mod bench;
+pub mod end_stop;
+pub mod friction;
+pub mod hydraulic;
+pub mod linear_pneumatics;
+pub mod pneumatic;
+pub mod servovalve;
+pub mod valve;
+
+pub use end_stop::{Contact, EndStopModel};
+pub use friction::FrictionModel;
+pub use hydraulic::{HydraulicModel, HydraulicState};
+pub use linear_pneumatics::{Lp, LpActuator, LpOperatingPoint};
+pub use pneumatic::{ChamberFormulation, Np, PneumaticModel, PneumaticState};
+pub use servovalve::{HydraulicValveKind, SpoolValveModel};
+pub use valve::{PneumaticValveModel, SpoolSide, ValveDynamics};
+
+use nalgebra::RealField;
+
+/// Standard atmosphere (Pa), the usual ambient pressure on open rod ends.
+pub const STANDARD_ATMOSPHERE: f64 = 101_325.0;
+
+/// What a plant needs from one actuator, whatever its medium: a flat state of `N_STATES`
+/// entries, its rates, the pressure force and the chamber pressures.
+///
+/// The slices passed in have at least `N_STATES` entries (a shorter slice is a programming
+/// error and panics).
+pub trait Actuator {
+    /// Number of states of one actuator.
+    const N_STATES: usize;
+    /// Names of the flat state entries.
+    const STATE_NAMES: &'static [&'static str];
+    /// The command that opens the valve fully (V, A or m).
+    fn full_command(&self) -> f64;
+    /// `(x, z, ż, command) => ẋ`.
+    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]);
+    /// Pressure force along the leg, positive extending (N).
+    fn pressure_force<T: RealField + Copy>(&self, x: &[T]) -> T;
+    /// Chamber pressures (p_I, p_II) (Pa).
+    fn pressures<T: RealField + Copy>(&self, x: &[T]) -> (T, T);
+    /// Spool position seen by the orifices (m).
+    fn spool<T: RealField + Copy>(&self, x: &[T], command: T) -> T;
+    /// Chamber volumes (V_I, V_II) at the piston position z (m³).
+    fn volumes<T: RealField + Copy>(&self, z: T) -> (T, T);
+}
+
+impl Actuator for PneumaticModel {
+    const N_STATES: usize = pneumatic::PNEUMATIC_STATES;
+    const STATE_NAMES: &'static [&'static str] = &pneumatic::PNEUMATIC_STATE_NAMES;
+
+    fn full_command(&self) -> f64 {
+        self.valve.command_max
+    }
+
+    #[inline]
+    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]) {
+        let s = PneumaticState { p_i: x[0], p_ii: x[1], temp_i: x[2], temp_ii: x[3], x_v: x[4], v_v: x[5] };
+        let d = pneumatic::derivatives(self, &s, z, zdot, command);
+        dx[..Self::N_STATES].copy_from_slice(&d.to_array());
+    }
+
+    #[inline]
+    fn pressure_force<T: RealField + Copy>(&self, x: &[T]) -> T {
+        pneumatic::pressure_force(self, x[0], x[1])
+    }
+
+    #[inline]
+    fn pressures<T: RealField + Copy>(&self, x: &[T]) -> (T, T) {
+        (x[0], x[1])
+    }
+
+    #[inline]
+    fn spool<T: RealField + Copy>(&self, x: &[T], command: T) -> T {
+        match self.dynamics {
+            ValveDynamics::Lv => x[4],
+            ValveDynamics::Tv => valve::tv_spool(&self.valve, command),
+        }
+    }
+
+    #[inline]
+    fn volumes<T: RealField + Copy>(&self, z: T) -> (T, T) {
+        (self.volume_i(z), self.volume_ii(z))
+    }
+}
+
+impl Actuator for HydraulicModel {
+    const N_STATES: usize = hydraulic::HYDRAULIC_STATES;
+    const STATE_NAMES: &'static [&'static str] = &hydraulic::HYDRAULIC_STATE_NAMES;
+
+    fn full_command(&self) -> f64 {
+        self.valve.full_command
+    }
+
+    #[inline]
+    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]) {
+        let s = HydraulicState { p_i: x[0], p_ii: x[1], x_s: x[2], v_s: x[3] };
+        let d = hydraulic::derivatives(self, &s, z, zdot, command);
+        dx[..Self::N_STATES].copy_from_slice(&d.to_array());
+    }
+
+    #[inline]
+    fn pressure_force<T: RealField + Copy>(&self, x: &[T]) -> T {
+        let (p_i, p_ii) = self.pressures(x);
+        hydraulic::pressure_force(self, p_i, p_ii)
+    }
+
+    #[inline]
+    fn pressures<T: RealField + Copy>(&self, x: &[T]) -> (T, T) {
+        (hydraulic::chamber_pressure(self, x[0]), hydraulic::chamber_pressure(self, x[1]))
+    }
+
+    #[inline]
+    fn spool<T: RealField + Copy>(&self, x: &[T], _command: T) -> T {
+        x[2]
+    }
+
+    #[inline]
+    fn volumes<T: RealField + Copy>(&self, z: T) -> (T, T) {
+        (self.volume_i(z), self.volume_ii(z))
+    }
+}

@@ -192,7 +192,7 @@ mod tests {
     #[test]
     fn zero_overlap_opens_two_edges_by_pi_d_x() {
         let v = valve(0.0);
-        let x = 3e-4;
+        let x: f64 = 3e-4;
         let a = orifice_areas(&v, x, SpoolSide::Extend);
         let expect = PI * 5.4e-3 * x;
         assert_eq!(a.active, [false, true, false, true]);
@@ -205,20 +205,20 @@ mod tests {
     #[test]
     fn opening_saturates_at_the_port_length() {
         let v = valve(0.0);
-        let a = orifice_areas(&v, 1.3e-3, SpoolSide::Extend);
+        let a = orifice_areas(&v, 1.3e-3_f64, SpoolSide::Extend);
         assert!((a.area[1] - PI * 5.4e-3 * 1e-3).abs() < 1e-18);
     }
 
     #[test]
     fn underlapped_valve_leaks_when_centred() {
         let v = valve(2e-5);
-        let a = orifice_areas(&v, 0.0, SpoolSide::Extend);
+        let a = orifice_areas(&v, 0.0_f64, SpoolSide::Extend);
         assert_eq!(a.active, [true; 4]);
         for k in 0..4 {
             assert!((a.area[k] - PI * 5.4e-3 * 2e-5).abs() < 1e-18);
         }
         // past the underlap the opposite edges close
-        let a = orifice_areas(&v, 3e-5, SpoolSide::Extend);
+        let a = orifice_areas(&v, 3e-5_f64, SpoolSide::Extend);
         assert_eq!(a.active, [false, true, false, true]);
         assert!((a.area[1] - PI * 5.4e-3 * 5e-5).abs() < 1e-18);
     }
@@ -226,10 +226,10 @@ mod tests {
     #[test]
     fn command_is_saturated_in_tv_and_lv() {
         let v = valve(0.0);
-        assert_eq!(tv_spool(&v, 7.0), 1e-3);
-        assert_eq!(tv_spool(&v, -9.0), -1e-3);
-        assert!((tv_spool(&v, 2.5) - 5e-4).abs() < 1e-18);
+        assert_eq!(tv_spool(&v, 7.0_f64), 1e-3);
+        assert_eq!(tv_spool(&v, -9.0_f64), -1e-3);
+        assert!((tv_spool(&v, 2.5_f64) - 5e-4).abs() < 1e-18);
         // LV at rest at the saturated target has zero acceleration
-        assert!(lv_acceleration(&v, 1e-3, 0.0, 12.0).abs() < 1e-9);
+        assert!(lv_acceleration(&v, 1e-3_f64, 0.0, 12.0).abs() < 1e-9);
     }
 }

@@ -1,1 +1,171 @@
-//! Mechanics of the platform: RM, NM, LM and the full-coordinate reference DAE.
+//! Mechanics of the platform: RM, NM, LM and the full-coordinate reference DAE (Hahn sec. 2.1).
+//!
+//! Bodies: the table (with payload), and per leg i a housing (universal joint at the base
+//! joint B_i) and a piston (prismatic joint in the housing for UPS legs, cylindrical joint for
+//! UPU legs; spherical resp. universal joint at the table joint S_i): 1 + 2n rigid bodies.
+//!
+//! # One sign convention for every model
+//!
+//! All projected models are written as Hahn (1b):
+//!
+//! M(p0) v̇0 = −q_G(p0, v0) − q_W(p0) + J_t6ᵀ(p0) F,
+//!
+//! with v0 = (ṙ in R, ω in L0), v̇0 its time derivative, F ∈ Rⁿ the leg forces (N, positive
+//! when the actuator pushes the table away from the base, i.e. along u_i on the piston and
+//! −u_i on the housing) and
+//! - M (kg, kg m, kg m²): generalised mass matrix, symmetric positive definite;
+//! - q_G: velocity-product (centrifugal, Coriolis, gyroscopic) terms, zero at v0 = 0;
+//! - q_W: weight terms, q_W = −(generalised gravity force) = T0ᵀ ∇_{p0} V with V the potential
+//!   energy, so that q_W > 0 in z at a level pose.
+//!
+//! RM uses the same form with the table alone; Hahn (7b) writes RM with the opposite signs,
+//! M0 v̇0 = q_G0 + f0 + J_t6ᵀ F_k, so Hahn's q_G0 is −q_G of [`reduced`] and Hahn's weight f0
+//! is −q_W of [`reduced`]. Leg forces from pressures and damping are F_k = A_k p_L − D_k ż
+//! (Hahn 2f), see [`mod@state_space`].
+//!
+//! # Modules
+//! - [`reduced`]: RM, the table alone (Hahn 7, 8);
+//! - [`multibody`]: NM, the 1 + 2n bodies projected onto the table's six coordinates with
+//!   analytic loop closure (Hahn 1, 2c–2e);
+//! - [`mod@state_space`]: F_k (Hahn 2f), a_m, b_m (Hahn 4c, 4d), the state derivative (Hahn 5, 8);
+//! - [`linear`]: LM, A_R and B_R about an equilibrium by forward-mode AD (Hahn 9);
+//! - [`statics`]: leg forces that hold a pose against gravity;
+//! - [`reference_dae`]: NM-DAE, the same bodies in full coordinates with joint constraints and
+//!   Lagrange multipliers: the oracle for NM and the model that yields joint loads.
+//!
+//! Everything except the reference DAE is generic over the scalar (`T: RealField + Copy`), so
+//! that num-dual types differentiate it; with `T = f64` it allocates nothing. The model is the
+//! immutable [`Platform`]; the functions take it by reference and return values (no
+//! workspace is needed: every intermediate is a fixed-size matrix on the stack).
+//!
+//! Typical use (CF-NM style): `let d = nm_dynamics(&platform, &p0, &v0)?;` then
+//! `d.acceleration(&forces)?` for v̇0, or [`state_space()`] for a_m and b_m.
+
+// `!(x > tol)` is deliberate throughout: a NaN must fail the admissibility checks.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+mod factor;
+mod inertia;
+pub mod linear;
+pub mod multibody;
+pub mod reduced;
+pub mod reference_dae;
+pub mod state_space;
+pub mod statics;
+
+use crate::error::{Error, Result};
+use crate::kinematics::{LegMatrix, LegVector};
+use crate::platform::Platform;
+use nalgebra::{Matrix6, RealField, Vector6};
+
+pub use factor::MassFactor;
+
+pub use linear::{linearize, linearize_at_rest, Linearization};
+pub use multibody::{leg_motions, nm_dynamics, LegMotion};
+pub use reduced::rm_dynamics;
+pub use state_space::{a_m, b_m, leg_forces, state_derivative, state_space, Actuation, StateSpace};
+pub use statics::static_leg_forces;
+
+/// The projected mechanics models (the full-coordinate NM-DAE is [`reference_dae`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Model {
+    /// NM: table, housings and pistons (Hahn 1, 2c–2e).
+    Nm,
+    /// RM: the table alone, massless legs (Hahn 7).
+    Rm,
+}
+
+impl Model {
+    /// The paper's abbreviation, "NM" or "RM".
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Nm => "NM",
+            Model::Rm => "RM",
+        }
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Model {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Model> {
+        match s {
+            "NM" => Ok(Model::Nm),
+            "RM" => Ok(Model::Rm),
+            other => Err(Error::Argument(format!(
+                "mechanics model \"{other}\" is unknown: expected \"NM\" or \"RM\" (the full-coordinate \
+                 reference is mechanics::reference_dae)"
+            ))),
+        }
+    }
+}
+
+/// The terms of M v̇0 = −q_G − q_W + J_t6ᵀ F (Hahn 1b) at one state (p0, v0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dynamics<T: RealField + Copy> {
+    /// M(p0), 6×6, symmetric positive definite; rows/columns ordered as v0.
+    pub mass: Matrix6<T>,
+    /// q_G(p0, v0): velocity-product terms.
+    pub bias: Vector6<T>,
+    /// q_W(p0): weight terms.
+    pub weight: Vector6<T>,
+    /// J_t6(p0), ż = J_t6 v0 (Hahn 3a); rows ≥ n are zero.
+    pub jacobian: LegMatrix<T>,
+    /// Actuator displacements z = t_t(p0) (m); entries ≥ n are zero.
+    pub z: LegVector<T>,
+    /// Actuator velocities ż = J_t6 v0 (m/s); entries ≥ n are zero.
+    pub z_dot: LegVector<T>,
+}
+
+impl<T: RealField + Copy> Dynamics<T> {
+    /// Cholesky factor of M; fails if M is not positive definite.
+    #[inline]
+    pub fn factor(&self) -> Result<MassFactor<T>> {
+        MassFactor::new(&self.mass)
+    }
+
+    /// J_t6ᵀ F: the generalised force of the leg forces F (N); entries ≥ n are ignored.
+    pub fn leg_wrench(&self, leg_forces: &LegVector<T>) -> Vector6<T> {
+        self.jacobian.tr_mul(leg_forces)
+    }
+
+    /// v̇0 = M⁻¹ (−q_G − q_W + J_t6ᵀ F) for leg forces F (N).
+    #[inline]
+    pub fn acceleration(&self, leg_forces: &LegVector<T>) -> Result<Vector6<T>> {
+        let rhs = self.leg_wrench(leg_forces) - self.bias - self.weight;
+        Ok(self.factor()?.solve(&rhs))
+    }
+}
+
+/// M, q_G, q_W and J_t6 of `model` at (p0, v0).
+pub fn dynamics<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    match model {
+        Model::Nm => nm_dynamics(platform, p0, v0),
+        Model::Rm => rm_dynamics(platform, p0, v0),
+    }
+}
+
+/// Forward dynamics: v̇0 for leg forces F (N) at (p0, v0) (Hahn 1b).
+pub fn forward_dynamics<T: RealField + Copy>(
+    platform: &Platform,
+    model: Model,
+    p0: &Vector6<T>,
+    v0: &Vector6<T>,
+    leg_forces: &LegVector<T>,
+) -> Result<Vector6<T>> {
+    dynamics(platform, model, p0, v0)?.acceleration(leg_forces)
+}
+
+/// The generalised mass matrix M(p0) of `model` (kg, kg m, kg m²).
+pub fn mass_matrix<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vector6<T>) -> Result<Matrix6<T>> {
+    Ok(dynamics(platform, model, p0, &Vector6::zeros())?.mass)
+}
+
+pub(crate) fn to_f64<T: RealField + Copy>(x: T) -> f64 {
+    x.to_subset().unwrap_or(f64::NAN)
+}

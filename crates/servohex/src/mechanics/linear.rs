@@ -1,0 +1,87 @@
+//! LM: the mechanics linearised about an operating point, by forward-mode automatic
+//! differentiation (Hahn 9).
+//!
+//! With f(x_M, u_M) = (T0 v0, v̇0) the right-hand side of Hahn (5a) (NM) or (8a) (RM) and
+//! F_k = A_k u_M − D_k ż (Hahn 2f, see [`mod@super::state_space`]):
+//!
+//! d/dt x̄_M = A_R x̄_M + B_R ū_M,  A_R = ∂f/∂x_M (12 × 12),  B_R = ∂f/∂u_M (12 × n),
+//!
+//! with x̄_M = x_M − x_Mc, ū_M = u_M − u_Mc. About an equilibrium x_Mc = (p0c, 0),
+//! u_Mc = F_static / A_k ([`linearize_at_rest`]), the kinematic rows are [0, T0(p0c)] and B_R
+//! is [0; b_m(p0c)]. The derivatives are exact: one evaluation of the scalar-generic model
+//! with 12 + 8 dual directions (num-dual `DualSVec64<20>`).
+
+use super::{state_derivative, static_leg_forces, Actuation, Model};
+use crate::error::{Error, Result};
+use crate::kinematics::LegVector;
+use crate::platform::Platform;
+use crate::MAX_LEGS;
+use nalgebra::{Const, SMatrix, SVector, Vector6, U1};
+use num_dual::{Derivative, DualSVec64};
+
+/// Number of dual directions: 12 states and up to 8 inputs.
+const DIRECTIONS: usize = 12 + MAX_LEGS;
+type D = DualSVec64<DIRECTIONS>;
+
+/// A linear model ẋ̄ = A x̄ + B ū about (x_c, u_c).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linearization {
+    /// Model that was linearised.
+    pub model: Model,
+    /// Operating state x_Mc = (p0c, v0c).
+    pub x_c: SVector<f64, 12>,
+    /// Operating input u_Mc (entries ≥ n zero).
+    pub u_c: LegVector<f64>,
+    /// f(x_c, u_c): zero at an equilibrium.
+    pub f_c: SVector<f64, 12>,
+    /// A_R = ∂f/∂x_M (Hahn 9).
+    pub a: SMatrix<f64, 12, 12>,
+    /// B_R = ∂f/∂u_M (Hahn 9), 12 × 8, columns ≥ n zero.
+    pub b: SMatrix<f64, 12, MAX_LEGS>,
+}
+
+/// Linearises `model` at the state `x_c` = (p0, v0) and input `u_c`.
+pub fn linearize(platform: &Platform, model: Model, x_c: &SVector<f64, 12>, u_c: &LegVector<f64>, act: &Actuation) -> Result<Linearization> {
+    let seed = |re: f64, k: usize| D::new(re, Derivative::derivative_generic(Const::<DIRECTIONS>, U1, k));
+    let x = SVector::<D, 12>::from_fn(|k, _| seed(x_c[k], k));
+    let u = LegVector::<D>::from_fn(|i, _| if i < platform.n { seed(u_c[i], 12 + i) } else { D::from_re(0.0) });
+    let f = state_derivative(platform, model, &x, &u, act)?;
+    let mut a = SMatrix::<f64, 12, 12>::zeros();
+    let mut b = SMatrix::<f64, 12, MAX_LEGS>::zeros();
+    for r in 0..12 {
+        let g = f[r].eps.unwrap_generic(Const::<DIRECTIONS>, U1);
+        for k in 0..12 {
+            a[(r, k)] = g[k];
+        }
+        for i in 0..platform.n {
+            b[(r, i)] = g[12 + i];
+        }
+    }
+    let mut u_c_n = LegVector::zeros();
+    for i in 0..platform.n {
+        u_c_n[i] = u_c[i];
+    }
+    Ok(Linearization { model, x_c: *x_c, u_c: u_c_n, f_c: f.map(|v| v.re), a, b })
+}
+
+/// Linearises `model` about the equilibrium at rest in pose `p0c`: v0 = 0 and the input that
+/// holds the pose against gravity, u_c = F_static / A_k (least-norm forces for n > 6).
+pub fn linearize_at_rest(platform: &Platform, model: Model, p0c: &Vector6<f64>, act: &Actuation) -> Result<Linearization> {
+    let u_c = equilibrium_input(platform, model, p0c, act)?;
+    let mut x_c = SVector::<f64, 12>::zeros();
+    x_c.fixed_rows_mut::<6>(0).copy_from(p0c);
+    linearize(platform, model, &x_c, &u_c, act)
+}
+
+/// The input u_c = F_static / A_k that holds `p0` at rest (Hahn 9: u_Mc = p_Lc).
+pub fn equilibrium_input(platform: &Platform, model: Model, p0: &Vector6<f64>, act: &Actuation) -> Result<LegVector<f64>> {
+    let f = static_leg_forces(platform, model, p0)?;
+    let mut u = LegVector::zeros();
+    for i in 0..platform.n {
+        if act.gain[i] == 0.0 {
+            return Err(Error::Argument(format!("actuation gain[{i}] = 0: no input can hold the pose")));
+        }
+        u[i] = f[i] / act.gain[i];
+    }
+    Ok(u)
+}

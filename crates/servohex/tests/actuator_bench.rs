@@ -1,0 +1,184 @@
+//! The single-actuator bench: steady motion against closed forms, gravity, end-stop events,
+//! valve models, input checks and the failure status.
+
+use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
+use servohex::actuator::end_stop::Contact;
+use servohex::actuator::hydraulic::{regularised_sqrt, HydraulicModel};
+use servohex::actuator::servovalve::HydraulicValveKind;
+use servohex::actuator::valve::ValveDynamics;
+use servohex::actuator::STANDARD_ATMOSPHERE;
+use servohex::{Config, Error};
+use std::f64::consts::FRAC_PI_2;
+
+fn hahn() -> Config {
+    Config::preset("hahn-map").unwrap()
+}
+
+fn nanua() -> Config {
+    Config::preset("nanua-hydraulic").unwrap()
+}
+
+fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let f_lo = f(lo);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if (f(mid) > 0.0) == (f_lo > 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn hydraulic_piston_reaches_the_flow_limited_velocity() {
+    // Steady extension at a fixed opening x: K x r(p_s − p_I) = A_I v, K x r(p_II − p_r) = A_II v
+    // and A_I (p_I − p_a) − A_II (p_II − p_a) = d v + F_C (Stribeck term gone at this speed).
+    let cfg = nanua().replace(&[("hydraulic.leakage", "0.0")]).unwrap();
+    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Proportional, STANDARD_ATMOSPHERE).unwrap();
+    let fraction = 0.3;
+    let x = fraction * m.spool_max;
+    let drop = |q: f64| bisect(|d| regularised_sqrt(d, m.sqrt_regularisation) * m.flow_gain * x - q, 0.0, 1e8);
+    let balance = |v: f64| {
+        let p_i = m.supply_pressure - drop(m.area_i * v);
+        let p_ii = m.return_pressure + drop(m.area_ii * v);
+        let p_a = STANDARD_ATMOSPHERE;
+        m.area_i * (p_i - p_a) - m.area_ii * (p_ii - p_a) - 500.0 * v - 100.0
+    };
+    let v_expect = bisect(balance, 1e-3, 2.0);
+
+    let mut spec = BenchSpec::new(CommandSignal::step(0.01, fraction), 1.2);
+    spec.hydraulic_valve = HydraulicValveKind::Proportional;
+    spec.mass = 50.0;
+    spec.z0 = Some(0.02);
+    let r = bench::run(&cfg, &spec).unwrap();
+    assert_eq!(r.status, BenchStatus::Completed);
+    let k = r.z.iter().position(|&z| z > 0.3).expect("the piston travels 0.3 m");
+    let v = r.zdot[k];
+    assert!((v - v_expect).abs() < 1e-6 * v_expect, "v {v} vs {v_expect} m/s");
+    assert!(v_expect > 0.1, "a real motion: {v_expect} m/s");
+}
+
+#[test]
+fn pneumatic_step_drives_the_piston_onto_the_upper_stop() {
+    let cfg = hahn();
+    let mut spec = BenchSpec::new(CommandSignal::step(0.01, 0.5), 1.5);
+    spec.mass = 20.0;
+    let r = bench::run(&cfg, &spec).unwrap();
+    assert_eq!(r.status, BenchStatus::Completed);
+    let hit: Vec<_> = r.events.iter().filter(|e| e.stop == Contact::Upper && e.entering).collect();
+    assert!(!hit.is_empty(), "events {:?}", r.events);
+    let t_hit = hit[0].t;
+    let k = r.t.iter().position(|&t| t >= t_hit).unwrap();
+    assert!(r.z[k - 1] <= 0.2 + 1e-9 && r.z[k] > 0.2 - 1e-3, "crossing interpolated inside the step");
+    // at rest on the stop: the stop carries the pressure force, which tends to A (p_S − p_R)
+    let last = r.t.len() - 1;
+    assert!(r.zdot[last].abs() < 1e-3, "settled: {}", r.zdot[last]);
+    let balance = r.force[last] - r.friction[last] + r.end_stop[last];
+    assert!(balance.abs() < 1e-3 * r.force[last].abs(), "force balance {balance}");
+    let a = std::f64::consts::PI / 4.0 * (0.05f64.powi(2) - 0.02f64.powi(2));
+    assert!((r.force[last] - a * (7.0e5 - 1.013e5)).abs() < 1e-3 * r.force[last], "F_p {}", r.force[last]);
+    // resting penetration: the stop spring carries the pressure force; the impact goes deeper
+    let resting = r.z[last] - 0.2;
+    assert!((resting * 5e6 - r.force[last]).abs() < 1e-3 * r.force[last], "resting penetration {resting} m");
+    let deepest = r.z.iter().cloned().fold(0.0, f64::max) - 0.2;
+    assert!(deepest > resting && deepest < 5e-3, "impact penetration {deepest} m");
+    // filling and emptying changed the chamber temperatures, and they stay physical
+    assert!(r.temp_i.iter().all(|&t| t > 200.0 && t < 450.0));
+}
+
+#[test]
+fn balanced_vertical_load_stays_put_until_the_valve_opens() {
+    let cfg = hahn();
+    let mut spec = BenchSpec::new(CommandSignal::step(0.3, -0.2), 0.3);
+    spec.mass = 40.0;
+    spec.inclination = FRAC_PI_2;
+    let r = bench::run(&cfg, &spec).unwrap();
+    let drift = r.z.iter().map(|z| (z - 0.1).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-9, "drift {drift} m");
+    // chamber I carries the load: A_I (p_I − p_II) = m g
+    let a = std::f64::consts::PI / 4.0 * (0.05f64.powi(2) - 0.02f64.powi(2));
+    assert!((a * (r.p_i[0] - r.p_ii[0]) - r.moving_mass * 9.81).abs() < 1e-9);
+    // retracting command: the load goes down
+    spec.t_end = 0.6;
+    let r = bench::run(&cfg, &spec).unwrap();
+    assert!(*r.z.last().unwrap() < 0.09, "z {}", r.z.last().unwrap());
+    assert!((r.moving_mass - 41.2).abs() < 1e-12, "load plus piston of the preset");
+}
+
+#[test]
+fn tv_spool_follows_the_command_and_lv_lags() {
+    let cfg = hahn();
+    let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.4), 0.02);
+    spec.blocked = true;
+    spec.valve_dynamics = ValveDynamics::Tv;
+    let tv = bench::run(&cfg, &spec).unwrap();
+    assert!(tv.spool.iter().all(|&x| (x - 0.4 * 1e-3).abs() < 1e-18));
+    spec.valve_dynamics = ValveDynamics::Lv;
+    let lv = bench::run(&cfg, &spec).unwrap();
+    assert_eq!(lv.spool[0], 0.0);
+    assert!((lv.spool.last().unwrap() - 4e-4).abs() < 1e-6);
+    // commands beyond ±1 are the valve's saturation, recorded as given
+    let mut spec = BenchSpec::new(CommandSignal::step(0.0, 3.0), 0.01);
+    spec.blocked = true;
+    spec.valve_dynamics = ValveDynamics::Tv;
+    let r = bench::run(&cfg, &spec).unwrap();
+    assert!(r.command.iter().all(|&u| u == 15.0) && r.spool.iter().all(|&x| x == 1e-3));
+}
+
+#[test]
+fn records_and_sampled_commands() {
+    let cfg = hahn();
+    let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.01, values: vec![0.0, 0.5, -0.5] }, 0.05);
+    spec.dt = Some(1e-3);
+    spec.record_every = 10;
+    let r = bench::run(&cfg, &spec).unwrap();
+    assert_eq!(r.t.len(), 6);
+    assert!((r.t[5] - 0.05).abs() < 1e-12);
+    assert_eq!(r.command, vec![0.0, 2.5, -2.5, -2.5, -2.5, -2.5]);
+    assert!(r.temp_ii.len() == 6 && r.spool.len() == 6);
+    let h = bench::run(&nanua(), &BenchSpec::new(CommandSignal::step(0.0, 0.1), 0.001)).unwrap();
+    assert!(h.temp_i.is_empty(), "no temperatures for oil");
+    assert!(h.dt < 1.25e-4, "default step reduced for the stiff orifice mode: {}", h.dt);
+}
+
+#[test]
+fn bad_inputs_are_errors_naming_the_argument() {
+    let cfg = hahn();
+    let base = BenchSpec::new(CommandSignal::step(0.0, 0.5), 0.1);
+    let expect = |spec: &BenchSpec, word: &str| match bench::run(&cfg, spec) {
+        Err(Error::Argument(m)) => assert!(m.contains(word), "{m}"),
+        other => panic!("expected an argument error on {word}, got {other:?}"),
+    };
+    expect(&BenchSpec { leg: 6, ..base.clone() }, "leg");
+    expect(&BenchSpec { mass: -1.0, ..base.clone() }, "mass");
+    expect(&BenchSpec { t_end: 0.0, ..base.clone() }, "t_end");
+    expect(&BenchSpec { dt: Some(1.0), ..base.clone() }, "dt");
+    expect(&BenchSpec { z0: Some(0.3), ..base.clone() }, "z0");
+    expect(&BenchSpec { blocked: true, zdot0: 0.1, ..base.clone() }, "zdot0");
+    expect(&BenchSpec { record_every: 0, ..base.clone() }, "record_every");
+    expect(&BenchSpec { inclination: 2.0, ..base.clone() }, "inclination");
+    expect(&BenchSpec { mass: 1e4, inclination: FRAC_PI_2, ..base.clone() }, "gravity load");
+    expect(&BenchSpec { command: CommandSignal::Samples { dt: 0.01, values: vec![] }, ..base.clone() }, "command");
+    expect(&BenchSpec { command: CommandSignal::step(f64::NAN, 1.0), ..base.clone() }, "command");
+    expect(&BenchSpec { initial_pressures: Some([-1.0, 2e5]), ..base.clone() }, "initial_pressures");
+    // a config without dead volume cannot host the chamber model
+    let no_dead = cfg.replace(&[("pneumatic.dead_volume_i", "0.0")]).unwrap();
+    assert!(matches!(bench::run(&no_dead, &base), Err(Error::Config { .. })));
+}
+
+#[test]
+fn a_non_physical_state_ends_the_run_with_the_partial_result() {
+    let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.0), 0.1);
+    spec.initial_pressures = Some([1e300, 1e5]);
+    let r = bench::run(&hahn(), &spec).unwrap();
+    match &r.status {
+        BenchStatus::Failed { t, message } => {
+            assert!(*t > 0.0 && *t < 0.1, "{t}");
+            assert!(message.contains("not finite") || message.contains("not positive"), "{message}");
+        }
+        s => panic!("expected a failure, got {s:?}"),
+    }
+    assert!(!r.t.is_empty() && r.t.len() == r.z.len() && r.z.iter().all(|z| z.is_finite()));
+}
