@@ -1,0 +1,48 @@
+//! Plant right-hand sides (NMNPLV target ≤ 2.5 µs) and one simulated second under PD
+//! (target ≤ 20 ms wall, ≥ 50× real time) for every plant.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::Vector6;
+use servohex::actuator::HydraulicValveKind;
+use servohex::control::Pd;
+use servohex::kinematics::LegVector;
+use servohex::plant::sensors::SensorChain;
+use servohex::plant::{self, State};
+use servohex::signals::{Circle, CircleParams};
+use servohex::sim::{simulate, Integrator, RunOptions};
+use servohex::{Config, Platform};
+use std::hint::black_box;
+
+fn benches(c: &mut Criterion) {
+    for (preset, name, substeps) in [("hahn-map", "NMNPLV", 4), ("hahn-map", "RMNP", 4), ("nanua-hydraulic", "NMHY", 8)] {
+        let cfg = Config::preset(preset).unwrap();
+        let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
+        let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
+        let mut x = p.equilibrium(&home).unwrap();
+        x[6] = 0.1;
+        x[10] = 0.2;
+        let mut u = LegVector::zeros();
+        for i in 0..6 {
+            u[i] = 0.1 * p.full_command() * (i as f64 - 2.5);
+        }
+        let mut dx = State::zeros();
+        c.bench_function(&format!("plant/rhs_{name}"), |b| b.iter(|| p.rhs(black_box(&x), black_box(&u), &mut dx).unwrap()));
+        let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
+        let opts = RunOptions { t_end: 1.0, sample_time: cfg.simulation.sample_time, integrator: Integrator::Rk4 { substeps }, decimation: 1 };
+        let platform = Platform::new(&cfg).unwrap();
+        let mut group = c.benchmark_group("plant");
+        group.sample_size(10);
+        group.bench_function(&format!("one_second_pd_{name}"), |b| {
+            b.iter(|| {
+                let mut pd = Pd::new(&platform, &cfg.control.pd).unwrap();
+                let r = simulate(p.as_ref(), &mut pd, &circle, &mut SensorChain::ideal(), &opts);
+                assert!(r.error.is_none());
+                black_box(r.t_reached)
+            })
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(plant_benches, benches);
+criterion_main!(plant_benches);
