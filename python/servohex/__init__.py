@@ -6,8 +6,11 @@ facilities) driven by servopneumatic and servohydraulic actuators.
 >>> platform = sx.Platform(cfg)
 >>> z = platform.inverse_kinematics(cfg.to_dict()["geometry"]["home_pose"])
 
+>>> result = sx.simulate(cfg, plant="NMNPLV", controller="PD", signal=sx.signals.circle())
+>>> path = result.save("circle.parquet")
+
 All numerics run in the Rust core (``servohex._core``); this package adds the Python API,
-the ``servohex`` command line and, later, figures and result files. SI units throughout.
+the ``servohex`` command line, figures and result files. SI units throughout.
 """
 
 from ._core import (
@@ -22,20 +25,27 @@ from ._core import (
 )
 from . import signals
 from .config import Config, load, presets
-from .platform import Platform
+from .platform import Linearization, Platform
+from .result import EndStopEvent, Result
+from .simulation import simulate, simulate_many
 
 __all__ = [
     "ArgumentError",
     "Config",
     "ConfigError",
+    "EndStopEvent",
     "ForwardKinematicsError",
+    "Linearization",
     "MechanicsError",
     "Platform",
     "PoseError",
+    "Result",
     "ServohexError",
     "SimulationError",
     "__version__",
     "load",
     "presets",
     "signals",
+    "simulate",
+    "simulate_many",
 ]

@@ -61,4 +61,11 @@ MODELS: tuple[Model, ...] = (
           "actuator:actuator_bench"),
     Model("hydraulic", "hydraulics", "cylinder chambers with oil compressibility and orifice flows (Nanua b1-b10)",
           "actuator:actuator_bench"),
+    Model("NMNPLV", "plant", "NM + NP + LV with friction and end stops: the simulation plant of Hahn (17a)",
+          "simulation:simulate"),
+    Model("NMNPTV", "plant", "NM + NP + TV with friction and end stops", "simulation:simulate"),
+    Model("RMNPLV", "plant", "RM + NP + LV with friction and end stops", "simulation:simulate"),
+    Model("RMNP", "plant", "RM + NP + TV with friction and end stops (Hahn 18)", "simulation:simulate"),
+    Model("NMHY", "plant", "NM + hydraulic cylinders + servovalve or proportional valve (Nanua)", "simulation:simulate"),
+    Model("RMHY", "plant", "RM + hydraulic cylinders + servovalve or proportional valve", "simulation:simulate"),
 )

@@ -1,4 +1,6 @@
-"""The kinematics of a platform: inverse and forward kinematics, Jacobians, workspace checks.
+"""The kinematics and mechanics of a platform: inverse and forward kinematics, Jacobians,
+workspace checks; mass matrix, forward dynamics (NM, RM and the full-coordinate reference
+NM-DAE), joint loads, static leg forces, the linear model LM and the bodies' mass properties.
 
 Conventions (as everywhere in servohex): SI units; inertial frame R at the base centre, z up;
 table frame L0 at the reference point P0. A pose is p0 = (x, y, z, phi, theta, psi) with
@@ -6,12 +8,23 @@ Bryant angles, A_RL0 = Rx(phi) Ry(theta) Rz(psi); a velocity is v0 = (r_dot in R
 L0), as in Hahn (2b). Leg i's actuator displacement z_i is measured from its chamber-I end
 stop, 0 <= z_i <= stroke.
 
-Every method takes one pose, shape (6,), or a batch, shape (B, 6), and returns results with
-the same leading axis.
+Leg forces F_i (N) are positive when the actuator pushes the table away from the base. The
+mechanics models share one form, M(p0) v0_dot = -q_G(p0, v0) - q_W(p0) + J_t6(p0)^T F
+(Hahn 1b).
+
+Every method except :meth:`Platform.linearize` and :meth:`Platform.geometry` takes one pose,
+shape (6,), or a batch, shape (B, 6), and returns results with the same leading axis.
+
+>>> import servohex as sx
+>>> platform = sx.Platform(sx.load("hahn-map"))
+>>> pose = platform.home_pose
+>>> forces = platform.static_leg_forces(pose)
+>>> rest = platform.forward_dynamics(pose, [0.0] * 6, forces)  # ~0: the forces hold the pose
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -20,9 +33,30 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .config import Config
 
-__all__ = ["Platform"]
+__all__ = ["Linearization", "Platform"]
 
 Array = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Linearization:
+    """A linear model of the mechanics about an operating point (Hahn 9):
+    d/dt (x - x_c) = A (x - x_c) + B (u - u_c) + f_c, with x = (p0, v0) and one input per
+    leg (``input_unit``: ``"N"`` for leg forces, ``"Pa"`` for pressure differences)."""
+
+    model: str
+    """``"NM"`` or ``"RM"``."""
+    input_unit: str
+    A: Array
+    """State matrix, shape (12, 12)."""
+    B: Array
+    """Input matrix, shape (12, n)."""
+    x_c: Array
+    """Operating state (p0, v0), shape (12,)."""
+    u_c: Array
+    """Operating input, shape (n,): at rest, the input that holds the pose."""
+    f_c: Array
+    """f(x_c, u_c), shape (12,): zero at an equilibrium."""
 
 
 class Platform:
@@ -232,6 +266,206 @@ class Platform:
         housing, piston = self._inner.leg_frames(p)
         return {"housing": _unbatch(housing, batched), "piston": _unbatch(piston, batched)}
 
+    # --- mechanics (Hahn sec. 2.1) ------------------------------------------------------
+
+    def mass_matrix(self, pose: ArrayLike, model: str = "NM") -> Array:
+        """The generalised mass matrix M(p0) of M v0_dot = -q_G - q_W + J_t6^T F (Hahn 1b).
+
+        Args:
+            pose: p0, shape (6,) or (B, 6).
+            model: ``"NM"`` (table, housings and pistons; Hahn 2c-2e) or ``"RM"`` (the table
+                alone, massless legs; Hahn 7).
+
+        Returns:
+            M, shape (6, 6) or (B, 6, 6), symmetric positive definite; rows and columns
+            ordered as v0 = (r_dot in R, omega in L0), so the blocks are kg, kg m and kg m².
+
+        Raises:
+            PoseError: a leg of zero length or a universal joint in gimbal lock (NM).
+        """
+        p, batched = _batch(pose, 6, "pose")
+        return _unbatch(_core.mass_matrix(self._inner, p, str(model)), batched)
+
+    def forward_dynamics(self, pose: ArrayLike, vel: ArrayLike, leg_forces: ArrayLike, model: str = "NM") -> Array:
+        """The table acceleration v0_dot for given leg forces (Hahn 1b).
+
+        Args:
+            pose: p0, shape (6,) or (B, 6).
+            vel: v0 = (r_dot in R, omega in L0), same shape as ``pose``.
+            leg_forces: F (N), one per leg, shape (n,) or (B, n); positive when the actuator
+                pushes the table away from the base (along the leg on the piston, against it
+                on the housing).
+            model: ``"NM"`` (projected 13-body model), ``"RM"`` (table alone) or ``"NM-DAE"``
+                (the same bodies in full coordinates with joint constraints and Lagrange
+                multipliers; an independent reference, much slower).
+
+        Returns:
+            v0_dot = (r_ddot of P0 in R, omega_dot in L0), shape (6,) or (B, 6).
+
+        Raises:
+            PoseError: a degenerate leg. MechanicsError: a singular mass or constraint matrix.
+        """
+        p, batched = _batch(pose, 6, "pose")
+        v, _ = _batch(vel, 6, "vel")
+        f, _ = _batch(leg_forces, self.n_legs, "leg_forces")
+        return _unbatch(_core.forward_dynamics(self._inner, p, v, f, str(model)), batched)
+
+    def joint_forces(self, pose: ArrayLike, vel: ArrayLike, leg_forces: ArrayLike) -> dict[str, Any]:
+        """The joint reaction loads of every leg from the full-coordinate model NM-DAE.
+
+        Each joint's load is the force and moment the joint exerts on its distal body (the
+        body farther from the base along the leg); the proximal body feels the opposite.
+        All vectors are in R (inertial frame).
+
+        - ``"base"``: the universal joint at B_i, on the housing; moment about B_i.
+        - ``"middle"``: the prismatic (UPS) or cylindrical (UPU) joint, on the piston from
+          the housing; moment about the table joint centre S_i. The actuator force F_i along
+          the leg is not part of it.
+        - ``"top"``: the spherical (UPS) or universal (UPU) joint at S_i, on the table;
+          moment about S_i (zero up to round-off for a spherical joint).
+
+        Args:
+            pose, vel, leg_forces: as for :meth:`forward_dynamics`.
+
+        Returns:
+            ``{"base": {"force": ..., "moment": ...}, "middle": {...}, "top": {...},
+            "v0_dot": ..., "acceleration_residual": ...}``: forces (N) and moments (N m) of
+            shape (n, 3) (row i is leg i) or (B, n, 3); ``v0_dot`` the table acceleration as
+            from :meth:`forward_dynamics` with ``model="NM-DAE"``, shape (6,) or (B, 6);
+            ``acceleration_residual`` the largest violation of the acceleration-level
+            constraints by the solution, a float or shape (B,).
+        """
+        p, batched = _batch(pose, 6, "pose")
+        v, _ = _batch(vel, 6, "vel")
+        f, _ = _batch(leg_forces, self.n_legs, "leg_forces")
+        raw = _core.joint_forces(self._inner, p, v, f)
+        out: dict[str, Any] = {
+            joint: {kind: _unbatch(raw[f"{joint}_{kind}"], batched) for kind in ("force", "moment")}
+            for joint in ("base", "middle", "top")
+        }
+        out["v0_dot"] = _unbatch(raw["v0_dot"], batched)
+        residual = np.asarray(raw["acceleration_residual"])
+        out["acceleration_residual"] = residual if batched else float(residual[0])
+        return out
+
+    def static_leg_forces(self, pose: ArrayLike, model: str = "NM") -> Array:
+        """The leg forces that hold a pose at rest against gravity: J_t6^T F = q_W(p0).
+
+        Args:
+            pose: p0, shape (6,) or (B, 6).
+            model: ``"NM"`` (legs with mass), ``"RM"`` (massless legs) or ``"NM-DAE"`` (the
+                same as NM, from the full-coordinate equations without J_t6).
+
+        Returns:
+            F (N, positive extending), shape (n,) or (B, n); for n > 6 legs the least-norm
+            forces (an internal preload that does not move the table may be added).
+
+        Raises:
+            MechanicsError: a singular pose (the legs cannot hold it).
+        """
+        p, batched = _batch(pose, 6, "pose")
+        return _unbatch(_core.static_leg_forces(self._inner, p, str(model)), batched)
+
+    def linearize(
+        self,
+        pose: ArrayLike,
+        model: str = "NM",
+        *,
+        vel: ArrayLike | None = None,
+        input: ArrayLike | None = None,
+        area: float | ArrayLike | None = None,
+        damping: float | ArrayLike = 0.0,
+    ) -> Linearization:
+        """LM: the mechanics linearised by exact (automatic) differentiation (Hahn 9).
+
+        With state x = (p0, v0) (12,) and one input u_i per leg, x_dot = f(x, u) with
+        p0_dot = T0(p0) v0 and v0_dot from Hahn (1b) with the leg forces
+        F_i = A_i u_i - D_i z_dot_i (Hahn 2f). The linear model about (x_c, u_c) is
+        d/dt (x - x_c) = A (x - x_c) + B (u - u_c) + f_c.
+
+        Args:
+            pose: p0c, shape (6,).
+            model: ``"NM"`` or ``"RM"``.
+            vel: v0 at the operating point, shape (6,); default 0 (at rest).
+            input: u_c, shape (n,); default: the input that holds ``pose`` at rest (then,
+                with ``vel`` = 0, the operating point is an equilibrium and f_c = 0).
+            area: A_i: None (default) makes the input the leg force itself (N); a number or
+                one value per leg (m²) makes it the pressure difference p_L (Pa), as in Hahn.
+            damping: D_i, viscous actuator damping (N s/m), one number or one per leg.
+
+        Returns:
+            A :class:`Linearization` with ``A`` (12, 12), ``B`` (12, n), ``x_c``, ``u_c``,
+            ``f_c``.
+        """
+        n = self.n_legs
+        gain = [1.0] * n if area is None else _per_leg(area, n, "area")
+        damp = _per_leg(damping, n, "damping")
+        p = _vector(pose, 6, "pose")
+        name = str(model)
+        if vel is None and input is None:
+            raw = _core.linearize_at_rest(self._inner, p, model=name, gain=gain, damping=damp)
+        else:
+            v = np.zeros(6) if vel is None else _vector(vel, 6, "vel")
+            if input is None:
+                u = _core.equilibrium_input(self._inner, p, model=name, gain=gain, damping=damp)
+            else:
+                u = _vector(input, n, "input")
+            raw = _core.linearize(self._inner, p, v, u, model=name, gain=gain, damping=damp)
+        return Linearization(
+            model=raw["model"],
+            input_unit="N" if area is None else "Pa",
+            A=raw["a"],
+            B=raw["b"],
+            x_c=raw["x_c"],
+            u_c=raw["u_c"],
+            f_c=raw["f_c"],
+        )
+
+    def geometry(self, pose: ArrayLike | None = None) -> dict[str, Any]:
+        """Joint layout and mass properties of every body, for export to other engines.
+
+        Frames (all right-handed, SI units):
+
+        - R: inertial, origin at the base centre, z up; gravity (0, 0, -``gravity``).
+        - L0 (table): origin at the reference point P0, moving with the table; at the pose
+          p0 it is placed at r = p0[:3] with rotation A_RL0 = Rx(phi) Ry(theta) Rz(psi).
+        - housing i: origin at the base joint B_i, z along the leg (base to table), x along
+          the universal joint's second axis a1 x z / |a1 x z| (a1 = ``base_joint_axes[i]``),
+          y = z x x.
+        - piston i: origin at the table joint S_i; axes as the housing's (UPS) or, for UPU
+          legs, z along the leg and x = c1 x z / |c1 x z| with c1 the table joint's fixed
+          axis in R.
+
+        Args:
+            pose: the pose at which ``origin`` and ``rotation`` of each body are given,
+                shape (6,); default the home pose.
+
+        Returns:
+            A dict:
+
+            - ``n_legs``, ``leg_type`` (``"UPS"`` or ``"UPU"``), ``length_at_zero`` (m),
+              ``stroke`` (m), ``gravity`` (m/s², magnitude), ``pose`` (6,);
+            - ``base_joints`` (n, 3): B_i in R; ``table_joints`` (n, 3): the table joint
+              centres in L0, relative to P0;
+            - ``base_joint_axes`` (n, 3): unit fixed axes of the base universal joints, in R;
+              ``table_joint_axes`` (n, 3): unit fixed axes of the table universal joints, in
+              L0 (zero rows for UPS legs, which have spherical joints there);
+            - ``table`` (the table with its payload), ``housings`` and ``pistons`` (lists of
+              n): each a dict with ``mass`` (kg), ``com`` (3,) the centre of mass in the
+              body's own frame (m), ``inertia`` (3, 3) about the centre of mass in the body's
+              axes (kg m²), ``frame`` (the frame's name), and at ``pose`` its ``origin`` (3,)
+              in R and ``rotation`` (3, 3), A_R,body (columns: the body axes in R).
+        """
+        p = self.home_pose if pose is None else _vector(pose, 6, "pose")
+        raw = _core.geometry(self._inner, p)
+        raw["table"]["frame"] = "L0 (table with payload): origin P0"
+        for i, body in enumerate(raw["housings"]):
+            body["frame"] = f"housing {i}: origin B_{i}, z along the leg, x along the base joint's second axis"
+        for i, body in enumerate(raw["pistons"]):
+            second = "the housing's axes" if raw["leg_type"] == "UPS" else "x along the table joint's second axis"
+            body["frame"] = f"piston {i}: origin at table joint S_{i}, {second}"
+        return raw
+
     def __repr__(self) -> str:
         return f"<Platform {self._config.name!r}: {self.n_legs} {self._config.leg_type} legs, stroke {self.stroke:g} m>"
 
@@ -260,3 +494,12 @@ def _vector(x: ArrayLike, width: int | None, what: str) -> Array:
 
 def _unbatch(a: Array, batched: bool) -> Array:
     return a if batched else a[0]
+
+
+def _per_leg(x: float | ArrayLike, n: int, what: str) -> list[float]:
+    a = _as_float_array(x, what).reshape(-1)
+    if a.size == 1:
+        a = np.repeat(a, n)
+    if a.size != n:
+        raise _core.ArgumentError(f"argument: {what} has {a.size} entries, expected 1 or {n} (one per leg)")
+    return [float(v) for v in a]

@@ -4,7 +4,8 @@
 use crate::errors::to_py;
 use numpy::ndarray::{Array2, Array3, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector6};
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
+use servohex::kinematics::LegVector;
 use pyo3::prelude::*;
 use servohex::Error;
 
@@ -55,4 +56,38 @@ pub fn matrices3<'py>(py: Python<'py>, v: &[Vec<Matrix3<f64>>]) -> Out4<'py> {
 // (B, 6) rows => (B, 6) array
 pub fn pose_rows<'py>(py: Python<'py>, v: &[Vector6<f64>]) -> Out2<'py> {
     Array2::from_shape_fn((v.len(), 6), |(b, k)| v[b][k]).into_pyarray(py)
+}
+
+// (B, n) array => leg vectors (entries >= n zero), or ArgumentError naming the argument
+pub fn leg_vectors(a: &PyReadonlyArray2<'_, f64>, n: usize, what: &str) -> PyResult<Vec<LegVector<f64>>> {
+    Ok(rows(a, n, what)?
+        .rows()
+        .into_iter()
+        .map(|r| LegVector::from_fn(|i, _| if i < n { r[i] } else { 0.0 }))
+        .collect())
+}
+
+// (n,) array => leg vector (entries >= n zero)
+pub fn leg_vector(a: &PyReadonlyArray1<'_, f64>, n: usize, what: &str) -> PyResult<LegVector<f64>> {
+    let v = a.as_array();
+    if v.len() != n {
+        return Err(to_py(Error::Argument(format!("{what} has {} entries, expected {n} (one per leg)", v.len()))));
+    }
+    Ok(LegVector::from_fn(|i, _| if i < n { v[i] } else { 0.0 }))
+}
+
+// one 6x6 matrix per batch row => (B, 6, 6)
+pub fn matrices6<'py>(py: Python<'py>, v: &[Matrix6<f64>]) -> Out3<'py> {
+    Array3::from_shape_fn((v.len(), 6, 6), |(b, r, c)| v[b][(r, c)]).into_pyarray(py)
+}
+
+// one 3-vector per (batch, leg) => (B, n, 3)
+pub fn vectors3<'py>(py: Python<'py>, v: &[Vec<Vector3<f64>>]) -> Out3<'py> {
+    let n = v.first().map_or(0, |m| m.len());
+    Array3::from_shape_fn((v.len(), n, 3), |(b, i, k)| v[b][i][k]).into_pyarray(py)
+}
+
+// the first `rows` x `cols` block of a matrix => (rows, cols)
+pub fn block<'py, const R: usize, const C: usize>(py: Python<'py>, m: &SMatrix<f64, R, C>, rows: usize, cols: usize) -> Out2<'py> {
+    Array2::from_shape_fn((rows, cols), |(r, c)| m[(r, c)]).into_pyarray(py)
 }

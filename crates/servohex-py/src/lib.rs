@@ -6,8 +6,10 @@ mod actuator;
 mod config;
 mod conv;
 mod errors;
+mod mechanics;
 mod platform;
 mod signals;
+mod simulation;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -17,5 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     platform::register(m)?;
     actuator::register(m)?;
     signals::register(m)?;
+    mechanics::register(m)?;
+    simulation::register(m)?;
     Ok(())
 }

@@ -12,7 +12,7 @@ use servohex::{Error, Platform};
 
 #[pyclass(frozen, module = "servohex._core", name = "Platform")]
 pub struct PyPlatform {
-    inner: Platform,
+    pub(crate) inner: Platform,
 }
 
 #[pymethods]

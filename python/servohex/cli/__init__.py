@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, info, kinematics
+from . import actuator, info, kinematics, run
 
-COMMANDS = (info, kinematics, actuator)
+COMMANDS = (info, kinematics, actuator, run)
 
 PROG = "servohex"
 
@@ -30,7 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Simulation and control of parallel robots driven by servopneumatic and "
         "servohydraulic actuators.",
         epilog="examples:\n  servohex info\n  servohex kinematics --preset hahn-map --pose 0 0 0.52 0 0.05 0\n"
-        "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench",
+        "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench\n"
+        "  servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__

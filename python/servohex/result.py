@@ -1,0 +1,388 @@
+"""The result of a simulation run: time series as numpy arrays, what the run was, how it
+went, and exact storage as Parquet.
+
+>>> import servohex as sx
+>>> cfg = sx.load("hahn-map")
+>>> result = sx.simulate(cfg, signal=sx.signals.circle(turns=1), t_end=3.0)
+>>> result.pose.shape, result.u.shape
+((3001, 6), (3001, 6))
+>>> path = result.save("circle.parquet")
+>>> again = sx.Result.load(path)
+
+Shapes: N recorded samples (every ``decimation``-th controller sample, t = 0 included),
+n legs. Pose-like series have the six columns (x, y, z, phi, theta, psi) in m and rad; the
+velocity, acceleration and jerk series are time derivatives of those pose coordinates
+(p0_dot, p0_ddot, p0_dddot), not v0.
+
+The Parquet file has one float64 column per series and component (``t``, ``pose_x`` ...
+``pose_psi``, ``pose_ref_x`` ..., ``u_0`` ... ``u_{n-1}``, ``p_i_0`` ...), each with its unit
+in the field metadata; the schema metadata holds the configuration (``servohex.config``,
+TOML), the versions (``servohex.versions``: servohex, numpy, pyarrow, python) and everything
+else about the run (``servohex.result``, JSON). :meth:`Result.load` reads it back exactly:
+the arrays bit for bit, the metadata equal.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _core
+from .config import Config
+
+__all__ = ["EndStopEvent", "Result"]
+
+Array = NDArray[np.float64]
+
+DOF = ("x", "y", "z", "phi", "theta", "psi")
+"""Names of the six pose coordinates, in column order."""
+DOF_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+_POSE_SERIES = {
+    "pose": "",
+    "pose_ref": "",
+    "velocity": "/s",
+    "velocity_ref": "/s",
+    "acceleration": "/s^2",
+    "acceleration_ref": "/s^2",
+    "jerk_ref": "/s^3",
+}
+_LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N"}
+_FORMAT = "servohex.result/1"
+_KEYS = {"config": b"servohex.config", "versions": b"servohex.versions", "result": b"servohex.result", "format": b"servohex.format"}
+
+
+class EndStopEvent(NamedTuple):
+    """A piston entering or leaving an end stop, as seen at a controller sample."""
+
+    time: float
+    """Time of the first sample that saw it (s)."""
+    leg: int
+    """Leg index, 0-based."""
+    contact: int
+    """-1: entered the lower stop (z = 0); +1: entered the upper stop (z = stroke); 0: left
+    the stop it was in."""
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Result:
+    """One simulation run (see :func:`servohex.simulate`).
+
+    A run that stopped early (``status == "failed"``) holds everything recorded up to the
+    failure; ``error`` says what went wrong and ``error_time`` when.
+    """
+
+    plant: str
+    """Plant name, e.g. ``"NMNPLV"``."""
+    controller: str
+    """Controller name, e.g. ``"PD"``."""
+    n_legs: int
+    t: Array
+    """Sample times (s), shape (N,)."""
+    pose: Array
+    """Table pose p0 (m, rad), shape (N, 6)."""
+    pose_ref: Array
+    """Reference pose, shape (N, 6)."""
+    velocity: Array
+    """p0_dot (m/s, rad/s), shape (N, 6)."""
+    velocity_ref: Array
+    """Reference p0_dot, shape (N, 6)."""
+    acceleration: Array
+    """p0_ddot (m/s², rad/s²), shape (N, 6)."""
+    acceleration_ref: Array
+    """Reference p0_ddot, shape (N, 6)."""
+    jerk_ref: Array
+    """Reference p0_dddot (m/s³, rad/s³), shape (N, 6)."""
+    u: Array
+    """Valve commands computed at each sample and held until the next (``command_unit``),
+    shape (N, n)."""
+    z: Array
+    """Actuator displacements (m), shape (N, n)."""
+    p_i: Array
+    """Chamber-I pressures (Pa, absolute), shape (N, n)."""
+    p_ii: Array
+    """Chamber-II pressures (Pa, absolute), shape (N, n)."""
+    spool: Array
+    """Spool positions seen by the control edges (m), shape (N, n)."""
+    force: Array
+    """Leg forces on the table along the legs (N, positive extending): pressure force minus
+    friction plus end stop, shape (N, n)."""
+    events: list[EndStopEvent]
+    """End-stop contacts in time order."""
+    command_unit: str
+    """Unit of ``u``: ``"V"`` (pneumatic valve), ``"A"`` (servovalve), ``"m"`` (proportional
+    valve)."""
+    controller_time_median: float
+    """Median CPU time of one controller step (s)."""
+    controller_time_p99: float
+    """99th percentile of the CPU time of one controller step (s)."""
+    wall_time: float
+    """Wall-clock time of the run (s)."""
+    real_time_factor: float
+    """Simulated seconds per wall-clock second."""
+    t_reached: float
+    """Last sample time reached (s)."""
+    status: str
+    """``"completed"`` or ``"failed"``."""
+    error: str | None
+    """Why the run stopped early (names the time, the quantity and its value), else None."""
+    error_time: float | None
+    """When it stopped early (s), else None."""
+    config_toml: str
+    """The parameter set of the run, as TOML; :attr:`config` parses it."""
+    signal: dict[str, Any]
+    """The command input: ``kind``, ``duration`` (s), ``home`` (6,) and ``params``."""
+    options: dict[str, Any]
+    """The run options: ``t_end``, ``ts``, ``integrator``, ``substeps``, ``rtol``, ``atol``,
+    ``h_min``, ``decimation``, ``hydraulic_valve``, ``sensors``, ``sensor_seed``."""
+    integrator_stats: dict[str, int]
+    """``evaluations`` of the plant's right-hand side, ``accepted_steps``,
+    ``rejected_steps``."""
+    versions: dict[str, str]
+    """Versions of servohex, numpy, pyarrow and python that produced the run."""
+
+    # --- derived ---------------------------------------------------------------------
+
+    @property
+    def config(self) -> Config:
+        """The parameter set of the run."""
+        return Config.from_toml(self.config_toml)
+
+    @property
+    def pose_error(self) -> Array:
+        """pose - pose_ref (m, rad), shape (N, 6)."""
+        return self.pose - self.pose_ref
+
+    def summary(self) -> dict[str, Any]:
+        """Plain numbers about the run (JSON-ready):
+
+        ``plant``, ``controller``, ``config`` (name), ``signal`` (kind), ``status``,
+        ``error``, ``error_time``, ``t_end`` and ``t_reached`` (s), ``samples``;
+        ``max_error`` and ``rms_error``: per DOF name, max |pose - pose_ref| and its RMS
+        over the recorded samples, in ``units`` (m, rad); ``end_stop_events`` (list of
+        dicts) and ``end_stop_entries`` (how many entered a stop); ``wall_time`` (s),
+        ``real_time_factor``, ``controller_time_median`` and ``controller_time_p99`` (s);
+        ``integrator_stats``.
+        """
+        err = self.pose_error
+        empty = len(self.t) == 0
+        max_error = {d: (float("nan") if empty else float(np.max(np.abs(err[:, k])))) for k, d in enumerate(DOF)}
+        rms_error = {d: (float("nan") if empty else float(np.sqrt(np.mean(err[:, k] ** 2)))) for k, d in enumerate(DOF)}
+        return {
+            "plant": self.plant,
+            "controller": self.controller,
+            "config": self.config.name,
+            "signal": self.signal.get("kind"),
+            "status": self.status,
+            "error": self.error,
+            "error_time": self.error_time,
+            "t_end": self.options.get("t_end"),
+            "t_reached": self.t_reached,
+            "samples": len(self.t),
+            "max_error": max_error,
+            "rms_error": rms_error,
+            "units": dict(zip(DOF, DOF_UNITS)),
+            "end_stop_events": [e._asdict() for e in self.events],
+            "end_stop_entries": sum(1 for e in self.events if e.contact != 0),
+            "wall_time": self.wall_time,
+            "real_time_factor": self.real_time_factor,
+            "controller_time_median": self.controller_time_median,
+            "controller_time_p99": self.controller_time_p99,
+            "integrator_stats": dict(self.integrator_stats),
+        }
+
+    # --- tables ----------------------------------------------------------------------
+
+    def columns(self) -> dict[str, Array]:
+        """The time series as flat columns, name -> shape (N,): ``t``, ``pose_x`` ...
+        ``pose_psi``, the same for every pose-like series, then ``u_0`` ... ``u_{n-1}`` and
+        likewise for ``z``, ``p_i``, ``p_ii``, ``spool``, ``force``. These are the Parquet
+        columns."""
+        out: dict[str, Array] = {"t": self.t}
+        for name in _POSE_SERIES:
+            a = getattr(self, name)
+            for k, d in enumerate(DOF):
+                out[f"{name}_{d}"] = a[:, k]
+        for name in _LEG_SERIES:
+            a = getattr(self, name)
+            for i in range(self.n_legs):
+                out[f"{name}_{i}"] = a[:, i]
+        return out
+
+    def to_dataframe(self) -> Any:
+        """The :meth:`columns` as a pandas DataFrame indexed by ``t``.
+
+        Raises:
+            ImportError: pandas is not installed (``pip install pandas``); :meth:`columns`
+                gives the same data as a dict of numpy arrays without it.
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError(
+                "Result.to_dataframe needs pandas: pip install pandas (Result.columns() gives a dict of numpy arrays without it)"
+            ) from exc
+        cols = self.columns()
+        t = cols.pop("t")
+        return pd.DataFrame(cols, index=pd.Index(t, name="t"))
+
+    # --- files -----------------------------------------------------------------------
+
+    def _metadata(self) -> dict[str, Any]:
+        return {
+            "plant": self.plant,
+            "controller": self.controller,
+            "n_legs": self.n_legs,
+            "events": [list(e) for e in self.events],
+            "command_unit": self.command_unit,
+            "controller_time_median": self.controller_time_median,
+            "controller_time_p99": self.controller_time_p99,
+            "wall_time": self.wall_time,
+            "real_time_factor": self.real_time_factor,
+            "t_reached": self.t_reached,
+            "status": self.status,
+            "error": self.error,
+            "error_time": self.error_time,
+            "signal": self.signal,
+            "options": self.options,
+            "integrator_stats": self.integrator_stats,
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Writes the run to a Parquet file (see the module documentation); returns the path.
+
+        Needs pyarrow.
+        """
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        fields, arrays = [], []
+        for name, values in self.columns().items():
+            fields.append(pa.field(name, pa.float64(), nullable=False, metadata={"unit": _unit(name, self.command_unit)}))
+            arrays.append(pa.array(np.ascontiguousarray(values), type=pa.float64()))
+        metadata = {
+            _KEYS["format"]: _FORMAT.encode(),
+            _KEYS["config"]: self.config_toml.encode("utf-8"),
+            _KEYS["versions"]: json.dumps(self.versions).encode("utf-8"),
+            _KEYS["result"]: json.dumps(self._metadata()).encode("utf-8"),
+        }
+        table = pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=metadata))
+        pq.write_table(table, path, compression="zstd")
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Result:
+        """Reads a run written by :meth:`save`.
+
+        Raises:
+            ArgumentError: the file is not a servohex result (names what is missing).
+            FileNotFoundError: no such file.
+        """
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(2, "No such file or directory", str(path))
+        table = pq.read_table(path)
+        meta = table.schema.metadata or {}
+        if meta.get(_KEYS["format"]) != _FORMAT.encode():
+            found = meta.get(_KEYS["format"], b"none").decode("utf-8", "replace")
+            raise _core.ArgumentError(f"argument: {path} is not a servohex result file (format {found!r}, expected {_FORMAT!r})")
+        info = json.loads(meta[_KEYS["result"]].decode("utf-8"))
+        n = int(info["n_legs"])
+        names = set(table.column_names)
+
+        def column(name: str) -> Array:
+            if name not in names:
+                raise _core.ArgumentError(f"argument: {path}: column {name!r} is missing")
+            return table.column(name).to_numpy().astype(np.float64, copy=False)
+
+        series: dict[str, Array] = {"t": np.ascontiguousarray(column("t"))}
+        for name in _POSE_SERIES:
+            series[name] = _stack([column(f"{name}_{d}") for d in DOF], 6)
+        for name in _LEG_SERIES:
+            series[name] = _stack([column(f"{name}_{i}") for i in range(n)], n)
+        return cls(
+            plant=info["plant"],
+            controller=info["controller"],
+            n_legs=n,
+            events=[EndStopEvent(float(t), int(leg), int(c)) for t, leg, c in info["events"]],
+            command_unit=info["command_unit"],
+            controller_time_median=info["controller_time_median"],
+            controller_time_p99=info["controller_time_p99"],
+            wall_time=info["wall_time"],
+            real_time_factor=info["real_time_factor"],
+            t_reached=info["t_reached"],
+            status=info["status"],
+            error=info["error"],
+            error_time=info["error_time"],
+            config_toml=meta[_KEYS["config"]].decode("utf-8"),
+            signal=info["signal"],
+            options=info["options"],
+            integrator_stats=info["integrator_stats"],
+            versions=json.loads(meta[_KEYS["versions"]].decode("utf-8")),
+            **series,
+        )
+
+    # --- figures ---------------------------------------------------------------------
+
+    def plot(self, path: str | os.PathLike[str] | None = None) -> Any:
+        """A figure of the six DOF against their references (translations in mm, rotations
+        in degrees), end-stop entries marked; saved to ``path`` when given (format from the
+        suffix). Returns the matplotlib Figure. Needs matplotlib (no pyplot, no display)."""
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+        axes = fig.subplots(3, 2, sharex=True).T.reshape(-1)
+        scale = (1e3, 1e3, 1e3, 180.0 / np.pi, 180.0 / np.pi, 180.0 / np.pi)
+        units = ("mm", "mm", "mm", "deg", "deg", "deg")
+        for k, ax in enumerate(axes):
+            ax.plot(self.t, self.pose_ref[:, k] * scale[k], color="0.35", ls="--", lw=1.0, label="reference")
+            ax.plot(self.t, self.pose[:, k] * scale[k], color="C0", lw=1.0, label="table")
+            ax.set_ylabel(f"{DOF[k]} ({units[k]})")
+            ax.grid(True, lw=0.3)
+            for e in self.events:
+                if e.contact != 0:
+                    ax.axvline(e.time, color="C3", lw=0.6, ls=":")
+        axes[2].set_xlabel("time t (s)")
+        axes[5].set_xlabel("time t (s)")
+        axes[0].legend(loc="best", fontsize="small")
+        title = f"{self.config.name}: {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}"
+        if self.status != "completed":
+            title += f" (stopped at t = {self.error_time:.4g} s)"
+        fig.suptitle(title)
+        if path is not None:
+            fig.savefig(Path(path))
+        return fig
+
+    def __repr__(self) -> str:
+        state = self.status if self.error is None else f"{self.status} at t = {self.error_time:g} s"
+        return (
+            f"<Result {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}: {len(self.t)} samples "
+            f"to t = {self.t_reached:g} s, {state}>"
+        )
+
+
+def _unit(column: str, command_unit: str) -> str:
+    if column == "t":
+        return "s"
+    for name, suffix in _POSE_SERIES.items():
+        for d, base in zip(DOF, DOF_UNITS):
+            if column == f"{name}_{d}":
+                return base + suffix
+    name = column.rsplit("_", 1)[0]
+    unit = _LEG_SERIES.get(name)
+    return command_unit if unit is None else unit
+
+
+def _stack(cols: list[Array], width: int) -> Array:
+    if not cols:
+        return np.zeros((0, width))
+    return np.ascontiguousarray(np.column_stack(cols), dtype=np.float64)

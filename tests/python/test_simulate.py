@@ -1,0 +1,188 @@
+"""sx.simulate and sx.simulate_many: tracking on the pneumatic and hydraulic plants, the
+Result (shapes, exact Parquet round trip), failures with partial results, name errors."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import servohex as sx
+
+
+@pytest.fixture(scope="module")
+def hahn():
+    return sx.load("hahn-map")
+
+
+@pytest.fixture(scope="module")
+def circle_run(hahn):
+    return sx.simulate(hahn, plant="NMNPLV", controller="PD", signal=sx.signals.circle(turns=1.0), t_end=3.0)
+
+
+def test_pd_tracks_a_circle_on_nmnplv(circle_run, hahn):
+    r = circle_run
+    assert r.status == "completed" and r.error is None and r.error_time is None
+    assert (r.plant, r.controller, r.n_legs) == ("NMNPLV", "PD", 6)
+    n = 3001
+    assert r.t.shape == (n,) and r.t[-1] == pytest.approx(3.0)
+    for name in ("pose", "pose_ref", "velocity", "velocity_ref", "acceleration", "acceleration_ref", "jerk_ref"):
+        assert getattr(r, name).shape == (n, 6), name
+    for name in ("u", "z", "p_i", "p_ii", "spool", "force"):
+        assert getattr(r, name).shape == (n, 6), name
+    # placed at the config's home pose; the 50 mm circle is followed, not perfectly (PD lags)
+    np.testing.assert_allclose(r.pose_ref[0], hahn.to_dict()["geometry"]["home_pose"])
+    error = np.abs(r.pose_error[:, :3]).max()
+    assert 1e-3 < error < 0.03
+    assert r.events == []
+    assert r.command_unit == "V"
+    assert 0 < r.controller_time_median <= r.controller_time_p99
+    assert r.wall_time > 0 and r.real_time_factor > 0 and r.t_reached == pytest.approx(3.0)
+    assert r.integrator_stats["evaluations"] == 4 * 3000 * hahn.to_dict()["simulation"]["substeps"]
+    assert np.all(r.p_i > 0) and np.all(r.p_ii > 0)
+    s = r.summary()
+    assert s["max_error"]["x"] == pytest.approx(np.abs(r.pose_error[:, 0]).max())
+    assert s["units"]["phi"] == "rad" and s["end_stop_entries"] == 0
+
+
+def test_pd_holds_the_hydraulic_step_on_nmhy():
+    cfg = sx.load("nanua-hydraulic")
+    step = sx.signals.step()
+    r = sx.simulate(cfg, plant="NMHY", signal=step)  # t_end: the signal's 0.5 s
+    assert r.status == "completed" and r.t[-1] == pytest.approx(step.duration)
+    heave = r.pose[-1, 2] - cfg.to_dict()["geometry"]["home_pose"][2]
+    assert abs(heave - 0.002) < 5e-4
+    assert r.command_unit == "A"
+    proportional = sx.simulate(cfg, plant="NMHY", signal=step, hydraulic_valve="proportional", t_end=0.05)
+    assert proportional.command_unit == "m" and proportional.options["hydraulic_valve"] == "proportional"
+
+
+def test_dopri5_agrees_with_rk4(hahn):
+    signal = sx.signals.circle(turns=0.5, ramp=0.5)
+    rk = sx.simulate(hahn, signal=signal, t_end=0.5, substeps=8)
+    dp = sx.simulate(hahn, signal=signal, t_end=0.5, integrator="dopri5", rtol=1e-10, atol=1e-10)
+    assert np.abs(rk.pose - dp.pose).max() < 1e-6
+    assert dp.integrator_stats["accepted_steps"] > 0
+
+
+def test_save_load_round_trip_is_exact(circle_run, tmp_path):
+    path = circle_run.save(tmp_path / "run.parquet")
+    again = sx.Result.load(path)
+    for f in dataclasses.fields(sx.Result):
+        a, b = getattr(circle_run, f.name), getattr(again, f.name)
+        if isinstance(a, np.ndarray):
+            assert a.dtype == b.dtype == np.float64 and a.shape == b.shape, f.name
+            assert a.tobytes() == b.tobytes(), f.name  # bit-identical
+        else:
+            assert a == b, f.name
+    assert again.config == circle_run.config
+    assert set(again.versions) == {"servohex", "numpy", "pyarrow", "python"}
+    import pyarrow.parquet as pq
+
+    schema = pq.read_schema(path)
+    assert b"servohex.config" in schema.metadata and b"servohex.versions" in schema.metadata
+    assert schema.field("p_i_0").metadata == {b"unit": b"Pa"} and schema.field("u_0").metadata == {b"unit": b"V"}
+    assert set(circle_run.columns()) == set(schema.names)
+
+
+def test_round_trip_of_a_failed_run_and_bad_files(hahn, tmp_path):
+    r = sx.simulate(hahn, signal=_singular_step(), t_end=0.2, decimation=3, raise_on_error=False)
+    again = sx.Result.load(r.save(tmp_path / "failed.parquet"))
+    assert (again.status, again.error, again.error_time) == (r.status, r.error, r.error_time)
+    assert again.pose.tobytes() == r.pose.tobytes() and again.options["decimation"] == 3
+    with pytest.raises(FileNotFoundError):
+        sx.Result.load(tmp_path / "missing.parquet")
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({"t": [0.0]}), tmp_path / "other.parquet")
+    with pytest.raises(sx.ArgumentError, match="not a servohex result"):
+        sx.Result.load(tmp_path / "other.parquet")
+
+
+def test_to_dataframe_or_a_clear_error(circle_run):
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="pip install pandas"):
+            circle_run.to_dataframe()
+    else:
+        df = circle_run.to_dataframe()
+        assert df.index.name == "t" and len(df) == len(circle_run.t) and "pose_ref_psi" in df.columns
+    cols = circle_run.columns()
+    np.testing.assert_array_equal(cols["force_5"], circle_run.force[:, 5])
+
+
+def _singular_step():
+    # at t = 0.05 s the reference jumps to theta = pi/2, where Bryant angles are singular
+    return sx.signals.step(dof=4, height=np.pi / 2, time=0.05, ideal=True)
+
+
+def test_a_failure_raises_with_the_partial_result(hahn):
+    with pytest.raises(sx.SimulationError) as info:
+        sx.simulate(hahn, signal=_singular_step(), t_end=0.2)
+    err = info.value
+    assert err.time == pytest.approx(0.05)
+    assert "t = 0.05 s" in str(err) and "theta" in str(err)
+    partial = err.result
+    assert isinstance(partial, sx.Result) and partial.status == "failed"
+    assert len(partial.t) == 50 and partial.t[-1] == pytest.approx(0.049)
+    assert partial.error == str(err) and partial.error_time == pytest.approx(0.05)
+    # or as a value
+    r = sx.simulate(hahn, signal=_singular_step(), t_end=0.2, raise_on_error=False)
+    assert r.status == "failed" and r.pose.tobytes() == partial.pose.tobytes()
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"plant": "LMLP"}, ["LMLP", "NMNPLV", "RMNP", "NMHY"]),
+        ({"controller": "FL-RMNP"}, ["FL-RMNP", "PD"]),
+        ({"integrator": "euler"}, ["rk4", "dopri5"]),
+        ({"hydraulic_valve": "pilot"}, ["servovalve", "proportional"]),
+        ({"sensors": {"thermometer": {}}}, ["thermometer", "z_dot", "pressure"]),
+        ({"plant": "NMHY"}, ["hydraulic"]),
+        ({"t_end": -1.0}, ["t_end"]),
+        ({"decimation": 0}, ["decimation"]),
+    ],
+)
+def test_bad_names_and_options_list_what_is_supported(hahn, kwargs, words):
+    with pytest.raises(sx.ArgumentError) as info:
+        sx.simulate(hahn, signal=sx.signals.step(), raise_on_error=False, **kwargs)
+    for word in words:
+        assert word in str(info.value)
+    assert "PD" in sx.simulation.controllers() and "NMNPLV" in sx.simulation.plants()
+
+
+def test_sensor_noise_is_seeded(hahn):
+    run = lambda seed: sx.simulate(hahn, signal=sx.signals.step(), t_end=0.1, sensors={"z": {"noise": 1e-4}}, sensor_seed=seed)
+    a, b, c = run(3), run(3), run(4)
+    ideal = sx.simulate(hahn, signal=sx.signals.step(), t_end=0.1)
+    assert a.u.tobytes() == b.u.tobytes()
+    assert not np.array_equal(a.u, c.u) and not np.array_equal(a.u, ideal.u)
+    assert a.options["sensors"] == {"z": {"noise": 1e-4, "quantum": 0.0, "hold": 1}}
+
+
+def test_simulate_many_runs_in_order_and_equals_single_runs(hahn):
+    heavy = hahn.replace({"payload.mass": 35.0})
+    circle = sx.signals.circle(turns=0.5, ramp=0.5)
+    runs = [{"config": hahn}, {"config": heavy}, {"config": hahn, "signal": sx.signals.step(), "t_end": 0.3}]
+    results = sx.simulate_many(runs, signal=circle, t_end=0.4)
+    assert [len(r.t) for r in results] == [401, 401, 301]
+    assert results[2].signal["kind"] == "step"
+    for run, r in zip(runs, results):
+        kwargs = {"signal": circle, "t_end": 0.4, **run}
+        single = sx.simulate(kwargs.pop("config"), **kwargs)
+        assert single.pose.tobytes() == r.pose.tobytes() and single.u.tobytes() == r.u.tobytes()
+    assert not np.array_equal(results[0].pose, results[1].pose)
+    # a failing run: raised with all results attached, or returned as a value
+    runs.append({"config": hahn, "signal": _singular_step(), "t_end": 0.2})
+    with pytest.raises(sx.SimulationError) as info:
+        sx.simulate_many(runs, signal=circle, t_end=0.4)
+    assert len(info.value.results) == 4 and info.value.result is info.value.results[3]
+    statuses = [r.status for r in sx.simulate_many(runs, signal=circle, t_end=0.4, raise_on_error=False)]
+    assert statuses == ["completed", "completed", "completed", "failed"]
+    # names are checked before anything runs
+    with pytest.raises(sx.ArgumentError, match="controller"):
+        sx.simulate_many([{"config": hahn}, {"config": hahn, "controller": "SM"}], signal=circle)
+    with pytest.raises(sx.ArgumentError, match="unknown simulate"):
+        sx.simulate_many([{"config": hahn, "signal": circle, "tend": 1.0}])
