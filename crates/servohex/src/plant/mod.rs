@@ -6,9 +6,11 @@
 //! equations: kinematics → actuator rates → leg forces → mechanics → derivatives.
 
 mod actuated;
+mod linear;
 pub mod sensors;
 
 pub use actuated::ActuatedPlant;
+pub use linear::LinearPlant;
 pub use sensors::{Measurements, SensorKind};
 
 use crate::actuator::{ChamberFormulation, HydraulicValveKind, ValveDynamics};
@@ -24,7 +26,7 @@ pub const MAX_STATES: usize = 12 + 6 * crate::MAX_LEGS;
 pub type State = SVector<f64, MAX_STATES>;
 
 /// Plant names this version supports.
-pub const SUPPORTED_PLANTS: &[&str] = &["NMNPLV", "NMNPTV", "RMNPLV", "RMNP", "NMHY", "RMHY"];
+pub const SUPPORTED_PLANTS: &[&str] = &["NMNPLV", "NMNPTV", "RMNPLV", "RMNP", "LMLP", "NMHY", "RMHY"];
 
 /// A plant composition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,6 +134,12 @@ pub trait Plant: Send + Sync {
 
 /// Builds the plant `name` for a configuration.
 pub fn build(config: &Config, name: &str, hydraulic_valve: HydraulicValveKind) -> Result<Box<dyn Plant>> {
+    if name.eq_ignore_ascii_case("LMLP") {
+        if config.pneumatic.is_none() {
+            return Err(Error::Argument(format!("plant LMLP needs a [pneumatic] section; config \"{}\" has hydraulic actuators", config.name)));
+        }
+        return Ok(Box::new(LinearPlant::new(config)?));
+    }
     let kind = PlantKind::parse(name, hydraulic_valve)?;
     match kind.actuator {
         ActuatorKind::Pneumatic(dynamics) => {
