@@ -54,7 +54,7 @@ MODELS: tuple[Model, ...] = (
           "actuator:actuator_bench"),
     Model("NP", "pneumatics", "nonlinear chamber pressures (and temperatures) with orifice mass flows (Hahn 11-14)",
           "actuator:actuator_bench"),
-    Model("LP", "pneumatics", "chamber pressures linearised about an operating point (Hahn 15)", None),
+    Model("LP", "pneumatics", "load pressure linearised about an operating point (Hahn 15)", "simulation:simulate"),
     Model("servovalve", "hydraulic valve", "two-stage flow-control servovalve, current command (Nanua app. B)",
           "actuator:actuator_bench"),
     Model("proportional", "hydraulic valve", "proportional valve, spool-position command (Nanua app. B)",
@@ -66,6 +66,8 @@ MODELS: tuple[Model, ...] = (
     Model("NMNPTV", "plant", "NM + NP + TV with friction and end stops", "simulation:simulate"),
     Model("RMNPLV", "plant", "RM + NP + LV with friction and end stops", "simulation:simulate"),
     Model("RMNP", "plant", "RM + NP + TV with friction and end stops (Hahn 18)", "simulation:simulate"),
+    Model("LMLP", "plant", "LM + LP about the home pose, with the pressure-motion coupling (Hahn 19)",
+          "simulation:simulate"),
     Model("NMHY", "plant", "NM + hydraulic cylinders + servovalve or proportional valve (Nanua)", "simulation:simulate"),
     Model("RMHY", "plant", "RM + hydraulic cylinders + servovalve or proportional valve", "simulation:simulate"),
 )

@@ -219,6 +219,44 @@ def _build(kind: str, inner: _core.Signal, params: dict[str, Any], home: Array |
     return Signal(inner, {"kind": kind, **params}, home)
 
 
+# how each parameter goes to the core, by name (a name means the same in every signal): a
+# callable converts the value, a number n makes it n floats (one value is repeated), and a
+# name not listed is a float
+_CONVERT: dict[str, Any] = {
+    "seed": int,
+    "baseline_order": int,
+    "filter_order": int,
+    "dof": int,
+    "ideal": bool,
+    "order": lambda v: [int(k) for k in v],
+    "start": lambda v: None if v is None else float(v),
+    "band": 2,
+    "axis": 3,
+    "displacement_limit": 3,
+    "acceleration_limit": 3,
+    "displacement": 6,
+    "acceleration": 6,
+    "phase": 6,
+}
+
+
+def _converted(values: dict[str, Any]) -> dict[str, Any]:
+    """Keyword arguments of a signal function -> those of its ``_core`` function."""
+    out = {}
+    for name, value in values.items():
+        convert = _CONVERT.get(name, float)
+        out[name] = _floats(value, convert, name) if isinstance(convert, int) else convert(value)
+    return out
+
+
+def _signal(kind: str, home: Any, **values: Any) -> Signal:
+    """The signal ``kind`` built by ``_core.signal_<kind>`` from the arguments of its
+    function (``**locals()``: ``home`` and the parameters), keeping the converted ones."""
+    h = _home_of(home)
+    params = _converted(values)
+    return _build(kind, getattr(_core, f"signal_{kind}")(_core_home(h), **params), params, h)
+
+
 # --- ground motions -------------------------------------------------------------------
 
 
@@ -260,21 +298,9 @@ def synthetic_ground_motion(
     after; ``record_length`` s at ``record_dt`` s, scaled to the peak
     ``peak_ground_acceleration`` (m/s², default 0.3 g).
     """
-    name, dt, acc = _core.synthetic_ground_motion(
-        int(component),
-        seed=int(seed),
-        record_length=float(record_length),
-        record_dt=float(record_dt),
-        ground_frequency=float(ground_frequency),
-        ground_damping=float(ground_damping),
-        filter_frequency=float(filter_frequency),
-        filter_damping=float(filter_damping),
-        max_frequency=float(max_frequency),
-        rise=float(rise),
-        strong_end=float(strong_end),
-        decay=float(decay),
-        peak_ground_acceleration=float(peak_ground_acceleration),
-    )
+    values = dict(locals())
+    component = int(values.pop("component"))
+    name, dt, acc = _core.synthetic_ground_motion(component, **_converted(values))
     return GroundMotion(name, dt, acc)
 
 
@@ -391,33 +417,7 @@ def earthquake(
     records = None
     if any(c is not None for c in comps):
         records = [None if c is None else (c.name, float(c.dt), np.ascontiguousarray(c.acceleration, dtype=np.float64)) for c in comps]
-    inner = _core.signal_earthquake(
-        _core_home(h),
-        records=records,
-        seed=int(seed),
-        record_length=float(record_length),
-        record_dt=float(record_dt),
-        ground_frequency=float(ground_frequency),
-        ground_damping=float(ground_damping),
-        filter_frequency=float(filter_frequency),
-        filter_damping=float(filter_damping),
-        max_frequency=float(max_frequency),
-        rise=float(rise),
-        strong_end=float(strong_end),
-        decay=float(decay),
-        peak_ground_acceleration=float(peak_ground_acceleration),
-        duration=float(duration),
-        start=None if start is None else float(start),
-        time_scale=float(time_scale),
-        baseline_order=int(baseline_order),
-        taper=float(taper),
-        band=_floats(band, 2, "band"),
-        filter_order=int(filter_order),
-        ramp=float(ramp),
-        displacement_limit=_floats(displacement_limit, 3, "displacement_limit"),
-        acceleration_limit=_floats(acceleration_limit, 3, "acceleration_limit"),
-        grid_step=float(grid_step),
-    )
+    inner = _core.signal_earthquake(_core_home(h), records=records, **_converted(params))
     params["records"] = [None if c is None else c.name for c in comps]
     return _build("earthquake", inner, params, h)
 
@@ -443,17 +443,7 @@ def sine_sweep(
     the last, so the sweep starts and ends at rest. A displacement of 0 switches a DOF off.
     ``details["crossover"]`` lists f_c,i (Hz).
     """
-    h = _home_of(home)
-    params = {
-        "f_start": float(f_start),
-        "f_end": float(f_end),
-        "rate": float(rate),
-        "displacement": _floats(displacement, 6, "displacement"),
-        "acceleration": _floats(acceleration, 6, "acceleration"),
-        "phase": _floats(phase, 6, "phase"),
-        "ramp": float(ramp),
-    }
-    return _build("sine_sweep", _core.signal_sine_sweep(_core_home(h), **params), params, h)
+    return _signal("sine_sweep", **locals())
 
 
 def circle(
@@ -473,16 +463,7 @@ def circle(
     ``period`` (s) with the angular rate rising and falling over ``ramp`` s, a line back home.
     Default 9 s.
     """
-    h = _home_of(home)
-    params = {
-        "radius": float(radius),
-        "axis": _floats(axis, 3, "axis"),
-        "turns": float(turns),
-        "period": float(period),
-        "ramp": float(ramp),
-        "approach": float(approach),
-    }
-    return _build("circle", _core.signal_circle(_core_home(h), **params), params, h)
+    return _signal("circle", **locals())
 
 
 def ball(
@@ -501,15 +482,7 @@ def ball(
     vertical, one winding per ``period`` (s) at full speed, rate ramps of ``ramp`` s; reached
     from home and left back to home by rest-to-rest lines of ``approach`` s. Default 18 s.
     """
-    h = _home_of(home)
-    params = {
-        "radius": float(radius),
-        "turns": float(turns),
-        "period": float(period),
-        "ramp": float(ramp),
-        "approach": float(approach),
-    }
-    return _build("ball", _core.signal_ball(_core_home(h), **params), params, h)
+    return _signal("ball", **locals())
 
 
 def cylinder(
@@ -530,17 +503,7 @@ def cylinder(
     per ``period`` (s) at full speed, rate ramps of ``ramp`` s; reached from home and left
     back to home by rest-to-rest lines of ``approach`` s. Default 13 s.
     """
-    h = _home_of(home)
-    params = {
-        "radius": float(radius),
-        "height": float(height),
-        "axis": _floats(axis, 3, "axis"),
-        "turns": float(turns),
-        "period": float(period),
-        "ramp": float(ramp),
-        "approach": float(approach),
-    }
-    return _build("cylinder", _core.signal_cylinder(_core_home(h), **params), params, h)
+    return _signal("cylinder", **locals())
 
 
 def cube_corners(
@@ -560,9 +523,7 @@ def cube_corners(
     every corner), with ``dwell`` s of rest at each corner. The default order visits all
     eight corners along edges (13 s). ``details["corners"]`` lists (arrival time, pose).
     """
-    h = _home_of(home)
-    params = {"edge": float(edge), "move_time": float(move_time), "dwell": float(dwell), "order": [int(k) for k in order]}
-    return _build("cube_corners", _core.signal_cube_corners(_core_home(h), **params), params, h)
+    return _signal("cube_corners", **locals())
 
 
 def step(
@@ -584,16 +545,7 @@ def step(
     reported as zero (the derivatives away from the jump), so give it only to a controller
     that accepts a jump in the pose reference.
     """
-    h = _home_of(home)
-    params = {
-        "height": float(height),
-        "dof": int(dof),
-        "time": float(time),
-        "rise_time": float(rise_time),
-        "ideal": bool(ideal),
-        "duration": float(duration),
-    }
-    return _build("step", _core.signal_step(_core_home(h), **params), params, h)
+    return _signal("step", **locals())
 
 
 def tabulated(

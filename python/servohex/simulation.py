@@ -30,6 +30,7 @@ arguments (unknown names, t_end <= 0, ...) always raise.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import platform as _python
@@ -46,12 +47,6 @@ from .signals import Signal
 __all__ = ["controllers", "plants", "simulate", "simulate_many"]
 
 _SENSOR_KEYS = ("noise", "quantum", "hold")
-_OPTIONS = frozenset(
-    {
-        "plant", "controller", "signal", "t_end", "ts", "integrator", "substeps", "rtol", "atol", "h_min",
-        "decimation", "hydraulic_valve", "sensors", "sensor_seed",
-    }
-)
 
 
 def plants() -> list[str]:
@@ -129,6 +124,12 @@ def simulate(
     return result
 
 
+# the options of one run and their defaults, as simulate() declares them
+_PARAMETERS = inspect.signature(simulate).parameters
+_OPTIONS = frozenset(_PARAMETERS) - {"config", "raise_on_error"}
+_DEFAULTS = {name: _PARAMETERS[name].default for name in _OPTIONS if _PARAMETERS[name].default is not inspect.Parameter.empty}
+
+
 def simulate_many(
     runs: Iterable[Mapping[str, Any]],
     /,
@@ -164,7 +165,7 @@ def simulate_many(
                 raise _core.ArgumentError(f"argument: unknown simulate() arguments {unknown}")
             if "config" not in kwargs or "signal" not in kwargs:
                 raise _core.ArgumentError("argument: each run needs a config and a signal")
-            spec, context = _describe(kwargs.pop("config"), **kwargs)
+            spec, context = _describe(kwargs.pop("config"), **{**_DEFAULTS, **kwargs})
         except _core.ServohexError as exc:
             exc.add_note(f"in run {k} of simulate_many")
             raise
@@ -184,19 +185,19 @@ def _describe(
     config: Config | str | os.PathLike[str],
     *,
     signal: Signal,
-    plant: str = "NMNPLV",
-    controller: str = "PD",
-    t_end: float | None = None,
-    ts: float | None = None,
-    integrator: str = "rk4",
-    substeps: int | None = None,
-    rtol: float = 1e-8,
-    atol: float = 1e-8,
-    h_min: float = 1e-9,
-    decimation: int = 1,
-    hydraulic_valve: str = "servovalve",
-    sensors: Mapping[str, Mapping[str, float]] | None = None,
-    sensor_seed: int = 1,
+    plant: str,
+    controller: str,
+    t_end: float | None,
+    ts: float | None,
+    integrator: str,
+    substeps: int | None,
+    rtol: float,
+    atol: float,
+    h_min: float,
+    decimation: int,
+    hydraulic_valve: str,
+    sensors: Mapping[str, Mapping[str, float]] | None,
+    sensor_seed: int,
 ) -> tuple[_core.RunSpec, dict[str, Any]]:
     """Arguments of :func:`simulate` -> the core's run spec and what the Result records."""
     if not isinstance(config, Config):

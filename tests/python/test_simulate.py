@@ -135,8 +135,8 @@ def test_a_failure_raises_with_the_partial_result(hahn):
 @pytest.mark.parametrize(
     "kwargs, words",
     [
-        ({"plant": "LMLP"}, ["LMLP", "NMNPLV", "RMNP", "NMHY"]),
-        ({"controller": "FL-RMNP"}, ["FL-RMNP", "PD"]),
+        ({"plant": "XXNP"}, ["XXNP", "NMNPLV", "RMNP", "LMLP", "NMHY"]),
+        ({"controller": "NOPE"}, ["NOPE", "PD"]),
         ({"integrator": "euler"}, ["rk4", "dopri5"]),
         ({"hydraulic_valve": "pilot"}, ["servovalve", "proportional"]),
         ({"sensors": {"thermometer": {}}}, ["thermometer", "z_dot", "pressure"]),

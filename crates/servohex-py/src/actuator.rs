@@ -2,20 +2,17 @@
 //! Documentation lives in `python/servohex/actuator.py`.
 
 use crate::config::PyConfig;
+use crate::conv;
 use crate::errors::to_py;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::actuator::bench::{self, ActuatorKind, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::{ChamberFormulation, Contact, HydraulicValveKind, ValveDynamics};
-use servohex::Error;
 
 // name => enum, or ArgumentError listing the names
 fn choice<T: Copy>(what: &str, name: &str, options: &[(&str, T)]) -> PyResult<T> {
-    options.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
-        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-        to_py(Error::Argument(format!("{what} = {name:?}: expected one of {}", names.join(", "))))
-    })
+    conv::choice(name, options, |names| format!("{what} = {name:?}: expected one of {}", names.join(", ")))
 }
 
 // (config, command, options) => dict of time series
@@ -121,6 +118,6 @@ fn actuator_bench<'py>(
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(actuator_bench, m)?)?;
+    add_functions!(m; actuator_bench);
     Ok(())
 }

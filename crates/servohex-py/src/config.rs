@@ -75,6 +75,6 @@ fn py_preset_names() -> Vec<&'static str> {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyConfig>()?;
-    m.add_function(wrap_pyfunction!(py_preset_names, m)?)?;
+    add_functions!(m; py_preset_names);
     Ok(())
 }

@@ -53,9 +53,17 @@ pub fn matrices3<'py>(py: Python<'py>, v: &[Vec<Matrix3<f64>>]) -> Out4<'py> {
     numpy::ndarray::Array4::from_shape_fn((v.len(), n, 3, 3), |(b, i, r, c)| v[b][i][(r, c)]).into_pyarray(py)
 }
 
-// (B, 6) rows => (B, 6) array
-pub fn pose_rows<'py>(py: Python<'py>, v: &[Vector6<f64>]) -> Out2<'py> {
-    Array2::from_shape_fn((v.len(), 6), |(b, k)| v[b][k]).into_pyarray(py)
+// B vectors of M entries (poses, points) => (B, M) array
+pub fn vector_rows<'py, const M: usize>(py: Python<'py>, v: &[SVector<f64, M>]) -> Out2<'py> {
+    Array2::from_shape_fn((v.len(), M), |(b, k)| v[b][k]).into_pyarray(py)
+}
+
+// name => its value in `options`, or ArgumentError with `message(the names of the options)`
+pub fn choice<T: Copy>(name: &str, options: &[(&str, T)], message: impl FnOnce(&[&str]) -> String) -> PyResult<T> {
+    options.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        to_py(Error::Argument(message(&names)))
+    })
 }
 
 // (B, n) array => leg vectors (entries >= n zero), or ArgumentError naming the argument

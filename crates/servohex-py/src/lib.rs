@@ -2,6 +2,13 @@
 //! the Python package (`python/servohex`), which wraps these classes and functions.
 use pyo3::prelude::*;
 
+// adds each #[pyfunction] to the module (before the modules, which use it)
+macro_rules! add_functions {
+    ($m:expr; $($f:ident),+ $(,)?) => {{
+        $($m.add_function(wrap_pyfunction!($f, $m)?)?;)+
+    }};
+}
+
 mod actuator;
 mod config;
 mod conv;

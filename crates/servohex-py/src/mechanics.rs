@@ -6,8 +6,7 @@
 use crate::conv::{self, Out2, Out3};
 use crate::errors::to_py;
 use crate::platform::PyPlatform;
-use nalgebra::{Matrix3, SVector, Vector3, Vector6};
-use numpy::ndarray::Array2;
+use nalgebra::{SVector, Vector3, Vector6};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -30,9 +29,9 @@ const WITH_DAE: &[(&str, Mechanics)] =
 
 // name => model, or ArgumentError listing the names
 fn choose(name: &str, options: &[(&str, Mechanics)]) -> PyResult<Mechanics> {
-    options.iter().find(|(n, _)| *n == name).map(|(_, m)| *m).ok_or_else(|| {
-        let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
-        to_py(Error::Argument(format!("model = \"{name}\": expected one of {}", names.join(", "))))
+    conv::choice(name, options, |names| {
+        let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+        format!("model = \"{name}\": expected one of {}", quoted.join(", "))
     })
 }
 
@@ -48,6 +47,21 @@ fn same_length(a: usize, b: usize, what: &str) -> PyResult<()> {
         return Err(to_py(Error::Argument(format!("{a} poses but {b} {what}"))));
     }
     Ok(())
+}
+
+type States = (Vec<Vector6<f64>>, Vec<Vector6<f64>>, Vec<LegVector<f64>>);
+
+// (B, 6), (B, 6), (B, n) => poses, velocities and leg forces, one of each per batch row
+fn states(p: &Platform, poses: &PyReadonlyArray2<'_, f64>, velocities: &PyReadonlyArray2<'_, f64>, leg_forces: &PyReadonlyArray2<'_, f64>) -> PyResult<States> {
+    let (q, v, f) = (conv::poses(poses, "pose")?, conv::poses(velocities, "vel")?, conv::leg_vectors(leg_forces, p.n, "leg_forces")?);
+    same_length(q.len(), v.len(), "velocities")?;
+    same_length(q.len(), f.len(), "leg force rows")?;
+    Ok((q, v, f))
+}
+
+// NM-DAE at one state (the DAE takes only the n leg forces)
+fn dae_solution(p: &Platform, q: &Vector6<f64>, v: &Vector6<f64>, f: &LegVector<f64>) -> servohex::Result<dae::DaeSolution> {
+    dae::forward_dynamics(p, q, v, &first_n(f, p.n))
 }
 
 fn first_n(v: &LegVector<f64>, n: usize) -> Vec<f64> {
@@ -78,20 +92,18 @@ fn forward_dynamics<'py>(
 ) -> PyResult<Out2<'py>> {
     let p = &platform.get().inner;
     let model = choose(model, WITH_DAE)?;
-    let (q, v, f) = (conv::poses(&poses, "pose")?, conv::poses(&velocities, "vel")?, conv::leg_vectors(&leg_forces, p.n, "leg_forces")?);
-    same_length(q.len(), v.len(), "velocities")?;
-    same_length(q.len(), f.len(), "leg force rows")?;
+    let (q, v, f) = states(p, &poses, &velocities, &leg_forces)?;
     let out = py
         .detach(|| {
             (0..q.len())
                 .map(|k| match model {
                     Mechanics::Projected(m) => mech::forward_dynamics(p, m, &q[k], &v[k], &f[k]),
-                    Mechanics::Dae => dae::forward_dynamics(p, &q[k], &v[k], &first_n(&f[k], p.n)).map(|s| s.v0_dot),
+                    Mechanics::Dae => dae_solution(p, &q[k], &v[k], &f[k]).map(|s| s.v0_dot),
                 })
                 .collect::<servohex::Result<Vec<_>>>()
         })
         .map_err(to_py)?;
-    Ok(conv::pose_rows(py, &out))
+    Ok(conv::vector_rows(py, &out))
 }
 
 // (B, 6), (B, 6), (B, n) => NM-DAE joint loads per leg, each (B, n, 3), and v̇0 (B, 6)
@@ -104,11 +116,9 @@ fn joint_forces<'py>(
     leg_forces: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &platform.get().inner;
-    let (q, v, f) = (conv::poses(&poses, "pose")?, conv::poses(&velocities, "vel")?, conv::leg_vectors(&leg_forces, p.n, "leg_forces")?);
-    same_length(q.len(), v.len(), "velocities")?;
-    same_length(q.len(), f.len(), "leg force rows")?;
+    let (q, v, f) = states(p, &poses, &velocities, &leg_forces)?;
     let solutions = py
-        .detach(|| (0..q.len()).map(|k| dae::forward_dynamics(p, &q[k], &v[k], &first_n(&f[k], p.n))).collect::<servohex::Result<Vec<_>>>())
+        .detach(|| (0..q.len()).map(|k| dae_solution(p, &q[k], &v[k], &f[k])).collect::<servohex::Result<Vec<_>>>())
         .map_err(to_py)?;
     let d = PyDict::new(py);
     type Pick = fn(&dae::LegLoads) -> Vector3<f64>;
@@ -125,7 +135,7 @@ fn joint_forces<'py>(
         d.set_item(name, conv::vectors3(py, &rows))?;
     }
     let v0_dot: Vec<Vector6<f64>> = solutions.iter().map(|s| s.v0_dot).collect();
-    d.set_item("v0_dot", conv::pose_rows(py, &v0_dot))?;
+    d.set_item("v0_dot", conv::vector_rows(py, &v0_dot))?;
     d.set_item("acceleration_residual", solutions.iter().map(|s| s.acceleration_residual).collect::<Vec<_>>())?;
     Ok(d)
 }
@@ -218,10 +228,6 @@ fn equilibrium_input<'py>(
     Ok(first_n(&u, p.n).into_pyarray(py))
 }
 
-fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, numpy::PyArray2<f64>> {
-    Array2::from_shape_fn((3, 3), |(r, c)| m[(r, c)]).into_pyarray(py)
-}
-
 fn vector3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, numpy::PyArray1<f64>> {
     v.as_slice().to_pyarray(py)
 }
@@ -230,14 +236,10 @@ fn body<'py>(py: Python<'py>, b: &Body, state: &dae::BodyState) -> PyResult<Boun
     let d = PyDict::new(py);
     d.set_item("mass", b.mass)?;
     d.set_item("com", vector3(py, &b.com))?;
-    d.set_item("inertia", matrix3(py, &b.inertia))?;
+    d.set_item("inertia", conv::block(py, &b.inertia, 3, 3))?;
     d.set_item("origin", vector3(py, &state.origin))?;
-    d.set_item("rotation", matrix3(py, &state.rotation))?;
+    d.set_item("rotation", conv::block(py, &state.rotation, 3, 3))?;
     Ok(d)
-}
-
-fn points<'py>(py: Python<'py>, v: &[Vector3<f64>], n: usize) -> Bound<'py, numpy::PyArray2<f64>> {
-    Array2::from_shape_fn((n, 3), |(i, k)| v[i][k]).into_pyarray(py)
 }
 
 // pose (6,) => joint layout and every body's mass properties (body frame) and placement in R
@@ -253,10 +255,10 @@ fn geometry<'py>(py: Python<'py>, platform: &Bound<'py, PyPlatform>, pose: PyRea
         LegType::Ups => "UPS",
         LegType::Upu => "UPU",
     })?;
-    d.set_item("base_joints", points(py, &p.base_joints, n))?;
-    d.set_item("table_joints", points(py, &p.table_joints, n))?;
-    d.set_item("base_joint_axes", points(py, &p.base_axes, n))?;
-    d.set_item("table_joint_axes", points(py, &p.table_axes, n))?;
+    d.set_item("base_joints", conv::vector_rows(py, &p.base_joints[..n]))?;
+    d.set_item("table_joints", conv::vector_rows(py, &p.table_joints[..n]))?;
+    d.set_item("base_joint_axes", conv::vector_rows(py, &p.base_axes[..n]))?;
+    d.set_item("table_joint_axes", conv::vector_rows(py, &p.table_axes[..n]))?;
     d.set_item("length_at_zero", p.length_at_zero)?;
     d.set_item("stroke", p.stroke)?;
     d.set_item("gravity", p.gravity)?;
@@ -270,13 +272,7 @@ fn geometry<'py>(py: Python<'py>, platform: &Bound<'py, PyPlatform>, pose: PyRea
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(mass_matrix, m)?)?;
-    m.add_function(wrap_pyfunction!(forward_dynamics, m)?)?;
-    m.add_function(wrap_pyfunction!(joint_forces, m)?)?;
-    m.add_function(wrap_pyfunction!(static_leg_forces, m)?)?;
-    m.add_function(wrap_pyfunction!(linearize_at_rest, m)?)?;
-    m.add_function(wrap_pyfunction!(linearize, m)?)?;
-    m.add_function(wrap_pyfunction!(equilibrium_input, m)?)?;
-    m.add_function(wrap_pyfunction!(geometry, m)?)?;
+    add_functions!(m; mass_matrix, forward_dynamics, joint_forces, static_leg_forces, linearize_at_rest,
+        linearize, equilibrium_input, geometry);
     Ok(())
 }

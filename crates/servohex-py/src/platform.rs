@@ -106,7 +106,7 @@ impl PyPlatform {
             iterations.push(sol.iterations);
             residuals.push(sol.residual);
         }
-        Ok((conv::pose_rows(py, &poses), iterations, residuals))
+        Ok((conv::vector_rows(py, &poses), iterations, residuals))
     }
 
     // (B, 6) => dict of stacked report fields; violations: per pose, (leg, z, amount, limit)

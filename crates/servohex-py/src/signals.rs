@@ -82,6 +82,38 @@ fn vec6(v: &Vector6<f64>) -> Vec<f64> {
     v.iter().copied().collect()
 }
 
+// the synthetic record's parameters under their Python names (three differ from the fields)
+#[allow(clippy::too_many_arguments)]
+fn synthetic(
+    seed: u64,
+    record_length: f64,
+    record_dt: f64,
+    ground_frequency: f64,
+    ground_damping: f64,
+    filter_frequency: f64,
+    filter_damping: f64,
+    max_frequency: f64,
+    rise: f64,
+    strong_end: f64,
+    decay: f64,
+    peak_ground_acceleration: f64,
+) -> SyntheticParams {
+    SyntheticParams {
+        seed,
+        length: record_length,
+        dt: record_dt,
+        ground_frequency,
+        ground_damping,
+        filter_frequency,
+        filter_damping,
+        max_frequency,
+        rise,
+        strong_end,
+        decay,
+        peak_acceleration: peak_ground_acceleration,
+    }
+}
+
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (home, *, records, seed, record_length, record_dt, ground_frequency, ground_damping,
@@ -118,20 +150,10 @@ fn signal_earthquake(
 ) -> PyResult<PySignal> {
     let home = conv::pose(&home, "home")?;
     let source = match records {
-        None => EarthquakeSource::Synthetic(SyntheticParams {
-            seed,
-            length: record_length,
-            dt: record_dt,
-            ground_frequency,
-            ground_damping,
-            filter_frequency,
-            filter_damping,
-            max_frequency,
-            rise,
-            strong_end,
-            decay,
-            peak_acceleration: peak_ground_acceleration,
-        }),
+        None => EarthquakeSource::Synthetic(synthetic(
+            seed, record_length, record_dt, ground_frequency, ground_damping, filter_frequency, filter_damping, max_frequency,
+            rise, strong_end, decay, peak_ground_acceleration,
+        )),
         Some(list) => {
             if list.len() != 3 {
                 return Err(to_py(Error::Argument(format!("records has {} entries, expected 3 (x, y, z)", list.len()))));
@@ -172,116 +194,75 @@ fn signal_earthquake(
     }, py)
 }
 
-#[pyfunction]
-#[pyo3(signature = (home, *, f_start, f_end, rate, displacement, acceleration, phase, ramp))]
-#[allow(clippy::too_many_arguments)]
-fn signal_sine_sweep(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    f_start: f64,
-    f_end: f64,
-    rate: f64,
-    displacement: [f64; 6],
-    acceleration: [f64; 6],
-    phase: [f64; 6],
-    ramp: f64,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = SineSweepParams { f_start, f_end, rate, displacement, acceleration, phase, ramp };
-    finish("sine_sweep", SineSweep::new(home, p), |s, d| d.set_item("crossover", s.crossover().to_vec()), py)
+// d[name] = source.name for each name (the Python and the Rust names agree)
+macro_rules! set_items {
+    ($d:expr, $source:expr; $($name:ident),+ $(,)?) => {{
+        let source = $source;
+        $($d.set_item(stringify!($name), source.$name)?;)+
+    }};
 }
 
-#[pyfunction]
-#[pyo3(signature = (home, *, radius, axis, turns, period, ramp, approach))]
-#[allow(clippy::too_many_arguments)]
-fn signal_circle(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    radius: f64,
-    axis: [f64; 3],
-    turns: f64,
-    period: f64,
-    ramp: f64,
-    approach: f64,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = CircleParams { radius, axis, turns, period, ramp, approach };
-    finish("circle", Circle::new(home, p), |_, _| Ok(()), py)
+// one binding per signal built from a flat parameter struct: `$binding(home, *, fields...)`
+// builds `$signal::new(home, $params { fields... })`, and `$defaults` lists `$params::default()`
+// under the same names. `$details` fills the signal's details dict.
+macro_rules! signal_binding {
+    ($binding:ident, $defaults:ident, $kind:literal, $signal:ident, $params:ident { $($field:ident: $ty:ty),+ $(,)? }, $details:expr) => {
+        #[pyfunction]
+        #[pyo3(signature = (home, *, $($field),+))]
+        #[allow(clippy::too_many_arguments)]
+        fn $binding(py: Python<'_>, home: PyReadonlyArray1<'_, f64>, $($field: $ty),+) -> PyResult<PySignal> {
+            let home = conv::pose(&home, "home")?;
+            finish($kind, $signal::new(home, $params { $($field),+ }), $details, py)
+        }
+
+        fn $defaults(d: &Bound<'_, PyDict>) -> PyResult<()> {
+            set_items!(d, $params::default(); $($field),+);
+            Ok(())
+        }
+    };
 }
 
-#[pyfunction]
-#[pyo3(signature = (home, *, radius, turns, period, ramp, approach))]
-fn signal_ball(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    radius: f64,
-    turns: f64,
-    period: f64,
-    ramp: f64,
-    approach: f64,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = BallParams { radius, turns, period, ramp, approach };
-    finish("ball", Ball::new(home, p), |_, _| Ok(()), py)
-}
+signal_binding!(
+    signal_sine_sweep, sine_sweep_defaults, "sine_sweep", SineSweep,
+    SineSweepParams { f_start: f64, f_end: f64, rate: f64, displacement: [f64; 6], acceleration: [f64; 6], phase: [f64; 6], ramp: f64 },
+    |s, d| d.set_item("crossover", s.crossover().to_vec())
+);
 
-#[pyfunction]
-#[pyo3(signature = (home, *, radius, height, axis, turns, period, ramp, approach))]
-#[allow(clippy::too_many_arguments)]
-fn signal_cylinder(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    radius: f64,
-    height: f64,
-    axis: [f64; 3],
-    turns: f64,
-    period: f64,
-    ramp: f64,
-    approach: f64,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = CylinderParams { radius, height, axis, turns, period, ramp, approach };
-    finish("cylinder", Cylinder::new(home, p), |_, _| Ok(()), py)
-}
+signal_binding!(
+    signal_circle, circle_defaults, "circle", Circle,
+    CircleParams { radius: f64, axis: [f64; 3], turns: f64, period: f64, ramp: f64, approach: f64 },
+    |_, _| Ok(())
+);
 
-#[pyfunction]
-#[pyo3(signature = (home, *, edge, move_time, dwell, order))]
-fn signal_cube_corners(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    edge: f64,
-    move_time: f64,
-    dwell: f64,
-    order: Vec<usize>,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = CubeCornersParams { edge, move_time, dwell, order };
-    finish("cube_corners", CubeCorners::new(home, p), |s, d| {
+signal_binding!(
+    signal_ball, ball_defaults, "ball", Ball,
+    BallParams { radius: f64, turns: f64, period: f64, ramp: f64, approach: f64 },
+    |_, _| Ok(())
+);
+
+signal_binding!(
+    signal_cylinder, cylinder_defaults, "cylinder", Cylinder,
+    CylinderParams { radius: f64, height: f64, axis: [f64; 3], turns: f64, period: f64, ramp: f64, approach: f64 },
+    |_, _| Ok(())
+);
+
+signal_binding!(
+    signal_cube_corners, cube_corners_defaults, "cube_corners", CubeCorners,
+    CubeCornersParams { edge: f64, move_time: f64, dwell: f64, order: Vec<usize> },
+    |s, d| {
         let corners: Vec<(f64, Vec<f64>)> = s.corners().iter().map(|(t, p)| (*t, vec6(p))).collect();
         d.set_item("corners", corners)
-    }, py)
-}
+    }
+);
 
-#[pyfunction]
-#[pyo3(signature = (home, *, height, dof, time, rise_time, ideal, duration))]
-#[allow(clippy::too_many_arguments)]
-fn signal_step(
-    py: Python<'_>,
-    home: PyReadonlyArray1<'_, f64>,
-    height: f64,
-    dof: usize,
-    time: f64,
-    rise_time: f64,
-    ideal: bool,
-    duration: f64,
-) -> PyResult<PySignal> {
-    let home = conv::pose(&home, "home")?;
-    let p = StepParams { height, dof, time, rise_time, ideal, duration };
-    finish("step", Step::new(home, p), |s, d| {
+signal_binding!(
+    signal_step, step_defaults, "step", Step,
+    StepParams { height: f64, dof: usize, time: f64, rise_time: f64, ideal: bool, duration: f64 },
+    |s, d| {
         d.set_item("transition", s.transition())?;
         d.set_item("ideal", s.is_ideal())
-    }, py)
-}
+    }
+);
 
 // times (N,), pose/velocity/acceleration[/jerk] (N, 6) offsets from home
 #[pyfunction]
@@ -339,20 +320,10 @@ fn synthetic_ground_motion<'py>(
     decay: f64,
     peak_ground_acceleration: f64,
 ) -> PyResult<(String, f64, Bound<'py, PyArray1<f64>>)> {
-    let p = SyntheticParams {
-        seed,
-        length: record_length,
-        dt: record_dt,
-        ground_frequency,
-        ground_damping,
-        filter_frequency,
-        filter_damping,
-        max_frequency,
-        rise,
-        strong_end,
-        decay,
-        peak_acceleration: peak_ground_acceleration,
-    };
+    let p = synthetic(
+        seed, record_length, record_dt, ground_frequency, ground_damping, filter_frequency, filter_damping, max_frequency,
+        rise, strong_end, decay, peak_ground_acceleration,
+    );
     let g = sig::synthetic_ground_motion(&p, component).map_err(to_py)?;
     Ok((g.name, g.dt, g.acceleration.to_pyarray(py)))
 }
@@ -374,127 +345,54 @@ fn signal_feasibility<'py>(
     let inner = signal.get().inner.clone();
     let r = py.detach(|| sig::check_feasibility(&platform, inner.as_ref(), &limits)).map_err(to_py)?;
     let d = PyDict::new(py);
-    d.set_item("samples", r.samples)?;
-    d.set_item("min_stroke_margin", r.min_stroke_margin)?;
-    d.set_item("min_singularity_margin", r.min_singularity_margin)?;
-    d.set_item("max_actuator_speed", r.max_actuator_speed)?;
+    set_items!(d, r; samples, min_stroke_margin, min_singularity_margin, max_actuator_speed);
     Ok(d)
+}
+
+fn earthquake_defaults(d: &Bound<'_, PyDict>) -> PyResult<()> {
+    let syn = SyntheticParams::default();
+    d.set_item("seed", syn.seed)?;
+    d.set_item("record_length", syn.length)?;
+    d.set_item("record_dt", syn.dt)?;
+    set_items!(d, &syn; ground_frequency, ground_damping, filter_frequency, filter_damping, max_frequency, rise, strong_end, decay);
+    d.set_item("peak_ground_acceleration", syn.peak_acceleration)?;
+    set_items!(d, EarthquakeParams::default(); duration, start, time_scale, baseline_order, taper, band, filter_order, ramp,
+        displacement_limit, acceleration_limit, grid_step);
+    Ok(())
+}
+
+fn feasibility_defaults(d: &Bound<'_, PyDict>) -> PyResult<()> {
+    set_items!(d, FeasibilityLimits::default(); step, stroke_margin, min_singularity_margin, max_actuator_speed);
+    Ok(())
 }
 
 // the Rust defaults of every signal, keyed by kind then by the Python parameter name
 #[pyfunction]
 fn signal_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    type Defaults = fn(&Bound<'_, PyDict>) -> PyResult<()>;
+    let kinds: [(&str, Defaults); 8] = [
+        ("earthquake", earthquake_defaults),
+        ("sine_sweep", sine_sweep_defaults),
+        ("circle", circle_defaults),
+        ("ball", ball_defaults),
+        ("cylinder", cylinder_defaults),
+        ("cube_corners", cube_corners_defaults),
+        ("step", step_defaults),
+        ("feasibility", feasibility_defaults),
+    ];
     let out = PyDict::new(py);
-    let eq = EarthquakeParams::default();
-    let syn = SyntheticParams::default();
-    let d = PyDict::new(py);
-    d.set_item("seed", syn.seed)?;
-    d.set_item("record_length", syn.length)?;
-    d.set_item("record_dt", syn.dt)?;
-    d.set_item("ground_frequency", syn.ground_frequency)?;
-    d.set_item("ground_damping", syn.ground_damping)?;
-    d.set_item("filter_frequency", syn.filter_frequency)?;
-    d.set_item("filter_damping", syn.filter_damping)?;
-    d.set_item("max_frequency", syn.max_frequency)?;
-    d.set_item("rise", syn.rise)?;
-    d.set_item("strong_end", syn.strong_end)?;
-    d.set_item("decay", syn.decay)?;
-    d.set_item("peak_ground_acceleration", syn.peak_acceleration)?;
-    d.set_item("duration", eq.duration)?;
-    d.set_item("start", eq.start)?;
-    d.set_item("time_scale", eq.time_scale)?;
-    d.set_item("baseline_order", eq.baseline_order)?;
-    d.set_item("taper", eq.taper)?;
-    d.set_item("band", eq.band.to_vec())?;
-    d.set_item("filter_order", eq.filter_order)?;
-    d.set_item("ramp", eq.ramp)?;
-    d.set_item("displacement_limit", eq.displacement_limit.to_vec())?;
-    d.set_item("acceleration_limit", eq.acceleration_limit.to_vec())?;
-    d.set_item("grid_step", eq.grid_step)?;
-    out.set_item("earthquake", d)?;
-
-    let s = SineSweepParams::default();
-    let d = PyDict::new(py);
-    d.set_item("f_start", s.f_start)?;
-    d.set_item("f_end", s.f_end)?;
-    d.set_item("rate", s.rate)?;
-    d.set_item("displacement", s.displacement.to_vec())?;
-    d.set_item("acceleration", s.acceleration.to_vec())?;
-    d.set_item("phase", s.phase.to_vec())?;
-    d.set_item("ramp", s.ramp)?;
-    out.set_item("sine_sweep", d)?;
-
-    let c = CircleParams::default();
-    let d = PyDict::new(py);
-    d.set_item("radius", c.radius)?;
-    d.set_item("axis", c.axis.to_vec())?;
-    d.set_item("turns", c.turns)?;
-    d.set_item("period", c.period)?;
-    d.set_item("ramp", c.ramp)?;
-    d.set_item("approach", c.approach)?;
-    out.set_item("circle", d)?;
-
-    let b = BallParams::default();
-    let d = PyDict::new(py);
-    d.set_item("radius", b.radius)?;
-    d.set_item("turns", b.turns)?;
-    d.set_item("period", b.period)?;
-    d.set_item("ramp", b.ramp)?;
-    d.set_item("approach", b.approach)?;
-    out.set_item("ball", d)?;
-
-    let c = CylinderParams::default();
-    let d = PyDict::new(py);
-    d.set_item("radius", c.radius)?;
-    d.set_item("height", c.height)?;
-    d.set_item("axis", c.axis.to_vec())?;
-    d.set_item("turns", c.turns)?;
-    d.set_item("period", c.period)?;
-    d.set_item("ramp", c.ramp)?;
-    d.set_item("approach", c.approach)?;
-    out.set_item("cylinder", d)?;
-
-    let c = CubeCornersParams::default();
-    let d = PyDict::new(py);
-    d.set_item("edge", c.edge)?;
-    d.set_item("move_time", c.move_time)?;
-    d.set_item("dwell", c.dwell)?;
-    d.set_item("order", c.order)?;
-    out.set_item("cube_corners", d)?;
-
-    let s = StepParams::default();
-    let d = PyDict::new(py);
-    d.set_item("height", s.height)?;
-    d.set_item("dof", s.dof)?;
-    d.set_item("time", s.time)?;
-    d.set_item("rise_time", s.rise_time)?;
-    d.set_item("ideal", s.ideal)?;
-    d.set_item("duration", s.duration)?;
-    out.set_item("step", d)?;
-
-    let f = FeasibilityLimits::default();
-    let d = PyDict::new(py);
-    d.set_item("step", f.step)?;
-    d.set_item("stroke_margin", f.stroke_margin)?;
-    d.set_item("min_singularity_margin", f.min_singularity_margin)?;
-    d.set_item("max_actuator_speed", f.max_actuator_speed)?;
-    out.set_item("feasibility", d)?;
+    for (kind, defaults) in kinds {
+        let d = PyDict::new(py);
+        defaults(&d)?;
+        out.set_item(kind, d)?;
+    }
     Ok(out)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySignal>()?;
-    m.add_function(wrap_pyfunction!(signal_earthquake, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_sine_sweep, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_circle, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_ball, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_cylinder, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_cube_corners, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_step, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_tabulated, m)?)?;
-    m.add_function(wrap_pyfunction!(read_at2, m)?)?;
-    m.add_function(wrap_pyfunction!(synthetic_ground_motion, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_feasibility, m)?)?;
-    m.add_function(wrap_pyfunction!(signal_defaults, m)?)?;
+    add_functions!(m; signal_earthquake, signal_sine_sweep, signal_circle, signal_ball, signal_cylinder,
+        signal_cube_corners, signal_step, signal_tabulated, read_at2, synthetic_ground_motion,
+        signal_feasibility, signal_defaults);
     Ok(())
 }

@@ -48,10 +48,7 @@ const INTEGRATORS: &[&str] = &["rk4", "dopri5"];
 
 // name => value, or ArgumentError listing the names
 fn choice<T: Copy>(what: &str, name: &str, options: &[(&str, T)]) -> PyResult<T> {
-    options.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
-        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
-        to_py(Error::Argument(format!("{what} \"{name}\" is not supported; supported: {}", names.join(", "))))
-    })
+    conv::choice(name, options, |names| format!("{what} \"{name}\" is not supported; supported: {}", names.join(", ")))
 }
 
 /// Everything one run needs, built from names and options.
@@ -148,7 +145,7 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
         ("acceleration_ref", &rec.acceleration_ref),
         ("jerk_ref", &rec.jerk_ref),
     ] {
-        d.set_item(name, conv::pose_rows(py, v))?;
+        d.set_item(name, conv::vector_rows(py, v))?;
     }
     for (name, v) in [("u", &rec.u), ("z", &rec.z), ("p_i", &rec.p_i), ("p_ii", &rec.p_ii), ("spool", &rec.spool), ("force", &rec.force)] {
         d.set_item(name, conv::leg_rows(py, v, n))?;
@@ -201,9 +198,6 @@ fn simulation_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRunSpec>()?;
-    m.add_function(wrap_pyfunction!(run_spec, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
-    m.add_function(wrap_pyfunction!(simulation_names, m)?)?;
+    add_functions!(m; run_spec, simulate, simulate_many, simulation_names);
     Ok(())
 }

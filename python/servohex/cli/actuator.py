@@ -8,18 +8,15 @@ from pathlib import Path
 import numpy as np
 from rich.console import Console
 
+from ._arguments import add_hydraulic_valve, add_preset
+
 NAME = "actuator"
 HELP = "run one actuator of a preset on the bench (a valve step moving a mass) and plot it"
 EXAMPLE = "servohex actuator --preset hahn-map --step 0.5 --out out/bench"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--preset",
-        default="hahn-map",
-        metavar="P",
-        help="preset name (see 'servohex info') or path to a TOML parameter file (default: %(default)s)",
-    )
+    add_preset(parser)
     parser.add_argument(
         "--step",
         type=float,
@@ -42,12 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chambers", choices=("thermal", "hahn"), default="thermal", help="pneumatic chamber model (default: %(default)s)"
     )
-    parser.add_argument(
-        "--hydraulic-valve",
-        choices=("servovalve", "proportional"),
-        default="servovalve",
-        help="hydraulic valve model (default: %(default)s)",
-    )
+    add_hydraulic_valve(parser, "hydraulic valve model")
     parser.add_argument(
         "--out", type=Path, metavar="DIR", help="write actuator.png and actuator.csv into DIR (default: write nothing)"
     )

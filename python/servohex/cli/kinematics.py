@@ -8,18 +8,15 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from ._arguments import add_preset
+
 NAME = "kinematics"
 HELP = "leg displacements, stroke margins, Jacobian condition and FK round trip at a pose"
 EXAMPLE = "servohex kinematics --preset hahn-map --pose 0.01 0 0.52 0 0.05 0"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--preset",
-        default="hahn-map",
-        metavar="P",
-        help="preset name (see 'servohex info') or path to a TOML parameter file (default: %(default)s)",
-    )
+    add_preset(parser)
     parser.add_argument(
         "--pose",
         nargs=6,

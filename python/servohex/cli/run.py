@@ -19,6 +19,8 @@ from typing import Any
 
 from rich.console import Console
 
+from ._arguments import add_hydraulic_valve, add_preset
+
 NAME = "run"
 HELP = "simulate a controller on a plant following a command input; write result, summary and figure"
 EXAMPLE = "servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/"
@@ -30,12 +32,7 @@ _SHOWN = ((1e3, "mm"), (1e3, "mm"), (1e3, "mm"), (1e3, "mrad"), (1e3, "mrad"), (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--preset",
-        default="hahn-map",
-        metavar="P",
-        help="preset name (see 'servohex info') or path to a TOML parameter file (default: %(default)s)",
-    )
+    add_preset(parser)
     parser.add_argument(
         "--plant",
         metavar="NAME",
@@ -61,12 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--substeps", type=int, metavar="N", help="RK4 steps per sample (default: the preset's)")
     parser.add_argument("--decimation", type=int, default=1, metavar="N", help="record every N-th sample (default: %(default)s)")
-    parser.add_argument(
-        "--hydraulic-valve",
-        choices=("servovalve", "proportional"),
-        default="servovalve",
-        help="valve of the hydraulic plants (default: %(default)s)",
-    )
+    add_hydraulic_valve(parser, "valve of the hydraulic plants")
     parser.add_argument(
         "--force", action="store_true", help="run even if the reference fails the feasibility check (stroke, singularity, speed)"
     )
