@@ -55,6 +55,7 @@ fn lm_at_rest_matches_finite_differences() {
         let p = platform(name);
         let act = actuation(name, &p);
         let mut rng = Rng::new(71);
+        let (mut worst_a, mut worst_b) = (0.0f64, 0.0f64);
         for model in [Model::Nm, Model::Rm] {
             for k in 0..5 {
                 let p0c = if k == 0 { p.home_pose } else { rng.pose(&p) };
@@ -64,6 +65,8 @@ fn lm_at_rest_matches_finite_differences() {
                 let (a_fd, b_fd) = finite_differences(&p, model, &lin.x_c, &lin.u_c, &act);
                 let (ea, eb) = (column_rel_err(&lin.a, &a_fd), column_rel_err(&lin.b, &b_fd));
                 assert!(ea < 1e-6 && eb < 1e-6, "{name} {model}: A {ea:e}, B {eb:e}");
+                worst_a = worst_a.max(ea);
+                worst_b = worst_b.max(eb);
                 // structure of Hahn (9): kinematic rows [0, T0], B = [0; b_m]
                 let t = t0(&p0c).unwrap();
                 assert!(lin.a.fixed_view::<6, 6>(0, 0).amax() < 1e-14);
@@ -73,6 +76,7 @@ fn lm_at_rest_matches_finite_differences() {
                 assert!((lin.b.fixed_view::<6, 8>(6, 0) - ss.b_m).amax() < 1e-12 * ss.b_m.amax());
             }
         }
+        eprintln!("{name}: max relative |AD - FD|: A_R {worst_a:.1e}, B_R {worst_b:.1e}");
     }
 }
 

@@ -1,16 +1,42 @@
-//! Cholesky (L D Lᵀ) factorisation of the 6×6 mass matrix, written out for the fixed size so
-//! that the f64 path is a few dozen straight-line operations (generic over the scalar, so dual
-//! numbers differentiate through it).
+//! Solving M x = b for the 6×6 mass matrix by its 3×3 blocks (Schur complement).
+//!
+//! With M = [[A, B], [Bᵀ, C]] (A: translation, C: rotation) and M positive definite, A and the
+//! Schur complement S = C − Bᵀ A⁻¹ B are positive definite 3×3 matrices, inverted in closed
+//! form (adjugate over determinant; one division each). Then
+//! x_r = S⁻¹ (b_r − Bᵀ A⁻¹ b_t), x_t = A⁻¹ (b_t − B x_r). Two divisions and short dependency
+//! chains keep the f64 path fast; it is generic over the scalar, so dual numbers differentiate
+//! through it.
 
 use crate::error::{Error, Result};
-use nalgebra::{Matrix6, RealField, SMatrix, Vector6};
+use nalgebra::{Matrix3, Matrix6, RealField, SMatrix, Vector3, Vector6};
 
-/// M = L D Lᵀ with unit lower-triangular L (row-major) and diagonal D > 0 (stored as 1/D):
-/// one division per column and no square roots, which keeps the dependency chain short.
+/// The factors A⁻¹, A⁻¹B and S⁻¹ of a 6×6 symmetric positive definite matrix.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassFactor<T: RealField + Copy> {
-    l: [[T; 6]; 6],
-    inv_d: [T; 6],
+    a_inv: Matrix3<T>,
+    a_inv_b: Matrix3<T>,
+    s_inv: Matrix3<T>,
+}
+
+/// Inverse of a symmetric positive definite 3×3 matrix; None unless its leading minors are
+/// positive (Sylvester's criterion).
+#[inline]
+fn spd_inverse<T: RealField + Copy>(m: &Matrix3<T>) -> Option<Matrix3<T>> {
+    let (a, b, c) = (m[(0, 0)], m[(1, 0)], m[(2, 0)]);
+    let (d, e, f) = (m[(1, 1)], m[(2, 1)], m[(2, 2)]);
+    // cofactors of the symmetric matrix [[a, b, c], [b, d, e], [c, e, f]]
+    let c00 = d * f - e * e;
+    let c01 = c * e - b * f;
+    let c02 = b * e - c * d;
+    let det = a * c00 + b * c01 + c * c02;
+    let minor2 = a * d - b * b;
+    if !(a > T::zero() && minor2 > T::zero() && det > T::zero()) {
+        return None;
+    }
+    let c11 = a * f - c * c;
+    let c12 = b * c - a * e;
+    let inv = T::one() / det;
+    Some(Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, minor2) * inv)
 }
 
 impl<T: RealField + Copy> MassFactor<T> {
@@ -18,57 +44,31 @@ impl<T: RealField + Copy> MassFactor<T> {
     /// positive definite.
     #[inline]
     pub fn new(m: &Matrix6<T>) -> Result<MassFactor<T>> {
-        let mut l = [[T::zero(); 6]; 6];
-        // ld[i][k] = L_ik D_k
-        let mut ld = [[T::zero(); 6]; 6];
-        let mut inv_d = [T::zero(); 6];
-        for j in 0..6 {
-            let mut d = m[(j, j)];
-            for k in 0..j {
-                d -= l[j][k] * ld[j][k];
-            }
-            if !(d > T::zero()) {
-                return Err(Error::Mechanics(format!(
-                    "the mass matrix is not positive definite (pivot {j} = {:.3e}; diagonal {:?}): check the \
-                     masses and inertias of the table and legs",
-                    super::to_f64(d),
-                    m.diagonal().map(super::to_f64).as_slice()
-                )));
-            }
-            inv_d[j] = T::one() / d;
-            l[j][j] = T::one();
-            for i in j + 1..6 {
-                let mut s = m[(i, j)];
-                for k in 0..j {
-                    s -= ld[i][k] * l[j][k];
-                }
-                ld[i][j] = s;
-                l[i][j] = s * inv_d[j];
-            }
-        }
-        Ok(MassFactor { l, inv_d })
+        let fail = |what: &str| {
+            Error::Mechanics(format!(
+                "the mass matrix is not positive definite ({what}; diagonal {:?}): check the masses and \
+                 inertias of the table and legs",
+                m.diagonal().map(super::to_f64).as_slice()
+            ))
+        };
+        let a = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let bt = m.fixed_view::<3, 3>(3, 0).into_owned();
+        let c = m.fixed_view::<3, 3>(3, 3).into_owned();
+        let a_inv = spd_inverse(&a).ok_or_else(|| fail("translational block"))?;
+        let a_inv_b = a_inv * bt.transpose();
+        let s = c - bt * a_inv_b;
+        let s_inv = spd_inverse(&s).ok_or_else(|| fail("rotational Schur complement"))?;
+        Ok(MassFactor { a_inv, a_inv_b, s_inv })
     }
 
     /// x with M x = b.
     #[inline]
     pub fn solve(&self, b: &Vector6<T>) -> Vector6<T> {
-        let mut y = [T::zero(); 6];
-        for i in 0..6 {
-            let mut s = b[i];
-            for (lik, yk) in self.l[i].iter().zip(&y).take(i) {
-                s -= *lik * *yk;
-            }
-            y[i] = s;
-        }
-        let mut x = Vector6::zeros();
-        for i in (0..6).rev() {
-            let mut s = y[i] * self.inv_d[i];
-            for k in i + 1..6 {
-                s -= self.l[k][i] * x[k];
-            }
-            x[i] = s;
-        }
-        x
+        let bt = Vector3::new(b[0], b[1], b[2]);
+        let br = Vector3::new(b[3], b[4], b[5]);
+        let xr = self.s_inv * (br - self.a_inv_b.tr_mul(&bt));
+        let xt = self.a_inv * bt - self.a_inv_b * xr;
+        Vector6::new(xt.x, xt.y, xt.z, xr.x, xr.y, xr.z)
     }
 
     /// X with M X = B, column by column.
@@ -81,9 +81,15 @@ impl<T: RealField + Copy> MassFactor<T> {
         x
     }
 
-    /// The Cholesky factor L D^{1/2} (lower triangular, M = (L D^{1/2})(L D^{1/2})ᵀ).
-    pub fn lower(&self) -> Matrix6<T> {
-        Matrix6::from_fn(|i, j| if j <= i { self.l[i][j] / self.inv_d[j].sqrt() } else { T::zero() })
+    /// M⁻¹.
+    pub fn inverse(&self) -> Matrix6<T> {
+        let mut inv = Matrix6::zeros();
+        for j in 0..6 {
+            let mut e = Vector6::zeros();
+            e[j] = T::one();
+            inv.set_column(j, &self.solve(&e));
+        }
+        inv
     }
 }
 
@@ -98,10 +104,12 @@ mod tests {
         let f = MassFactor::new(&m).unwrap();
         let b = Vector6::new(1.0, -2.0, 3.0, 0.5, -0.25, 4.0);
         assert!((m * f.solve(&b) - b).amax() < 1e-12);
-        let l = f.lower();
-        assert!((l * l.transpose() - m).amax() < 1e-12);
+        assert!((m * f.inverse() - Matrix6::identity()).amax() < 1e-12);
         let mut bad = m;
-        bad[(3, 3)] = -1.0;
+        bad[(4, 4)] = -1.0;
+        assert!(MassFactor::new(&bad).is_err());
+        let mut bad = m;
+        bad[(1, 1)] = 0.0;
         assert!(MassFactor::new(&bad).is_err());
         assert!(MassFactor::new(&Matrix6::<f64>::from_element(f64::NAN)).is_err());
     }

@@ -123,7 +123,8 @@ pub struct Dynamics<T: RealField + Copy> {
 }
 
 impl<T: RealField + Copy> Dynamics<T> {
-    /// Cholesky factor of M; fails if M is not positive definite.
+    /// Block factorisation of M (Schur complement, [`MassFactor`]); fails if M is not
+    /// positive definite.
     #[inline]
     pub fn factor(&self) -> Result<MassFactor<T>> {
         MassFactor::new(&self.mass)
