@@ -1,5 +1,7 @@
 //! Actuator right-hand sides: one and six actuators, pneumatic (LV valve, two chambers,
-//! friction, pressure force) and hydraulic (servovalve, two chambers, friction, force).
+//! friction, pressure force) and hydraulic (servovalve, two chambers, friction, force); the
+//! six-actuator cases run through the `Actuator` trait on the plant's contiguous layout, and
+//! NP's flat layout (Hahn 14b) separately; LP of one actuator by AD.
 //! Run: cargo bench -p servohex --bench actuator -- --measurement-time 3 --warm-up-time 1
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -9,7 +11,7 @@ use servohex::actuator::linear_pneumatics::{lp_actuator, LpOperatingPoint};
 use servohex::actuator::pneumatic::{self, ChamberFormulation, Np, PneumaticModel, PneumaticState};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::actuator::valve::{SpoolSide, ValveDynamics};
-use servohex::actuator::STANDARD_ATMOSPHERE;
+use servohex::actuator::{Actuator, STANDARD_ATMOSPHERE};
 use servohex::Config;
 use std::hint::black_box;
 
@@ -31,14 +33,15 @@ fn pneumatic_benches(c: &mut Criterion) {
     let fr = FrictionModel::new(&cfg.friction);
     for (name, formulation) in [("thermal", ChamberFormulation::Thermal), ("hahn", ChamberFormulation::Hahn)] {
         let m = PneumaticModel::new(&cfg, ValveDynamics::Lv, formulation).unwrap();
-        let s = PneumaticState { p_i: 3.2e5, p_ii: 4.5e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
+        // both edges subsonic (the costlier branch of ψ), chamber II emptying at its own T
+        let s = PneumaticState { p_i: 5.0e5, p_ii: 1.6e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
         c.bench_function(&format!("pneumatic_rhs_1_{name}"), |b| {
             b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.12), black_box(1.5)))
         });
     }
     // near rest the Stribeck exponentials are evaluated (|ż| < √40 v_S)
     let m = PneumaticModel::new(&cfg, ValveDynamics::Lv, ChamberFormulation::Thermal).unwrap();
-    let s = PneumaticState { p_i: 3.2e5, p_ii: 4.5e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
+    let s = PneumaticState { p_i: 5.0e5, p_ii: 1.6e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
     c.bench_function("pneumatic_rhs_1_thermal_slow", |b| {
         b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.002), black_box(1.5)))
     });
@@ -61,7 +64,7 @@ fn pneumatic_benches(c: &mut Criterion) {
     let u = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
     let mut dx = vec![0.0; np.state_len()];
     let mut forces = [0.0; 6];
-    c.bench_function("pneumatic_rhs_6_thermal", |b| {
+    c.bench_function("pneumatic_np_6_thermal", |b| {
         b.iter(|| {
             np.derivatives(black_box(&z), black_box(&zdot), black_box(&u), black_box(&x), &mut dx).unwrap();
             np.pressure_forces(&x, &mut forces).unwrap();
@@ -71,15 +74,23 @@ fn pneumatic_benches(c: &mut Criterion) {
             black_box((&dx, &forces));
         })
     });
-    let states: [PneumaticState<f64>; 6] = std::array::from_fn(|k| np.unpack(&x, k));
-    let mut out = [(states[0], 0.0); 6];
-    c.bench_function("pneumatic_rhs_6_legs_thermal", |b| {
+    // the plant's layout: each actuator's six states contiguous, through the Actuator trait
+    let mut flat = [0.0; 36];
+    for k in 0..6 {
+        flat[6 * k..6 * k + 6].copy_from_slice(&np.unpack(&x, k).to_array());
+    }
+    let mut dflat = [0.0; 36];
+    let leg = np.legs[0];
+    c.bench_function("pneumatic_rhs_6_thermal", |b| {
         b.iter(|| {
-            let st = black_box(&states);
+            let xs = black_box(&flat);
             for k in 0..6 {
-                out[k] = pneumatic_leg(&np.legs[k], &fr, &st[k], black_box(z[k]), black_box(zdot[k]), black_box(u[k]));
+                let xa = &xs[6 * k..6 * k + 6];
+                let (zk, vk, uk) = (black_box(z[k]), black_box(zdot[k]), black_box(u[k]));
+                leg.rates(xa, zk, vk, uk, &mut dflat[6 * k..6 * k + 6]);
+                forces[k] = leg.pressure_force(xa) - friction::force(&fr, vk);
             }
-            black_box(&out);
+            black_box((&dflat, &forces));
         })
     });
     let op = LpOperatingPoint { p_i: 4.2e5, p_ii: 3.1e5, z: 0.08, zdot: 0.05, u: 1.2 };
@@ -97,24 +108,31 @@ fn hydraulic_benches(c: &mut Criterion) {
     c.bench_function("hydraulic_rhs_1_slow", |b| {
         b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.002), black_box(0.006)))
     });
-    let legs = [m; 6];
     let states: [HydraulicState<f64>; 6] = std::array::from_fn(|k| HydraulicState {
         p_i: 8.0e6 + 1e6 * k as f64,
         p_ii: 7.0e6 - 5e5 * k as f64,
         x_s: -3e-4 + 1.2e-4 * k as f64,
         v_s: 0.0,
     });
+    let mut flat = [0.0; 24];
+    for k in 0..6 {
+        flat[4 * k..4 * k + 4].copy_from_slice(&states[k].to_array());
+    }
     let z = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35];
     let zdot = [0.1, -0.1, 0.05, -0.05, 0.2, -0.2];
     let i = [-0.01, -0.005, 0.0, 0.004, 0.008, 0.012];
-    let mut out = [(HydraulicState { p_i: 0.0, p_ii: 0.0, x_s: 0.0, v_s: 0.0 }, 0.0); 6];
+    let mut dflat = [0.0; 24];
+    let mut forces = [0.0; 6];
     c.bench_function("hydraulic_rhs_6", |b| {
         b.iter(|| {
-            let st = black_box(&states);
+            let xs = black_box(&flat);
             for k in 0..6 {
-                out[k] = hydraulic_leg(&legs[k], &fr, &st[k], black_box(z[k]), black_box(zdot[k]), black_box(i[k]));
+                let xa = &xs[4 * k..4 * k + 4];
+                let (zk, vk, ik) = (black_box(z[k]), black_box(zdot[k]), black_box(i[k]));
+                m.rates(xa, zk, vk, ik, &mut dflat[4 * k..4 * k + 4]);
+                forces[k] = m.pressure_force(xa) - friction::force(&fr, vk);
             }
-            black_box(&out);
+            black_box((&dflat, &forces));
         })
     });
 }

@@ -108,6 +108,24 @@ fn balanced_vertical_load_stays_put_until_the_valve_opens() {
 }
 
 #[test]
+fn a_hard_impact_presses_into_the_stop_without_emptying_the_chamber() {
+    // 47 kg driven down an 80° slope at full valve into the upper stop: the stop deforms by
+    // more than V0_II/A_II = 6 mm would allow, yet chamber II keeps its dead volume and the
+    // state stays physical (found by the moving-piston property test)
+    let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.05, values: vec![1.297, 0.606, 0.916, 0.0] }, 0.2);
+    spec.mass = 46.59;
+    spec.inclination = -1.3836;
+    spec.zdot0 = -0.884;
+    let r = bench::run(&hahn(), &spec).unwrap();
+    assert_eq!(r.status, BenchStatus::Completed);
+    let deepest = r.z.iter().cloned().fold(f64::MIN, f64::max) - 0.2;
+    let a_ii = std::f64::consts::PI / 4.0 * (0.05f64.powi(2) - 0.02f64.powi(2));
+    assert!(deepest > 1e-5 / a_ii, "deeper than the dead volume's length: {deepest} m");
+    assert!(r.p_ii.iter().all(|&p| p > 0.0 && p.is_finite()));
+    assert!(r.events.iter().any(|e| e.stop == Contact::Upper && e.entering));
+}
+
+#[test]
 fn tv_spool_follows_the_command_and_lv_lags() {
     let cfg = hahn();
     let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.4), 0.02);

@@ -76,6 +76,30 @@ fn psi_is_continuous_at_the_critical_ratio_and_at_one() {
     assert_eq!(orifice_mass_flow(&m.valve, 287.0, a, p, 293.0, p, 293.0), 0.0);
 }
 
+#[test]
+fn chamber_flows_equal_the_orifice_law_in_every_regime() {
+    // the chambers use a rearranged (faster) form of Hahn 12a, 12b: check it against the
+    // plain orifice law for inflow and outflow, choked and subsonic, and reverse flow
+    let cfg = hahn().replace(&[("pneumatic.valve.underlap", "1e-4")]).unwrap();
+    let m = model(&cfg, ChamberFormulation::Thermal);
+    let (r, p_s, p_r) = (287.0, 7.0e5, 1.013e5);
+    let mut checked = 0;
+    for &x_v in &[-8e-4, -5e-5, 0.0, 7e-5, 1.2e-3] {
+        let a = servohex::actuator::valve::orifice_areas(&m.valve, x_v, SpoolSide::Extend).area;
+        for &p in &[0.5e5, 0.9e5, 1.5e5, 2.5e5, 3.6e5, 5.5e5, 6.9e5, 7.4e5] {
+            for &temp in &[250.0, 293.0, 360.0] {
+                let f = chamber_flows(&m, p, temp, p, temp, x_v, SpoolSide::Extend);
+                let into = |area: f64, p_line: f64| orifice_mass_flow(&m.valve, r, area, p_line, 293.0, p, temp);
+                let (mi, mii) = (into(a[0], p_r) + into(a[1], p_s), into(a[2], p_s) + into(a[3], p_r));
+                let scale = 1e-12 * (mi.abs() + mii.abs() + 1e-12);
+                assert!((f.mass_i - mi).abs() < scale && (f.mass_ii - mii).abs() < scale, "x_v {x_v} p {p} T {temp}");
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 120);
+}
+
 // ---- mass and energy balance ---------------------------------------------------------------
 
 /// Deterministic command sequence (xorshift64*), values in ±1.2 command_max (some saturate).

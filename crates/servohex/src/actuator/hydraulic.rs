@@ -8,7 +8,8 @@
 //! measured from the chamber-I end stop (0 ≤ z ≤ stroke), so Nanua's chamber volumes
 //! A2 (l − b2) and A1 (b1 + b2 − l) (b4, b5) become
 //! V_I = V0 + A_I z and V_II = V0 + A_II (stroke − z), with the dead volume V0 of each
-//! chamber at its end stop. The rod is on the chamber-II side: A_I = π/4 D²,
+//! chamber at its end stop (held there while the piston presses into a stop,
+//! [`super::stroke_position`]). The rod is on the chamber-II side: A_I = π/4 D²,
 //! A_II = π/4 (D² − d²).
 //!
 //! # Flows (Nanua b1–b3, b6–b9)
@@ -114,16 +115,16 @@ impl HydraulicModel {
         })
     }
 
-    /// V_I = V0 + A_I z (m³).
+    /// V_I = V0 + A_I z (m³), z limited to the stroke (see [`super::stroke_position`]).
     #[inline(always)]
     pub fn volume_i<T: RealField + Copy>(&self, z: T) -> T {
-        z * c(self.area_i) + c(self.dead_volume)
+        super::stroke_position(z, self.stroke).0 * c(self.area_i) + c(self.dead_volume)
     }
 
-    /// V_II = V0 + A_II (stroke − z) (m³).
+    /// V_II = V0 + A_II (stroke − z) (m³), z limited to the stroke.
     #[inline(always)]
     pub fn volume_ii<T: RealField + Copy>(&self, z: T) -> T {
-        (c::<T>(self.stroke) - z) * c(self.area_ii) + c(self.dead_volume)
+        (c::<T>(self.stroke) - super::stroke_position(z, self.stroke).0) * c(self.area_ii) + c(self.dead_volume)
     }
 
     /// Largest rate of the pressure dynamics (1/s): the linearised orifice feedback
@@ -230,14 +231,16 @@ pub fn chamber_flows<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x
 
 /// Rates of one actuator's state for z, ż and the valve command (A for the servovalve, m for
 /// the proportional valve) (Nanua eqs. b6–b9): `(state, z, ż, command) => state rates`.
-#[inline]
+#[inline(always)]
 pub fn derivatives<T: RealField + Copy>(m: &HydraulicModel, s: &HydraulicState<T>, z: T, zdot: T, command: T) -> HydraulicState<T> {
     let p_i = chamber_pressure(m, s.p_i);
     let p_ii = chamber_pressure(m, s.p_ii);
     let q = chamber_flows(m, p_i, p_ii, s.x_s);
     let beta: T = c(m.bulk_modulus);
-    let dp_i = beta * (q.q_i - zdot * c(m.area_i)) / m.volume_i(z);
-    let dp_ii = beta * (q.q_ii + zdot * c(m.area_ii)) / m.volume_ii(z);
+    // the chambers follow the piston between the stops only (see super::stroke_position)
+    let zdot_in = if super::stroke_position(z, m.stroke).1 { zdot } else { T::zero() };
+    let dp_i = beta * (q.q_i - zdot_in * c(m.area_i)) / m.volume_i(z);
+    let dp_ii = beta * (q.q_ii + zdot_in * c(m.area_ii)) / m.volume_ii(z);
     HydraulicState { p_i: dp_i, p_ii: dp_ii, x_s: s.v_s, v_s: spool_acceleration(&m.valve, s.x_s, s.v_s, command) }
 }
 

@@ -44,6 +44,26 @@ use nalgebra::RealField;
 /// Standard atmosphere (Pa), the usual ambient pressure on open rod ends.
 pub const STANDARD_ATMOSPHERE: f64 = 101_325.0;
 
+/// The piston position the chambers see, clamp(z, 0, stroke), and whether the piston is
+/// strictly between the stops (only then do the chamber volumes follow ż).
+///
+/// z outside [0, stroke] means the piston presses into an end stop ([`end_stop`]); that
+/// penetration is the elastic deformation of the stop (cushion, cap, rod), not a motion of
+/// the piston face through the dead volume, so the chamber volumes keep their values at the
+/// stop and stay ≥ the dead volumes. Without this a hard impact (about 6 mm into the stop
+/// for the Hahn preset, V0/A) would drive a chamber volume to zero.
+#[inline(always)]
+pub fn stroke_position<T: RealField + Copy>(z: T, stroke: f64) -> (T, bool) {
+    let top: T = nalgebra::convert(stroke);
+    if z <= T::zero() {
+        (T::zero(), false)
+    } else if z >= top {
+        (top, false)
+    } else {
+        (z, true)
+    }
+}
+
 /// What a plant needs from one actuator, whatever its medium: a flat state of `N_STATES`
 /// entries, its rates, the pressure force and the chamber pressures.
 ///

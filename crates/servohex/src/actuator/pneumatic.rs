@@ -9,7 +9,8 @@
 //!
 //! - areas A_I = π/4 (D² − d_I²), A_II = π/4 (D² − d_II²) (bore D, rods d_I, d_II);
 //! - volumes V_I = V0_I + A_I z, V_II = V0_II + A_II (stroke − z), so V̇_I = A_I ż and
-//!   V̇_II = −A_II ż.
+//!   V̇_II = −A_II ż, between the end stops; while the piston presses into a stop the
+//!   volumes stay at their values at the stop ([`super::stroke_position`]).
 //!
 //! Hahn 11d prints the chamber-II denominator as A_k z − V0_II, which is negative for every
 //! admissible z; the volume above is the physical one, and with it the compression term of
@@ -100,6 +101,9 @@ pub struct PneumaticModel {
     pub two_over_r: f64,
     /// 1/(1 − p_crit).
     pub subsonic_scale: f64,
+    /// 1/p_S and 1/p_R (1/Pa).
+    pub inv_supply_pressure: f64,
+    pub inv_exhaust_pressure: f64,
 }
 
 impl PneumaticModel {
@@ -138,19 +142,22 @@ impl PneumaticModel {
             supply_flow_factor: (2.0 / (p.gas_constant * p.temperature)).sqrt(),
             two_over_r: 2.0 / p.gas_constant,
             subsonic_scale: 1.0 / (1.0 - p.valve.critical_pressure_ratio),
+            inv_supply_pressure: 1.0 / p.supply_pressure,
+            inv_exhaust_pressure: 1.0 / p.exhaust_pressure,
         })
     }
 
-    /// V_I = V0_I + A_I z (m³).
+    /// V_I = V0_I + A_I z (m³), z limited to the stroke (see [`super::stroke_position`]).
     #[inline(always)]
     pub fn volume_i<T: RealField + Copy>(&self, z: T) -> T {
-        z * c(self.area_i) + c(self.dead_volume_i)
+        super::stroke_position(z, self.stroke).0 * c(self.area_i) + c(self.dead_volume_i)
     }
 
-    /// V_II = V0_II + A_II (stroke − z) (m³) — the corrected denominator of Hahn 11d.
+    /// V_II = V0_II + A_II (stroke − z) (m³) — the corrected denominator of Hahn 11d; z
+    /// limited to the stroke.
     #[inline(always)]
     pub fn volume_ii<T: RealField + Copy>(&self, z: T) -> T {
-        (c::<T>(self.stroke) - z) * c(self.area_ii) + c(self.dead_volume_ii)
+        (c::<T>(self.stroke) - super::stroke_position(z, self.stroke).0) * c(self.area_ii) + c(self.dead_volume_ii)
     }
 
     /// A state at rest: given pressures, both chambers at T_S, spool centred.
@@ -205,19 +212,10 @@ impl<T: Copy> PneumaticState<T> {
 /// direction; the reverse direction is handled by [`orifice_mass_flow`]).
 #[inline(always)]
 pub fn psi<T: RealField + Copy>(r: T, psi0: f64, critical_ratio: f64) -> T {
-    psi_scaled(r, psi0, critical_ratio, 1.0 / (1.0 - critical_ratio))
-}
-
-/// [`psi`] with 1/(1 − b) precomputed.
-#[inline(always)]
-fn psi_scaled<T: RealField + Copy>(r: T, psi0: f64, critical_ratio: f64, subsonic_scale: f64) -> T {
-    let b: T = c(critical_ratio);
-    if r <= b {
-        return c(psi0);
-    }
-    let s = (r - b) * c(subsonic_scale);
-    let q = T::one() - s * s;
-    if q > T::zero() {
+    let (q, choked) = psi_ratio_squared(r, critical_ratio, 1.0 / (1.0 - critical_ratio));
+    if choked {
+        c(psi0)
+    } else if q > T::zero() {
         q.sqrt() * c(psi0)
     } else {
         T::zero()
@@ -247,18 +245,41 @@ pub fn orifice_mass_flow<T: RealField + Copy>(
     }
 }
 
-/// Mass flow into a chamber (p, T) through one edge from a line at pressure p_line and T_S,
-/// with its enthalpy carrier ṁ T_up (kg K/s); see [`orifice_mass_flow`].
+/// 1 − ((r − b)/(1 − b))² on the subsonic branch, 1 when choked: (ψ/ψ0)² of Hahn 12e.
 #[inline(always)]
-fn edge_flow<T: RealField + Copy>(m: &PneumaticModel, area: T, p_line: T, p: T, temp: T) -> (T, T) {
-    let alpha: T = c(m.valve.discharge_coefficient);
+fn psi_ratio_squared<T: RealField + Copy>(r: T, critical_ratio: f64, subsonic_scale: f64) -> (T, bool) {
+    if r <= c(critical_ratio) {
+        return (T::one(), true);
+    }
+    let s = (r - c(critical_ratio)) * c(subsonic_scale);
+    let q = T::one() - s * s;
+    (if q > T::zero() { q } else { T::zero() }, false)
+}
+
+/// Mass flow into a chamber (p, T) through one edge from a line at pressure p_line and T_S,
+/// with its enthalpy carrier ṁ T_up (kg K/s); the same law as [`orifice_mass_flow`],
+/// arranged for speed: inflow needs at most one square root and no division (1/p_line is a
+/// constant), outflow one division and one square root (ψ √(2/(R T)) = ψ0 √(q 2/(R T))).
+#[inline(always)]
+fn edge_flow<T: RealField + Copy>(m: &PneumaticModel, area: T, p_line: f64, inv_p_line: f64, p: T, temp: T) -> (T, T) {
     let v = &m.valve;
-    if p_line >= p {
-        let mdot = alpha * area * psi_scaled(p / p_line, v.psi0, v.critical_pressure_ratio, m.subsonic_scale) * p_line * c(m.supply_flow_factor);
+    let gain: T = c(v.discharge_coefficient * v.psi0);
+    if p <= c(p_line) {
+        let (q, choked) = psi_ratio_squared(p * c(inv_p_line), v.critical_pressure_ratio, m.subsonic_scale);
+        let psi_rel = if choked {
+            q
+        } else if q > T::zero() {
+            q.sqrt()
+        } else {
+            T::zero()
+        };
+        let mdot = gain * area * psi_rel * c(p_line * m.supply_flow_factor);
         (mdot, mdot * c(m.supply_temperature))
     } else {
-        let factor = (c::<T>(m.two_over_r) / temp).sqrt();
-        let mdot = -(alpha * area * psi_scaled(p_line / p, v.psi0, v.critical_pressure_ratio, m.subsonic_scale) * p * factor);
+        // one division for both p_line/p and 1/T
+        let inv = T::one() / (p * temp);
+        let (q, _) = psi_ratio_squared(temp * inv * c(p_line), v.critical_pressure_ratio, m.subsonic_scale);
+        let mdot = -(gain * area * p * (q * p * inv * c(m.two_over_r)).sqrt());
         (mdot, mdot * temp)
     }
 }
@@ -285,22 +306,22 @@ pub fn chamber_flows<T: RealField + Copy>(
     side_at_zero: SpoolSide,
 ) -> ChamberFlows<T> {
     let areas = orifice_areas(&m.valve, x_v, side_at_zero);
-    let p_s: T = c(m.supply_pressure);
-    let p_r: T = c(m.exhaust_pressure);
+    let (p_s, p_r) = (m.supply_pressure, m.exhaust_pressure);
+    let (inv_s, inv_r) = (m.inv_supply_pressure, m.inv_exhaust_pressure);
     let z = T::zero();
     let mut f = ChamberFlows { mass_i: z, mass_ii: z, enthalpy_i: z, enthalpy_ii: z };
-    // (edge index, line pressure, chamber)
-    let edges: [(usize, T, bool); 4] = [(0, p_r, true), (1, p_s, true), (2, p_s, false), (3, p_r, false)];
-    for (k, p_line, chamber_i) in edges {
+    // (edge index, line pressure, its inverse, chamber)
+    let edges = [(0, p_r, inv_r, true), (1, p_s, inv_s, true), (2, p_s, inv_s, false), (3, p_r, inv_r, false)];
+    for (k, p_line, inv_line, chamber_i) in edges {
         if !areas.active[k] {
             continue;
         }
         if chamber_i {
-            let (mdot, h) = edge_flow(m, areas.area[k], p_line, p_i, temp_i);
+            let (mdot, h) = edge_flow(m, areas.area[k], p_line, inv_line, p_i, temp_i);
             f.mass_i += mdot;
             f.enthalpy_i += h;
         } else {
-            let (mdot, h) = edge_flow(m, areas.area[k], p_line, p_ii, temp_ii);
+            let (mdot, h) = edge_flow(m, areas.area[k], p_line, inv_line, p_ii, temp_ii);
             f.mass_ii += mdot;
             f.enthalpy_ii += h;
         }
@@ -324,10 +345,12 @@ pub fn chamber_rates<T: RealField + Copy>(
     let r: T = c(m.gas_constant);
     match m.formulation {
         ChamberFormulation::Thermal => {
-            let inv_v = T::one() / volume;
+            // one division for 1/V and 1/p
+            let inv = T::one() / (p * volume);
+            let (inv_v, inv_p) = (p * inv, volume * inv);
             let p_dot = n * (r * enthalpy_flow - p * volume_rate) * inv_v;
-            // T (ṗ/p + V̇/V − R T ṁ/(p V)), two divisions
-            let t_dot = temp * ((p_dot - r * temp * mass_flow * inv_v) / p + volume_rate * inv_v);
+            // T (ṗ/p + V̇/V − R T ṁ/(p V))
+            let t_dot = temp * ((p_dot - r * temp * mass_flow * inv_v) * inv_p + volume_rate * inv_v);
             (p_dot, t_dot)
         }
         ChamberFormulation::Hahn => (n * (r * temp * mass_flow - p * volume_rate) / volume, T::zero()),
@@ -346,14 +369,14 @@ pub fn spool<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T>, u: 
 /// Rates of one actuator's state for the piston position z, velocity ż and valve command u
 /// (V): valve (Hahn 10a/10b), flows (12), chambers (11, 13).
 /// `(state, z, ż, u) => state rates`; allocates nothing.
-#[inline]
+#[inline(always)]
 pub fn derivatives<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T>, z: T, zdot: T, u: T) -> PneumaticState<T> {
     derivatives_on_side(m, s, z, zdot, u, SpoolSide::Extend)
 }
 
 /// [`derivatives`] with the edge-switching branch at x_v = 0 chosen explicitly (only the
 /// derivatives of the result depend on it, see [`SpoolSide`]).
-#[inline]
+#[inline(always)]
 pub fn derivatives_on_side<T: RealField + Copy>(
     m: &PneumaticModel,
     s: &PneumaticState<T>,
@@ -364,8 +387,10 @@ pub fn derivatives_on_side<T: RealField + Copy>(
 ) -> PneumaticState<T> {
     let x_v = spool(m, s, u);
     let f = chamber_flows(m, s.p_i, s.temp_i, s.p_ii, s.temp_ii, x_v, side_at_zero);
-    let vdot_i = zdot * c(m.area_i);
-    let vdot_ii = -(zdot * c(m.area_ii));
+    // the chambers follow the piston between the stops only (see super::stroke_position)
+    let zdot_in = if super::stroke_position(z, m.stroke).1 { zdot } else { T::zero() };
+    let vdot_i = zdot_in * c(m.area_i);
+    let vdot_ii = -(zdot_in * c(m.area_ii));
     let (dp_i, dt_i) = chamber_rates(m, s.p_i, s.temp_i, m.volume_i(z), vdot_i, f.mass_i, f.enthalpy_i);
     let (dp_ii, dt_ii) = chamber_rates(m, s.p_ii, s.temp_ii, m.volume_ii(z), vdot_ii, f.mass_ii, f.enthalpy_ii);
     let (dx, dv) = match m.dynamics {
@@ -431,8 +456,8 @@ pub fn mdot_prime_i<T: RealField + Copy>(m: &PneumaticModel, p_i: T, side: Spool
     let pi_d: T = c(PI * m.valve.edge_diameter);
     let t_s: T = c(m.supply_temperature);
     match side {
-        SpoolSide::Extend => pi_d * edge_flow(m, T::one(), c(m.supply_pressure), p_i, t_s).0,
-        SpoolSide::Retract => -(pi_d * edge_flow(m, T::one(), c(m.exhaust_pressure), p_i, t_s).0),
+        SpoolSide::Extend => pi_d * edge_flow(m, T::one(), m.supply_pressure, m.inv_supply_pressure, p_i, t_s).0,
+        SpoolSide::Retract => -(pi_d * edge_flow(m, T::one(), m.exhaust_pressure, m.inv_exhaust_pressure, p_i, t_s).0),
     }
 }
 
@@ -442,8 +467,8 @@ pub fn mdot_prime_ii<T: RealField + Copy>(m: &PneumaticModel, p_ii: T, side: Spo
     let pi_d: T = c(PI * m.valve.edge_diameter);
     let t_s: T = c(m.supply_temperature);
     match side {
-        SpoolSide::Extend => pi_d * edge_flow(m, T::one(), c(m.exhaust_pressure), p_ii, t_s).0,
-        SpoolSide::Retract => -(pi_d * edge_flow(m, T::one(), c(m.supply_pressure), p_ii, t_s).0),
+        SpoolSide::Extend => pi_d * edge_flow(m, T::one(), m.exhaust_pressure, m.inv_exhaust_pressure, p_ii, t_s).0,
+        SpoolSide::Retract => -(pi_d * edge_flow(m, T::one(), m.supply_pressure, m.inv_supply_pressure, p_ii, t_s).0),
     }
 }
 
