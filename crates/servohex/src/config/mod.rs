@@ -272,6 +272,78 @@ pub struct Simulation {
 #[serde(deny_unknown_fields)]
 pub struct Control {
     pub pd: PdGains,
+    /// MS (Hahn 20); pneumatic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ms: Option<MsDesign>,
+    /// PVG (Hahn sec. 3); pneumatic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pvg: Option<PvgDesign>,
+    /// CF-RM, CF-NM and CF-LM (Hahn 22a–22d); pneumatic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cf: Option<CfDesign>,
+    /// FL-RMNP (Hahn 23a–23f); pneumatic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fl: Option<FlDesign>,
+    /// SM on RMNP with a boundary layer; pneumatic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sm: Option<SmDesign>,
+}
+
+/// MS: closed-loop poles of the single-leg linear model (valve → force rate, air spring,
+/// leg mass), see `control::multi_sensor`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MsDesign {
+    /// Three real closed-loop poles (rad/s, < 0), the same for every leg.
+    pub poles: [f64; 3],
+}
+
+/// PVG: closed-loop poles of the single-leg linear model with the LV valve, and the poles
+/// of the spool-velocity observer, see `control::pole_placement_valve`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PvgDesign {
+    /// Five real closed-loop poles (rad/s, < 0), the same for every leg.
+    pub poles: [f64; 5],
+    /// Two real poles of the valve observer (rad/s, < 0).
+    pub observer_poles: [f64; 2],
+}
+
+/// CF: poles of the decoupled error dynamics ë + K2 ė + K1 e = 0 and of the pressure loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CfDesign {
+    /// Two real poles per DOF (rad/s, < 0), rows x, y, z, phi, theta, psi.
+    pub poles: [[f64; 2]; 6],
+    /// Pole of the linearised force (pressure) loop of Hahn 22d at rest in the home pose
+    /// (rad/s, < 0).
+    pub pressure_pole: f64,
+}
+
+/// FL-RMNP: poles of the third-order error dynamics e⃛ + K3 ë + K2 ė + K1 e = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlDesign {
+    /// Three real poles per DOF (rad/s, < 0), rows x, y, z, phi, theta, psi.
+    pub poles: [[f64; 3]; 6],
+    /// Where the third normal-form state Φ3 = p̈0 comes from: false = the RMNP model from the
+    /// measured pressures (Hahn 23f), true = the table acceleration sensor.
+    pub measured_acceleration: bool,
+}
+
+/// SM on RMNP: sliding surface σ = ë + C2 ė + C1 e, reaching law σ̇ = −η sat(σ/φ).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmDesign {
+    /// Two real poles per DOF of the motion on the surface (rad/s, < 0).
+    pub surface_poles: [[f64; 2]; 6],
+    /// Reaching gain η per DOF (m/s³ for x, y, z; rad/s³ for the angles), > 0.
+    pub reaching_gain: [f64; 6],
+    /// Boundary-layer half-width φ per DOF (m/s², rad/s²), > 0; inside it the reaching law
+    /// is linear with the pole −η/φ.
+    pub boundary_layer: [f64; 6],
+    /// Φ3 = p̈0 from the table acceleration sensor (true) or the RMNP model (false), as for FL.
+    pub measured_acceleration: bool,
 }
 
 /// PD on the actuator displacements: u_i = k_p (z_d,i − z_i) + k_d (ż_d,i − ż_i).

@@ -214,6 +214,7 @@ impl Config {
         }
         positive("control.pd.kp", self.control.pd.kp)?;
         non_negative("control.pd.kd", self.control.pd.kd)?;
+        self.validate_control_designs()?;
         self.validate_home_pose()
     }
 
@@ -309,6 +310,69 @@ impl Config {
                         self.leg.stroke
                     ),
                 ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A pole of a design rule: finite and in the open left half-plane.
+fn pole(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v < 0.0 {
+        Ok(())
+    } else {
+        Err(Error::config(field, v, "a finite real pole < 0 (rad/s)"))
+    }
+}
+
+const DOF_NAMES: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+
+impl Config {
+    fn validate_control_designs(&self) -> Result<()> {
+        let c = &self.control;
+        let model_based = c.pvg.is_some() || c.ms.is_some() || c.cf.is_some() || c.fl.is_some() || c.sm.is_some();
+        if model_based && self.pneumatic.is_none() {
+            return Err(Error::config(
+                "control",
+                "ms/pvg/cf/fl/sm tables",
+                "only with a [pneumatic] section: these controllers are designed on the servopneumatic model (Hahn sec. 3)",
+            ));
+        }
+        if let Some(ms) = &c.ms {
+            for (k, p) in ms.poles.iter().enumerate() {
+                pole(&format!("control.ms.poles[{k}]"), *p)?;
+            }
+        }
+        if let Some(pvg) = &c.pvg {
+            for (k, p) in pvg.poles.iter().enumerate() {
+                pole(&format!("control.pvg.poles[{k}]"), *p)?;
+            }
+            for (k, p) in pvg.observer_poles.iter().enumerate() {
+                pole(&format!("control.pvg.observer_poles[{k}]"), *p)?;
+            }
+        }
+        if let Some(cf) = &c.cf {
+            for (d, row) in cf.poles.iter().enumerate() {
+                for (k, p) in row.iter().enumerate() {
+                    pole(&format!("control.cf.poles[{d}][{k}] ({})", DOF_NAMES[d]), *p)?;
+                }
+            }
+            pole("control.cf.pressure_pole", cf.pressure_pole)?;
+        }
+        if let Some(fl) = &c.fl {
+            for (d, row) in fl.poles.iter().enumerate() {
+                for (k, p) in row.iter().enumerate() {
+                    pole(&format!("control.fl.poles[{d}][{k}] ({})", DOF_NAMES[d]), *p)?;
+                }
+            }
+        }
+        if let Some(sm) = &c.sm {
+            for (d, dof) in DOF_NAMES.iter().enumerate() {
+                for (k, p) in sm.surface_poles[d].iter().enumerate() {
+                    pole(&format!("control.sm.surface_poles[{d}][{k}] ({dof})"), *p)?;
+                }
+                positive(&format!("control.sm.reaching_gain[{d}] ({dof})"), sm.reaching_gain[d])?;
+                positive(&format!("control.sm.boundary_layer[{d}] ({dof})"), sm.boundary_layer[d])?;
             }
         }
         Ok(())

@@ -1,11 +1,26 @@
 //! Controllers: at every sample a controller reads the sensors it declared and the reference
 //! (pose and its derivatives up to jerk) and writes the valve commands.
 
+pub mod computed_force;
+pub mod computed_force_linear;
+pub mod feedback_linearization;
+pub mod multi_sensor;
 pub mod pd;
+pub mod pole_placement;
+pub mod pole_placement_valve;
 pub mod prefilter;
+pub mod registry;
+pub mod sliding_mode;
 
+pub use computed_force::ComputedForce;
+pub use computed_force_linear::ComputedForceLinear;
+pub use feedback_linearization::{FlRmnp, RmnpModel, RmnpTerms};
+pub use multi_sensor::MultiSensor;
 pub use pd::Pd;
+pub use pole_placement_valve::Pvg;
 pub use prefilter::{kinematic_prefilter, LegReference};
+pub use registry::{build, CONTROLLERS};
+pub use sliding_mode::SlidingMode;
 
 use crate::error::Result;
 use crate::kinematics::LegVector;

@@ -1,0 +1,127 @@
+//! CF-RM and CF-NM: computed force on the mechanics model RM resp. NM (Hahn 22a–22c) with
+//! the inner pressure (force) controller (Hahn 22d).
+//!
+//! # Law
+//!
+//! With y = p0, ẏ = T0 v0 and the mechanics M v̇0 = −q_G − q_W + J_t6ᵀ F (NM or RM, with the
+//! viscous leg damping D_k of Hahn 2f in F = F_p − D_k ż):
+//!
+//! u'   = ÿ_d + K2 (ẏ_d − T0 v0) + K1 (y_d − y)                 (22b, 22c),
+//! v̇0*  = T0⁻¹ (u' − Ṫ0 v0),
+//! F_d  = (J_t6ᵀ)⁺ (M v̇0* + q_G + q_W) + D_k ż                (22a),
+//! u_i  = k_p (F_d,i − F_p,i)                                     (22d),
+//!
+//! where F_p,i = A_I (p_I,i − p_a) − A_II (p_II,i − p_a) is the measured pressure force
+//! (A_k p_L for Hahn's through-rod cylinder, so 22d reads u = k_p' (p_Ld − p_L) with
+//! k_p' = A_k k_p). With ideal force tracking (F_p = F_d) the error of every DOF obeys
+//! ë + K2 ė + K1 e = 0 independently of the others: the controller decouples the mechanics.
+//! It does not compensate the pressure dynamics (Hahn sec. 3); the inner loop makes them fast.
+//!
+//! # Design rule
+//!
+//! K1 = λ1 λ2, K2 = −(λ1 + λ2) per DOF from `[control.cf] poles`. k_p places the pole of the
+//! force loop linearised at rest in the home pose with the piston held: Ḟ_p = k_v ḡ u,
+//! ḡ = mean over legs and spool sides of A_I b_AI − A_II b_AII (Hahn 13c), so
+//! k_p = −λ_p / (k_v ḡ) with λ_p = `pressure_pole`.
+//!
+//! Sensors: table pose and velocity, chamber pressures.
+
+use super::feedback_linearization::{leg_gain, rest_pressures, RMNP_SENSORS};
+use super::pole_placement::place_chain;
+use super::Controller;
+use crate::actuator::pneumatic::pressure_force;
+use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::geometry::{t0, velocity_from_pose_rate};
+use crate::kinematics::LegVector;
+use crate::mechanics::{dynamics, Model};
+use crate::plant::{Measurements, SensorKind};
+use crate::platform::Platform;
+use crate::signals::Reference;
+use nalgebra::Vector6;
+use num_dual::Dual64;
+
+/// CF-RM or CF-NM.
+#[derive(Debug, Clone)]
+pub struct ComputedForce {
+    platform: Platform,
+    model: Model,
+    actuator: PneumaticModel,
+    damping: f64,
+    k1: Vector6<f64>,
+    k2: Vector6<f64>,
+    /// Force-loop gain k_p (V/N).
+    kp: f64,
+    command_max: f64,
+}
+
+impl ComputedForce {
+    /// CF on `model` (RM → CF-RM, NM → CF-NM) from `[control.cf]`.
+    pub fn new(config: &Config, platform: &Platform, model: Model) -> Result<ComputedForce> {
+        let design = config.control.cf.as_ref().ok_or_else(|| Error::config("control.cf", "absent", "a [control.cf] table with the poles of CF"))?;
+        let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+        let (mut k1, mut k2) = (Vector6::zeros(), Vector6::zeros());
+        for (dof, p) in design.poles.iter().enumerate() {
+            let [a, b] = place_chain(p);
+            k1[dof] = a;
+            k2[dof] = b;
+        }
+        let home = Vector6::from_column_slice(&config.geometry.home_pose);
+        let (z, p_i, p_ii) = rest_pressures(platform, &actuator, model, &home)?;
+        let mut g = 0.0;
+        for i in 0..platform.n {
+            g += leg_gain(&actuator, z[i], p_i[i], p_ii[i], SpoolSide::Extend) + leg_gain(&actuator, z[i], p_i[i], p_ii[i], SpoolSide::Retract);
+        }
+        g /= 2.0 * platform.n as f64;
+        let kp = -design.pressure_pole / (actuator.valve.gain * g);
+        Ok(ComputedForce { platform: platform.clone(), model, damping: config.friction.viscous, k1, k2, kp, command_max: actuator.valve.command_max, actuator })
+    }
+
+    /// The force-loop gain k_p (V/N).
+    pub fn force_gain(&self) -> f64 {
+        self.kp
+    }
+
+    /// F_d of 22a (N): the leg forces the mechanics model needs for the error dynamics
+    /// ë + K2 ė + K1 e = 0 at the measured (p0, v0).
+    pub fn desired_forces(&self, m: &Measurements, r: &Reference) -> Result<LegVector<f64>> {
+        let (p0, v0) = (&m.pose, &m.velocity);
+        let d = dynamics(&self.platform, self.model, p0, v0)?;
+        let t = t0(p0)?;
+        let pose_rate = t * v0;
+        let t_dot_v = t0(&Vector6::from_fn(|k, _| Dual64::new(p0[k], pose_rate[k])))?.map(|x| x.eps) * v0;
+        let target = r.acceleration + self.k2.component_mul(&(r.velocity - pose_rate)) + self.k1.component_mul(&(r.pose - p0));
+        let v0_dot = velocity_from_pose_rate(p0, &(target - t_dot_v));
+        let wrench = d.mass * v0_dot + d.bias + d.weight;
+        let jtj = d.jacobian.tr_mul(&d.jacobian);
+        let chol = jtj.cholesky().ok_or_else(|| Error::Pose("J_t6 is singular: the platform is at a singular pose".into()))?;
+        let mut f = d.jacobian * chol.solve(&wrench);
+        for i in 0..self.platform.n {
+            f[i] += self.damping * d.z_dot[i];
+        }
+        Ok(f)
+    }
+}
+
+impl Controller for ComputedForce {
+    fn name(&self) -> &'static str {
+        match self.model {
+            Model::Rm => "CF-RM",
+            Model::Nm => "CF-NM",
+        }
+    }
+
+    fn sensors(&self) -> &'static [SensorKind] {
+        RMNP_SENSORS
+    }
+
+    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let f = self.desired_forces(m, r)?;
+        for i in 0..self.platform.n {
+            let fp = pressure_force(&self.actuator, m.p_i[i], m.p_ii[i]);
+            u[i] = (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,114 @@
+//! CF-LM: computed force on the linear single-mass model LM (Hahn 9, Table 2: "linear
+//! compensation controller"), with the inner pressure (force) controller (Hahn 22d).
+//!
+//! # Law
+//!
+//! LM linearises RM with the viscous leg damping about rest in the home pose
+//! (p0c, v0 = 0, F_c = static leg forces), [`crate::mechanics::linearize_at_rest`]:
+//!
+//! d/dt p̄0 = T0c v̄0,  d/dt v̄0 = A21 p̄0 + A22 v̄0 + B2 F̄,
+//!
+//! so ÿ = T0c (A21 p̄0 + A22 v̄0 + B2 F̄) for y = p0, and 22a–22c become
+//!
+//! u'  = ÿ_d + K2 (ẏ_d − T0c v0) + K1 (y_d − y),
+//! F_d = F_c + B2⁺ (T0c⁻¹ u' − A21 p̄0 − A22 v̄0),
+//! u_i = k_p (F_d,i − F_p,i)                                      (22d),
+//!
+//! with B2⁺ the inverse for n = 6 (least-norm for n > 6), precomputed: a step is three 6×6
+//! products. K1, K2 and k_p follow the design rule of CF ([`super::computed_force`]) with the
+//! same `[control.cf]` poles, so CF-LM, CF-RM and CF-NM differ only in the model. Away from
+//! the home pose the decoupling degrades with the linearisation error.
+//!
+//! Sensors: table pose and velocity, chamber pressures.
+
+use super::computed_force::ComputedForce;
+use super::feedback_linearization::RMNP_SENSORS;
+use super::pole_placement::place_chain;
+use super::Controller;
+use crate::actuator::pneumatic::pressure_force;
+use crate::actuator::{ChamberFormulation, PneumaticModel, ValveDynamics};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::geometry::t0;
+use crate::kinematics::LegVector;
+use crate::mechanics::{linearize_at_rest, Actuation, Model};
+use crate::plant::{Measurements, SensorKind};
+use crate::platform::Platform;
+use crate::signals::Reference;
+use crate::MAX_LEGS;
+use nalgebra::{Matrix6, SMatrix, Vector6};
+
+/// The CF-LM controller.
+#[derive(Debug, Clone)]
+pub struct ComputedForceLinear {
+    n: usize,
+    actuator: PneumaticModel,
+    p0c: Vector6<f64>,
+    /// T0c and T0c⁻¹.
+    t0c: Matrix6<f64>,
+    t0c_inv: Matrix6<f64>,
+    a21: Matrix6<f64>,
+    a22: Matrix6<f64>,
+    /// B2⁺ (n × 6, rows ≥ n zero).
+    b2_pinv: SMatrix<f64, MAX_LEGS, 6>,
+    /// F_c: static leg forces at p0c (N).
+    f_c: LegVector<f64>,
+    k1: Vector6<f64>,
+    k2: Vector6<f64>,
+    kp: f64,
+    command_max: f64,
+}
+
+impl ComputedForceLinear {
+    /// CF-LM from `[control.cf]`, linearised at the home pose.
+    pub fn new(config: &Config, platform: &Platform) -> Result<ComputedForceLinear> {
+        let design = config.control.cf.as_ref().ok_or_else(|| Error::config("control.cf", "absent", "a [control.cf] table with the poles of CF"))?;
+        let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+        let p0c = Vector6::from_column_slice(&config.geometry.home_pose);
+        let act = Actuation::uniform(platform, 1.0, config.friction.viscous)?;
+        let lin = linearize_at_rest(platform, Model::Rm, &p0c, &act)?;
+        let a21 = lin.a.fixed_view::<6, 6>(6, 0).into_owned();
+        let a22 = lin.a.fixed_view::<6, 6>(6, 6).into_owned();
+        let b2 = lin.b.fixed_view::<6, MAX_LEGS>(6, 0).into_owned();
+        // least-norm right inverse B2ᵀ (B2 B2ᵀ)⁻¹ (columns ≥ n of B2 are zero)
+        let bbt = b2 * b2.transpose();
+        let inv = bbt.try_inverse().ok_or_else(|| Error::Pose("LM input matrix B2 is singular at the home pose".into()))?;
+        let b2_pinv = b2.transpose() * inv;
+        let t0c = t0(&p0c)?;
+        let t0c_inv = t0c.try_inverse().ok_or_else(|| Error::Pose("T0 is singular at the home pose".into()))?;
+        let (mut k1, mut k2) = (Vector6::zeros(), Vector6::zeros());
+        for (dof, p) in design.poles.iter().enumerate() {
+            let [a, b] = place_chain(p);
+            k1[dof] = a;
+            k2[dof] = b;
+        }
+        let kp = ComputedForce::new(config, platform, Model::Rm)?.force_gain();
+        Ok(ComputedForceLinear { n: platform.n, command_max: actuator.valve.command_max, actuator, p0c, t0c, t0c_inv, a21, a22, b2_pinv, f_c: lin.u_c, k1, k2, kp })
+    }
+
+    /// F_d (N) of the linear model for the measured (p0, v0).
+    pub fn desired_forces(&self, m: &Measurements, r: &Reference) -> LegVector<f64> {
+        let dp = m.pose - self.p0c;
+        let target = r.acceleration + self.k2.component_mul(&(r.velocity - self.t0c * m.velocity)) + self.k1.component_mul(&(r.pose - m.pose));
+        self.f_c + self.b2_pinv * (self.t0c_inv * target - self.a21 * dp - self.a22 * m.velocity)
+    }
+}
+
+impl Controller for ComputedForceLinear {
+    fn name(&self) -> &'static str {
+        "CF-LM"
+    }
+
+    fn sensors(&self) -> &'static [SensorKind] {
+        RMNP_SENSORS
+    }
+
+    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let f = self.desired_forces(m, r);
+        for i in 0..self.n {
+            let fp = pressure_force(&self.actuator, m.p_i[i], m.p_ii[i]);
+            u[i] = (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max);
+        }
+        Ok(())
+    }
+}

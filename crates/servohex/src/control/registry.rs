@@ -1,0 +1,44 @@
+//! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
+//! sensors it reads, and how it is built from a configuration.
+
+use super::{ComputedForce, ComputedForceLinear, Controller, FlRmnp, MultiSensor, Pd, Pvg, SlidingMode};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::mechanics::Model;
+use crate::plant::SensorKind;
+use crate::platform::Platform;
+
+use SensorKind::*;
+
+/// (name, model it is based on (Hahn Table 2), sensors), in the order of Hahn sec. 3. The
+/// sensors of FL-RMNP and SM are those of the presets (`measured_acceleration = true`); with
+/// `false` they do without the table acceleration.
+pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
+    ("PD", "kinematic prefilter (3a)", &[ActuatorPosition, ActuatorVelocity]),
+    ("MS", "kinematic prefilter (3a); single-leg linear model (valve, air spring, leg mass)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
+    ("PVG", "kinematic prefilter (3a); single-leg linear model with LV (10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
+    ("CF-NM", "nonlinear 13-mass model NM (5)", &[TablePose, TableVelocity, ChamberPressure]),
+    ("CF-RM", "nonlinear single-mass model RM (8)", &[TablePose, TableVelocity, ChamberPressure]),
+    ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
+    ("FL-RMNP", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ("SM", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+];
+
+/// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
+pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
+    let upper = name.to_ascii_uppercase();
+    Ok(match upper.as_str() {
+        "PD" => Box::new(Pd::new(platform, &config.control.pd)?),
+        "MS" => Box::new(MultiSensor::new(config, platform)?),
+        "PVG" => Box::new(Pvg::new(config, platform)?),
+        "CF-NM" => Box::new(ComputedForce::new(config, platform, Model::Nm)?),
+        "CF-RM" => Box::new(ComputedForce::new(config, platform, Model::Rm)?),
+        "CF-LM" => Box::new(ComputedForceLinear::new(config, platform)?),
+        "FL-RMNP" => Box::new(FlRmnp::new(config, platform)?),
+        "SM" => Box::new(SlidingMode::new(config, platform)?),
+        _ => {
+            let names: Vec<&str> = CONTROLLERS.iter().map(|c| c.0).collect();
+            return Err(Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names.join(", "))));
+        }
+    })
+}

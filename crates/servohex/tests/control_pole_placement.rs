@@ -1,0 +1,111 @@
+//! Pole placement reproduces the requested poles on the linear models the controllers are
+//! designed on: the companion forms of MS (one leg), CF (second-order chain) and FL-RMNP
+//! (third-order chain), with the gains the controllers actually use.
+
+use nalgebra::{Complex, SMatrix};
+use servohex::control::pole_placement::{closed_loop_matrix, place, place_chain};
+use servohex::control::{self, FlRmnp, MultiSensor, Pvg};
+use servohex::{Config, Platform};
+
+fn eigenvalues<const N: usize>(a: SMatrix<f64, N, N>) -> Vec<Complex<f64>> {
+    let d = nalgebra::DMatrix::from_column_slice(N, N, a.as_slice());
+    let mut e: Vec<Complex<f64>> = d.complex_eigenvalues().iter().copied().collect();
+    e.sort_by(|p, q| q.re.total_cmp(&p.re));
+    e
+}
+
+fn assert_poles(e: &[Complex<f64>], poles: &[f64], what: &str) {
+    let mut want = poles.to_vec();
+    want.sort_by(|p, q| q.total_cmp(p));
+    for (got, want) in e.iter().zip(&want) {
+        assert!((got.re - want).abs() < 1e-6 && got.im.abs() < 1e-6, "{what}: eigenvalues {e:?} vs poles {want:?}");
+    }
+}
+
+#[test]
+fn companion_form_places_arbitrary_poles() {
+    let open = [3.0, -120.0, 0.8];
+    let poles = [-7.0, -55.0, -230.0];
+    let k = place(&open, 0.37, &poles).unwrap();
+    assert_poles(&eigenvalues(closed_loop_matrix(&open, 0.37, &k)), &poles, "third order");
+    let open4 = [0.0, 1.0, -2.0, 0.5];
+    let poles4 = [-1.0, -3.0, -9.0, -27.0];
+    let k4 = place(&open4, 2.5, &poles4).unwrap();
+    assert_poles(&eigenvalues(closed_loop_matrix(&open4, 2.5, &k4)), &poles4, "fourth order");
+    assert!(place(&open, 0.0, &poles).is_err());
+}
+
+#[test]
+fn ms_gains_place_the_preset_poles_on_the_single_leg_model() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let ms = MultiSensor::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let poles = cfg.control.ms.as_ref().unwrap().poles;
+    for i in 0..6 {
+        let d = ms.leg_design(i);
+        // the model: a slow air-spring mode and a valve gain of the expected sign
+        let w_air = (d.air_spring / d.mass).sqrt();
+        assert!(w_air > 5.0 && w_air < 200.0 && d.force_gain > 0.0, "leg {i}: {d:?}");
+        assert_poles(&eigenvalues(closed_loop_matrix(&d.open_loop, d.input_gain, &d.gains)), &poles, &format!("MS leg {i}"));
+    }
+}
+
+#[test]
+fn pvg_gains_place_the_preset_poles_on_the_leg_model_with_the_valve() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let pvg = Pvg::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let design = cfg.control.pvg.as_ref().unwrap();
+    for i in 0..6 {
+        let d = pvg.leg_design(i);
+        let closed = d.a - d.b * d.k.transpose();
+        let e = eigenvalues(closed);
+        // eigenvalues up to 500 rad/s: within 1e-6 relative to the largest
+        let mut want = design.poles.to_vec();
+        want.sort_by(|p, q| q.total_cmp(p));
+        for (got, w) in e.iter().zip(&want) {
+            assert!((got.re - w).abs() < 1e-6 * 500.0 && got.im.abs() < 1e-6 * 500.0, "PVG leg {i}: {e:?} vs {want:?}");
+        }
+    }
+    // the observer error (I − L C) Φ has the sampled observer poles e^{λ T_s}
+    let dt = cfg.simulation.sample_time;
+    let z: Vec<f64> = design.observer_poles.iter().map(|l| (l * dt).exp()).collect();
+    assert_poles(&eigenvalues(pvg.observer_error_matrix()), &z, "PVG observer");
+}
+
+#[test]
+fn cf_and_fl_gains_place_the_preset_poles_on_their_chains() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let cf = cfg.control.cf.as_ref().unwrap();
+    for p in &cf.poles {
+        let k = place_chain(p);
+        assert_poles(&eigenvalues(closed_loop_matrix(&[0.0; 2], 1.0, &k)), p, "CF");
+    }
+    let fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let (k1, k2, k3) = fl.gains();
+    for (dof, p) in cfg.control.fl.as_ref().unwrap().poles.iter().enumerate() {
+        let k = [k1[dof], k2[dof], k3[dof]];
+        assert_poles(&eigenvalues(closed_loop_matrix(&[0.0; 3], 1.0, &k)), p, "FL-RMNP");
+    }
+}
+
+#[test]
+fn registry_lists_and_builds_every_controller_and_rejects_unknown_names() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let platform = Platform::new(&cfg).unwrap();
+    for (name, model, sensors) in control::CONTROLLERS {
+        let c = control::build(&cfg, &platform, name).unwrap();
+        assert_eq!(c.name(), *name);
+        assert!(!model.is_empty());
+        assert_eq!(c.sensors(), *sensors, "{name}: sensors of the table and of the controller");
+    }
+    let err = control::build(&cfg, &platform, "XYZ").err().unwrap().to_string();
+    assert!(err.contains("XYZ") && err.contains("FL-RMNP"), "{err}");
+    // the model-based controllers need their design table: a clear error names it
+    let hyd = Config::preset("nanua-hydraulic").unwrap();
+    let hp = Platform::new(&hyd).unwrap();
+    assert!(control::build(&hyd, &hp, "PD").is_ok());
+    let err = control::build(&hyd, &hp, "FL-RMNP").err().unwrap().to_string();
+    assert!(err.contains("control.fl"), "{err}");
+    // a pole in the right half-plane is a config error naming the field
+    let bad = cfg.replace(&[("control.ms.poles", "[-20.0, 5.0, -40.0]")]).unwrap_err().to_string();
+    assert!(bad.contains("control.ms.poles[1]"), "{bad}");
+}
