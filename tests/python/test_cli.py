@@ -29,6 +29,9 @@ def test_info_lists_presets_models_and_version():
     assert out.returncode == 0, out.stderr
     for word in ("hahn-map", "nanua-hydraulic", "pneumatic", "hydraulic", "NM", "RM", "LM", "NM-DAE", "TV", "LV", "NP", "LP"):
         assert word in out.stdout
+    for controller in ("PD", "MS", "PVG", "CF-NM", "CF-RM", "CF-LM", "FL-RMNP", "SM"):
+        assert controller in out.stdout
+    assert "table acceleration" in out.stdout  # FL-RMNP's sensors are listed
     assert sx.__version__ in out.stdout
 
 

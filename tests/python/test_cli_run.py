@@ -61,7 +61,7 @@ def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (("--controller", "NOPE"), 'controller "NOPE" is not supported; supported: PD'),
+        (("--controller", "NOPE"), 'controller "NOPE" is not available; available controllers: PD'),
         (("--plant", "XXNP"), "supported plants: NMNPLV"),
         (("--signal-param", "radius=0.1"), "step has no such parameter"),
         (("--signal-param", "height=0.5"), "pose:"),

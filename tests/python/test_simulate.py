@@ -183,6 +183,13 @@ def test_simulate_many_runs_in_order_and_equals_single_runs(hahn):
     assert statuses == ["completed", "completed", "completed", "failed"]
     # names are checked before anything runs
     with pytest.raises(sx.ArgumentError, match="controller"):
-        sx.simulate_many([{"config": hahn}, {"config": hahn, "controller": "SM"}], signal=circle)
+        sx.simulate_many([{"config": hahn}, {"config": hahn, "controller": "NOPE"}], signal=circle)
     with pytest.raises(sx.ArgumentError, match="unknown simulate"):
         sx.simulate_many([{"config": hahn, "signal": circle, "tend": 1.0}])
+
+
+@pytest.mark.parametrize("controller", ["MS", "CF-RM", "FL-RMNP"])
+def test_model_based_controllers_run_by_paper_name(hahn, controller):
+    r = sx.simulate(hahn, signal=sx.signals.circle(turns=1.0), controller=controller, t_end=1.5)
+    assert r.controller == controller and r.status == "completed"
+    assert np.abs(r.pose_error).max() < 0.02

@@ -11,24 +11,13 @@ use crate::signals::PySignal;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::actuator::HydraulicValveKind;
-use servohex::config::Config;
-use servohex::control::{Controller, Pd};
+use servohex::control::{self, Controller};
 use servohex::plant::sensors::{SensorChain, SensorSpec};
 use servohex::plant::{self, Plant, SensorKind};
 use servohex::signals::Signal;
 use servohex::sim::{self, Integrator, RunOptions, RunResult};
 use servohex::{Error, Platform};
 use std::sync::{Arc, Mutex};
-
-type BuildController = fn(&Config, &Platform) -> servohex::Result<Box<dyn Controller>>;
-
-fn pd(config: &Config, platform: &Platform) -> servohex::Result<Box<dyn Controller>> {
-    Ok(Box::new(Pd::new(platform, &config.control.pd)?))
-}
-
-/// Controllers by the papers' names, with what builds them from a config. The controllers
-/// issue adds its entries here (or replaces the table by a core `control::build`).
-const CONTROLLERS: &[(&str, BuildController)] = &[("PD", pd)];
 
 const SENSORS: &[(&str, SensorKind)] = &[
     ("z", SensorKind::ActuatorPosition),
@@ -107,9 +96,8 @@ fn run_spec(
     let cfg = &config.get().inner;
     let valve = choice("hydraulic valve", hydraulic_valve, HYDRAULIC_VALVES)?;
     let plant = plant::build(cfg, plant, valve).map_err(to_py)?;
-    let build = choice("controller", controller, CONTROLLERS)?;
     let platform = Platform::new(cfg).map_err(to_py)?;
-    let controller = build(cfg, &platform).map_err(to_py)?;
+    let controller = control::build(cfg, &platform, controller).map_err(to_py)?;
     let integrator = match integrator {
         "rk4" => Integrator::Rk4 { substeps },
         "dopri5" => Integrator::DormandPrince { rtol, atol, h_min },
@@ -189,7 +177,9 @@ fn simulate_many<'py>(py: Python<'py>, specs: Vec<Bound<'py, PyRunSpec>>) -> PyR
 fn simulation_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("plants", plant::SUPPORTED_PLANTS.to_vec())?;
-    d.set_item("controllers", CONTROLLERS.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;
+    d.set_item("controllers", control::CONTROLLERS.iter().map(|(n, _, _)| *n).collect::<Vec<_>>())?;
+    let catalogue = control::CONTROLLERS.iter().map(|(n, model, sensors)| (*n, *model, sensors.iter().map(|s| s.name()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    d.set_item("controller_catalogue", catalogue)?;
     d.set_item("integrators", INTEGRATORS.to_vec())?;
     d.set_item("hydraulic_valves", HYDRAULIC_VALVES.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;
     d.set_item("sensors", SENSORS.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;

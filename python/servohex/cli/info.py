@@ -8,7 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 NAME = "info"
-HELP = "list the shipped presets, the models (and which this version implements), and the version"
+HELP = "list the shipped presets, the models (and which this version implements), the controllers, and the version"
 EXAMPLE = "servohex info"
 
 
@@ -36,5 +36,14 @@ def run(args: argparse.Namespace) -> int:
         table.add_column(column)
     for model in MODELS:
         table.add_row(model.name, model.kind, "yes" if model.available else "not yet", model.description)
+    console.print(table)
+
+    from .. import _core
+
+    table = Table(title="controllers (servohex run --controller NAME)", title_justify="left")
+    for column in ("name", "model it is based on (Hahn Table 2)", "sensors"):
+        table.add_column(column)
+    for name, model, sensors in _core.simulation_names()["controller_catalogue"]:
+        table.add_row(name, model, ", ".join(sensors))
     console.print(table)
     return 0
