@@ -120,6 +120,7 @@ def run_spec(
     hydraulic_valve: str,  # "servovalve" | "proportional"
     sensors: list[tuple[str, float, float, int]],  # (name, noise, quantum, hold)
     sensor_seed: int,
+    pose_from_fk: bool,
 ) -> RunSpec: ...
 def simulate(spec: RunSpec) -> dict[str, Any]: ...  # arrays (N,), (N, 6), (N, n); events; timing; error (exception or None)
 def simulate_many(specs: list[RunSpec]) -> list[dict[str, Any]]: ...

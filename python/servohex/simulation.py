@@ -76,6 +76,7 @@ def simulate(
     hydraulic_valve: str = "servovalve",
     sensors: Mapping[str, Mapping[str, float]] | None = None,
     sensor_seed: int = 1,
+    pose_from_fk: bool = False,
     raise_on_error: bool = True,
 ) -> Result:
     """Runs ``controller`` on ``plant`` of ``config`` following ``signal``.
@@ -102,6 +103,9 @@ def simulate(
             deviation sigma, rounding to multiples of q, a new value every k samples; all
             optional, in the sensor's units). Sensors not named are ideal.
         sensor_seed: seed of the sensor noise.
+        pose_from_fk: the controller reads the table pose and velocity from the forward
+            kinematics of the measured leg displacements and velocities instead of a direct
+            measurement; a failing forward kinematics stops the run with SimulationError.
         raise_on_error: raise :class:`servohex.SimulationError` when the run stops early
             (default), or return the partial result with ``status == "failed"``.
 
@@ -117,7 +121,7 @@ def simulate(
     spec, context = _describe(config, signal=signal, plant=plant, controller=controller, t_end=t_end, ts=ts,
                               integrator=integrator, substeps=substeps, rtol=rtol, atol=atol, h_min=h_min,
                               decimation=decimation, hydraulic_valve=hydraulic_valve, sensors=sensors,
-                              sensor_seed=sensor_seed)
+                              sensor_seed=sensor_seed, pose_from_fk=pose_from_fk)
     result, error = _result(_core.simulate(spec), context)
     if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
         raise error
@@ -198,6 +202,7 @@ def _describe(
     hydraulic_valve: str,
     sensors: Mapping[str, Mapping[str, float]] | None,
     sensor_seed: int,
+    pose_from_fk: bool,
 ) -> tuple[_core.RunSpec, dict[str, Any]]:
     """Arguments of :func:`simulate` -> the core's run spec and what the Result records."""
     if not isinstance(config, Config):
@@ -219,6 +224,7 @@ def _describe(
         "hydraulic_valve": str(hydraulic_valve),
         "sensors": _sensors(sensors),
         "sensor_seed": int(sensor_seed),
+        "pose_from_fk": bool(pose_from_fk),
     }
     spec = _core.run_spec(
         config._inner,
@@ -236,6 +242,7 @@ def _describe(
         hydraulic_valve=options["hydraulic_valve"],
         sensors=[(name, s["noise"], s["quantum"], s["hold"]) for name, s in options["sensors"].items()],
         sensor_seed=options["sensor_seed"],
+        pose_from_fk=options["pose_from_fk"],
     )
     if config.actuator == "pneumatic":
         command_unit = "V"

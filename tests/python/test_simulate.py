@@ -193,3 +193,11 @@ def test_model_based_controllers_run_by_paper_name(hahn, controller):
     r = sx.simulate(hahn, signal=sx.signals.circle(turns=1.0), controller=controller, t_end=1.5)
     assert r.controller == controller and r.status == "completed"
     assert np.abs(r.pose_error).max() < 0.02
+
+
+def test_pose_from_forward_kinematics_matches_the_direct_measurement(hahn):
+    circle = sx.signals.circle(turns=1.0)
+    direct = sx.simulate(hahn, signal=circle, controller="CF-RM", t_end=1.0)
+    from_fk = sx.simulate(hahn, signal=circle, controller="CF-RM", t_end=1.0, pose_from_fk=True)
+    # FK of ideal leg sensors reproduces the pose to its 1e-12 m tolerance: the runs agree
+    assert np.abs(direct.pose - from_fk.pose).max() < 1e-8

@@ -74,7 +74,7 @@ impl PyRunSpec {
 // names and options => RunSpec, or the error of the first bad one
 #[pyfunction]
 #[pyo3(signature = (config, signal, *, plant, controller, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
-    decimation, hydraulic_valve, sensors, sensor_seed))]
+    decimation, hydraulic_valve, sensors, sensor_seed, pose_from_fk))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec(
     config: &Bound<'_, PyConfig>,
@@ -92,6 +92,7 @@ fn run_spec(
     hydraulic_valve: &str,
     sensors: Vec<(String, f64, f64, usize)>,
     sensor_seed: u64,
+    pose_from_fk: bool,
 ) -> PyResult<PyRunSpec> {
     let cfg = &config.get().inner;
     let valve = choice("hydraulic valve", hydraulic_valve, HYDRAULIC_VALVES)?;
@@ -109,7 +110,10 @@ fn run_spec(
         .iter()
         .map(|(name, noise, quantum, hold)| Ok((choice("sensor", name, SENSORS)?, SensorSpec { noise: *noise, quantum: *quantum, hold: *hold })))
         .collect::<PyResult<Vec<_>>>()?;
-    let sensors = SensorChain::new(&specs, sensor_seed).map_err(to_py)?;
+    let mut sensors = SensorChain::new(&specs, sensor_seed).map_err(to_py)?;
+    if pose_from_fk {
+        sensors = sensors.with_pose_from_forward_kinematics(&platform);
+    }
     let options = RunOptions { t_end, sample_time, integrator, decimation };
     let job = Job { plant, controller, signal: signal.get().inner.clone(), sensors, options };
     Ok(PyRunSpec { job: Mutex::new(Some(job)) })

@@ -4,11 +4,18 @@
 //! A measured value is y_k = q(x(t_h) + n_k) where t_h is the last hold instant (every
 //! `hold` samples), n_k ~ N(0, σ²) drawn from a seeded generator, and q rounds to multiples of
 //! the quantum. With the defaults (σ = 0, quantum 0, hold 1) a sensor is ideal.
+//!
+//! The table pose and velocity are measured directly by default; with
+//! [`SensorChain::with_pose_from_forward_kinematics`] they are computed from the measured leg
+//! displacements and velocities instead (Hahn 3b): p0 = t_t⁻¹(z) by Newton from the last
+//! solution, v0 = J_t6⁻¹ ż (least squares for n > 6), as on a machine with leg encoders only.
 
 use super::Outputs;
 use crate::error::{Error, Result};
-use crate::kinematics::LegVector;
-use nalgebra::Vector6;
+use crate::geometry::t0;
+use crate::kinematics::{forward_kinematics, inverse_kinematics, jacobian, FkOptions, LegVector};
+use crate::platform::Platform;
+use nalgebra::{Matrix6, Vector6};
 
 /// A quantity a controller can ask for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -183,12 +190,14 @@ pub struct SensorChain {
     noise: NoiseSource,
     held: Option<Measurements>,
     sample: usize,
+    /// Platform whose forward kinematics gives the pose from z, and the last solution.
+    pose_from_fk: Option<(Platform, Option<Vector6<f64>>)>,
 }
 
 impl SensorChain {
     /// Ideal sensors.
     pub fn ideal() -> SensorChain {
-        SensorChain { specs: [SensorSpec::default(); 8], noise: NoiseSource::new(1), held: None, sample: 0 }
+        SensorChain { specs: [SensorSpec::default(); 8], noise: NoiseSource::new(1), held: None, sample: 0, pose_from_fk: None }
     }
 
     /// Sensors with the given imperfections (kinds not listed are ideal) and noise seed.
@@ -202,8 +211,15 @@ impl SensorChain {
         Ok(chain)
     }
 
-    /// The measurements a controller reads at this sample.
-    pub fn measure(&mut self, outputs: &Outputs) -> Measurements {
+    /// Pose and velocity from the forward kinematics of the measured z and ż.
+    pub fn with_pose_from_forward_kinematics(mut self, platform: &Platform) -> SensorChain {
+        self.pose_from_fk = Some((platform.clone(), None));
+        self
+    }
+
+    /// The measurements a controller reads at this sample; fails when the forward kinematics
+    /// of the measured leg displacements fails.
+    pub fn measure(&mut self, outputs: &Outputs) -> Result<Measurements> {
         let truth = Measurements::ideal(outputs);
         let previous = self.held.unwrap_or(truth);
         let mut m = truth;
@@ -227,8 +243,24 @@ impl SensorChain {
         apply!(SensorKind::TablePose, pose);
         apply!(SensorKind::TableVelocity, velocity, pose_rate);
         apply!(SensorKind::TableAcceleration, velocity_rate, pose_acceleration);
+        if let Some((platform, last)) = &mut self.pose_from_fk {
+            let guess = last.unwrap_or(platform.home_pose);
+            // a piston pressed into an end stop lies slightly outside [0, stroke]
+            let options = FkOptions { stroke_tolerance: 0.05 * platform.stroke, ..FkOptions::default() };
+            let pose = forward_kinematics(platform, &m.z.as_slice()[..platform.n], &guess, &options)?.pose;
+            let j = jacobian(&inverse_kinematics(platform, &pose)?);
+            let jtj: Matrix6<f64> = j.transpose() * j;
+            let velocity = jtj
+                .lu()
+                .solve(&(j.transpose() * m.z_dot))
+                .ok_or_else(|| Error::ForwardKinematics(format!("J_t6 is singular at the measured pose {:?}", pose.as_slice())))?;
+            m.pose = pose;
+            m.velocity = velocity;
+            m.pose_rate = t0(&pose)? * velocity;
+            *last = Some(pose);
+        }
         self.held = Some(m);
-        m
+        Ok(m)
     }
 
     fn corrupt(&mut self, v: f64, spec: &SensorSpec) -> f64 {
@@ -258,6 +290,30 @@ mod tests {
         assert!(mean.abs() < 0.03 && (var - 1.0).abs() < 0.05, "mean {mean} var {var}");
         let mut b = NoiseSource::new(7);
         assert_eq!(b.normal(), xs[0]);
+    }
+
+    #[test]
+    fn pose_from_forward_kinematics_equals_the_true_pose() {
+        use crate::actuator::HydraulicValveKind;
+        use crate::config::Config;
+        let cfg = Config::preset("hahn-map").unwrap();
+        let plant = super::super::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
+        let platform = Platform::new(&cfg).unwrap();
+        let pose = platform.home_pose + Vector6::new(0.02, -0.01, 0.015, 0.03, -0.02, 0.05);
+        let mut x = plant.equilibrium(&pose).unwrap();
+        for (k, v) in [0.1, -0.2, 0.05, 0.3, -0.4, 0.2].iter().enumerate() {
+            x[6 + k] = *v;
+        }
+        let out = plant.outputs(&x, &LegVector::zeros()).unwrap();
+        let m = SensorChain::ideal().with_pose_from_forward_kinematics(&platform).measure(&out).unwrap();
+        assert!((m.pose - out.pose).amax() < 1e-10, "{:e}", (m.pose - out.pose).amax());
+        assert!((m.velocity - out.velocity).amax() < 1e-9);
+        assert!((m.pose_rate - out.pose_rate).amax() < 1e-9);
+        // legs beyond their stroke: forward kinematics fails and says so
+        let mut bad = out;
+        bad.z[0] = 2.0 * platform.stroke;
+        let err = SensorChain::ideal().with_pose_from_forward_kinematics(&platform).measure(&bad).unwrap_err();
+        assert!(matches!(err, Error::ForwardKinematics(_)), "{err}");
     }
 
     #[test]

@@ -211,7 +211,7 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
         for k in 0..=steps {
             let t = k as f64 * options.sample_time;
             let outputs = plant.outputs(&x, &u).map_err(|e| at(t, e))?;
-            let measured = sensors.measure(&outputs);
+            let measured = sensors.measure(&outputs).map_err(|e| at(t, e))?;
             let reference = signal.sample(t);
             let tick = Instant::now();
             controller.step(t, &measured, &reference, &mut u).map_err(|e| at(t, e))?;
