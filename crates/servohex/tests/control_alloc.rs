@@ -30,18 +30,20 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn controller_steps_do_not_allocate() {
-    let cfg = Config::preset("hahn-map").unwrap();
-    let platform = Platform::new(&cfg).unwrap();
-    let p = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
-    let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
-    let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
-    let refs: Vec<_> = (0..100).map(|k| circle.sample(1.0 + 0.01 * k as f64)).collect();
-    let mut x = p.equilibrium(&refs[0].pose).unwrap();
-    for k in 0..6 {
-        x[6 + k] = 0.5 * refs[0].velocity[k] + 0.01;
-    }
-    let m = Measurements::ideal(&p.outputs(&x, &LegVector::zeros()).unwrap());
-    for (name, _, _) in control::CONTROLLERS {
+    for name in control::CONTROLLERS.iter().map(|c| c.0) {
+        // Nanua's force-based schemes are designed for the hydraulic platform
+        let (preset, plant_name) = if name.starts_with("FORCE") { ("nanua-hydraulic", "NMHY") } else { ("hahn-map", "NMNPLV") };
+        let cfg = Config::preset(preset).unwrap();
+        let platform = Platform::new(&cfg).unwrap();
+        let p = plant::build(&cfg, plant_name, HydraulicValveKind::Proportional).unwrap();
+        let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
+        let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
+        let refs: Vec<_> = (0..100).map(|k| circle.sample(1.0 + 0.01 * k as f64)).collect();
+        let mut x = p.equilibrium(&refs[0].pose).unwrap();
+        for k in 0..6 {
+            x[6 + k] = 0.5 * refs[0].velocity[k] + 0.01;
+        }
+        let m = Measurements::ideal(&p.outputs(&x, &LegVector::zeros()).unwrap());
         let mut c = control::build(&cfg, &platform, name).unwrap();
         let mut u = LegVector::zeros();
         let before = ALLOCATIONS.load(Ordering::SeqCst);

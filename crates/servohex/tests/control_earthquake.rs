@@ -41,7 +41,8 @@ fn every_controller_rides_the_earthquake_on_nmnplv() {
     let cfg = Config::preset("hahn-map").unwrap();
     let stroke = cfg.leg.stroke;
     let mut q = Vec::new();
-    for (name, _, _) in control::CONTROLLERS {
+    // Nanua's force-based schemes belong to the hydraulic platform (tests/control_force.rs)
+    for (name, _, _) in control::CONTROLLERS.iter().filter(|c| !c.0.starts_with("FORCE")) {
         let (r, qx, qa, max_err, final_err) = run(name, 16.0);
         let (med, p99) = r.controller_time_stats();
         println!("{name:8} q_x {qx:8.2} q_xdd {qa:7.4} max error {:6.2} mm, final {:6.3} mm; step {:.2}/{:.2} us (median/p99)", max_err * 1e3, final_err * 1e3, med * 1e6, p99 * 1e6);

@@ -91,8 +91,14 @@ fn cf_and_fl_gains_place_the_preset_poles_on_their_chains() {
 fn registry_lists_and_builds_every_controller_and_rejects_unknown_names() {
     let cfg = Config::preset("hahn-map").unwrap();
     let platform = Platform::new(&cfg).unwrap();
+    let hydraulic = Config::preset("nanua-hydraulic").unwrap();
+    let hydraulic_platform = Platform::new(&hydraulic).unwrap();
     for (name, model, sensors) in control::CONTROLLERS {
-        let c = control::build(&cfg, &platform, name).unwrap();
+        let c = if name.starts_with("FORCE") {
+            control::build(&hydraulic, &hydraulic_platform, name).unwrap()
+        } else {
+            control::build(&cfg, &platform, name).unwrap()
+        };
         assert_eq!(c.name(), *name);
         assert!(!model.is_empty());
         assert_eq!(c.sensors(), *sensors, "{name}: sensors of the table and of the controller");

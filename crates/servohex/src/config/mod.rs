@@ -287,6 +287,24 @@ pub struct Control {
     /// SM on RMNP with a boundary layer; pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sm: Option<SmDesign>,
+    /// Nanua's FORCE and FORCE-FF (eqs. 10, 11); hydraulic actuators only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<ForceDesign>,
+}
+
+/// Nanua's force-based scheme: task-space PD through J_t6⁻ᵀ (Nanua 10) designed as a
+/// second-order error dynamics per DOF on the diagonal of the mass matrix at home, and a
+/// proportional force loop to the spool (Nanua 11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceDesign {
+    /// Natural frequency of the task-space error dynamics (rad/s, > 0).
+    pub natural_frequency: f64,
+    /// Damping ratio of the task-space error dynamics (> 0).
+    pub damping: f64,
+    /// Force-loop bandwidth (rad/s, > 0): the spool gain k_f follows from it and the valve's
+    /// force-rate gain at home.
+    pub force_bandwidth: f64,
 }
 
 /// MS: closed-loop poles of the single-leg linear model (valve → force rate, air spring,

@@ -213,6 +213,14 @@ impl Config {
             return Err(Error::config("simulation.substeps", 0, "an integer >= 1"));
         }
         positive("control.pd.kp", self.control.pd.kp)?;
+        if let Some(f) = &self.control.force {
+            if self.hydraulic.is_none() {
+                return Err(Error::config("control.force", "present", "absent: FORCE is designed for hydraulic actuators"));
+            }
+            positive("control.force.natural_frequency", f.natural_frequency)?;
+            positive("control.force.damping", f.damping)?;
+            positive("control.force.force_bandwidth", f.force_bandwidth)?;
+        }
         non_negative("control.pd.kd", self.control.pd.kd)?;
         self.validate_control_designs()?;
         self.validate_home_pose()

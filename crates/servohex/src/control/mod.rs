@@ -4,6 +4,7 @@
 pub mod computed_force;
 pub mod computed_force_linear;
 pub mod feedback_linearization;
+pub mod force_feedback;
 pub mod multi_sensor;
 pub mod pd;
 pub mod pole_placement;
@@ -15,6 +16,7 @@ pub mod sliding_mode;
 pub use computed_force::ComputedForce;
 pub use computed_force_linear::ComputedForceLinear;
 pub use feedback_linearization::{FlRmnp, RmnpModel, RmnpTerms};
+pub use force_feedback::ForceFeedback;
 pub use multi_sensor::MultiSensor;
 pub use pd::Pd;
 pub use pole_placement_valve::Pvg;

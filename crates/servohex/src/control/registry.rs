@@ -1,7 +1,7 @@
 //! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
 //! sensors it reads, and how it is built from a configuration.
 
-use super::{ComputedForce, ComputedForceLinear, Controller, FlRmnp, MultiSensor, Pd, Pvg, SlidingMode};
+use super::{ComputedForce, ComputedForceLinear, Controller, FlRmnp, ForceFeedback, MultiSensor, Pd, Pvg, SlidingMode};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
@@ -22,6 +22,8 @@ pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
     ("FL-RMNP", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
     ("SM", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ("FORCE", "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve", &[TablePose, TableVelocity, ChamberPressure]),
+    ("FORCE-FF", "FORCE plus the weight feed-forward from NM statics", &[TablePose, TableVelocity, ChamberPressure]),
 ];
 
 /// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
@@ -36,6 +38,8 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         "CF-LM" => Box::new(ComputedForceLinear::new(config, platform)?),
         "FL-RMNP" => Box::new(FlRmnp::new(config, platform)?),
         "SM" => Box::new(SlidingMode::new(config, platform)?),
+        "FORCE" => Box::new(ForceFeedback::new(config, platform, false)?),
+        "FORCE-FF" => Box::new(ForceFeedback::new(config, platform, true)?),
         _ => {
             let names: Vec<&str> = CONTROLLERS.iter().map(|c| c.0).collect();
             return Err(Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names.join(", "))));
