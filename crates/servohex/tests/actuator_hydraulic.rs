@@ -2,6 +2,8 @@
 //! equilibria with and without leakage, the cavitation floor, bounded pressures, and the two
 //! valves.
 
+mod actuator_common;
+use actuator_common::measured_omega;
 use proptest::prelude::*;
 use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::hydraulic::{chamber_pressure, derivatives, HydraulicModel, HydraulicState};
@@ -23,17 +25,6 @@ fn stable_dt(cfg: &Config) -> f64 {
     1.0 / model(cfg).orifice_rate_bound()
 }
 
-fn measured_omega(t: &[f64], x: &[f64], x_ref: f64) -> f64 {
-    let mut crossings = Vec::new();
-    for k in 1..t.len() {
-        let (a, b) = (x[k - 1] - x_ref, x[k] - x_ref);
-        if a < 0.0 && b >= 0.0 {
-            crossings.push(t[k - 1] + (t[k] - t[k - 1]) * (-a) / (b - a));
-        }
-    }
-    assert!(crossings.len() >= 4, "only {} upward crossings", crossings.len());
-    2.0 * PI * (crossings.len() - 1) as f64 / (crossings[crossings.len() - 1] - crossings[0])
-}
 
 #[test]
 fn oil_column_frequency_matches_the_hydraulic_stiffness() {

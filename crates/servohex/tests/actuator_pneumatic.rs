@@ -1,6 +1,8 @@
 //! Servopneumatic actuator: steady flows against closed forms, mass and energy balance of the
 //! chambers, blocked-cylinder equilibria, the pneumatic spring frequency, and bounded pressures.
 
+mod actuator_common;
+use actuator_common::measured_omega;
 use proptest::prelude::*;
 use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::pneumatic::{
@@ -285,19 +287,6 @@ fn underlapped_valve_centred_settles_between_supply_and_exhaust() {
 
 // ---- pneumatic spring ----------------------------------------------------------------------
 
-/// Mean period of an oscillation from the zero crossings of x(t) − x_ref (linear interpolation).
-fn measured_omega(t: &[f64], x: &[f64], x_ref: f64) -> f64 {
-    let mut crossings = Vec::new();
-    for k in 1..t.len() {
-        let (a, b) = (x[k - 1] - x_ref, x[k] - x_ref);
-        if a < 0.0 && b >= 0.0 {
-            crossings.push(t[k - 1] + (t[k] - t[k - 1]) * (-a) / (b - a));
-        }
-    }
-    assert!(crossings.len() >= 4, "only {} upward crossings", crossings.len());
-    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
-    2.0 * PI / period
-}
 
 #[test]
 fn free_oscillation_has_the_isentropic_spring_frequency() {
