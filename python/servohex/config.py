@@ -160,27 +160,7 @@ class Config:
         items += list(_flatten(tables, ""))
         current = self.to_dict()
         pairs = [(key, _toml_value(key, value, _lookup(current, key))) for key, value in items]
-        try:
-            return Config(self._inner.replace(pairs))
-        except _core.ConfigError as exc:
-            if getattr(exc, "field", None) != "toml":
-                raise
-            culprit = self._failing_override(pairs)
-            if culprit is None:
-                raise
-            key, text, expected = culprit
-            raise _config_error(key, text, expected, quote=False) from None
-
-    def _failing_override(self, pairs: list[tuple[str, str]]) -> tuple[str, str, str] | None:
-        # a type error or unknown key is reported by the TOML parser with a position in the
-        # rewritten file, not with the key: find the override that fails on its own
-        for key, text in pairs:
-            try:
-                self._inner.replace([(key, text)])
-            except _core.ConfigError as exc:
-                if getattr(exc, "field", None) == "toml":
-                    return key, text, exc.expected
-        return None
+        return Config(self._inner.replace(pairs))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Config):

@@ -41,6 +41,12 @@ fn unknown_key_is_rejected_naming_the_key() {
 }
 
 #[test]
+fn replace_names_the_key_of_a_wrong_type_or_an_unknown_key() {
+    expect_field(hahn().replace(&[("table.mass", "\"heavy\"")]), "table.mass");
+    expect_field(hahn().replace(&[("leg.stroke", "0.2"), ("table.mas", "1.0")]), "table.mas");
+}
+
+#[test]
 fn mass_must_be_positive() {
     expect_field(hahn().replace(&[("table.mass", "0.0")]), "table.mass");
     expect_field(hahn().replace(&[("leg.housing.mass", "-1.0")]), "leg.housing.mass");

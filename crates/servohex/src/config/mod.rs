@@ -409,6 +409,11 @@ impl Config {
         for (key, value_text) in overrides {
             let value = parse_toml_value(key, value_text)?;
             set_dotted(&mut root, key, value)?;
+            // a wrong type or an unknown key is reported with the key replaced, not with a
+            // position in the rewritten document
+            toml::Value::Table(root.clone())
+                .try_into::<Config>()
+                .map_err(|e| Error::config(*key, value_text, e.message().to_string()))?;
         }
         let text = toml::to_string(&root).expect("a TOML table always serialises");
         Config::from_toml(&text)
