@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, info, kinematics, run
+from . import actuator, bench, info, kinematics, run
 
-COMMANDS = (info, kinematics, actuator, run)
+COMMANDS = (info, kinematics, actuator, run, bench)
 
 PROG = "servohex"
 
