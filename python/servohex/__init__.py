@@ -8,6 +8,7 @@ facilities) driven by servopneumatic and servohydraulic actuators.
 
 >>> result = sx.simulate(cfg, plant="NMNPLV", controller="PD", signal=sx.signals.circle())
 >>> path = result.save("circle.parquet")
+>>> q = sx.quality(result)  # Hahn's q_x, q_xdd (25a, 25b) and per-DOF errors
 
 All numerics run in the Rust core (``servohex._core``); this package adds the Python API,
 the ``servohex`` command line, figures and result files. SI units throughout.
@@ -26,8 +27,9 @@ from ._core import (
 from . import signals
 from .config import Config, load, presets
 from .platform import Linearization, Platform
+from .quality import Quality, quality
 from .result import EndStopEvent, Result
-from .simulation import simulate, simulate_many
+from .simulation import controllers, plants, simulate, simulate_many
 
 __all__ = [
     "ArgumentError",
@@ -39,12 +41,16 @@ __all__ = [
     "MechanicsError",
     "Platform",
     "PoseError",
+    "Quality",
     "Result",
     "ServohexError",
     "SimulationError",
     "__version__",
+    "controllers",
     "load",
+    "plants",
     "presets",
+    "quality",
     "signals",
     "simulate",
     "simulate_many",

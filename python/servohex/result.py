@@ -53,7 +53,8 @@ _POSE_SERIES = {
     "acceleration_ref": "/s^2",
     "jerk_ref": "/s^3",
 }
-_LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N"}
+# unit per leg series; None: the unit of the command (u) or of the supply (supply_flow)
+_LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N", "supply_flow": None}
 _FORMAT = "servohex.result/1"
 _KEYS = {"config": b"servohex.config", "versions": b"servohex.versions", "result": b"servohex.result", "format": b"servohex.format"}
 
@@ -113,6 +114,11 @@ class Result:
     force: Array
     """Leg forces on the table along the legs (N, positive extending): pressure force minus
     friction plus end stop, shape (N, n)."""
+    supply_flow: Array
+    """What each leg draws from the supply line with the command ``u`` of the same sample
+    (``supply_unit``: air mass flow in kg/s for the pneumatic plants, oil volume flow in m³/s
+    for the hydraulic ones; negative when a chamber blows back), NaN for a plant without a
+    supply model (LMLP), shape (N, n)."""
     events: list[EndStopEvent]
     """End-stop contacts in time order."""
     command_unit: str
@@ -153,6 +159,12 @@ class Result:
     def config(self) -> Config:
         """The parameter set of the run."""
         return Config.from_toml(self.config_toml)
+
+    @property
+    def supply_unit(self) -> str:
+        """Unit of ``supply_flow``: ``"kg/s"`` (air, pneumatic valve) or ``"m^3/s"`` (oil,
+        hydraulic valves)."""
+        return "kg/s" if self.command_unit == "V" else "m^3/s"
 
     @property
     def pose_error(self) -> Array:
@@ -202,7 +214,7 @@ class Result:
     def columns(self) -> dict[str, Array]:
         """The time series as flat columns, name -> shape (N,): ``t``, ``pose_x`` ...
         ``pose_psi``, the same for every pose-like series, then ``u_0`` ... ``u_{n-1}`` and
-        likewise for ``z``, ``p_i``, ``p_ii``, ``spool``, ``force``. These are the Parquet
+        likewise for ``z``, ``p_i``, ``p_ii``, ``spool``, ``force``, ``supply_flow``. These are the Parquet
         columns."""
         out: dict[str, Array] = {"t": self.t}
         for name in _POSE_SERIES:
@@ -379,6 +391,8 @@ def _unit(column: str, command_unit: str) -> str:
                 return base + suffix
     name = column.rsplit("_", 1)[0]
     unit = _LEG_SERIES.get(name)
+    if name == "supply_flow":
+        return "kg/s" if command_unit == "V" else "m^3/s"
     return command_unit if unit is None else unit
 
 

@@ -279,6 +279,7 @@ def _result(raw: dict[str, Any], context: dict[str, Any]) -> tuple[Result, BaseE
         p_ii=raw["p_ii"],
         spool=raw["spool"],
         force=raw["force"],
+        supply_flow=raw["supply_flow"],
         events=[EndStopEvent(float(t), int(leg), int(c)) for t, leg, c in raw["events"]],
         command_unit=context["command_unit"],
         controller_time_median=float(raw["controller_time_median"]),

@@ -329,6 +329,20 @@ pub fn chamber_flows<T: RealField + Copy>(
     f
 }
 
+/// Mass flow drawn from the supply line (kg/s; negative when a chamber above p_S blows back
+/// into it): the two supply edges of [`chamber_flows`], A2 into chamber I and A3 into
+/// chamber II (Hahn eqs. 12a–12d), at the spool opening x_v the orifices see.
+pub fn supply_mass_flow(m: &PneumaticModel, s: &PneumaticState<f64>, x_v: f64) -> f64 {
+    let areas = orifice_areas(&m.valve, x_v, SpoolSide::Extend);
+    let mut mdot = 0.0;
+    for (k, p, temp) in [(1, s.p_i, s.temp_i), (2, s.p_ii, s.temp_ii)] {
+        if areas.active[k] {
+            mdot += edge_flow(m, areas.area[k], m.supply_pressure, m.inv_supply_pressure, p, temp).0;
+        }
+    }
+    mdot
+}
+
 /// Pressure and temperature rates of one chamber (Hahn eqs. 11a–11d generalised, see the
 /// module doc): ṗ = n (R H − p V̇)/V; Ṫ = T (ṗ/p + V̇/V − ṁ/m) (thermal) or 0 (Hahn).
 #[inline(always)]

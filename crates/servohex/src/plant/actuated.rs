@@ -12,7 +12,7 @@
 
 use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State};
-use crate::actuator::{end_stop, friction, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics, STANDARD_ATMOSPHERE};
+use crate::actuator::{end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, PneumaticState, ValveDynamics, STANDARD_ATMOSPHERE};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
@@ -30,6 +30,10 @@ pub trait RestActuator: Actuator + Send + Sync {
     fn pressure_sum(&self) -> f64;
     /// Short name of the actuator and valve for plant names.
     fn letters(&self) -> &'static str;
+    /// What the actuator draws from its supply line at its flat state and valve command:
+    /// air mass flow (kg/s) for a pneumatic actuator, oil volume flow (m³/s) for a
+    /// hydraulic one.
+    fn supply_flow(&self, x: &[f64], command: f64) -> f64;
 }
 
 impl RestActuator for PneumaticModel {
@@ -45,6 +49,10 @@ impl RestActuator for PneumaticModel {
             ValveDynamics::Tv => "NPTV",
         }
     }
+    fn supply_flow(&self, x: &[f64], command: f64) -> f64 {
+        let s = PneumaticState::from_array(x[..Self::N_STATES].try_into().expect("a pneumatic actuator state"));
+        pneumatic::supply_mass_flow(self, &s, self.spool(x, command))
+    }
 }
 
 impl RestActuator for HydraulicModel {
@@ -56,6 +64,14 @@ impl RestActuator for HydraulicModel {
     }
     fn letters(&self) -> &'static str {
         "HY"
+    }
+    fn supply_flow(&self, x: &[f64], command: f64) -> f64 {
+        // the supply edge of Nanua b2 (x_s >= 0, into chamber I) or of b9 (x_s < 0, into II)
+        let (p_i, p_ii) = self.pressures(x);
+        let x_s = self.spool(x, command);
+        let opening = hydraulic::opening(self, x_s);
+        let p = if opening >= 0.0 { hydraulic::chamber_pressure(self, p_i) } else { hydraulic::chamber_pressure(self, p_ii) };
+        hydraulic::orifice_flow(self, opening.abs(), self.supply_pressure - p)
     }
 }
 
@@ -235,6 +251,15 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
             };
         }
         Ok(out)
+    }
+
+    fn supply_flow(&self, x: &State, u: &LegVector<f64>) -> LegVector<f64> {
+        let mut flow = LegVector::from_element(f64::NAN);
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            flow[i] = self.actuator.supply_flow(&x.as_slice()[o..o + A::N_STATES], u[i]);
+        }
+        flow
     }
 
     fn sensors(&self) -> &'static [SensorKind] {

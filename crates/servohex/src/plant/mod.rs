@@ -128,6 +128,12 @@ pub trait Plant: Send + Sync {
     fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()>;
     /// Outputs at (x, u).
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs>;
+    /// What each leg draws from the supply at (x, u): air mass flow (kg/s) for pneumatic
+    /// actuators, oil volume flow (m³/s) for hydraulic ones; NaN where the plant does not
+    /// model the supply (the linearised LMLP), and past the used legs.
+    fn supply_flow(&self, _x: &State, _u: &LegVector<f64>) -> LegVector<f64> {
+        LegVector::from_element(f64::NAN)
+    }
     /// Sensors this plant can provide.
     fn sensors(&self) -> &'static [SensorKind];
 }

@@ -92,10 +92,14 @@ pub struct Recording {
     pub spool: Vec<LegVector<f64>>,
     /// Leg forces (N).
     pub force: Vec<LegVector<f64>>,
+    /// Supply flow per leg with the command just computed (held over the next sample): air
+    /// mass flow (kg/s) or oil volume flow (m³/s); NaN where the plant has no supply model
+    /// ([`Plant::supply_flow`]).
+    pub supply_flow: Vec<LegVector<f64>>,
 }
 
 impl Recording {
-    fn push(&mut self, t: f64, o: &Outputs, r: &Reference, u: &LegVector<f64>) {
+    fn push(&mut self, t: f64, o: &Outputs, r: &Reference, u: &LegVector<f64>, supply_flow: LegVector<f64>) {
         self.t.push(t);
         self.pose.push(o.pose);
         self.pose_ref.push(r.pose);
@@ -110,6 +114,7 @@ impl Recording {
         self.p_ii.push(o.p_ii);
         self.spool.push(o.spool);
         self.force.push(o.force);
+        self.supply_flow.push(supply_flow);
     }
 
     fn reserve(&mut self, n: usize) {
@@ -117,7 +122,7 @@ impl Recording {
         for v in [&mut self.pose, &mut self.pose_ref, &mut self.velocity, &mut self.velocity_ref, &mut self.acceleration, &mut self.acceleration_ref, &mut self.jerk_ref] {
             v.reserve(n);
         }
-        for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force] {
+        for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow] {
             v.reserve(n);
         }
     }
@@ -226,7 +231,7 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
                 }
             }
             if k % options.decimation == 0 {
-                result.recording.push(t, &outputs, &reference, &u);
+                result.recording.push(t, &outputs, &reference, &u, plant.supply_flow(&x, &u));
             }
             result.t_reached = t;
             if k == steps {
