@@ -307,7 +307,7 @@ def write_table(
     lines += [f"- {n}" for n in notes]
     if notes:
         lines.append("")
-    lines.append("| " + " | ".join(h for _, h, _ in columns) + " |")
+    lines.append("| " + " | ".join(h.replace("|", "\\|") for _, h, _ in columns) + " |")
     lines.append("|" + "|".join("---" if f == "{}" else "---:" for _, _, f in columns) + "|")
     for row in rows:
         cells = []

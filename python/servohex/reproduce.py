@@ -10,8 +10,7 @@ tables.
 
 >>> from servohex import reproduce
 >>> study = reproduce.nanua("out/nanua")
->>> [row["controller"] for row in study.rows]
-['PD', 'FORCE', 'FORCE-FF']
+>>> names = [row["controller"] for row in study.rows]  # RATE (PD until registered), FORCE, FORCE-FF
 """
 
 from __future__ import annotations
@@ -38,10 +37,10 @@ HAHN_CONTROLLERS = ("PD", "MS", "PVG", "CF-LM", "CF-RM", "CF-NM", "FL-LMLP", "GS
 """Wanted for :func:`hahn2005`: the controllers of Hahn Table 2 plus PD, MS, PVG and SM;
 those the core does not register yet are skipped with a note."""
 
-SWEEP_POLE_SCALES = (1.0, 1.5, 2.0, 2.5, 3.0)
-"""Factors on the ``[control.fl] poles`` of the preset scanned for the tuned sine sweep
-(Hahn Fig. 9): faster error dynamics for the fast command. The fastest preset pole, -60
-rad/s, stays below the 628 rad/s valve mode that FL-RMNP neglects up to a factor of 3."""
+SWEEP_POLE_SCALES = (0.75, 1.0, 1.25, 1.5, 2.0, 3.0)
+"""Factors on all ``[control.fl] poles`` of the preset scanned for the tuned sine sweep
+(Hahn Fig. 9), mostly towards faster error dynamics for the fast command; even x3 keeps the
+fastest pole (-180 rad/s) well below the 628 rad/s valve mode that FL-RMNP neglects."""
 
 NANUA_CONTROLLERS = (("RATE", "servovalve"), ("FORCE", "proportional"), ("FORCE-FF", "proportional"))
 """Nanua's schemes and the hydraulic valve each drives: the rate-based scheme the two-stage
@@ -100,7 +99,7 @@ def hahn2005(
     if tuning:
         sweep = next(c.arguments["signal"] for c in planned if c.signal == "sine_sweep")
         poles = np.asarray(cfg.to_dict()["control"]["fl"]["poles"], dtype=np.float64)
-        for scale in sweep_scales:
+        for scale in sorted({1.0, *map(float, sweep_scales)}):
             if scale == 1.0:
                 scan["FL-RMNP"] = 1.0  # the preset run of the main table
                 continue
@@ -129,17 +128,20 @@ def hahn2005(
         completed = [row for row in scan_rows if row["status"] == "completed" and math.isfinite(row["q_xdd"])]
         if completed:
             best = max(completed, key=lambda row: row["q_xdd"])
-            best_label = next(lb for lb, s in scan.items() if s == best["scale"])
+            best_label = next(lb for lb, sc in scan.items() if sc == best["scale"])
+            preset = next(row for row in scan_rows if row["scale"] == 1.0)
             notes.append(
-                f"tuned sine sweep (Fig. 9): FL-RMNP with [control.fl] poles x{best['scale']:g} "
-                f"(per DOF {best['poles']} rad/s): q_xdd {best['q_xdd']:.4g} against {scan_rows[0]['q_xdd']:.4g} with the preset poles"
+                f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}, "
+                f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest q_xdd, {best['q_xdd']:.4g} "
+                f"(preset poles: {preset['q_xdd']:.4g})"
             )
-            tuned_row = dict(next(row for row in Comparison.of(cfg.name, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()))
+            tuned_row = Comparison.of(cfg.name, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()[0]
             tuned_row["controller"] = f"FL-RMNP tuned (poles x{best['scale']:g})"
             rows.append(tuned_row)
-            fig9 = {"FL-RMNP (preset poles)": results[("sine_sweep", "FL-RMNP")], tuned_row["controller"]: results[("sine_sweep", best_label)]}
+            # Hahn Figs. 8b and 9 side by side: the preset run and every scanned scale
+            fig9 = {(f"poles x{sc:g}" + (" (chosen)" if lb == best_label else "")): results[("sine_sweep", lb)] for lb, sc in scan.items()}
             path = out / "sine_sweep_tuned_tracking.png"
-            figures.tracking(fig9, title=f"{cfg.name}, {plant}: FL-RMNP with poles tuned for the sine sweep (Hahn Fig. 9)", path=path)
+            figures.tracking(fig9, title=f"{cfg.name}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled (Hahn Fig. 9)", path=path)
             paths.append(path)
         else:
             notes.append("tuned sine sweep (Fig. 9): no scanned pole scale completed the sweep")

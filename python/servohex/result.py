@@ -214,8 +214,8 @@ class Result:
     def columns(self) -> dict[str, Array]:
         """The time series as flat columns, name -> shape (N,): ``t``, ``pose_x`` ...
         ``pose_psi``, the same for every pose-like series, then ``u_0`` ... ``u_{n-1}`` and
-        likewise for ``z``, ``p_i``, ``p_ii``, ``spool``, ``force``, ``supply_flow``. These are the Parquet
-        columns."""
+        likewise for ``z``, ``p_i``, ``p_ii``, ``spool``, ``force``, ``supply_flow``. These
+        are the Parquet columns."""
         out: dict[str, Array] = {"t": self.t}
         for name in _POSE_SERIES:
             a = getattr(self, name)

@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, info, kinematics, run
+from . import actuator, compare, info, kinematics, reproduce, run
 
-COMMANDS = (info, kinematics, actuator, run)
+COMMANDS = (info, kinematics, actuator, run, compare, reproduce)
 
 PROG = "servohex"
 
@@ -31,7 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
         "servohydraulic actuators.",
         epilog="examples:\n  servohex info\n  servohex kinematics --preset hahn-map --pose 0 0 0.52 0 0.05 0\n"
         "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench\n"
-        "  servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/",
+        "  servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/\n"
+        "  servohex compare --preset hahn-map --signal earthquake --controllers PD,MS,CF-RM,FL-RMNP --out out/compare\n"
+        "  servohex reproduce hahn2005 --out out/hahn2005",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__

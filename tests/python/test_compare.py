@@ -1,0 +1,60 @@
+"""servohex compare: the files it writes, its table, skipped controllers, bad names."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+
+import servohex as sx
+from servohex import compare
+
+
+def servohex(*args):
+    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_compare_writes_figures_table_and_results(tmp_path):
+    out = tmp_path / "cmp"
+    done = servohex("compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "PD,NO-SUCH,FL-RMNP",
+                    "--t-end", "1", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "NO-SUCH is not registered" in done.stdout
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "quality.csv", "quality.md",
+                     "quality.png", "results"]
+    for name in names:
+        if name.endswith(".png"):
+            assert (out / name).stat().st_size > 20_000
+    assert sorted(p.name for p in (out / "results").iterdir()) == ["circle__FL-RMNP.parquet", "circle__PD.parquet"]
+    with (out / "quality.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["signal"], r["controller"], r["status"]) for r in rows] == [("circle", "PD", "completed"), ("circle", "FL-RMNP", "completed")]
+    saved = sx.Result.load(out / "results" / "circle__PD.parquet")
+    assert float(rows[0]["q_x"]) == pytest.approx(sx.quality(saved).q_x)
+    assert float(rows[0]["cpu_median_us"]) == pytest.approx(saved.controller_time_median * 1e6)
+    md = (out / "quality.md").read_text()
+    assert "| circle | FL-RMNP | completed |" in md and "skipped" in md and "NO-SUCH" in md
+
+
+def test_failed_runs_are_kept_in_the_table_with_their_error():
+    cfg = sx.load("hahn-map")
+    # a 90-degree pitch jump: the reference leaves the workspace at once
+    bad = sx.signals.step(home=cfg, dof=4, height=1.5707963267948966, ideal=True, time=0.05)
+    c = compare.compare(cfg, signals=[bad], controllers=["PD"], t_end=0.2)
+    (row,) = c.rows()
+    assert row["status"] == "failed" and "t = 0.05" in row["error"] and row["t_reached"] == pytest.approx(0.049)
+    assert len(c.results[("step", "PD")].t) == 50
+
+
+def test_unknown_names_are_clear_errors(tmp_path):
+    done = servohex("compare", "--signal", "earthquake,wobble", "--out", str(tmp_path / "x"))
+    assert done.returncode == 1
+    assert done.stderr.strip() == "servohex: error: argument: signal 'wobble' is not one of earthquake, sine_sweep, circle, ball, cylinder, cube_corners"
+    with pytest.raises(sx.ArgumentError, match="none is registered"):
+        compare.compare("hahn-map", signals=["circle"], controllers=["NOPE"], t_end=0.1)
+    assert not (tmp_path / "x").exists()
+
+
+def test_available_splits_by_the_registry():
+    assert compare.available(["PD", "NOPE", "PD", "MS"]) == (["PD", "MS"], ["NOPE"])

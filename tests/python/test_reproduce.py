@@ -1,0 +1,54 @@
+"""servohex reproduce: Nanua's step study (the real one, a few seconds) and a shortened
+Hahn study through the library."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+
+from servohex import reproduce
+
+STEP_COLUMNS = ["controller", "valve", "status", "reach_final_time", "reach_command_time", "overshoot",
+                "steady_state_error", "final_change", "coupling_x", "coupling_y", "error"]
+
+
+def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
+    out = tmp_path / "nanua"
+    done = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["results", "step.csv", "step.md", "step_responses.png"]
+    with (out / "step.csv").open() as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert reader.fieldnames == STEP_COLUMNS
+    rate = "RATE" if "RATE" in reproduce.available(["RATE"])[0] else "PD"
+    assert [(r["controller"], r["valve"], r["status"]) for r in rows] == [
+        (rate, "servovalve", "completed"), ("FORCE", "proportional", "completed"), ("FORCE-FF", "proportional", "completed")]
+    by = {r["controller"]: r for r in rows}
+    # Nanua: the force-based scheme with the weight feed-forward reaches the step sooner
+    assert float(by["FORCE-FF"]["reach_command_time"]) < float(by[rate]["reach_command_time"])
+    # FORCE sags under the weight: short of the command
+    assert float(by["FORCE"]["steady_state_error"]) > 1e-4
+    assert "reach command ±2 % (s)" in (out / "step.md").read_text()
+
+
+def test_hahn2005_short_run_writes_all_parts(tmp_path):
+    study = reproduce.hahn2005(tmp_path, signals=["sine_sweep"], controllers=["PD", "FL-RMNP", "NOT-YET"],
+                               sweep_scales=(1.5,), t_end=0.6)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"summary.csv", "summary.md", "quality.png", "quality.csv", "sweep_tuning.csv", "sweep_tuning.md",
+            "sine_sweep_tracking.png", "sine_sweep_errors.png", "sine_sweep_spatial.png",
+            "sine_sweep_tuned_tracking.png", "results"} <= names
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == [
+        "sine_sweep__FL-RMNP.parquet", "sine_sweep__FL-RMNP_poles_x1.5.parquet", "sine_sweep__PD.parquet"]
+    assert [r["controller"] for r in study.rows][:2] == ["PD", "FL-RMNP"]
+    assert study.rows[-1]["controller"].startswith("FL-RMNP tuned (poles x")
+    assert any("NOT-YET" in n for n in study.notes)
+    with (tmp_path / "sweep_tuning.csv").open() as f:
+        scan = list(csv.DictReader(f))
+    assert [float(r["scale"]) for r in scan] == [1.0, 1.5]
+    assert scan[1]["poles"] == "-45 -67.5 -90"
+    assert "NOT-YET" in (tmp_path / "summary.md").read_text()
+    assert study.wall_time > 0
