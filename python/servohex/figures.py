@@ -183,7 +183,8 @@ def quality_bars(
         ax.set_ylabel(name)
         ax.grid(True, axis="y", lw=0.3, which="both")
     axes[1].set_xticks(x, signals)
-    axes[0].legend(ncols=min(len(labels), 5), fontsize="small", loc="upper left")
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, ncols=min(len(labels), 10), fontsize="small", loc="outside lower center")
     fig.suptitle(title or "quality indices (Hahn 25a, 25b); larger is better")
     return _save(fig, path)
 

@@ -131,7 +131,7 @@ def hahn2005(
             best_label = next(lb for lb, sc in scan.items() if sc == best["scale"])
             preset = next(row for row in scan_rows if row["scale"] == 1.0)
             notes.append(
-                f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}, "
+                f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}: "
                 f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest q_xdd, {best['q_xdd']:.4g} "
                 f"(preset poles: {preset['q_xdd']:.4g})"
             )

@@ -5,7 +5,6 @@ import csv
 import subprocess
 import sys
 
-import pytest
 
 from servohex import reproduce
 
