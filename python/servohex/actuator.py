@@ -131,7 +131,6 @@ def actuator_bench(
     valve: str = "LV",
     chambers: str = "thermal",
     hydraulic_valve: str = "servovalve",
-    ambient_pressure: float = 101_325.0,
 ) -> ActuatorBenchResult:
     """Runs one actuator of ``config`` on the bench.
 
@@ -160,8 +159,9 @@ def actuator_bench(
             ``"hahn"`` (Hahn 11c, 11d at constant temperature).
         hydraulic_valve: ``"servovalve"`` (command = current) or ``"proportional"``
             (command = spool position).
-        ambient_pressure: pressure on the hydraulic rod end (Pa); the pneumatic one is
-            ``pneumatic.ambient_pressure`` of the config.
+
+    The rod end sees ``pneumatic.ambient_pressure`` or ``hydraulic.ambient_pressure`` of the
+    config; change it with ``config.replace(...)``.
 
     Raises:
         ArgumentError: an argument out of range (the message names it).
@@ -200,7 +200,6 @@ def actuator_bench(
         valve=valve,
         chambers=chambers,
         hydraulic_valve=hydraulic_valve,
-        ambient_pressure=float(ambient_pressure),
     )
     pneumatic = raw["kind"] == "pneumatic"
     series = {name: raw[name] for name in _SERIES}

@@ -19,8 +19,7 @@ fn choice<T: Copy>(what: &str, name: &str, options: &[(&str, T)]) -> PyResult<T>
 #[pyfunction]
 #[pyo3(signature = (
     config, *, leg, mass, inclination, step_time, step_value, samples, samples_dt, t_end, dt,
-    record_every, z0, zdot0, initial_pressures, blocked, valve, chambers, hydraulic_valve,
-    ambient_pressure
+    record_every, z0, zdot0, initial_pressures, blocked, valve, chambers, hydraulic_valve
 ))]
 #[allow(clippy::too_many_arguments)]
 fn actuator_bench<'py>(
@@ -43,7 +42,6 @@ fn actuator_bench<'py>(
     valve: &str,
     chambers: &str,
     hydraulic_valve: &str,
-    ambient_pressure: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let command = match samples {
         Some(s) => CommandSignal::Samples { dt: samples_dt, values: s.as_array().to_vec() },
@@ -68,7 +66,6 @@ fn actuator_bench<'py>(
             hydraulic_valve,
             &[("servovalve", HydraulicValveKind::Servovalve), ("proportional", HydraulicValveKind::Proportional)],
         )?,
-        hydraulic_ambient_pressure: ambient_pressure,
     };
     let cfg = &config.get().inner;
     let r = py.detach(|| bench::run(cfg, &spec)).map_err(to_py)?;

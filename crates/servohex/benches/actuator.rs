@@ -11,7 +11,7 @@ use servohex::actuator::linear_pneumatics::{lp_actuator, LpOperatingPoint};
 use servohex::actuator::pneumatic::{self, ChamberFormulation, Np, PneumaticModel, PneumaticState};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::actuator::valve::{SpoolSide, ValveDynamics};
-use servohex::actuator::{Actuator, STANDARD_ATMOSPHERE};
+use servohex::actuator::Actuator;
 use servohex::Config;
 use std::hint::black_box;
 
@@ -100,7 +100,7 @@ fn pneumatic_benches(c: &mut Criterion) {
 fn hydraulic_benches(c: &mut Criterion) {
     let cfg = Config::preset("nanua-hydraulic").unwrap();
     let fr = FrictionModel::new(&cfg.friction);
-    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Servovalve, STANDARD_ATMOSPHERE).unwrap();
+    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Servovalve).unwrap();
     let s = HydraulicState { p_i: 9.0e6, p_ii: 6.0e6, x_s: 2e-4, v_s: 0.01 };
     c.bench_function("hydraulic_rhs_1", |b| {
         b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.1), black_box(0.006)))

@@ -6,7 +6,6 @@ use servohex::actuator::end_stop::Contact;
 use servohex::actuator::hydraulic::{regularised_sqrt, HydraulicModel};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::actuator::valve::ValveDynamics;
-use servohex::actuator::STANDARD_ATMOSPHERE;
 use servohex::{Config, Error};
 use std::f64::consts::FRAC_PI_2;
 
@@ -36,14 +35,14 @@ fn hydraulic_piston_reaches_the_flow_limited_velocity() {
     // Steady extension at a fixed opening x: K x r(p_s − p_I) = A_I v, K x r(p_II − p_r) = A_II v
     // and A_I (p_I − p_a) − A_II (p_II − p_a) = d v + F_C (Stribeck term gone at this speed).
     let cfg = nanua().replace(&[("hydraulic.leakage", "0.0")]).unwrap();
-    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Proportional, STANDARD_ATMOSPHERE).unwrap();
+    let m = HydraulicModel::new(&cfg, HydraulicValveKind::Proportional).unwrap();
     let fraction = 0.3;
     let x = fraction * m.spool_max;
     let drop = |q: f64| bisect(|d| regularised_sqrt(d, m.sqrt_regularisation) * m.flow_gain * x - q, 0.0, 1e8);
     let balance = |v: f64| {
         let p_i = m.supply_pressure - drop(m.area_i * v);
         let p_ii = m.return_pressure + drop(m.area_ii * v);
-        let p_a = STANDARD_ATMOSPHERE;
+        let p_a = m.ambient_pressure;
         m.area_i * (p_i - p_a) - m.area_ii * (p_ii - p_a) - 500.0 * v - 100.0
     };
     let v_expect = bisect(balance, 1e-3, 2.0);

@@ -8,7 +8,6 @@ use proptest::prelude::*;
 use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::hydraulic::{chamber_pressure, derivatives, HydraulicModel, HydraulicState};
 use servohex::actuator::servovalve::HydraulicValveKind;
-use servohex::actuator::STANDARD_ATMOSPHERE;
 use servohex::Config;
 use std::f64::consts::PI;
 
@@ -17,7 +16,7 @@ fn nanua() -> Config {
 }
 
 fn model(cfg: &Config) -> HydraulicModel {
-    HydraulicModel::new(cfg, HydraulicValveKind::Servovalve, STANDARD_ATMOSPHERE).unwrap()
+    HydraulicModel::new(cfg, HydraulicValveKind::Servovalve).unwrap()
 }
 
 /// A step size at which RK4 is stable on the orifice feedback of the preset (h λ = 1).

@@ -82,6 +82,16 @@ fn supply_pressure_must_exceed_exhaust() {
 }
 
 #[test]
+fn hydraulic_ambient_pressure_must_lie_between_vacuum_and_supply() {
+    let nanua = Config::preset("nanua-hydraulic").unwrap();
+    for bad in ["0.0", "-1.0e5", "3.0e7", "nan"] {
+        expect_field(nanua.replace(&[("hydraulic.ambient_pressure", bad)]), "hydraulic.ambient_pressure");
+    }
+    let ok = nanua.replace(&[("hydraulic.ambient_pressure", "0.9e5")]).unwrap();
+    assert_eq!(ok.hydraulic.unwrap().ambient_pressure, 0.9e5);
+}
+
+#[test]
 fn joint_points_must_be_distinct() {
     let cfg = hahn();
     let p = cfg.geometry.table_joints[0];

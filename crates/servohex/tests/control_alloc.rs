@@ -31,8 +31,8 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn controller_steps_do_not_allocate() {
     for name in control::CONTROLLERS.iter().map(|c| c.0) {
-        // Nanua's force-based schemes are designed for the hydraulic platform
-        let (preset, plant_name) = if name.starts_with("FORCE") { ("nanua-hydraulic", "NMHY") } else { ("hahn-map", "NMNPLV") };
+        // Nanua's schemes are designed for the hydraulic platform
+        let (preset, plant_name) = if name.starts_with("FORCE") || name == "RATE" { ("nanua-hydraulic", "NMHY") } else { ("hahn-map", "NMNPLV") };
         let cfg = Config::preset(preset).unwrap();
         let platform = Platform::new(&cfg).unwrap();
         let p = plant::build(&cfg, plant_name, HydraulicValveKind::Proportional).unwrap();

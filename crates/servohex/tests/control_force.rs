@@ -1,6 +1,15 @@
-//! Nanua's step (table height +2 mm at t = 0.1 s) on the hydraulic plant: RATE (PD on the
+//! Nanua's step (table height +2 mm at t = 0.1 s) on the hydraulic plant NMHY: RATE (PD on the
 //! limb lengths to the servovalve current, Nanua 9) against FORCE and FORCE-FF (Nanua 10, 11,
 //! proportional valve with the same maximum spool opening).
+//!
+//! Figures of a run (0.5 s, the step smoothed over 20 ms):
+//! - final error: z − z_d at t = 0.5 s;
+//! - time to reach the final position: the first time after the step command (0.1 s) at which
+//!   |z − z_final| ≤ 2 % of the step, with z_final the run's own value at t = 0.5 s (what
+//!   Nanua compares: 0.122 s rate-based, 0.058 s force-based);
+//! - time to reach the command: the first time at which |z − z_d| ≤ 2 % of the step (never
+//!   for a run whose final error exceeds 2 %);
+//! - overshoot: max (z − z_home) above z_final, as a fraction of the step.
 
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
@@ -9,6 +18,9 @@ use servohex::plant::{self, sensors::SensorChain};
 use servohex::signals::{Step, StepParams};
 use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
 use servohex::{Config, Platform};
+
+const STEP: f64 = 0.002;
+const T_STEP: f64 = 0.1;
 
 fn step_run(name: &str, valve: HydraulicValveKind) -> (RunResult, Vector6<f64>) {
     let cfg = Config::preset("nanua-hydraulic").unwrap();
@@ -20,15 +32,33 @@ fn step_run(name: &str, valve: HydraulicValveKind) -> (RunResult, Vector6<f64>) 
     (simulate(plant.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &opts), home)
 }
 
-/// Time after the step command (0.1 s) at which z first comes within 2 % of the 2 mm step.
-fn reach_time(r: &RunResult, home: &Vector6<f64>) -> f64 {
-    let k = r.recording.pose.iter().position(|p| p[2] - home[2] >= 0.98 * 0.002).expect("reaches the step");
-    r.recording.t[k] - 0.1
+/// Step figures of one run (see the module doc).
+#[derive(Debug)]
+struct Figures {
+    final_error: f64,
+    to_final: f64,
+    to_command: Option<f64>,
+    overshoot: f64,
+}
+
+fn figures(r: &RunResult, home: &Vector6<f64>) -> Figures {
+    let rise: Vec<f64> = r.recording.pose.iter().map(|p| p[2] - home[2]).collect();
+    let z_final = *rise.last().unwrap();
+    let first = |ok: &dyn Fn(f64) -> bool| {
+        let k = r.recording.t.iter().zip(&rise).position(|(&t, &z)| t >= T_STEP && ok(z))?;
+        Some(r.recording.t[k] - T_STEP)
+    };
+    Figures {
+        final_error: z_final - STEP,
+        to_final: first(&|z| (z - z_final).abs() <= 0.02 * STEP).expect("reaches its final position"),
+        to_command: first(&|z| (z - STEP).abs() <= 0.02 * STEP),
+        overshoot: (rise.iter().cloned().fold(f64::MIN, f64::max) - z_final) / STEP,
+    }
 }
 
 #[test]
-fn force_based_scheme_reaches_the_step_sooner_and_feed_forward_removes_the_weight_error() {
-    let (rate, home) = step_run("PD", HydraulicValveKind::Servovalve);
+fn force_based_scheme_reaches_the_step_sooner_and_feed_forward_removes_the_steady_state_error() {
+    let (rate, home) = step_run("RATE", HydraulicValveKind::Servovalve);
     let (force, _) = step_run("FORCE", HydraulicValveKind::Proportional);
     let (force_ff, _) = step_run("FORCE-FF", HydraulicValveKind::Proportional);
     for r in [&rate, &force, &force_ff] {
@@ -38,11 +68,28 @@ fn force_based_scheme_reaches_the_step_sooner_and_feed_forward_removes_the_weigh
         let xy = r.recording.pose.iter().map(|p| p[0].abs().max(p[1].abs())).fold(0.0, f64::max);
         assert!(xy < 1e-5, "{}: lateral {xy:e}", r.controller);
     }
-    let final_error = |r: &RunResult| (r.recording.pose.last().unwrap()[2] - home[2] - 0.002).abs();
-    // FORCE sags under the weight and the seal friction (Nanua: a steady-state error from the
-    // weight of the top member and the upper limbs); the feed-forward removes most of it
-    assert!(final_error(&force) > 1e-4, "FORCE error {:e}", final_error(&force));
-    assert!(final_error(&force_ff) < 0.3 * final_error(&force), "FORCE-FF {:e} vs FORCE {:e}", final_error(&force_ff), final_error(&force));
-    let (t_rate, t_ff) = (reach_time(&rate, &home), reach_time(&force_ff, &home));
-    assert!(t_rate > 1.5 * t_ff, "RATE {t_rate} s vs FORCE-FF {t_ff} s to within 2 %");
+    assert_eq!(rate.controller, "RATE");
+    let (f_rate, f_force, f_ff) = (figures(&rate, &home), figures(&force, &home), figures(&force_ff, &home));
+    eprintln!("RATE {f_rate:?}\nFORCE {f_force:?}\nFORCE-FF {f_ff:?}");
+    for (name, f) in [("RATE", &f_rate), ("FORCE", &f_force), ("FORCE-FF", &f_ff)] {
+        assert!(f.overshoot < 0.05, "{name}: overshoot {} of the step", f.overshoot);
+    }
+    // FORCE sags under the weight (Nanua: the top member and the upper limbs); FORCE-FF's
+    // weight and leakage feed-forward remove at least 90 % of that error
+    assert!(f_force.final_error < -1e-4, "FORCE error {:e}", f_force.final_error);
+    assert!(f_ff.final_error.abs() <= 0.1 * f_force.final_error.abs(), "FORCE-FF {:e} vs FORCE {:e}", f_ff.final_error, f_force.final_error);
+    assert!(f_ff.to_command.is_some(), "FORCE-FF reaches the commanded step");
+    // Nanua: the force-based scheme reaches its final position at least 1.5 times sooner
+    assert!(f_rate.to_final > 1.5 * f_force.to_final, "RATE {} s vs FORCE {} s to within 2 % of the final position", f_rate.to_final, f_force.to_final);
+    assert!(f_rate.to_final > 1.5 * f_ff.to_final, "RATE {} s vs FORCE-FF {} s to within 2 % of the final position", f_rate.to_final, f_ff.to_final);
+}
+
+#[test]
+fn nanua_schemes_need_a_hydraulic_configuration() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let platform = Platform::new(&cfg).unwrap();
+    for name in ["RATE", "FORCE", "FORCE-FF"] {
+        let err = control::build(&cfg, &platform, name).err().unwrap_or_else(|| panic!("{name} built on a pneumatic config")).to_string();
+        assert!(err.contains("hydraulic"), "{name}: {err}");
+    }
 }

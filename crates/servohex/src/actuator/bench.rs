@@ -29,7 +29,7 @@ use super::hydraulic::HydraulicModel;
 use super::pneumatic::{ChamberFormulation, PneumaticModel};
 use super::servovalve::HydraulicValveKind;
 use super::valve::ValveDynamics;
-use super::{Actuator, STANDARD_ATMOSPHERE};
+use super::Actuator;
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::platform::Platform;
@@ -131,14 +131,12 @@ pub struct BenchSpec {
     pub formulation: ChamberFormulation,
     /// Hydraulic valve (servovalve is the default).
     pub hydraulic_valve: HydraulicValveKind,
-    /// Ambient pressure on the hydraulic rod end (Pa); the pneumatic one comes from the config.
-    pub hydraulic_ambient_pressure: f64,
 }
 
 impl BenchSpec {
     /// A run of `t_end` seconds with the given command and the defaults of every other field:
     /// leg 0, 10 kg load, horizontal, config step size, every step recorded, mid-stroke at rest,
-    /// balanced pressures, LV valve, thermal chambers, servovalve, standard atmosphere.
+    /// balanced pressures, LV valve, thermal chambers, servovalve.
     pub fn new(command: CommandSignal, t_end: f64) -> BenchSpec {
         BenchSpec {
             leg: 0,
@@ -155,7 +153,6 @@ impl BenchSpec {
             valve_dynamics: ValveDynamics::Lv,
             formulation: ChamberFormulation::Thermal,
             hydraulic_valve: HydraulicValveKind::Servovalve,
-            hydraulic_ambient_pressure: STANDARD_ATMOSPHERE,
         }
     }
 }
@@ -291,7 +288,7 @@ pub fn run(cfg: &Config, spec: &BenchSpec) -> Result<BenchResult> {
         let s = m.rest_state(p_i, p_ii).to_array();
         Ok(bench.simulate(&m, ActuatorKind::Pneumatic, &s, &spec.command))
     } else {
-        let m = HydraulicModel::new(cfg, spec.hydraulic_valve, spec.hydraulic_ambient_pressure)?;
+        let m = HydraulicModel::new(cfg, spec.hydraulic_valve)?;
         let (p_s, p_r) = (m.supply_pressure, m.return_pressure);
         let [p_i, p_ii] = initial_pressures(spec, load, p_s, p_r, m.ambient_pressure, m.area_i, m.area_ii)?;
         let s = m.rest_state(p_i, p_ii).to_array();
@@ -327,7 +324,7 @@ fn default_step(cfg: &Config, spec: &BenchSpec, mass: f64) -> Result<f64> {
             rate = rate.max((k / mass).sqrt());
         }
     } else {
-        let m = HydraulicModel::new(cfg, spec.hydraulic_valve, spec.hydraulic_ambient_pressure)?;
+        let m = HydraulicModel::new(cfg, spec.hydraulic_valve)?;
         rate = rate.max(m.valve.natural_frequency * (1.0 + m.valve.damping)).max(m.orifice_rate_bound());
         if mass > 0.0 {
             let k = m.bulk_modulus * m.area_i.max(m.area_ii).powi(2) / m.dead_volume;

@@ -77,11 +77,9 @@ pub struct HydraulicModel {
 }
 
 impl HydraulicModel {
-    /// Builds the actuator from a validated config with a `[hydraulic]` section.
-    ///
-    /// `ambient_pressure` (Pa, absolute) acts on the exposed rod end; the config has no field
-    /// for it yet, so it is an argument (101 325 Pa for a standard atmosphere).
-    pub fn new(cfg: &Config, valve: HydraulicValveKind, ambient_pressure: f64) -> Result<HydraulicModel> {
+    /// Builds the actuator from a validated config with a `[hydraulic]` section; the rod end
+    /// sees `hydraulic.ambient_pressure`.
+    pub fn new(cfg: &Config, valve: HydraulicValveKind) -> Result<HydraulicModel> {
         let h = cfg
             .hydraulic
             .as_ref()
@@ -93,15 +91,12 @@ impl HydraulicModel {
                 "> 0 for the chamber model: the compressibility law divides by the chamber volume",
             ));
         }
-        if !(ambient_pressure.is_finite() && ambient_pressure >= 0.0) {
-            return Err(Error::Argument(format!("ambient_pressure = {ambient_pressure} Pa: expected a finite value >= 0")));
-        }
         let full = PI / 4.0 * h.bore * h.bore;
         Ok(HydraulicModel {
             supply_pressure: h.supply_pressure,
             return_pressure: h.return_pressure,
             cavitation_pressure: h.cavitation_pressure,
-            ambient_pressure,
+            ambient_pressure: h.ambient_pressure,
             bulk_modulus: h.bulk_modulus,
             area_i: full,
             area_ii: full - PI / 4.0 * h.rod_diameter * h.rod_diameter,
@@ -264,7 +259,7 @@ mod tests {
     use super::*;
 
     fn model() -> HydraulicModel {
-        HydraulicModel::new(&Config::preset("nanua-hydraulic").unwrap(), HydraulicValveKind::Servovalve, 101_325.0).unwrap()
+        HydraulicModel::new(&Config::preset("nanua-hydraulic").unwrap(), HydraulicValveKind::Servovalve).unwrap()
     }
 
     #[test]

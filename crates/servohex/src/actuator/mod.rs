@@ -41,9 +41,6 @@ pub use valve::{PneumaticValveModel, SpoolSide, ValveDynamics};
 
 use nalgebra::RealField;
 
-/// Standard atmosphere (Pa), the usual ambient pressure on open rod ends.
-pub const STANDARD_ATMOSPHERE: f64 = 101_325.0;
-
 /// The piston position the chambers see, clamp(z, 0, stroke), and whether the piston is
 /// strictly between the stops (only then do the chamber volumes follow ż).
 ///

@@ -189,6 +189,9 @@ pub struct Hydraulic {
     pub return_pressure: f64,
     /// Cavitation floor: chamber pressures are kept above it by the fluid model (Pa).
     pub cavitation_pressure: f64,
+    /// Ambient pressure on the exposed rod end (Pa, absolute): the reference of the cylinder
+    /// force F = A_I (p_I − p_a) − A_II (p_II − p_a), read by the plant and by FORCE.
+    pub ambient_pressure: f64,
     /// Effective bulk modulus β (Pa).
     pub bulk_modulus: f64,
     /// Piston diameter (m).

@@ -279,6 +279,13 @@ impl Config {
                 format!("0 <= p_cav <= hydraulic.return_pressure = {} Pa", h.return_pressure),
             ));
         }
+        if !(h.ambient_pressure.is_finite() && h.ambient_pressure > 0.0 && h.ambient_pressure < h.supply_pressure) {
+            return Err(Error::config(
+                "hydraulic.ambient_pressure",
+                h.ambient_pressure,
+                format!("0 < p_a < hydraulic.supply_pressure = {} Pa (absolute; 101325 Pa is a standard atmosphere)", h.supply_pressure),
+            ));
+        }
         positive("hydraulic.bulk_modulus", h.bulk_modulus)?;
         positive("hydraulic.bore", h.bore)?;
         in_range("hydraulic.rod_diameter", h.rod_diameter, 0.0, h.bore * (1.0 - 1e-6), &format!("0 <= rod < bore = {} m", h.bore))?;

@@ -1,15 +1,42 @@
-//! Nanua's force-based scheme FORCE (Nanua eqs. 10, 11) and FORCE-FF (with the weight
-//! feed-forward Nanua proposes).
+//! Nanua's force-based scheme FORCE (Nanua eqs. 10, 11) and FORCE-FF (FORCE with the
+//! feed-forward terms that remove its steady-state error).
 //!
 //! Task space: the pose error e = p_d − p0 and its rate ė = ṗ_d − ṗ0 give a generalised force
 //! Q = T0ᵀ (K_p e + K_v ė) (T0ᵀ maps forces on the pose coordinates to forces dual to v0),
 //! distributed to the legs by J_t6ᵀ F_d = Q — Nanua's F = −H⁻¹(K_p e + K_v ė) with H = J_t6ᵀ
-//! (least squares for n > 6). FORCE-FF adds the leg forces that hold the reference pose
-//! against gravity, from the NM model (Nanua suggests estimating the weight at the start of
-//! the move; the model gives the same forces without a waiting phase).
+//! (least squares for n > 6).
 //!
 //! Force loop (Nanua 11): the spool position of the proportional valve is
-//! x_s = k_f (F_d − F), F = A_I (p_I − p_a) − A_II (p_II − p_a) from the measured pressures.
+//! x_s = k_f (F_d − F), F = A_I (p_I − p_a) − A_II (p_II − p_a) from the measured pressures,
+//! p_a = `hydraulic.ambient_pressure`.
+//!
+//! # FORCE-FF: weight and leakage feed-forward
+//!
+//! At rest FORCE holds two offsets with its proportional loops, and each needs an error:
+//!
+//! - the weight: J_t6ᵀ F = q_G, so the task-space PD carries the static leg forces, e ≈
+//!   K_p⁻¹ q_G (Nanua's steady-state error from the top member and the upper limbs);
+//! - the piston leakage (Nanua b2, b3): the seal passes Q_l = K_l (p_II − p_I) into chamber I,
+//!   the valve must return it through a standing opening x_l, and the force loop only opens
+//!   the spool for a force error F_d − F = x_l / k_f.
+//!
+//! Measured on nanua-hydraulic at the end of the 2 mm step (t = 0.5 s, errors mapped through
+//! J_t6ᵀ and K_p): of FORCE's −0.207 mm the weight makes −0.249 mm and the leakage +0.042 mm
+//! (x_l ≈ −2.3 µm, F_d − F ≈ −89 N per leg), seal friction 0.001 mm; the model weight equals
+//! the plant's (both NM) and plant and controller share p_a. The weight feed-forward alone
+//! therefore left the leakage part, +0.041 mm or 20 % of FORCE's error. FORCE-FF adds both:
+//!
+//! - F_d += F_G(p_d), the leg forces that hold the reference pose in NM statics (Nanua
+//!   suggests estimating the weight at the start of the move; the model gives it without a
+//!   waiting phase, and an estimate from the forces at rest would still carry the leakage
+//!   error);
+//! - x_s += x_l, the opening whose orifice flow into chamber I cancels the leakage, from the
+//!   measured pressures: q = K_l (p_I − p_II), x_l = q / (K_s r(p_s − p_I)) for q ≥ 0 (supply
+//!   edge), x_l = q / (K_s r(p_I − p_r)) for q < 0 (return edge), r the regularised root of
+//!   the valve model (Nanua b1), limited to the spool stroke.
+//!
+//! With both, FORCE-FF ends the same step at −0.003 mm (1.6 % of FORCE's error), the rest
+//! being seal friction and a slow pressure-level mode still settling at 0.5 s.
 //!
 //! Design rule: per DOF k the error dynamics m_kk ë + K_v,k ė + K_p,k e = 0 with m_kk the
 //! diagonal of M(p0) at home: K_p = m ω², K_v = 2 ζ ω m. The spool gain makes the force loop
@@ -17,7 +44,8 @@
 //! force-rate gain of the blocked cylinder at the home pressures.
 
 use super::Controller;
-use crate::actuator::{hydraulic, HydraulicModel, HydraulicValveKind, STANDARD_ATMOSPHERE};
+use crate::actuator::hydraulic::{self, regularised_sqrt};
+use crate::actuator::{HydraulicModel, HydraulicValveKind};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
@@ -45,7 +73,7 @@ impl ForceFeedback {
         let design = config.control.force.as_ref().ok_or_else(|| {
             Error::config("control.force", "absent", "a [control.force] table (hydraulic configurations)")
         })?;
-        let cylinder = HydraulicModel::new(config, HydraulicValveKind::Proportional, STANDARD_ATMOSPHERE)?;
+        let cylinder = HydraulicModel::new(config, HydraulicValveKind::Proportional)?;
         let home = platform.home_pose;
         let m = mechanics::mass_matrix(platform, Model::Nm, &home)?;
         let (w, z) = (design.natural_frequency, design.damping);
@@ -71,6 +99,16 @@ impl ForceFeedback {
     pub fn force_gain(&self) -> f64 {
         self.kf
     }
+}
+
+/// x_l: the spool opening whose flow into chamber I cancels the piston leakage at the
+/// pressures p_I, p_II (see the module doc), within ±x_s,max.
+pub fn leakage_opening(m: &HydraulicModel, p_i: f64, p_ii: f64) -> f64 {
+    let q = m.leakage * (p_i - p_ii);
+    let drop = if q >= 0.0 { m.supply_pressure - p_i } else { p_i - m.return_pressure };
+    // near the line pressure the edge passes little: floor the drop at δ, limit to the stroke
+    let root = regularised_sqrt(drop.max(m.sqrt_regularisation), m.sqrt_regularisation);
+    (q / (m.flow_gain * root)).clamp(-m.spool_max, m.spool_max)
 }
 
 impl Controller for ForceFeedback {
@@ -101,7 +139,28 @@ impl Controller for ForceFeedback {
         for i in 0..self.platform.n {
             let f = hydraulic::pressure_force(&self.cylinder, m.p_i[i], m.p_ii[i]);
             u[i] = self.kf * (f_d[i] - f);
+            if self.feedforward {
+                u[i] += leakage_opening(&self.cylinder, m.p_i[i], m.p_ii[i]);
+            }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn leakage_opening_cancels_the_leakage_into_chamber_i() {
+        let m = HydraulicModel::new(&Config::preset("nanua-hydraulic").unwrap(), HydraulicValveKind::Proportional).unwrap();
+        for (p_i, p_ii) in [(8.2e6, 1.15e7), (1.3e7, 7.0e6)] {
+            let x = leakage_opening(&m, p_i, p_ii);
+            let q = hydraulic::chamber_flows(&m, p_i, p_ii, x);
+            assert!(q.q_i.abs() < 1e-9 * m.leakage * (p_ii - p_i).abs(), "{p_i} {p_ii}: x {x:e}, q_I {:e}", q.q_i);
+        }
+        // chamber I at supply pressure: the edge has no pressure drop, the opening stays finite
+        let x = leakage_opening(&m, m.supply_pressure, 0.5 * m.supply_pressure);
+        assert!(x.is_finite() && x > 0.0 && x <= m.spool_max, "{x:e}");
     }
 }

@@ -20,7 +20,7 @@ pub use force_feedback::ForceFeedback;
 pub use multi_sensor::MultiSensor;
 pub use pd::Pd;
 pub use pole_placement_valve::Pvg;
-pub use prefilter::{kinematic_prefilter, LegReference};
+pub use prefilter::{kinematic_prefilter, kinematic_prefilter_rates, LegRates, LegReference};
 pub use registry::{build, CONTROLLERS};
 pub use sliding_mode::SlidingMode;
 

@@ -1,20 +1,26 @@
 //! PD on the measured actuator displacements behind the kinematic prefilter (Hahn sec. 3):
 //! u_i = k_p (z_d,i − z_i) + k_d (ż_d,i − ż_i), saturated by the valve itself.
+//!
+//! The same law is Nanua's RATE scheme (Nanua 9): per-leg PD on the limb-length error to the
+//! current of the two-stage servovalve, i = k_p e_L + k_v ė_L with e_L = z_d − z (Nanua writes
+//! the error with the opposite sign). [`Pd::rate`] builds it under that name and insists on a
+//! hydraulic configuration.
 
-use super::{kinematic_prefilter, Controller};
-use crate::config::PdGains;
+use super::{kinematic_prefilter_rates, Controller};
+use crate::config::{Config, PdGains};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
 
-/// The PD controller.
+/// The PD controller (also Nanua's RATE).
 #[derive(Debug, Clone)]
 pub struct Pd {
     platform: Platform,
     kp: f64,
     kd: f64,
+    name: &'static str,
 }
 
 impl Pd {
@@ -26,13 +32,22 @@ impl Pd {
         if !(gains.kd.is_finite() && gains.kd >= 0.0) {
             return Err(Error::config("control.pd.kd", gains.kd, "a finite value >= 0"));
         }
-        Ok(Pd { platform: platform.clone(), kp: gains.kp, kd: gains.kd })
+        Ok(Pd { platform: platform.clone(), kp: gains.kp, kd: gains.kd, name: "PD" })
+    }
+
+    /// Nanua's RATE (Nanua 9) from `[control.pd]` of a hydraulic configuration: the command is
+    /// the servovalve current (A), k_p in A/m, k_d in A/(m/s).
+    pub fn rate(config: &Config, platform: &Platform) -> Result<Pd> {
+        if config.hydraulic.is_none() {
+            return Err(Error::config("hydraulic", "absent", "a [hydraulic] section: RATE drives the two-stage servovalve of a hydraulic platform (Nanua 9)"));
+        }
+        Ok(Pd { name: "RATE", ..Pd::new(platform, &config.control.pd)? })
     }
 }
 
 impl Controller for Pd {
     fn name(&self) -> &'static str {
-        "PD"
+        self.name
     }
 
     fn sensors(&self) -> &'static [SensorKind] {
@@ -40,7 +55,7 @@ impl Controller for Pd {
     }
 
     fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let d = kinematic_prefilter(&self.platform, r)?;
+        let d = kinematic_prefilter_rates(&self.platform, r)?;
         for i in 0..self.platform.n {
             u[i] = self.kp * (d.z[i] - m.z[i]) + self.kd * (d.z_dot[i] - m.z_dot[i]);
         }

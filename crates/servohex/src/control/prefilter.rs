@@ -1,18 +1,33 @@
 //! Kinematic decoupling prefilter (Hahn 3a): desired actuator displacements and their
-//! derivatives from the desired pose.
+//! derivatives from the desired pose, computed leg by leg from the leg vectors.
 //!
-//! z_d = t_t(p_d), ż_d = J_t6(p_d) v_d with v_d = T0⁻¹(p_d) ṗ_d, and
-//! z̈_d = J_t6 v̇_d + J̇_t6 v_d with v̇_d = T0⁻¹ (p̈_d − Ṫ0 v_d), Ṫ0 v_d by one dual evaluation.
+//! With the reference pose p_d = (r, η), η = (φ, θ, ψ), A = A^{RL0}(η), the table joint
+//! arms A a_i and the base joints B_i (all in R):
+//!
+//! - l_i = r + A a_i − B_i,  z_i = |l_i| − L_0,  n_i = l_i / |l_i|   (z_d = t_t(p_d), 3a);
+//! - ω = H0⁻¹(η) η̇ (Hahn 2b, ω in R) and its rate ω̇ = H0⁻¹ η̈ + Ḣ0⁻¹ η̇, both in closed form;
+//! - l̇_i = ṙ + ω × A a_i,  ż_i = n_iᵀ l̇_i   (ż_d = J_t6 v_d, 3a);
+//! - z̈_i = n_iᵀ (r̈ + ω̇ × A a_i + ω × (ω × A a_i)) + (|l̇_i|² − ż_i²) / |l_i|.
+//!
+//! The position-and-velocity core ([`kinematic_prefilter_rates`]) is what PD needs; MS and PVG
+//! feed back z̈ too and take the acceleration extension ([`kinematic_prefilter`]). Neither
+//! builds J_t6 or T0: per leg one rotation of a_i, one square root and a few dot products.
 
-use crate::error::Result;
-use crate::geometry::{t0, velocity_from_pose_rate};
-use crate::kinematics::{inverse_kinematics, jacobian, jacobian_dot_v, LegVector};
+use crate::error::{Error, Result};
+use crate::geometry::rotation;
+use crate::kinematics::LegVector;
 use crate::platform::Platform;
 use crate::signals::Reference;
-use nalgebra::Vector6;
-use num_dual::Dual64;
+use nalgebra::{Matrix3, Vector3};
 
-/// Desired actuator displacements, velocities and accelerations.
+/// Desired actuator displacements and velocities (PD).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegRates {
+    pub z: LegVector<f64>,
+    pub z_dot: LegVector<f64>,
+}
+
+/// Desired actuator displacements, velocities and accelerations (MS, PVG).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LegReference {
     pub z: LegVector<f64>,
@@ -20,14 +35,105 @@ pub struct LegReference {
     pub z_ddot: LegVector<f64>,
 }
 
-/// The prefilter of Hahn (3a) applied to one reference sample.
+/// The reference table motion in R that every leg shares.
+struct TableMotion {
+    r: Vector3<f64>,
+    r_dot: Vector3<f64>,
+    rotation: Matrix3<f64>,
+    /// ω = H0⁻¹(η) η̇.
+    omega: Vector3<f64>,
+    /// (sin φ, cos φ, sin θ, cos θ) for ω̇.
+    trig: [f64; 4],
+}
+
+impl TableMotion {
+    fn new(r: &Reference) -> TableMotion {
+        let p = &r.pose;
+        let v = &r.velocity;
+        let (s1, c1) = p[3].sin_cos();
+        let (s2, c2) = p[4].sin_cos();
+        let (dphi, dtheta, dpsi) = (v[3], v[4], v[5]);
+        TableMotion {
+            r: Vector3::new(p[0], p[1], p[2]),
+            r_dot: Vector3::new(v[0], v[1], v[2]),
+            rotation: rotation(p[3], p[4], p[5]),
+            omega: Vector3::new(dphi + s2 * dpsi, c1 * dtheta - s1 * c2 * dpsi, s1 * dtheta + c1 * c2 * dpsi),
+            trig: [s1, c1, s2, c2],
+        }
+    }
+
+    /// ω̇ = H0⁻¹ η̈ + Ḣ0⁻¹ η̇ in R: the time derivative of the rows of `omega`.
+    fn angular_acceleration(&self, r: &Reference) -> Vector3<f64> {
+        let [s1, c1, s2, c2] = self.trig;
+        let (dphi, dtheta, dpsi) = (r.velocity[3], r.velocity[4], r.velocity[5]);
+        let (ddphi, ddtheta, ddpsi) = (r.acceleration[3], r.acceleration[4], r.acceleration[5]);
+        Vector3::new(
+            ddphi + s2 * ddpsi + c2 * dtheta * dpsi,
+            c1 * ddtheta - s1 * c2 * ddpsi - s1 * dphi * dtheta - c1 * c2 * dphi * dpsi + s1 * s2 * dtheta * dpsi,
+            s1 * ddtheta + c1 * c2 * ddpsi + c1 * dphi * dtheta - s1 * c2 * dphi * dpsi - c1 * s2 * dtheta * dpsi,
+        )
+    }
+}
+
+/// Position and velocity of leg i along the reference motion.
+struct LegMotion {
+    z: f64,
+    z_dot: f64,
+    /// 1/|l_i|.
+    inverse_length: f64,
+    unit: Vector3<f64>,
+    /// A a_i.
+    arm: Vector3<f64>,
+    /// l̇_i.
+    rate: Vector3<f64>,
+}
+
+/// The core: l_i, z_i, n_i, l̇_i, ż_i (Hahn 3a).
+#[inline(always)]
+fn leg_motion(platform: &Platform, m: &TableMotion, i: usize) -> Result<LegMotion> {
+    let arm = m.rotation * platform.table_joints[i];
+    let vector = m.r + arm - platform.base_joints[i];
+    let length = vector.norm();
+    if !(length > 1e-12) {
+        return Err(Error::Pose(format!("leg {i} has zero length: base and table joints coincide")));
+    }
+    // one division per leg: it is the costliest operation of the loop
+    let inverse_length = 1.0 / length;
+    let unit = vector * inverse_length;
+    let rate = m.r_dot + m.omega.cross(&arm);
+    Ok(LegMotion { z: length - platform.length_at_zero, z_dot: unit.dot(&rate), inverse_length, unit, arm, rate })
+}
+
+/// The acceleration extension: z̈_i from the core's leg motion.
+#[inline(always)]
+fn leg_acceleration(leg: &LegMotion, r_ddot: &Vector3<f64>, omega: &Vector3<f64>, omega_dot: &Vector3<f64>) -> f64 {
+    let top = r_ddot + omega_dot.cross(&leg.arm) + omega.cross(&omega.cross(&leg.arm));
+    leg.unit.dot(&top) + (leg.rate.norm_squared() - leg.z_dot * leg.z_dot) * leg.inverse_length
+}
+
+/// z_d and ż_d of Hahn (3a) for one reference sample.
+pub fn kinematic_prefilter_rates(platform: &Platform, r: &Reference) -> Result<LegRates> {
+    let m = TableMotion::new(r);
+    let mut out = LegRates { z: LegVector::zeros(), z_dot: LegVector::zeros() };
+    for i in 0..platform.n {
+        let leg = leg_motion(platform, &m, i)?;
+        out.z[i] = leg.z;
+        out.z_dot[i] = leg.z_dot;
+    }
+    Ok(out)
+}
+
+/// z_d, ż_d and z̈_d of Hahn (3a) for one reference sample.
 pub fn kinematic_prefilter(platform: &Platform, r: &Reference) -> Result<LegReference> {
-    let ik = inverse_kinematics(platform, &r.pose)?;
-    let j = jacobian(&ik);
-    let v = velocity_from_pose_rate(&r.pose, &r.velocity);
-    let p_dual = Vector6::from_fn(|k, _| Dual64::new(r.pose[k], r.velocity[k]));
-    let t_dot_v = t0(&p_dual)? * v.map(Dual64::from);
-    let t_dot_v = Vector6::from_fn(|k, _| t_dot_v[k].eps);
-    let v_dot = velocity_from_pose_rate(&r.pose, &(r.acceleration - t_dot_v));
-    Ok(LegReference { z: ik.z, z_dot: j * v, z_ddot: j * v_dot + jacobian_dot_v(&ik, &v) })
+    let m = TableMotion::new(r);
+    let omega_dot = m.angular_acceleration(r);
+    let r_ddot = Vector3::new(r.acceleration[0], r.acceleration[1], r.acceleration[2]);
+    let mut out = LegReference { z: LegVector::zeros(), z_dot: LegVector::zeros(), z_ddot: LegVector::zeros() };
+    for i in 0..platform.n {
+        let leg = leg_motion(platform, &m, i)?;
+        out.z[i] = leg.z;
+        out.z_dot[i] = leg.z_dot;
+        out.z_ddot[i] = leg_acceleration(&leg, &r_ddot, &m.omega, &omega_dot);
+    }
+    Ok(out)
 }

@@ -22,8 +22,9 @@ pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
     ("FL-RMNP", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
     ("SM", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ("RATE", "Nanua (9): per-leg PD on limb lengths to the two-stage servovalve current", &[ActuatorPosition, ActuatorVelocity]),
     ("FORCE", "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve", &[TablePose, TableVelocity, ChamberPressure]),
-    ("FORCE-FF", "FORCE plus the weight feed-forward from NM statics", &[TablePose, TableVelocity, ChamberPressure]),
+    ("FORCE-FF", "FORCE plus feed-forward of the NM static leg forces and of the piston leakage flow", &[TablePose, TableVelocity, ChamberPressure]),
 ];
 
 /// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
@@ -38,6 +39,7 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         "CF-LM" => Box::new(ComputedForceLinear::new(config, platform)?),
         "FL-RMNP" => Box::new(FlRmnp::new(config, platform)?),
         "SM" => Box::new(SlidingMode::new(config, platform)?),
+        "RATE" => Box::new(Pd::rate(config, platform)?),
         "FORCE" => Box::new(ForceFeedback::new(config, platform, false)?),
         "FORCE-FF" => Box::new(ForceFeedback::new(config, platform, true)?),
         _ => {

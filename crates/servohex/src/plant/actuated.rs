@@ -12,7 +12,7 @@
 
 use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State};
-use crate::actuator::{end_stop, friction, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics, STANDARD_ATMOSPHERE};
+use crate::actuator::{end_stop, friction, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
@@ -88,7 +88,7 @@ impl ActuatedPlant<HydraulicModel> {
         Ok(ActuatedPlant {
             platform: Platform::new(config)?,
             mechanics,
-            actuator: HydraulicModel::new(config, valve, STANDARD_ATMOSPHERE)?,
+            actuator: HydraulicModel::new(config, valve)?,
             friction: FrictionModel::new(&config.friction),
             end_stop: EndStopModel::new(&config.end_stops, config.leg.stroke),
         })
