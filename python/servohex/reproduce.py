@@ -10,7 +10,7 @@ tables.
 
 >>> from servohex import reproduce
 >>> study = reproduce.nanua("out/nanua")
->>> names = [row["controller"] for row in study.rows]  # RATE (PD until registered), FORCE, FORCE-FF
+>>> names = [row["controller"] for row in study.rows]  # RATE, FORCE, FORCE-FF
 """
 
 from __future__ import annotations
@@ -44,8 +44,7 @@ fastest pole (-180 rad/s) well below the 628 rad/s valve mode that FL-RMNP negle
 
 NANUA_CONTROLLERS = (("RATE", "servovalve"), ("FORCE", "proportional"), ("FORCE-FF", "proportional"))
 """Nanua's schemes and the hydraulic valve each drives: the rate-based scheme the two-stage
-servovalve, the force-based ones the proportional valve. Until the core registers "RATE",
-the same scheme runs under its older name "PD"."""
+servovalve, the force-based ones the proportional valve."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -185,11 +184,9 @@ def nanua(
     begin = time.perf_counter()
     out = Path(out)
     cfg = config if isinstance(config, Config) else load(config)
-    wanted = [(_rate_name(), valve) if name == "RATE" else (name, valve) for name, valve in NANUA_CONTROLLERS]
+    wanted = NANUA_CONTROLLERS
     present, missing = available([n for n, _ in wanted])
     notes = [f"skipped, not registered in this core: {', '.join(missing)}"] if missing else []
-    if "PD" in present:
-        notes.append("the rate-based scheme runs under its registry name PD (RATE is not registered yet)")
     step = _signals.step(home=cfg)
     planned = [
         Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve,
@@ -226,7 +223,3 @@ def nanua(
     paths += write_table(rows, out / "step", title=f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control", columns=columns, notes=notes)
     return Study(rows=rows, results=results, notes=notes, paths=paths, wall_time=time.perf_counter() - begin)
 
-
-def _rate_name() -> str:
-    present, _ = available(["RATE"])
-    return "RATE" if present else "PD"

@@ -22,14 +22,17 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
         reader = csv.DictReader(f)
         rows = list(reader)
     assert reader.fieldnames == STEP_COLUMNS
-    rate = "RATE" if "RATE" in reproduce.available(["RATE"])[0] else "PD"
+    rate = "RATE"
     assert [(r["controller"], r["valve"], r["status"]) for r in rows] == [
         (rate, "servovalve", "completed"), ("FORCE", "proportional", "completed"), ("FORCE-FF", "proportional", "completed")]
     by = {r["controller"]: r for r in rows}
     # Nanua: the force-based scheme with the weight feed-forward reaches the step sooner
     assert float(by["FORCE-FF"]["reach_command_time"]) < float(by[rate]["reach_command_time"])
-    # FORCE sags under the weight: short of the command
+    # FORCE sags under the weight: short of the command; the feed-forward removes >= 90 %
     assert float(by["FORCE"]["steady_state_error"]) > 1e-4
+    assert abs(float(by["FORCE-FF"]["steady_state_error"])) <= 0.1 * abs(float(by["FORCE"]["steady_state_error"]))
+    # to its own final position, the force-based scheme is at least 1.5 x sooner (issue 7)
+    assert 1.5 * float(by["FORCE"]["reach_final_time"]) <= float(by[rate]["reach_final_time"])
     assert "reach command ±2 % (s)" in (out / "step.md").read_text()
 
 
