@@ -1,6 +1,9 @@
 //! FL-RMNP on its own model: α + β u against finite differences of Φ3 along the RMNP vector
 //! field, error decay at the placed poles, and stable zero dynamics (the pressure levels).
 
+mod control_common;
+
+use control_common::third_order_response;
 use nalgebra::Vector6;
 use servohex::actuator::{ChamberFormulation, ValveDynamics};
 use servohex::control::{Controller, FlRmnp};
@@ -84,17 +87,6 @@ impl Signal for Offset {
     fn duration(&self) -> f64 {
         0.0
     }
-}
-
-/// The solution of e⃛ + K3 ë + K2 ė + K1 e = 0 for distinct poles λ with e(0) = e0,
-/// ė(0) = ë(0) = 0: Σ c_j e^{λ_j t}, c_j = e0 Π_{k≠j} λ_k / (λ_k − λ_j).
-fn third_order_response(poles: &[f64; 3], e0: f64, t: f64) -> f64 {
-    (0..3)
-        .map(|j| {
-            let c: f64 = (0..3).filter(|&k| k != j).map(|k| poles[k] / (poles[k] - poles[j])).product();
-            e0 * c * (poles[j] * t).exp()
-        })
-        .sum()
 }
 
 /// Decay rates of a sum of three real exponentials sampled every `dt`: least-squares fit of

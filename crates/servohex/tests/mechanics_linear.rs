@@ -6,7 +6,7 @@ use mechanics_common::*;
 use nalgebra::{SVector, Vector6};
 use servohex::geometry::t0;
 use servohex::kinematics::LegVector;
-use servohex::mechanics::linear::{linearize, linearize_at_rest};
+use servohex::mechanics::linear::{linearize, linearize_at_rest, linearize_at_standstill};
 use servohex::mechanics::state_space::{state_space, Actuation};
 use servohex::mechanics::{state_derivative, Model};
 use servohex::Platform;
@@ -99,6 +99,30 @@ fn lm_at_a_moving_state_matches_finite_differences() {
             assert!(ea < 1e-6 && eb < 1e-6, "{name} {model}: A {ea:e}, B {eb:e}");
             // the velocity-dependent rows differ between NM and RM only through the legs
             assert!(lin.a.fixed_view::<6, 6>(6, 6).amax() > 0.0);
+        }
+    }
+}
+
+/// The standstill shortcut (closed-form velocity and input columns) equals the full AD
+/// linearisation at unbalanced standstills, and f_c is the unbalanced acceleration.
+#[test]
+fn lm_at_a_standstill_equals_the_full_linearisation() {
+    for name in PRESETS {
+        let p = platform(name);
+        let act = actuation(name, &p);
+        let mut rng = Rng::new(23);
+        for model in [Model::Nm, Model::Rm] {
+            let pose = rng.pose(&p);
+            let scale = if name == "hahn-map" { 3.0e5 } else { 2.0e4 };
+            let u = rng.forces(p.n, scale);
+            let mut x = SVector::<f64, 12>::zeros();
+            x.fixed_rows_mut::<6>(0).copy_from(&pose);
+            let full = linearize(&p, model, &x, &u, &act).unwrap();
+            let fast = linearize_at_standstill(&p, model, &pose, &u, &act).unwrap();
+            let (ea, eb) = (column_rel_err(&fast.a, &full.a), column_rel_err(&fast.b, &full.b));
+            let ef = (fast.f_c - full.f_c).amax() / full.f_c.amax();
+            assert!(ea < 1e-12 && eb < 1e-12 && ef < 1e-12, "{name} {model}: A {ea:e}, B {eb:e}, f_c {ef:e}");
+            assert!(full.f_c.amax() > 1e-3, "{name} {model}: an unbalanced standstill");
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
 //! sensors it reads, and how it is built from a configuration.
 
-use super::{ComputedForce, ComputedForceLinear, Controller, FlRmnp, ForceFeedback, MultiSensor, Pd, Pvg, SlidingMode};
+use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pvg, SlidingMode};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
@@ -10,9 +10,9 @@ use crate::platform::Platform;
 
 use SensorKind::*;
 
-/// (name, model it is based on (Hahn Table 2), sensors), in the order of Hahn sec. 3. The
-/// sensors of FL-RMNP and SM are those of the presets (`measured_acceleration = true`); with
-/// `false` they do without the table acceleration.
+/// (name, model it is based on (Hahn Table 2), sensors), in the order of Hahn sec. 3 and
+/// Table 2. The sensors of FL-RMNP, FL-LMLP, GS-LMLP and SM are those of the presets
+/// (`measured_acceleration = true`); with `false` they do without the table acceleration.
 pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("PD", "kinematic prefilter (3a)", &[ActuatorPosition, ActuatorVelocity]),
     ("MS", "kinematic prefilter (3a); single-leg linear model (valve, air spring, leg mass)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
@@ -21,6 +21,8 @@ pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("CF-RM", "nonlinear single-mass model RM (8)", &[TablePose, TableVelocity, ChamberPressure]),
     ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
     ("FL-RMNP", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ("FL-LMLP", "LM (9), LP (15) and TV (10a) about rest in the home pose", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ("GS-LMLP", "LM (9), LP (15) and TV (10a) re-derived at the measured operating point (p0c, p_Lc) every sample", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
     ("SM", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
     ("FORCE", "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve", &[TablePose, TableVelocity, ChamberPressure]),
     ("FORCE-FF", "FORCE plus the weight feed-forward from NM statics", &[TablePose, TableVelocity, ChamberPressure]),
@@ -37,6 +39,8 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         "CF-RM" => Box::new(ComputedForce::new(config, platform, Model::Rm)?),
         "CF-LM" => Box::new(ComputedForceLinear::new(config, platform)?),
         "FL-RMNP" => Box::new(FlRmnp::new(config, platform)?),
+        "FL-LMLP" => Box::new(FlLmlp::new(config, platform)?),
+        "GS-LMLP" => Box::new(GsLmlp::new(config, platform)?),
         "SM" => Box::new(SlidingMode::new(config, platform)?),
         "FORCE" => Box::new(ForceFeedback::new(config, platform, false)?),
         "FORCE-FF" => Box::new(ForceFeedback::new(config, platform, true)?),

@@ -10,14 +10,22 @@
 //! u_Mc = F_static / A_k ([`linearize_at_rest`]), the kinematic rows are [0, T0(p0c)] and B_R
 //! is [0; b_m(p0c)]. The derivatives are exact: one evaluation of the scalar-generic model
 //! with 12 + 8 dual directions (num-dual `DualSVec64<20>`).
+//!
+//! At any standstill x_Mc = (p0c, 0), balanced or not, [`linearize_at_standstill`] gives the
+//! same matrices some thirty times faster (gain scheduling re-linearises every sample): the
+//! velocity products q_G are quadratic in v0, so their derivatives vanish there and
+//!
+//! ∂ṗ0/∂p0 = 0,  ∂ṗ0/∂v0 = T0(p0c),  ∂v̇0/∂v0 = −M⁻¹ J_t6ᵀ D_k J_t6,  ∂v̇0/∂u_M = b_m(p0c),
+//!
+//! leaving only ∂v̇0/∂p0 to AD, one `Dual64` evaluation per pose coordinate.
 
-use super::{state_derivative, static_leg_forces, Actuation, Model};
+use super::{dynamics, state_derivative, static_leg_forces, Actuation, Model};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
 use crate::MAX_LEGS;
 use nalgebra::{Const, SMatrix, SVector, Vector6, U1};
-use num_dual::{Derivative, DualSVec64};
+use num_dual::{Derivative, Dual64, DualSVec64};
 
 /// Number of dual directions: 12 states and up to 8 inputs.
 const DIRECTIONS: usize = 12 + MAX_LEGS;
@@ -62,6 +70,39 @@ pub fn linearize(platform: &Platform, model: Model, x_c: &SVector<f64, 12>, u_c:
         u_c_n[i] = u_c[i];
     }
     Ok(Linearization { model, x_c: *x_c, u_c: u_c_n, f_c: f.map(|v| v.re), a, b })
+}
+
+/// [`linearize`] at x_c = (`p0c`, v0 = 0) and input `u_c` by the standstill structure of the
+/// module doc: six directional derivatives instead of 12 + n. Allocates nothing.
+pub fn linearize_at_standstill(platform: &Platform, model: Model, p0c: &Vector6<f64>, u_c: &LegVector<f64>, act: &Actuation) -> Result<Linearization> {
+    let n = platform.n;
+    let mut x_c = SVector::<f64, 12>::zeros();
+    x_c.fixed_rows_mut::<6>(0).copy_from(p0c);
+    let u_n = LegVector::from_fn(|i, _| if i < n { u_c[i] } else { 0.0 });
+    let mut a = SMatrix::<f64, 12, 12>::zeros();
+    let mut b = SMatrix::<f64, 12, MAX_LEGS>::zeros();
+    let mut f_c = SVector::<f64, 12>::zeros();
+    // ∂f/∂p0 column by column (the kinematic rows T0(p0) v0 vanish at v0 = 0)
+    let u_d = u_n.map(Dual64::from_re);
+    for k in 0..6 {
+        let x = SVector::<Dual64, 12>::from_fn(|j, _| if j == k { Dual64::from_re(x_c[j]).derivative() } else { Dual64::from_re(x_c[j]) });
+        let f = state_derivative(platform, model, &x, &u_d, act)?;
+        a.set_column(k, &f.map(|v| v.eps));
+        f_c = f.map(|v| v.re);
+    }
+    // the velocity and input columns in closed form
+    let d = dynamics(platform, model, p0c, &Vector6::zeros())?;
+    let chol = d.factor()?;
+    let jt = d.jacobian.transpose();
+    let (mut jt_d, mut jt_a) = (jt, jt);
+    for i in 0..MAX_LEGS {
+        jt_d.column_mut(i).scale_mut(act.damping[i]);
+        jt_a.column_mut(i).scale_mut(act.gain[i]);
+    }
+    a.fixed_view_mut::<6, 6>(0, 6).copy_from(&crate::geometry::t0(p0c)?);
+    a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-chol.solve_columns(&(jt_d * d.jacobian))));
+    b.fixed_view_mut::<6, MAX_LEGS>(6, 0).copy_from(&chol.solve_columns(&jt_a));
+    Ok(Linearization { model, x_c, u_c: u_n, f_c, a, b })
 }
 
 /// Linearises `model` about the equilibrium at rest in pose `p0c`: v0 = 0 and the input that

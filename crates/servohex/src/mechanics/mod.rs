@@ -60,7 +60,7 @@ use nalgebra::{Matrix6, RealField, Vector6};
 
 pub use factor::MassFactor;
 
-pub use linear::{linearize, linearize_at_rest, Linearization};
+pub use linear::{linearize, linearize_at_rest, linearize_at_standstill, Linearization};
 pub use multibody::{leg_motions, nm_dynamics, LegMotion};
 pub use reduced::rm_dynamics;
 pub use state_space::{a_m, b_m, leg_forces, state_derivative, state_space, Actuation, StateSpace};

@@ -4,51 +4,87 @@
 //! State layout x = (p0 (6), v0 (6), p_L (n)), stored as absolute values; the model acts on
 //! deviations from the operating point (p0c, v0 = 0, p_Lc, u_c = 0):
 //!
-//! ẋ̄ = [A_R  B_R; E  A_AR] x̄ + [0; B_AR] ū,   E = [E_z J_t6, E_ż J_t6]
+//! ẋ̄ = f_c + [A_R  B_R; E  A_AR] x̄ + [0; B_AR] ū,   E = [E_z J_t6 T0c⁻¹, E_ż J_t6],
+//!
+//! with f_c = f(x_c, u_c) the rate of the nonlinear RM-LP model at the operating point: zero at
+//! rest ([`Lmlp::at_rest`], Hahn's case), the drift of an unbalanced point otherwise
+//! ([`Lmlp::at`], the operating points of gain scheduling).
 //!
 //! Hahn's (19b) has E = 0_{6,12}: it drops the compression term of the chambers, i.e. the air
 //! spring that couples the pressures to the motion. Without it the linear table has no
 //! pneumatic stiffness at all, so E is kept here (the doc of [`crate::actuator::linear_pneumatics`]
 //! gives E_z, E_ż). The valve is TV (Hahn 10a). At the centred zero-overlap valve the flow has
 //! a kink; B_AR is the mean of the two one-sided slopes. Friction is the viscous part only.
+//! The reduction holds every leg's pressure sum at Σ = p_S + p_R (the plant's equilibrium
+//! convention).
+//!
+//! [`Lmlp`] holds what does not depend on the operating point, [`LinearModel`] the model about
+//! one point; [`LinearPlant`] integrates the model about the home pose.
 
 use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State};
+use crate::actuator::linear_pneumatics::lp_actuator;
 use crate::actuator::{self, ChamberFormulation, LpOperatingPoint, Np, SpoolSide, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
-use crate::mechanics::{linear::linearize_at_rest, Actuation, Model};
+use crate::mechanics::linear::{equilibrium_input, linearize_at_standstill};
+use crate::mechanics::{Actuation, Model};
 use crate::platform::Platform;
+use crate::MAX_LEGS;
 use nalgebra::{SMatrix, SVector, Vector6};
 
 /// Largest LMLP state: 12 + MAX_LEGS.
-const DIM: usize = 12 + crate::MAX_LEGS;
+pub const LMLP_DIM: usize = 12 + MAX_LEGS;
+/// An LMLP state or rate (entries ≥ 12 + n zero).
+pub type LmlpVector = SVector<f64, LMLP_DIM>;
 
-/// The linear plant LMLP about the config's home pose.
+/// The parts of LMLP that do not depend on the operating point: the platform, NP in Hahn's
+/// form with TV (the model LP linearises), A_k and D_k of LM, and the pressure sum Σ.
 #[derive(Debug, Clone)]
-pub struct LinearPlant {
-    n: usize,
-    /// Operating state (p0c, 0, p_Lc), entries ≥ 12 + n zero.
-    x_c: SVector<f64, DIM>,
-    /// Pressure sum Σ_c = p_I + p_II held by the reduction, per leg (Pa).
-    sum: LegVector<f64>,
-    /// Leg displacements at the operating pose (m).
-    z_c: LegVector<f64>,
-    /// ∂z/∂p0 = J_t6 T0⁻¹ and ∂ż/∂v0 = J_t6 at the operating pose (rows ≥ n zero).
-    j_pose: LegMatrix<f64>,
-    j_vel: LegMatrix<f64>,
-    a: SMatrix<f64, DIM, DIM>,
-    b: SMatrix<f64, DIM, { crate::MAX_LEGS }>,
-    area: f64,
-    viscous: f64,
-    valve: actuator::PneumaticValveModel,
+pub struct Lmlp {
+    platform: Platform,
+    np: Np,
+    /// F_k = A_k p_L − D_k ż (Hahn 2f, 19a).
+    actuation: Actuation,
+    /// Σ = p_I + p_II held by the reduction (Pa).
+    pressure_sum: f64,
 }
 
-impl LinearPlant {
-    /// LMLP about the home pose of `config` (pneumatic configurations with equal piston areas).
-    pub fn new(config: &Config) -> Result<LinearPlant> {
-        let platform = Platform::new(config)?;
+/// LMLP about one operating point x_c = (p0c, 0, p_Lc), u_c = 0:
+/// ẋ = f_c + A (x − x_c) + B (u − u_c) in the layout of the module doc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearModel {
+    /// Number of legs n.
+    pub n: usize,
+    /// Operating state (p0c, 0, p_Lc), entries ≥ 12 + n zero.
+    pub x_c: LmlpVector,
+    /// f(x_c, u_c): zero at rest.
+    pub f_c: LmlpVector,
+    /// A = [A_R B_R; E A_AR] (Hahn 19b with E kept), rows and columns ≥ 12 + n zero.
+    pub a: SMatrix<f64, LMLP_DIM, LMLP_DIM>,
+    /// B = [0; B_AR] (Pa/(s V)), rows ≥ 12 + n and columns ≥ n zero.
+    pub b: SMatrix<f64, LMLP_DIM, MAX_LEGS>,
+    /// Leg displacements at the operating pose (m).
+    pub z_c: LegVector<f64>,
+    /// ∂z/∂p0 = J_t6 T0c⁻¹ and ∂ż/∂v0 = J_t6 at the operating pose (rows ≥ n zero).
+    pub j_pose: LegMatrix<f64>,
+    pub j_vel: LegMatrix<f64>,
+}
+
+impl LinearModel {
+    /// ẋ = f_c + A (x − x_c) + B ū.
+    pub fn rate(&self, x: &LmlpVector, u: &LegVector<f64>) -> LmlpVector {
+        self.f_c + self.a * (x - self.x_c) + self.b * u
+    }
+}
+
+impl Lmlp {
+    /// LMLP's fixed parts for a pneumatic configuration with equal piston areas.
+    pub fn new(config: &Config, platform: &Platform) -> Result<Lmlp> {
+        if config.pneumatic.is_none() {
+            return Err(Error::Argument(format!("LMLP needs a [pneumatic] section; config \"{}\" has hydraulic actuators", config.name)));
+        }
         let np = Np::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let m = np.legs[0];
         if (m.area_i - m.area_ii).abs() > 1e-12 * m.area_i {
@@ -57,56 +93,97 @@ impl LinearPlant {
                 m.area_i, m.area_ii
             )));
         }
-        let n = platform.n;
-        let home = platform.home_pose;
-        let viscous = config.friction.viscous;
-        // LM: RM linearised at rest with u_M = p_L and the viscous damping D_k (Hahn 9, 2f)
-        let lm = linearize_at_rest(&platform, Model::Rm, &home, &Actuation::uniform(&platform, m.area_i, viscous)?)?;
-        let ik = inverse_kinematics(&platform, &home)?;
+        // LM: RM with u_M = p_L and the viscous damping D_k (Hahn 9, 2f)
+        let actuation = Actuation::uniform(platform, m.area_i, config.friction.viscous)?;
+        Ok(Lmlp { platform: platform.clone(), np, actuation, pressure_sum: m.supply_pressure + m.exhaust_pressure })
+    }
+
+    /// The platform.
+    pub fn platform(&self) -> &Platform {
+        &self.platform
+    }
+
+    /// The actuator model of leg 0 (all legs are alike).
+    pub fn actuator(&self) -> &actuator::PneumaticModel {
+        &self.np.legs[0]
+    }
+
+    /// Σ = p_I + p_II of the reduction (Pa).
+    pub fn pressure_sum(&self) -> f64 {
+        self.pressure_sum
+    }
+
+    /// LMLP about rest in `pose`: p_Lc = F_static / A_k of RM (Hahn 9: u_Mc = p_Lc), f_c = 0.
+    pub fn at_rest(&self, pose: &Vector6<f64>) -> Result<LinearModel> {
+        let p_l = equilibrium_input(&self.platform, Model::Rm, pose, &self.actuation)?;
+        self.at(pose, &p_l)
+    }
+
+    /// LMLP about (p0c = `pose`, v0 = 0, p_Lc = `p_l`) with the valves centred (u_c = 0); away
+    /// from rest f_c carries the unbalanced acceleration. Allocates nothing.
+    pub fn at(&self, pose: &Vector6<f64>, p_l: &LegVector<f64>) -> Result<LinearModel> {
+        let n = self.platform.n;
+        let lm = linearize_at_standstill(&self.platform, Model::Rm, pose, p_l, &self.actuation)?;
+        let ik = inverse_kinematics(&self.platform, pose)?;
         let j_vel = jacobian(&ik);
-        let t0_inv = crate::geometry::t0(&home)?.try_inverse().ok_or_else(|| Error::Mechanics("T0 is not invertible at the home pose".into()))?;
+        let t0_inv = crate::geometry::t0(pose)?.try_inverse().ok_or_else(|| Error::Pose(format!("T0 is not invertible at the pose {pose:?}")))?;
         let j_pose = j_vel * t0_inv;
-        let s = m.supply_pressure + m.exhaust_pressure;
-        let mut ops = Vec::with_capacity(n);
-        let mut sum = LegVector::zeros();
+        let mut m = LinearModel { n, x_c: LmlpVector::zeros(), f_c: LmlpVector::zeros(), a: SMatrix::zeros(), b: SMatrix::zeros(), z_c: ik.z, j_pose, j_vel };
+        m.x_c.fixed_rows_mut::<6>(0).copy_from(pose);
+        m.f_c.fixed_rows_mut::<12>(0).copy_from(&lm.f_c);
+        m.a.fixed_view_mut::<12, 12>(0, 0).copy_from(&lm.a);
+        m.a.fixed_view_mut::<12, MAX_LEGS>(0, 12).copy_from(&lm.b);
+        let s = self.pressure_sum;
         for i in 0..n {
-            let p_l = lm.u_c[i];
-            sum[i] = s;
-            ops.push(LpOperatingPoint { p_i: 0.5 * (s + p_l), p_ii: 0.5 * (s - p_l), z: ik.z[i], zdot: 0.0, u: 0.0 });
-        }
-        // LP on both sides of the centred spool; the linear model takes the mean slope
-        let ext = actuator::linear_pneumatics::lp(&np, &ops, SpoolSide::Extend)?;
-        let ret = actuator::linear_pneumatics::lp(&np, &ops, SpoolSide::Retract)?;
-        let mut a = SMatrix::<f64, DIM, DIM>::zeros();
-        let mut b = SMatrix::<f64, DIM, { crate::MAX_LEGS }>::zeros();
-        a.fixed_view_mut::<12, 12>(0, 0).copy_from(&lm.a);
-        a.fixed_view_mut::<12, { crate::MAX_LEGS }>(0, 12).copy_from(&lm.b);
-        let mut x_c = SVector::<f64, DIM>::zeros();
-        x_c.fixed_rows_mut::<6>(0).copy_from(&home);
-        for i in 0..n {
-            let (e, q) = (&ext.actuators[i], &ret.actuators[i]);
-            let mean = |f: fn(&actuator::LpActuator) -> f64| 0.5 * (f(e) + f(q));
-            a[(12 + i, 12 + i)] = mean(|x| x.a);
-            b[(12 + i, i)] = mean(|x| x.b);
+            let op = LpOperatingPoint { p_i: 0.5 * (s + p_l[i]), p_ii: 0.5 * (s - p_l[i]), z: ik.z[i], zdot: 0.0, u: 0.0 };
+            // LP on both sides of the centred spool; the linear model takes the mean slope
+            let (e, q) = (lp_actuator(&self.np.legs[i], &op, SpoolSide::Extend)?, lp_actuator(&self.np.legs[i], &op, SpoolSide::Retract)?);
+            let mean = |f: fn(&actuator::LpActuator) -> f64| 0.5 * (f(&e) + f(&q));
+            m.x_c[12 + i] = p_l[i];
+            m.f_c[12 + i] = mean(|x| x.f0);
+            m.a[(12 + i, 12 + i)] = mean(|x| x.a);
+            m.b[(12 + i, i)] = mean(|x| x.b);
             for k in 0..6 {
-                a[(12 + i, k)] = mean(|x| x.e_z) * j_pose[(i, k)];
-                a[(12 + i, 6 + k)] = mean(|x| x.e_zdot) * j_vel[(i, k)];
+                m.a[(12 + i, k)] = mean(|x| x.e_z) * j_pose[(i, k)];
+                m.a[(12 + i, 6 + k)] = mean(|x| x.e_zdot) * j_vel[(i, k)];
             }
-            x_c[12 + i] = lm.u_c[i];
         }
-        Ok(LinearPlant { n, x_c, sum, z_c: ik.z, j_pose, j_vel, a, b, area: m.area_i, viscous, valve: m.valve })
+        Ok(m)
+    }
+}
+
+/// The linear plant LMLP about the config's home pose.
+#[derive(Debug, Clone)]
+pub struct LinearPlant {
+    lmlp: Lmlp,
+    model: LinearModel,
+}
+
+impl LinearPlant {
+    /// LMLP about the home pose of `config` (pneumatic configurations with equal piston areas).
+    pub fn new(config: &Config) -> Result<LinearPlant> {
+        let platform = Platform::new(config)?;
+        let lmlp = Lmlp::new(config, &platform)?;
+        let model = lmlp.at_rest(&platform.home_pose)?;
+        Ok(LinearPlant { lmlp, model })
     }
 
     /// The system matrices in the documented layout (rows and columns ≥ 12 + n are zero).
-    pub fn matrices(&self) -> (&SMatrix<f64, DIM, DIM>, &SMatrix<f64, DIM, { crate::MAX_LEGS }>) {
-        (&self.a, &self.b)
+    pub fn matrices(&self) -> (&SMatrix<f64, LMLP_DIM, LMLP_DIM>, &SMatrix<f64, LMLP_DIM, MAX_LEGS>) {
+        (&self.model.a, &self.model.b)
     }
 
-    /// ẋ = A (x − x_c) + B ū with ū the command after the TV saturation.
-    fn rate(&self, x: &State, u: &LegVector<f64>) -> SVector<f64, DIM> {
-        let dev = x.fixed_rows::<DIM>(0) - self.x_c;
-        let u_sat = LegVector::from_fn(|i, _| if i < self.n { actuator::valve::tv_spool(&self.valve, u[i]) / self.valve.gain } else { 0.0 });
-        self.a * dev + self.b * u_sat
+    /// The linear model the plant integrates.
+    pub fn model(&self) -> &LinearModel {
+        &self.model
+    }
+
+    /// ẋ = f_c + A (x − x_c) + B ū with ū the command after the TV saturation.
+    fn rate(&self, x: &State, u: &LegVector<f64>) -> LmlpVector {
+        let valve = &self.lmlp.actuator().valve;
+        let n = self.model.n;
+        let u_sat = LegVector::from_fn(|i, _| if i < n { actuator::valve::tv_spool(valve, u[i]) / valve.gain } else { 0.0 });
+        self.model.rate(&x.fixed_rows::<LMLP_DIM>(0).into_owned(), &u_sat)
     }
 }
 
@@ -115,32 +192,32 @@ impl Plant for LinearPlant {
         "LMLP".into()
     }
     fn n_legs(&self) -> usize {
-        self.n
+        self.model.n
     }
     fn n_states(&self) -> usize {
-        12 + self.n
+        12 + self.model.n
     }
     fn state_names(&self) -> Vec<String> {
         let mut names: Vec<String> = ["x [m]", "y [m]", "z [m]", "phi [rad]", "theta [rad]", "psi [rad]", "xdot [m/s]", "ydot [m/s]", "zdot [m/s]", "omega_x [rad/s]", "omega_y [rad/s]", "omega_z [rad/s]"]
             .iter()
             .map(|s| s.to_string())
             .collect();
-        names.extend((0..self.n).map(|i| format!("leg{i}.p_L [Pa]")));
+        names.extend((0..self.model.n).map(|i| format!("leg{i}.p_L [Pa]")));
         names
     }
     fn full_command(&self) -> f64 {
-        self.valve.command_max
+        self.lmlp.actuator().valve.command_max
     }
     fn equilibrium(&self, pose: &Vector6<f64>) -> Result<State> {
         let mut x = State::zeros();
-        for k in 0..12 + self.n {
-            x[k] = self.x_c[k];
+        for k in 0..12 + self.model.n {
+            x[k] = self.model.x_c[k];
         }
         x.fixed_rows_mut::<6>(0).copy_from(pose);
         Ok(x)
     }
     fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()> {
-        dx.fixed_rows_mut::<DIM>(0).copy_from(&self.rate(x, u));
+        dx.fixed_rows_mut::<LMLP_DIM>(0).copy_from(&self.rate(x, u));
         Ok(())
     }
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
@@ -148,11 +225,12 @@ impl Plant for LinearPlant {
         let pose = x.fixed_rows::<6>(0).into_owned();
         let velocity = x.fixed_rows::<6>(6).into_owned();
         let v_dot = dx.fixed_rows::<6>(6).into_owned();
-        let dp = pose - self.x_c.fixed_rows::<6>(0);
+        let dp = pose - self.model.x_c.fixed_rows::<6>(0);
         let mut out = Outputs {
             pose,
             pose_rate: dx.fixed_rows::<6>(0).into_owned(),
-            pose_acceleration: v_dot,
+            // d/dt of ṗ0 = T0c v0 (the kinematic rows of A times ẋ)
+            pose_acceleration: (self.model.a * dx).fixed_rows::<6>(0).into_owned(),
             velocity,
             velocity_rate: v_dot,
             z: LegVector::zeros(),
@@ -164,16 +242,16 @@ impl Plant for LinearPlant {
             force: LegVector::zeros(),
             contact: [0; crate::MAX_LEGS],
         };
-        let (z, z_dot, z_ddot) = (self.j_pose * dp, self.j_vel * velocity, self.j_vel * v_dot);
-        for i in 0..self.n {
-            out.z[i] = self.z_c[i] + z[i];
+        let (z, z_dot, z_ddot) = (self.model.j_pose * dp, self.model.j_vel * velocity, self.model.j_vel * v_dot);
+        for i in 0..self.model.n {
+            out.z[i] = self.model.z_c[i] + z[i];
             out.z_dot[i] = z_dot[i];
             out.z_ddot[i] = z_ddot[i];
             let p_l = x[12 + i];
-            out.p_i[i] = 0.5 * (self.sum[i] + p_l);
-            out.p_ii[i] = 0.5 * (self.sum[i] - p_l);
-            out.spool[i] = actuator::valve::tv_spool(&self.valve, u[i]);
-            out.force[i] = self.area * p_l - self.viscous * out.z_dot[i];
+            out.p_i[i] = 0.5 * (self.lmlp.pressure_sum + p_l);
+            out.p_ii[i] = 0.5 * (self.lmlp.pressure_sum - p_l);
+            out.spool[i] = actuator::valve::tv_spool(&self.lmlp.actuator().valve, u[i]);
+            out.force[i] = self.lmlp.actuation.gain[i] * p_l - self.lmlp.actuation.damping[i] * out.z_dot[i];
         }
         Ok(out)
     }

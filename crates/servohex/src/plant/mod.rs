@@ -10,7 +10,7 @@ mod linear;
 pub mod sensors;
 
 pub use actuated::ActuatedPlant;
-pub use linear::LinearPlant;
+pub use linear::{LinearModel, LinearPlant, Lmlp, LmlpVector, LMLP_DIM};
 pub use sensors::{Measurements, SensorKind};
 
 use crate::actuator::{ChamberFormulation, HydraulicValveKind, ValveDynamics};

@@ -95,10 +95,10 @@ pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// A 7- or 8-leg variant of hahn-map: extra legs on the same circles.
-pub fn redundant_hahn(n: usize) -> Platform {
+pub fn redundant_hahn_config(n: usize) -> Config {
     assert!(n == 7 || n == 8);
-    let cfg = Config::preset("hahn-map").unwrap();
-    let mut g = cfg.geometry.clone();
+    let mut cfg = Config::preset("hahn-map").unwrap();
+    let g = &mut cfg.geometry;
     let extra = [(30.0f64, 80.0f64, 120.0f64), (-100.0, -60.0, -10.0)];
     for &(base_deg, top_deg, axis_deg) in extra.iter().take(n - 6) {
         let (b, t) = (base_deg.to_radians(), top_deg.to_radians());
@@ -107,7 +107,10 @@ pub fn redundant_hahn(n: usize) -> Platform {
         let a = axis_deg.to_radians();
         g.base_joint_axes.push([a.cos(), a.sin(), 0.0]);
     }
-    let mut cfg = cfg;
-    cfg.geometry = g;
-    Platform::new(&cfg).unwrap()
+    cfg
+}
+
+/// The platform of [`redundant_hahn_config`].
+pub fn redundant_hahn(n: usize) -> Platform {
+    Platform::new(&redundant_hahn_config(n)).unwrap()
 }

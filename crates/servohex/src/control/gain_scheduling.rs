@@ -1,0 +1,72 @@
+//! GS-LMLP: the FL-LMLP law on LMLP re-derived at the current operating point, with the
+//! operating point coordinates (p0c, p_Lc) as the scheduling variables (Hahn sec. 3, Table 2:
+//! (9), (15) and (10a) with variable operating point coordinates).
+//!
+//! # Scheme: re-linearise at every sample
+//!
+//! At sample k the scheduling point is the measured state with the table at rest:
+//! p0c = p0,k, v0c = 0, p_Lc = p_I,k − p_II,k, u_c = 0. [`Lmlp::at`] derives LMLP there —
+//! LM of RM by forward-mode AD (Hahn 9), LP of NP (Hahn 15) with the mean slope of the
+//! centred spool, the coupling E — together with the drift f_c = f(x_c, u_c), which away
+//! from rest is not zero: the unbalanced table acceleration M0⁻¹ (J_t6ᵀ A_k p_Lc − q_G0) and
+//! the pressure rate of the closed valve. The law of FL-LMLP
+//! ([`super::linear_compensation`]) then acts on x̄ = x − x_c = (0, v0, 0) with that f_c:
+//!
+//! w = f_c + A x̄,  Φ2 = C w,  Φ3 = C A w,  α = C A² w,  β = C A² B,
+//! ū = β⁺ (y⃛_d + K3 (ÿ_d − Φ3) + K2 (ẏ_d − Φ2) + K1 (y_d − y) − α),
+//!
+//! with the `[control.fl]` poles and the same choice of measured or model v̇0.
+//!
+//! Design rule: the scheduling variables are exact at every sample, so no threshold or grid
+//! needs to be chosen and there is no interpolation error nor switching transient; this is
+//! affordable because one re-linearisation costs a few µs (`benches/control.rs`), well inside
+//! the 1 ms sample of the presets. The velocity is not scheduled (v0c = 0): the quadratic
+//! velocity terms of RM enter only through the measured v̇0 or not at all, as in LMLP.
+//!
+//! At the home rest point the scheduled model is FL-LMLP's model, so the two controllers give
+//! the same command there (checked in `tests/control_lmlp.rs`). `step` allocates nothing.
+
+use super::linear_compensation::{design_model, input_matrices, measured_state, LmlpLaw};
+use super::Controller;
+use crate::config::Config;
+use crate::error::Result;
+use crate::kinematics::LegVector;
+use crate::plant::{Lmlp, Measurements, SensorKind};
+use crate::platform::Platform;
+use crate::signals::Reference;
+
+/// The GS-LMLP controller.
+#[derive(Debug, Clone)]
+pub struct GsLmlp {
+    lmlp: Lmlp,
+    law: LmlpLaw,
+}
+
+impl GsLmlp {
+    /// GS-LMLP with the `[control.fl]` poles.
+    pub fn new(config: &Config, platform: &Platform) -> Result<GsLmlp> {
+        let lmlp = design_model(config, platform, "GS-LMLP")?;
+        let law = LmlpLaw::new(config, &lmlp, "GS-LMLP")?;
+        Ok(GsLmlp { lmlp, law })
+    }
+}
+
+impl Controller for GsLmlp {
+    fn name(&self) -> &'static str {
+        "GS-LMLP"
+    }
+
+    fn sensors(&self) -> &'static [SensorKind] {
+        self.law.sensors()
+    }
+
+    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let n = self.lmlp.platform().n;
+        let x = measured_state(n, m);
+        let p_l = LegVector::from_fn(|i, _| x[12 + i]);
+        let model = self.lmlp.at(&m.pose, &p_l)?;
+        let (_, beta_inv) = input_matrices(&model)?;
+        self.law.command(&model, &beta_inv, m, r, u);
+        Ok(())
+    }
+}
