@@ -171,21 +171,22 @@ fn scheduled_model_matches_finite_differences_of_rmnp_away_from_rest() {
     let platform = Platform::new(&cfg).unwrap();
     let lmlp = Lmlp::new(&cfg, &platform).unwrap();
     let plant = rmnp(&cfg);
-    let sum = lmlp.pressure_sum();
-    // an unbalanced point: pose away from home, load pressures away from the static ones
+    // an unbalanced point: pose away from home, load pressures away from the static ones,
+    // pressure levels away from p_S + p_R
     let pose = home(&cfg) + Vector6::new(0.01, -0.008, 0.015, 0.02, -0.03, 0.04);
     let rest = plant.equilibrium(&pose).unwrap();
-    let p_l = LegVector::from_fn(|i, _| if i < 6 { rest[12 + 6 * i] - rest[12 + 6 * i + 1] + 3.0e4 * (i as f64 - 2.5) } else { 0.0 });
-    let model = lmlp.at(&pose, &p_l).unwrap();
-    // the RMNP state at an LMLP state (p0, v0, p_L) with p_I + p_II = Σ, and its rate as LMLP
+    let p_i = LegVector::from_fn(|i, _| if i < 6 { rest[12 + 6 * i] + 1.5e4 * (i as f64 - 2.5) + 2.0e4 } else { 0.0 });
+    let p_ii = LegVector::from_fn(|i, _| if i < 6 { rest[12 + 6 * i + 1] - 1.5e4 * (i as f64 - 2.5) - 5.0e4 } else { 0.0 });
+    let model = lmlp.at(&pose, &p_i, &p_ii).unwrap();
+    // the RMNP state at an LMLP state (p0, v0, p_L) with p_I + p_II = Σ_c, and its rate as LMLP
     let to_rmnp = |x: &LmlpVector| {
         let mut s = rest;
         for k in 0..12 {
             s[k] = x[k];
         }
         for i in 0..6 {
-            s[12 + 6 * i] = 0.5 * (sum + x[12 + i]);
-            s[12 + 6 * i + 1] = 0.5 * (sum - x[12 + i]);
+            s[12 + 6 * i] = 0.5 * (model.pressure_sum[i] + x[12 + i]);
+            s[12 + 6 * i + 1] = 0.5 * (model.pressure_sum[i] - x[12 + i]);
         }
         s
     };

@@ -5,10 +5,12 @@
 //! # Scheme: re-linearise at every sample
 //!
 //! At sample k the scheduling point is the measured state with the table at rest:
-//! p0c = p0,k, v0c = 0, p_Lc = p_I,k − p_II,k, u_c = 0. [`Lmlp::at`] derives LMLP there —
+//! p0c = p0,k, v0c = 0, p_Lc = p_I,k − p_II,k, u_c = 0, and LP's reduction holds the pressure
+//! sum at the measured Σ_c = p_I,k + p_II,k (Hahn 15 linearises NP at the operating chamber
+//! pressures x_Ac; the sum is not a free choice there). [`Lmlp::at`] derives LMLP there —
 //! LM of RM by forward-mode AD (Hahn 9), LP of NP (Hahn 15) with the mean slope of the
 //! centred spool, the coupling E — together with the drift f_c = f(x_c, u_c), which away
-//! from rest is not zero: the unbalanced table acceleration M0⁻¹ (J_t6ᵀ A_k p_Lc − q_G0) and
+//! from rest is not zero: the unbalanced table acceleration M0⁻¹ (J_t6ᵀ A_k p_Lc − q_W0) and
 //! the pressure rate of the closed valve. The law of FL-LMLP
 //! ([`super::linear_compensation`]) then acts on x̄ = x − x_c = (0, v0, 0) with that f_c:
 //!
@@ -19,14 +21,22 @@
 //!
 //! Design rule: the scheduling variables are exact at every sample, so no threshold or grid
 //! needs to be chosen and there is no interpolation error nor switching transient; this is
-//! affordable because one re-linearisation costs a few µs (`benches/control.rs`), well inside
-//! the 1 ms sample of the presets. The velocity is not scheduled (v0c = 0): the quadratic
-//! velocity terms of RM enter only through the measured v̇0 or not at all, as in LMLP.
+//! affordable because one re-linearisation costs about 10 µs (`benches/control.rs`: six
+//! `Dual64` passes of RM for ∂v̇0/∂p0, [`crate::mechanics::linearize_at_standstill`], and
+//! LP's derivatives on both spool sides), about 1 % of the 1 ms sample of the presets. The
+//! velocity is not scheduled (v0c = 0): the quadratic velocity terms of RM enter only through
+//! the measured v̇0 or not at all, as in LMLP.
+//!
+//! Why the measured sum: the pressure level p_I + p_II is the unobserved zero dynamics of the
+//! pneumatics (see [`super::feedback_linearization`]) and drifts away from p_S + p_R during a
+//! run; away from mid-stroke the chamber volumes differ and LP's input gain and air spring
+//! depend on how the sum splits between them. With the sum fixed at p_S + p_R, GS-LMLP rode the
+//! earthquake on NMNPLV with q_x 178, below FL-LMLP's 195; with the measured sum, 233.
 //!
 //! At the home rest point the scheduled model is FL-LMLP's model, so the two controllers give
 //! the same command there (checked in `tests/control_lmlp.rs`). `step` allocates nothing.
 
-use super::linear_compensation::{design_model, input_matrices, measured_state, LmlpLaw};
+use super::linear_compensation::{design_model, input_matrices, LmlpLaw};
 use super::Controller;
 use crate::config::Config;
 use crate::error::Result;
@@ -61,10 +71,7 @@ impl Controller for GsLmlp {
     }
 
     fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let n = self.lmlp.platform().n;
-        let x = measured_state(n, m);
-        let p_l = LegVector::from_fn(|i, _| x[12 + i]);
-        let model = self.lmlp.at(&m.pose, &p_l)?;
+        let model = self.lmlp.at(&m.pose, &m.p_i, &m.p_ii)?;
         let (_, beta_inv) = input_matrices(&model)?;
         self.law.command(&model, &beta_inv, m, r, u);
         Ok(())

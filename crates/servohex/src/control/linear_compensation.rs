@@ -30,8 +30,11 @@
 //! controllers share one error dynamics e⃛ + K3 ë + K2 ė + K1 e = 0 and differ only in the model.
 //! The jerk y⃛_d is fed forward for the reason given in [`super::feedback_linearization`]
 //! (Hahn 23e lacks it). β⁺ = βᵀ (β βᵀ)⁻¹ is the inverse for n = 6 and the least-norm command
-//! for redundant platforms; for FL-LMLP it is computed once. A step is three products of the
-//! 20 × 20 model with a vector and one 8 × 6 product.
+//! for redundant platforms; for FL-LMLP it is computed once. A step is two products of the
+//! 20 × 20 model matrix with a vector, one 6 × 20 and one 8 × 6 product. For n > 6 the n − 6
+//! leg-pressure combinations that do not move the table (the prestress) are outside the
+//! output's reach; the least-norm command leaves them alone, and with the closed centred valve
+//! (A_AR = 0) they stay where they are (eigenvalue 0, `tests/control_lmlp.rs`).
 //!
 //! # States from the sensors
 //!
@@ -82,7 +85,7 @@ pub fn input_matrices(model: &LinearModel) -> Result<(SMatrix<f64, 6, MAX_LEGS>,
 }
 
 /// The LMLP state x = (p0, v0, p_L = p_I − p_II) from the measurements.
-pub fn measured_state(n: usize, m: &Measurements) -> LmlpVector {
+fn measured_state(n: usize, m: &Measurements) -> LmlpVector {
     let mut x = LmlpVector::zeros();
     x.fixed_rows_mut::<6>(0).copy_from(&m.pose);
     x.fixed_rows_mut::<6>(6).copy_from(&m.velocity);

@@ -15,8 +15,9 @@
 //! pneumatic stiffness at all, so E is kept here (the doc of [`crate::actuator::linear_pneumatics`]
 //! gives E_z, E_ż). The valve is TV (Hahn 10a). At the centred zero-overlap valve the flow has
 //! a kink; B_AR is the mean of the two one-sided slopes. Friction is the viscous part only.
-//! The reduction holds every leg's pressure sum at Σ = p_S + p_R (the plant's equilibrium
-//! convention).
+//! The reduction holds every leg's pressure sum at its operating value Σ_c = p_Ic + p_IIc
+//! (Hahn 15 linearises NP at x_Ac = (p_Ic, p_IIc)): p_S + p_R at rest (the plant's equilibrium
+//! convention), the chamber pressures' sum at a measured operating point.
 //!
 //! [`Lmlp`] holds what does not depend on the operating point, [`LinearModel`] the model about
 //! one point; [`LinearPlant`] integrates the model about the home pose.
@@ -40,18 +41,18 @@ pub const LMLP_DIM: usize = 12 + MAX_LEGS;
 pub type LmlpVector = SVector<f64, LMLP_DIM>;
 
 /// The parts of LMLP that do not depend on the operating point: the platform, NP in Hahn's
-/// form with TV (the model LP linearises), A_k and D_k of LM, and the pressure sum Σ.
+/// form with TV (the model LP linearises), A_k and D_k of LM, and the rest pressure sum.
 #[derive(Debug, Clone)]
 pub struct Lmlp {
     platform: Platform,
     np: Np,
     /// F_k = A_k p_L − D_k ż (Hahn 2f, 19a).
     actuation: Actuation,
-    /// Σ = p_I + p_II held by the reduction (Pa).
-    pressure_sum: f64,
+    /// p_S + p_R: the pressure sum at rest (Pa).
+    rest_pressure_sum: f64,
 }
 
-/// LMLP about one operating point x_c = (p0c, 0, p_Lc), u_c = 0:
+/// LMLP about one operating point x_c = (p0c, 0, p_Lc), u_c = 0, with the pressure sums Σ_c:
 /// ẋ = f_c + A (x − x_c) + B (u − u_c) in the layout of the module doc.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearModel {
@@ -65,6 +66,8 @@ pub struct LinearModel {
     pub a: SMatrix<f64, LMLP_DIM, LMLP_DIM>,
     /// B = [0; B_AR] (Pa/(s V)), rows ≥ 12 + n and columns ≥ n zero.
     pub b: SMatrix<f64, LMLP_DIM, MAX_LEGS>,
+    /// Σ_c = p_Ic + p_IIc held by the reduction, per leg (Pa).
+    pub pressure_sum: LegVector<f64>,
     /// Leg displacements at the operating pose (m).
     pub z_c: LegVector<f64>,
     /// ∂z/∂p0 = J_t6 T0c⁻¹ and ∂ż/∂v0 = J_t6 at the operating pose (rows ≥ n zero).
@@ -95,7 +98,7 @@ impl Lmlp {
         }
         // LM: RM with u_M = p_L and the viscous damping D_k (Hahn 9, 2f)
         let actuation = Actuation::uniform(platform, m.area_i, config.friction.viscous)?;
-        Ok(Lmlp { platform: platform.clone(), np, actuation, pressure_sum: m.supply_pressure + m.exhaust_pressure })
+        Ok(Lmlp { platform: platform.clone(), np, actuation, rest_pressure_sum: m.supply_pressure + m.exhaust_pressure })
     }
 
     /// The platform.
@@ -108,38 +111,37 @@ impl Lmlp {
         &self.np.legs[0]
     }
 
-    /// Σ = p_I + p_II of the reduction (Pa).
-    pub fn pressure_sum(&self) -> f64 {
-        self.pressure_sum
-    }
-
-    /// LMLP about rest in `pose`: p_Lc = F_static / A_k of RM (Hahn 9: u_Mc = p_Lc), f_c = 0.
+    /// LMLP about rest in `pose`: p_Lc = F_static / A_k of RM (Hahn 9: u_Mc = p_Lc),
+    /// Σ_c = p_S + p_R, f_c = 0.
     pub fn at_rest(&self, pose: &Vector6<f64>) -> Result<LinearModel> {
         let p_l = equilibrium_input(&self.platform, Model::Rm, pose, &self.actuation)?;
-        self.at(pose, &p_l)
+        let s = self.rest_pressure_sum;
+        self.at(pose, &p_l.map(|p| 0.5 * (s + p)), &p_l.map(|p| 0.5 * (s - p)))
     }
 
-    /// LMLP about (p0c = `pose`, v0 = 0, p_Lc = `p_l`) with the valves centred (u_c = 0); away
-    /// from rest f_c carries the unbalanced acceleration. Allocates nothing.
-    pub fn at(&self, pose: &Vector6<f64>, p_l: &LegVector<f64>) -> Result<LinearModel> {
+    /// LMLP about the standstill (p0c = `pose`, v0 = 0) with the chamber pressures `p_i`,
+    /// `p_ii` (p_Lc = p_I − p_II, Σ_c = p_I + p_II) and the valves centred (u_c = 0); away from
+    /// rest f_c carries the unbalanced acceleration. Allocates nothing.
+    pub fn at(&self, pose: &Vector6<f64>, p_i: &LegVector<f64>, p_ii: &LegVector<f64>) -> Result<LinearModel> {
         let n = self.platform.n;
-        let lm = linearize_at_standstill(&self.platform, Model::Rm, pose, p_l, &self.actuation)?;
+        let p_l = LegVector::from_fn(|i, _| if i < n { p_i[i] - p_ii[i] } else { 0.0 });
+        let lm = linearize_at_standstill(&self.platform, Model::Rm, pose, &p_l, &self.actuation)?;
         let ik = inverse_kinematics(&self.platform, pose)?;
         let j_vel = jacobian(&ik);
         let t0_inv = crate::geometry::t0(pose)?.try_inverse().ok_or_else(|| Error::Pose(format!("T0 is not invertible at the pose {pose:?}")))?;
         let j_pose = j_vel * t0_inv;
-        let mut m = LinearModel { n, x_c: LmlpVector::zeros(), f_c: LmlpVector::zeros(), a: SMatrix::zeros(), b: SMatrix::zeros(), z_c: ik.z, j_pose, j_vel };
+        let mut m = LinearModel { n, x_c: LmlpVector::zeros(), f_c: LmlpVector::zeros(), a: SMatrix::zeros(), b: SMatrix::zeros(), pressure_sum: LegVector::zeros(), z_c: ik.z, j_pose, j_vel };
         m.x_c.fixed_rows_mut::<6>(0).copy_from(pose);
         m.f_c.fixed_rows_mut::<12>(0).copy_from(&lm.f_c);
         m.a.fixed_view_mut::<12, 12>(0, 0).copy_from(&lm.a);
         m.a.fixed_view_mut::<12, MAX_LEGS>(0, 12).copy_from(&lm.b);
-        let s = self.pressure_sum;
         for i in 0..n {
-            let op = LpOperatingPoint { p_i: 0.5 * (s + p_l[i]), p_ii: 0.5 * (s - p_l[i]), z: ik.z[i], zdot: 0.0, u: 0.0 };
+            let op = LpOperatingPoint { p_i: p_i[i], p_ii: p_ii[i], z: ik.z[i], zdot: 0.0, u: 0.0 };
             // LP on both sides of the centred spool; the linear model takes the mean slope
             let (e, q) = (lp_actuator(&self.np.legs[i], &op, SpoolSide::Extend)?, lp_actuator(&self.np.legs[i], &op, SpoolSide::Retract)?);
             let mean = |f: fn(&actuator::LpActuator) -> f64| 0.5 * (f(&e) + f(&q));
             m.x_c[12 + i] = p_l[i];
+            m.pressure_sum[i] = e.pressure_sum;
             m.f_c[12 + i] = mean(|x| x.f0);
             m.a[(12 + i, 12 + i)] = mean(|x| x.a);
             m.b[(12 + i, i)] = mean(|x| x.b);
@@ -248,8 +250,8 @@ impl Plant for LinearPlant {
             out.z_dot[i] = z_dot[i];
             out.z_ddot[i] = z_ddot[i];
             let p_l = x[12 + i];
-            out.p_i[i] = 0.5 * (self.lmlp.pressure_sum + p_l);
-            out.p_ii[i] = 0.5 * (self.lmlp.pressure_sum - p_l);
+            out.p_i[i] = 0.5 * (self.model.pressure_sum[i] + p_l);
+            out.p_ii[i] = 0.5 * (self.model.pressure_sum[i] - p_l);
             out.spool[i] = actuator::valve::tv_spool(&self.lmlp.actuator().valve, u[i]);
             out.force[i] = self.lmlp.actuation.gain[i] * p_l - self.lmlp.actuation.damping[i] * out.z_dot[i];
         }
