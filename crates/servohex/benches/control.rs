@@ -1,6 +1,6 @@
 //! One controller step each (f64, 6 legs) at a moving state of NMNPLV following a circle.
 //! Targets (issue 6): PD ≤ 100 ns, MS ≤ 150 ns, CF-RM ≤ 1 µs, CF-NM ≤ 2 µs, FL-RMNP ≤ 2 µs,
-//! SM ≤ 2 µs.
+//! SM ≤ 2 µs; GS-LMLP re-linearises LMLP every step (a few µs, 1 % of the 1 ms sample).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
@@ -31,7 +31,8 @@ fn benches(c: &mut Criterion) {
     let u0 = LegVector::zeros();
     let m = Measurements::ideal(&p.outputs(&x, &u0).unwrap());
     let mut group = c.benchmark_group("control");
-    for (name, _, _) in control::CONTROLLERS {
+    // Nanua's force-based schemes need a hydraulic configuration (tests/control_force.rs)
+    for (name, _, _) in control::CONTROLLERS.iter().filter(|c| !c.0.starts_with("FORCE")) {
         let mut ctrl = control::build(&cfg, &platform, name).unwrap();
         let mut u = LegVector::zeros();
         group.bench_function(format!("step_{name}"), |b| b.iter(|| ctrl.step(black_box(t), black_box(&m), black_box(&r), &mut u).unwrap()));

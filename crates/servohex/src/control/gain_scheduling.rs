@@ -21,9 +21,10 @@
 //!
 //! Design rule: the scheduling variables are exact at every sample, so no threshold or grid
 //! needs to be chosen and there is no interpolation error nor switching transient; this is
-//! affordable because one re-linearisation costs about 10 µs (`benches/control.rs`: six
-//! `Dual64` passes of RM for ∂v̇0/∂p0, [`crate::mechanics::linearize_at_standstill`], and
-//! LP's derivatives on both spool sides), about 1 % of the 1 ms sample of the presets. The
+//! affordable: one step costs about 9 µs (`benches/control.rs`; FL-LMLP 0.16 µs), almost all
+//! of it the re-linearisation — six `Dual64` passes of RM for ∂v̇0/∂p0
+//! ([`crate::mechanics::linearize_at_standstill`]) and LP's derivatives on both spool sides —
+//! about 1 % of the 1 ms sample of the presets. The
 //! velocity is not scheduled (v0c = 0): the quadratic velocity terms of RM enter only through
 //! the measured v̇0 or not at all, as in LMLP.
 //!
@@ -33,8 +34,9 @@
 //! depend on how the sum splits between them. With the sum fixed at p_S + p_R, GS-LMLP rode the
 //! earthquake on NMNPLV with q_x 178, below FL-LMLP's 195; with the measured sum, 233.
 //!
-//! At the home rest point the scheduled model is FL-LMLP's model, so the two controllers give
-//! the same command there (checked in `tests/control_lmlp.rs`). `step` allocates nothing.
+//! At the home rest point of LMLP (static load pressures, sum p_S + p_R) the scheduled model
+//! is FL-LMLP's model, so the two controllers give the same command there (checked in
+//! `tests/control_lmlp.rs`). `step` allocates nothing.
 
 use super::linear_compensation::{design_model, input_matrices, LmlpLaw};
 use super::Controller;
