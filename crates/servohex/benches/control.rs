@@ -1,7 +1,8 @@
 //! One controller step each (f64, 6 legs) at a moving state following a circle: Hahn's
 //! controllers on NMNPLV (hahn-map), Nanua's RATE, FORCE and FORCE-FF on NMHY
 //! (nanua-hydraulic). Targets (issue 6): PD ≤ 100 ns, MS ≤ 150 ns, CF-RM ≤ 1 µs,
-//! CF-NM ≤ 2 µs, FL-RMNP ≤ 2 µs, SM ≤ 2 µs.
+//! CF-NM ≤ 2 µs, FL-RMNP ≤ 2 µs, SM ≤ 2 µs; GS-LMLP re-linearises LMLP every step (a few
+//! µs, 1 % of the 1 ms sample).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
