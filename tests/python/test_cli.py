@@ -29,7 +29,7 @@ def test_info_lists_presets_models_and_version():
     assert out.returncode == 0, out.stderr
     for word in ("hahn-map", "nanua-hydraulic", "pneumatic", "hydraulic", "NM", "RM", "LM", "NM-DAE", "TV", "LV", "NP", "LP"):
         assert word in out.stdout
-    for controller in ("PD", "MS", "PVG", "CF-NM", "CF-RM", "CF-LM", "FL-RMNP", "SM"):
+    for controller in ("PD", "MS", "PVG", "CF-NM", "CF-RM", "CF-LM", "FL-RMNP", "FL-LMLP", "GS-LMLP", "SM", "RATE", "FORCE", "FORCE-FF"):
         assert controller in out.stdout
     assert "table acceleration" in out.stdout  # FL-RMNP's sensors are listed
     assert sx.__version__ in out.stdout

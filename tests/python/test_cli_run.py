@@ -47,14 +47,15 @@ def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
 
 def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
     out = tmp_path / "failed"
-    done = servohex("run", "--signal", "step", "--signal-param", "dof=4", "--signal-param", "height=1.5707963267948966",
-                    "--signal-param", "ideal=True", "--signal-param", "time=0.05", "--t-end", "0.2", "--force",
-                    "--out", str(out))
+    # a 10 mm jump in z needs steps below the h_min of this Dormand-Prince run
+    done = servohex("run", "--signal", "step", "--signal-param", "dof=2", "--signal-param", "height=0.01",
+                    "--signal-param", "ideal=True", "--signal-param", "time=0.05", "--t-end", "0.2",
+                    "--integrator", "dopri5", "--h-min", "5e-4", "--rtol", "1e-10", "--atol", "1e-10", "--out", str(out))
     assert done.returncode == 1
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("servohex: error: simulation stopped at t = 0.05 s")
     result = sx.Result.load(out / "result.parquet")
-    assert result.status == "failed" and len(result.t) == 50
+    assert result.status == "failed" and len(result.t) == 51
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
 
 

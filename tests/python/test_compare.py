@@ -39,12 +39,12 @@ def test_compare_writes_figures_table_and_results(tmp_path):
 
 def test_failed_runs_are_kept_in_the_table_with_their_error():
     cfg = sx.load("hahn-map")
-    # a 90-degree pitch jump: the reference leaves the workspace at once
-    bad = sx.signals.step(home=cfg, dof=4, height=1.5707963267948966, ideal=True, time=0.05)
-    c = compare.compare(cfg, signals=[bad], controllers=["PD"], t_end=0.2)
+    # a 10 mm jump in z needs steps below h_min of this Dormand-Prince run: it stops at 0.05 s
+    bad = sx.signals.step(home=cfg, dof=2, height=0.01, ideal=True, time=0.05)
+    c = compare.compare(cfg, signals=[bad], controllers=["PD"], t_end=0.2, integrator="dopri5", h_min=5e-4, rtol=1e-10, atol=1e-10)
     (row,) = c.rows()
-    assert row["status"] == "failed" and "t = 0.05" in row["error"] and row["t_reached"] == pytest.approx(0.049)
-    assert len(c.results[("step", "PD")].t) == 50
+    assert row["status"] == "failed" and "t = 0.05" in row["error"] and row["t_reached"] == pytest.approx(0.05)
+    assert len(c.results[("step", "PD")].t) == 51
 
 
 def test_unknown_names_are_clear_errors(tmp_path):

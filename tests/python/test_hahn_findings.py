@@ -53,10 +53,8 @@ def test_feedback_linearisation_tracks_accelerations_better_than_pd(quality, sig
     assert q["FL-RMNP"] > q["PD"], q
 
 
-# PD's and MS's steps cost about the same today (400-480 ns each on the 2-core machine, the
-# order flips with the load); PD's step is being made cheaper. Drop the marker then: the
-# assertion itself stays strict.
-@pytest.mark.xfail(strict=False, reason="PD and MS step medians are within timing noise until PD's step is made cheaper")
+# medians over the 16,000 steps of the run: PD's step (prefilter to z_d, z_d' only) costs
+# about half of MS's (z_d'' as well), CF-RM and FL-RMNP several times more
 def test_controller_cost_grows_with_complexity(quality):
     # Hahn Figs. 6-8, row 13: PD < MS < CF-RM < FL-RMNP (median in-loop CPU time per step)
     t = {c: quality[("earthquake", c)].controller_time_median for c in CONTROLLERS}

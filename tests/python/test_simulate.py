@@ -85,7 +85,8 @@ def test_save_load_round_trip_is_exact(circle_run, tmp_path):
 
 
 def test_round_trip_of_a_failed_run_and_bad_files(hahn, tmp_path):
-    r = sx.simulate(hahn, signal=_singular_step(), t_end=0.2, decimation=3, raise_on_error=False)
+    r = sx.simulate(hahn, t_end=0.2, decimation=3, raise_on_error=False, **_failing())
+    assert r.status == "failed"
     again = sx.Result.load(r.save(tmp_path / "failed.parquet"))
     assert (again.status, again.error, again.error_time) == (r.status, r.error, r.error_time)
     assert again.pose.tobytes() == r.pose.tobytes() and again.options["decimation"] == 3
@@ -112,23 +113,25 @@ def test_to_dataframe_or_a_clear_error(circle_run):
     np.testing.assert_array_equal(cols["force_5"], circle_run.force[:, 5])
 
 
-def _singular_step():
-    # at t = 0.05 s the reference jumps to theta = pi/2, where Bryant angles are singular
-    return sx.signals.step(dof=4, height=np.pi / 2, time=0.05, ideal=True)
+def _failing():
+    # a 10 mm jump in z at t = 0.05 s excites dynamics that need steps below the h_min of a
+    # Dormand-Prince run: it stops in the sample that starts at 0.05 s
+    return {"signal": sx.signals.step(dof=2, height=0.01, time=0.05, ideal=True), "integrator": "dopri5",
+            "h_min": 5e-4, "rtol": 1e-10, "atol": 1e-10}
 
 
 def test_a_failure_raises_with_the_partial_result(hahn):
     with pytest.raises(sx.SimulationError) as info:
-        sx.simulate(hahn, signal=_singular_step(), t_end=0.2)
+        sx.simulate(hahn, t_end=0.2, **_failing())
     err = info.value
     assert err.time == pytest.approx(0.05)
-    assert "t = 0.05 s" in str(err) and "theta" in str(err)
+    assert "t = 0.05 s" in str(err) and "h_min" in str(err)
     partial = err.result
     assert isinstance(partial, sx.Result) and partial.status == "failed"
-    assert len(partial.t) == 50 and partial.t[-1] == pytest.approx(0.049)
+    assert len(partial.t) == 51 and partial.t[-1] == pytest.approx(0.05)
     assert partial.error == str(err) and partial.error_time == pytest.approx(0.05)
     # or as a value
-    r = sx.simulate(hahn, signal=_singular_step(), t_end=0.2, raise_on_error=False)
+    r = sx.simulate(hahn, t_end=0.2, raise_on_error=False, **_failing())
     assert r.status == "failed" and r.pose.tobytes() == partial.pose.tobytes()
 
 
@@ -175,7 +178,7 @@ def test_simulate_many_runs_in_order_and_equals_single_runs(hahn):
         assert single.pose.tobytes() == r.pose.tobytes() and single.u.tobytes() == r.u.tobytes()
     assert not np.array_equal(results[0].pose, results[1].pose)
     # a failing run: raised with all results attached, or returned as a value
-    runs.append({"config": hahn, "signal": _singular_step(), "t_end": 0.2})
+    runs.append({"config": hahn, **_failing(), "t_end": 0.2})
     with pytest.raises(sx.SimulationError) as info:
         sx.simulate_many(runs, signal=circle, t_end=0.4)
     assert len(info.value.results) == 4 and info.value.result is info.value.results[3]

@@ -10,8 +10,8 @@ use servohex::control;
 #[test]
 fn every_controller_rides_the_earthquake_on_nmnplv() {
     let mut q = Vec::new();
-    // Nanua's force-based schemes belong to the hydraulic platform (tests/control_force.rs)
-    for (name, _, _) in control::CONTROLLERS.iter().filter(|c| !c.0.starts_with("FORCE")) {
+    // Nanua's schemes belong to the hydraulic platform (tests/control_force.rs)
+    for (name, _, _) in control::CONTROLLERS.iter().filter(|c| !control::HYDRAULIC_CONTROLLERS.contains(&c.0)) {
         q.push((*name, ride_earthquake(name)));
     }
     let qx = |n: &str| q.iter().find(|(m, _)| *m == n).unwrap().1;

@@ -94,7 +94,7 @@ fn registry_lists_and_builds_every_controller_and_rejects_unknown_names() {
     let hydraulic = Config::preset("nanua-hydraulic").unwrap();
     let hydraulic_platform = Platform::new(&hydraulic).unwrap();
     for (name, model, sensors) in control::CONTROLLERS {
-        let c = if name.starts_with("FORCE") {
+        let c = if control::HYDRAULIC_CONTROLLERS.contains(name) {
             control::build(&hydraulic, &hydraulic_platform, name).unwrap()
         } else {
             control::build(&cfg, &platform, name).unwrap()

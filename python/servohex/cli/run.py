@@ -57,6 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--integrator", choices=("rk4", "dopri5"), default="rk4", help="plant integrator between samples (default: %(default)s)"
     )
     parser.add_argument("--substeps", type=int, metavar="N", help="RK4 steps per sample (default: the preset's)")
+    parser.add_argument("--rtol", type=float, default=1e-8, metavar="R", help="dopri5 relative tolerance (default: %(default)g)")
+    parser.add_argument("--atol", type=float, default=1e-8, metavar="A", help="dopri5 absolute tolerance (default: %(default)g)")
+    parser.add_argument("--h-min", type=float, default=1e-9, metavar="S", help="dopri5 smallest step in s; a smaller one stops the run (default: %(default)g)")
     parser.add_argument("--decimation", type=int, default=1, metavar="N", help="record every N-th sample (default: %(default)s)")
     add_hydraulic_valve(parser, "valve of the hydraulic plants")
     parser.add_argument(
@@ -98,6 +101,9 @@ def run(args: argparse.Namespace) -> int:
                 ts=args.ts,
                 integrator=args.integrator,
                 substeps=args.substeps,
+                rtol=args.rtol,
+                atol=args.atol,
+                h_min=args.h_min,
                 decimation=args.decimation,
                 hydraulic_valve=args.hydraulic_valve,
             )

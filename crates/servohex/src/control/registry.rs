@@ -29,6 +29,10 @@ pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("FORCE-FF", "FORCE plus feed-forward of the NM static leg forces and of the piston leakage flow", &[TablePose, TableVelocity, ChamberPressure]),
 ];
 
+/// The controllers of [`CONTROLLERS`] that drive hydraulic valves (Nanua's schemes) and are
+/// built from a hydraulic configuration; all others need a pneumatic one.
+pub const HYDRAULIC_CONTROLLERS: &[&str] = &["RATE", "FORCE", "FORCE-FF"];
+
 /// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
 pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
     let upper = name.to_ascii_uppercase();
