@@ -37,7 +37,7 @@ HAHN_CONTROLLERS = ("PD", "MS", "PVG", "CF-LM", "CF-RM", "CF-NM", "FL-LMLP", "GS
 """Wanted for :func:`hahn2005`: the controllers of Hahn Table 2 plus PD, MS, PVG and SM;
 those the core does not register yet are skipped with a note."""
 
-SWEEP_POLE_SCALES = (0.75, 1.0, 1.25, 1.5, 2.0, 3.0)
+SWEEP_POLE_SCALES = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 3.0)
 """Factors on all ``[control.fl] poles`` of the preset scanned for the tuned sine sweep
 (Hahn Fig. 9), mostly towards faster error dynamics for the fast command; even x3 keeps the
 fastest pole (-180 rad/s) well below the 628 rad/s valve mode that FL-RMNP neglects."""
@@ -83,8 +83,9 @@ def hahn2005(
     gains. The time-history figures (Figs. 6–8, 10) show ``figure_controllers``, the
     quality bars (Fig. 11) and ``summary.csv``/``summary.md`` all runs. When the sine sweep
     and FL-RMNP take part, FL-RMNP also runs the sweep with ``[control.fl] poles`` scaled
-    by each of ``sweep_scales``; the scale with the largest q_xdd of the completed runs is
-    chosen (``sweep_tuning.csv``/``.md``, and ``sine_sweep_tuned_tracking.png`` in the
+    by each of ``sweep_scales``; the scale with the largest √(q_x q_ẍ) of the completed
+    runs is chosen (trajectory and acceleration tracking weighted alike: a factor gained in
+    one index counts as much as the same factor lost in the other) (``sweep_tuning.csv``/``.md``, and ``sine_sweep_tuned_tracking.png`` in the
     layout of Fig. 9). ``t_end`` (s) shortens every run (for quick checks).
     """
     begin = time.perf_counter()
@@ -126,13 +127,13 @@ def hahn2005(
             })
         completed = [row for row in scan_rows if row["status"] == "completed" and math.isfinite(row["q_xdd"])]
         if completed:
-            best = max(completed, key=lambda row: row["q_xdd"])
+            best = max(completed, key=lambda row: math.sqrt(row["q_x"] * row["q_xdd"]))
             best_label = next(lb for lb, sc in scan.items() if sc == best["scale"])
             preset = next(row for row in scan_rows if row["scale"] == 1.0)
             notes.append(
                 f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}: "
-                f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest q_xdd, {best['q_xdd']:.4g} "
-                f"(preset poles: {preset['q_xdd']:.4g})"
+                f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest sqrt(q_x q_xdd): "
+                f"q_x {best['q_x']:.4g}, q_xdd {best['q_xdd']:.4g} (preset poles: q_x {preset['q_x']:.4g}, q_xdd {preset['q_xdd']:.4g})"
             )
             tuned_row = Comparison.of(cfg.name, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()[0]
             tuned_row["controller"] = f"FL-RMNP tuned (poles x{best['scale']:g})"
