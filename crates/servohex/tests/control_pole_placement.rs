@@ -1,6 +1,7 @@
 //! Pole placement reproduces the requested poles on the linear models the controllers are
-//! designed on: the companion forms of MS (one leg), CF (second-order chain) and FL-RMNP
-//! (third-order chain), with the gains the controllers actually use.
+//! designed on, with the gains the controllers actually use: the companion forms of CF
+//! (second-order chain) and FL-RMNP (third-order chain), and the coupled leg-space models of
+//! MS and PVG, where every mode must get the poles.
 
 use nalgebra::{Complex, SMatrix};
 use servohex::control::pole_placement::{closed_loop_matrix, place, place_chain};
@@ -35,36 +36,43 @@ fn companion_form_places_arbitrary_poles() {
     assert!(place(&open, 0.0, &poles).is_err());
 }
 
-#[test]
-fn ms_gains_place_the_preset_poles_on_the_single_leg_model() {
-    let cfg = Config::preset("hahn-map").unwrap();
-    let ms = MultiSensor::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
-    let poles = cfg.control.ms.as_ref().unwrap().poles;
-    for i in 0..6 {
-        let d = ms.leg_design(i);
-        // the model: a slow air-spring mode and a valve gain of the expected sign
-        let w_air = (d.air_spring / d.mass).sqrt();
-        assert!(w_air > 5.0 && w_air < 200.0 && d.force_gain > 0.0, "leg {i}: {d:?}");
-        assert_poles(&eigenvalues(closed_loop_matrix(&d.open_loop, d.input_gain, &d.gains)), &poles, &format!("MS leg {i}"));
+/// Every eigenvalue of a leg-space closed loop is one of the distinct `poles`, each taken n
+/// times: A − λ I has an n-dimensional null space for every pole (n singular values below
+/// `tol` relative to the largest), and these exhaust the dimension. (A QR eigenvalue
+/// iteration stalls on such n-fold eigenvalues; the singular values do not.)
+fn assert_repeated_poles(a: &nalgebra::DMatrix<f64>, poles: &[f64], n: usize, tol: f64, what: &str) {
+    assert_eq!(poles.len() * n, a.nrows(), "{what}: dimension");
+    for p in poles {
+        let shifted = a - nalgebra::DMatrix::<f64>::identity(a.nrows(), a.ncols()) * *p;
+        let sv = shifted.singular_values();
+        let null = sv.iter().filter(|s| **s < tol * sv.max()).count();
+        assert_eq!(null, n, "{what}: pole {p} has a null space of dimension {null}; singular values {sv:?}");
     }
 }
 
 #[test]
-fn pvg_gains_place_the_preset_poles_on_the_leg_model_with_the_valve() {
+fn ms_gains_place_the_preset_poles_on_every_leg_space_mode() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let ms = MultiSensor::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let m = ms.model();
+    for i in 0..6 {
+        // the model: a slow air-spring mode and a valve gain of the expected sign
+        let w_air = (m.air_spring[i] / m.mass[(i, i)]).sqrt();
+        assert!(w_air > 5.0 && w_air < 200.0 && m.spool_gain[i] > 0.0, "leg {i}: {m:?}");
+    }
+    // why the coupled mass: the rocking modes are an order lighter than the diagonal of M_z
+    let modes = m.modal_masses();
+    assert!(modes[0] < 0.15 * m.mass[(0, 0)] && modes[5] > 2.0 * m.mass[(0, 0)], "modal masses {modes:?} vs diagonal {}", m.mass[(0, 0)]);
+    assert_repeated_poles(&ms.closed_loop_matrix(), &cfg.control.ms.as_ref().unwrap().poles, 6, 1e-6, "MS");
+}
+
+#[test]
+fn pvg_gains_place_the_preset_poles_on_every_leg_space_mode_with_the_valve() {
     let cfg = Config::preset("hahn-map").unwrap();
     let pvg = Pvg::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
     let design = cfg.control.pvg.as_ref().unwrap();
-    for i in 0..6 {
-        let d = pvg.leg_design(i);
-        let closed = d.a - d.b * d.k.transpose();
-        let e = eigenvalues(closed);
-        // eigenvalues up to 500 rad/s: within 1e-6 relative to the largest
-        let mut want = design.poles.to_vec();
-        want.sort_by(|p, q| q.total_cmp(p));
-        for (got, w) in e.iter().zip(&want) {
-            assert!((got.re - w).abs() < 1e-6 * 500.0 && got.im.abs() < 1e-6 * 500.0, "PVG leg {i}: {e:?} vs {want:?}");
-        }
-    }
+    // the state mixes m and m/s² with spool metres: singular values span 1e-14 … 4e6
+    assert_repeated_poles(&pvg.closed_loop_matrix(), &design.poles, 6, 1e-12, "PVG");
     // the observer error (I − L C) Φ has the sampled observer poles e^{λ T_s}
     let dt = cfg.simulation.sample_time;
     let z: Vec<f64> = design.observer_poles.iter().map(|l| (l * dt).exp()).collect();

@@ -307,21 +307,21 @@ pub struct ForceDesign {
     pub force_bandwidth: f64,
 }
 
-/// MS: closed-loop poles of the single-leg linear model (valve → force rate, air spring,
-/// leg mass), see `control::multi_sensor`.
+/// MS: closed-loop poles of the leg-space linear model (valve → force rate, air springs,
+/// leg-space mass matrix), see `control::multi_sensor`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MsDesign {
-    /// Three real closed-loop poles (rad/s, < 0), the same for every leg.
+    /// Three real closed-loop poles (rad/s, < 0), the same for every leg-space mode.
     pub poles: [f64; 3],
 }
 
-/// PVG: closed-loop poles of the single-leg linear model with the LV valve, and the poles
+/// PVG: closed-loop poles of the leg-space linear model with the LV valve, and the poles
 /// of the spool-velocity observer, see `control::pole_placement_valve`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PvgDesign {
-    /// Five real closed-loop poles (rad/s, < 0), the same for every leg.
+    /// Five real closed-loop poles (rad/s, < 0), the same for every leg-space mode.
     pub poles: [f64; 5],
     /// Two real poles of the valve observer (rad/s, < 0).
     pub observer_poles: [f64; 2],

@@ -1,20 +1,37 @@
-//! PVG: pole placement per leg with the valve in the model (Hahn sec. 3): the MS structure
-//! plus feedback of the spool displacement x_v and of its velocity ẋ_v from a linear
+//! PVG: pole placement with the valve in the model (Hahn sec. 3): the MS structure plus
+//! feedback of the spool displacements x_v and of their velocities ẋ_v from a linear
 //! observer of the valve mechanics.
 //!
-//! u_i = k_i · (x_d,i − x̂_i),  x = (z, ż, z̈, x_v, ẋ_v),  x_d = (z_d, ż_d, z̈_d, 0, 0),
+//! u = K_z (z_d − z) + K_ż (ż_d − ż) + K_z̈ (z̈_d − z̈) − K_x x_v − K_ẋ x̂̇_v,
 //!
 //! with (z_d, ż_d, z̈_d) from the kinematic prefilter (Hahn 3a), z, ż, z̈ and x_v measured,
-//! ẋ_v observed. Hahn feeds back p_L where this uses z̈: on the single-leg model
-//! m_e z̈ = F − d ż they carry the same information, and z̈ needs no static-load offset.
+//! ẋ_v observed, and constant n × n gain matrices. Hahn feeds back p_L where this uses z̈: on
+//! the leg-space model M_z z̈ = F − D ż they carry the same information, and z̈ needs no
+//! static-load offset.
 //!
-//! # Design model: one leg with LV (Hahn 10b), linearised at rest in the home pose
+//! # Design model: the legs of MS ([`super::multi_sensor`]) with LV (Hahn 10b)
 //!
-//! z⃛ = (G x_v − k_a ż − d z̈)/m_e,  ẍ_v = −ω_v² x_v − 2 ζ_v ω_v ẋ_v + k_v ω_v² u,
+//! M_z z⃛ = G_x x_v − K_a ż − D z̈,  ẍ_v = −ω_v² x_v − 2 ζ_v ω_v ẋ_v + k_v ω_v² u,
 //!
-//! with m_e, k_a, d and G = ∂Ḟ/∂x_v as in MS ([`super::multi_sensor`]). The five poles
-//! `[control.pvg] poles` give k_i by Ackermann's formula
-//! ([`super::pole_placement::ackermann`]).
+//! with G_x = diag(g_i) = ∂Ḟ/∂x_v. As for MS, the poles are placed on the coupled leg-space
+//! mass M_z and not on its diagonal: the rocking modes of the table are 11 times lighter than
+//! the diagonal, and a per-leg design on the diagonal left them unstable with the valve
+//! (+62 ± 538j rad/s on hahn-map, an 86 Hz ring).
+//!
+//! # Design rule: every leg-space mode gets the five poles
+//!
+//! Writing z⃛ and z⁽⁴⁾ through the state s = (z, ż, z̈, x_v, ẋ_v),
+//!
+//! Z₃ = M_z⁻¹ (G_x x_v − K_a ż − D z̈),  Z₄ = M_z⁻¹ (G_x ẋ_v − K_a z̈ − D Z₃),
+//!
+//! the law u = −K s with
+//!
+//! k_v ω_v² G_x K s = M_z (c_0 z + c_1 ż + c_2 z̈ + c_3 Z₃ + c_4 Z₄) − K_a Z₃ − D Z₄
+//!                     − ω_v² G_x x_v − 2 ζ_v ω_v G_x ẋ_v
+//!
+//! (Π (s − λ_j) = s⁵ + c_4 s⁴ + … + c_0 for the five `[control.pvg] poles`) makes the closed
+//! loop z⁽⁵⁾ + c_4 z⁽⁴⁾ + … + c_0 z = 0 in every leg: each pole n times. For one leg it is
+//! Ackermann's formula on the companion chain.
 //!
 //! # Observer
 //!
@@ -23,8 +40,8 @@
 //! measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L places the
 //! eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
 
-use super::multi_sensor::single_leg_models;
-use super::pole_placement::ackermann;
+use super::multi_sensor::{padded, LegSpaceModel, LegSquare};
+use super::pole_placement::{ackermann, characteristic};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -33,24 +50,17 @@ use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
 use crate::MAX_LEGS;
-use nalgebra::{Matrix2, SMatrix, SVector, Vector2};
-
-/// The single-leg design of PVG: model, gains and observer of one leg.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PvgLegDesign {
-    /// A of the state (z, ż, z̈, x_v, ẋ_v).
-    pub a: SMatrix<f64, 5, 5>,
-    /// b of the command u (V).
-    pub b: SVector<f64, 5>,
-    /// State-feedback row k.
-    pub k: SVector<f64, 5>,
-}
+use nalgebra::{DMatrix, Matrix2, Vector2};
 
 /// The PVG controller.
 #[derive(Debug, Clone)]
 pub struct Pvg {
     platform: Platform,
-    legs: [PvgLegDesign; MAX_LEGS],
+    model: LegSpaceModel,
+    /// (K_z, K_ż, K_z̈, K_x, K_ẋ) of u = −K s.
+    gains: [LegSquare; 5],
+    /// Valve: ω_v, ζ_v.
+    valve: (f64, f64),
     /// Valve sampled: Φ, Γ; observer gain L.
     phi: Matrix2<f64>,
     gamma: Vector2<f64>,
@@ -68,24 +78,30 @@ impl Pvg {
         let design = config.control.pvg.as_ref().ok_or_else(|| Error::config("control.pvg", "absent", "a [control.pvg] table with the poles of PVG"))?;
         let valve = &config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for PVG"))?.valve;
         let (w, zeta, kv) = (valve.natural_frequency, valve.damping, valve.gain);
-        let models = single_leg_models(config, platform)?;
-        let zero = PvgLegDesign { a: SMatrix::zeros(), b: SVector::zeros(), k: SVector::zeros() };
-        let mut legs = [zero; MAX_LEGS];
-        for i in 0..platform.n {
-            let s = models[i];
-            let mut a = SMatrix::<f64, 5, 5>::zeros();
-            a[(0, 1)] = 1.0;
-            a[(1, 2)] = 1.0;
-            a[(2, 1)] = -s.air_spring / s.mass;
-            a[(2, 2)] = -s.damping / s.mass;
-            a[(2, 3)] = s.spool_gain / s.mass;
-            a[(3, 4)] = 1.0;
-            a[(4, 3)] = -w * w;
-            a[(4, 4)] = -2.0 * zeta * w;
-            let b = SVector::<f64, 5>::from_column_slice(&[0.0, 0.0, 0.0, 0.0, kv * w * w]);
-            let k = ackermann(&a, &b, &design.poles)?;
-            legs[i] = PvgLegDesign { a, b, k };
-        }
+        let model = LegSpaceModel::new(config, platform)?;
+        let n = model.n;
+        let m_inv = model.mass.clone().try_inverse().ok_or_else(|| Error::Pose("M_z is singular at the home pose".into()))?;
+        let gx = model.diagonal(&model.spool_gain);
+        let ka = model.diagonal(&model.air_spring);
+        let d = DMatrix::identity(n, n) * model.damping;
+        // linear maps of s = (z, ż, z̈, x_v, ẋ_v), one n × n block per component
+        let zero = || DMatrix::<f64>::zeros(n, n);
+        let unit = |k: usize| std::array::from_fn::<_, 5, _>(|j| if j == k { DMatrix::identity(n, n) } else { zero() });
+        let map = |a: &DMatrix<f64>, x: &[DMatrix<f64>; 5]| x.clone().map(|b| a * b);
+        let add = |x: [DMatrix<f64>; 5], y: [DMatrix<f64>; 5]| {
+            let mut x = x;
+            x.iter_mut().zip(y).for_each(|(a, b)| *a += b);
+            x
+        };
+        let z3 = map(&m_inv, &add(add(map(&gx, &unit(3)), map(&-&ka, &unit(1))), map(&-&d, &unit(2))));
+        let z4 = map(&m_inv, &add(add(map(&gx, &unit(4)), map(&-&ka, &unit(2))), map(&-&d, &z3)));
+        let c = characteristic(&design.poles);
+        let chain = [unit(0), unit(1), unit(2), z3.clone(), z4.clone()];
+        let mut target = chain.iter().zip(c).fold(std::array::from_fn(|_| zero()), |acc, (x, ci)| add(acc, map(&(&model.mass * ci), x)));
+        target = add(add(target, map(&-&ka, &z3)), map(&-&d, &z4));
+        target = add(add(target, map(&(&gx * -(w * w)), &unit(3))), map(&(&gx * -(2.0 * zeta * w)), &unit(4)));
+        let input_inv = (&gx * (kv * w * w)).try_inverse().ok_or_else(|| Error::Argument("PVG: a leg has no valve gain at rest".into()))?;
+        let gains = target.map(|t| padded(&(&input_inv * t)));
         // the valve sampled with the zero-order hold, by RK4 on the unit responses
         let dt = config.simulation.sample_time;
         let av = Matrix2::new(0.0, 1.0, -w * w, -2.0 * zeta * w);
@@ -96,7 +112,9 @@ impl Pvg {
         let l = ackermann(&phi.transpose(), &c_phi, &z_poles)?;
         Ok(Pvg {
             platform: platform.clone(),
-            legs,
+            model,
+            gains,
+            valve: (w, zeta),
             phi,
             gamma,
             l,
@@ -107,9 +125,34 @@ impl Pvg {
         })
     }
 
-    /// The design of leg i (i < n).
-    pub fn leg_design(&self, i: usize) -> PvgLegDesign {
-        self.legs[i]
+    /// The design model.
+    pub fn model(&self) -> &LegSpaceModel {
+        &self.model
+    }
+
+    /// (K_z, K_ż, K_z̈, K_x, K_ẋ).
+    pub fn gains(&self) -> &[LegSquare; 5] {
+        &self.gains
+    }
+
+    /// The closed loop of the design model in the state (z, ż, z̈, x_v, ẋ_v), 5n × 5n: for
+    /// checks.
+    pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
+        let (m, n, (w, zeta)) = (&self.model, self.model.n, self.valve);
+        let m_inv = m.mass.clone().try_inverse().expect("M_z was inverted from a compliance");
+        let mut a = DMatrix::zeros(5 * n, 5 * n);
+        for k in [0, 1, 3] {
+            a.view_mut((k * n, (k + 1) * n), (n, n)).fill_with_identity();
+        }
+        a.view_mut((2 * n, n), (n, n)).copy_from(&(-&m_inv * m.diagonal(&m.air_spring)));
+        a.view_mut((2 * n, 2 * n), (n, n)).copy_from(&(-&m_inv * m.damping));
+        a.view_mut((2 * n, 3 * n), (n, n)).copy_from(&(&m_inv * m.diagonal(&m.spool_gain)));
+        for k in 0..5 {
+            let valve = if k == 3 { -w * w } else if k == 4 { -2.0 * zeta * w } else { 0.0 };
+            let feedback = self.gains[k].view((0, 0), (n, n)) * (-m.valve_gain * w * w);
+            a.view_mut((4 * n, k * n), (n, n)).copy_from(&(DMatrix::identity(n, n) * valve + feedback));
+        }
+        a
     }
 
     /// Eigenvalues' targets of the observer error: (I − L C) Φ.
@@ -151,14 +194,17 @@ impl Controller for Pvg {
 
     fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let d = kinematic_prefilter(&self.platform, r)?;
+        // observer: predict over the last sample, correct with the measured spool
+        let mut spool_rate = LegVector::zeros();
         for i in 0..self.platform.n {
-            // observer: predict over the last sample, correct with the measured spool
             let predicted = if self.started { self.phi * self.estimate[i] + self.gamma * self.previous[i] } else { Vector2::new(m.spool[i], 0.0) };
-            let x = predicted + self.l * (m.spool[i] - predicted[0]);
-            self.estimate[i] = x;
-            let k = &self.legs[i].k;
-            let v = k[0] * (d.z[i] - m.z[i]) + k[1] * (d.z_dot[i] - m.z_dot[i]) + k[2] * (d.z_ddot[i] - m.z_ddot[i]) - k[3] * m.spool[i] - k[4] * x[1];
-            u[i] = v.clamp(-self.command_max, self.command_max);
+            self.estimate[i] = predicted + self.l * (m.spool[i] - predicted[0]);
+            spool_rate[i] = self.estimate[i][1];
+        }
+        let [kz, kzd, kzdd, kx, kxd] = &self.gains;
+        let v = kz * (d.z - m.z) + kzd * (d.z_dot - m.z_dot) + kzdd * (d.z_ddot - m.z_ddot) - kx * m.spool - kxd * spool_rate;
+        for i in 0..self.platform.n {
+            u[i] = v[i].clamp(-self.command_max, self.command_max);
             self.previous[i] = u[i];
         }
         self.started = true;

@@ -15,8 +15,8 @@ use SensorKind::*;
 /// `false` they do without the table acceleration.
 pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
     ("PD", "kinematic prefilter (3a)", &[ActuatorPosition, ActuatorVelocity]),
-    ("MS", "kinematic prefilter (3a); single-leg linear model (valve, air spring, leg mass)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
-    ("PVG", "kinematic prefilter (3a); single-leg linear model with LV (10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
+    ("MS", "kinematic prefilter (3a); leg-space linear model (valve, air springs, leg-space mass matrix)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
+    ("PVG", "kinematic prefilter (3a); leg-space linear model with LV (10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
     ("CF-NM", "nonlinear 13-mass model NM (5)", &[TablePose, TableVelocity, ChamberPressure]),
     ("CF-RM", "nonlinear single-mass model RM (8)", &[TablePose, TableVelocity, ChamberPressure]),
     ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
