@@ -22,12 +22,16 @@ pub fn quality(r: &RunResult, dt: f64) -> (f64, f64) {
 /// Controller `name` on NMNPLV (hahn-map) with the earthquake for `t_end` s: the run, q_x,
 /// q_ẍ, the largest and the final translational error (m).
 pub fn run_earthquake(name: &str, t_end: f64) -> (RunResult, f64, f64, f64, f64) {
-    let cfg = Config::preset("hahn-map").unwrap();
-    let platform = Platform::new(&cfg).unwrap();
-    let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
+    run_earthquake_with(&Config::preset("hahn-map").unwrap(), name, t_end)
+}
+
+/// [`run_earthquake`] on the configuration `cfg`.
+pub fn run_earthquake_with(cfg: &Config, name: &str, t_end: f64) -> (RunResult, f64, f64, f64, f64) {
+    let platform = Platform::new(cfg).unwrap();
+    let plant = plant::build(cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
     let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
     let quake = Earthquake::new(home, Default::default()).unwrap();
-    let mut c: Box<dyn Controller> = control::build(&cfg, &platform, name).unwrap();
+    let mut c: Box<dyn Controller> = control::build(cfg, &platform, name).unwrap();
     let dt = cfg.simulation.sample_time;
     let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps }, decimation: 1 };
     let r = simulate(plant.as_ref(), c.as_mut(), &quake, &mut SensorChain::ideal(), &opts);
