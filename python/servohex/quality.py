@@ -251,27 +251,32 @@ def _decoupling(pose_ref: Array, pose: Array, acc: Array, acc_ref: Array) -> Dec
 
 @dataclasses.dataclass(frozen=True)
 class StepMetrics:
-    """The response of one DOF to a step command (Nanua's experiment), with the
-    cross-coupling into x and y. Times are measured from the step time."""
+    """The response of one DOF q to a step command of height h at t_s (Nanua's experiment),
+    with the cross-coupling into x and y. Times are measured from t_s; the response is
+    Δq(t) = q(t) − q(t_s), the motion from where the table was when the step was commanded
+    (with a settled start, the closed loop's rest, standing error included)."""
 
     dof: str
     """Name of the stepped DOF."""
     step: float
-    """Commanded step height (m or rad)."""
+    """Commanded step height h (m or rad)."""
+    pre_step_offset: float
+    """q(t_s) − q_ref(t_s): the standing error when the step is commanded (m or rad), e.g.
+    a sag under the weight, or an offset that holds a valve open against leakage."""
     final_change: float
-    """Final value minus the start value of the stepped DOF, at the last sample (m or rad)."""
+    """Δq at the last sample: q(end) − q(t_s) (m or rad)."""
     reach_final_time: float | None
-    """First time the stepped DOF is within ``band`` · |step| of its own final value (s);
-    None if it never is."""
+    """First time after t_s with |Δq − final_change| <= ``band`` · |h| (s); None if never."""
     reach_command_time: float | None
-    """First time it is within ``band`` · |step| of the commanded end value (s); None if it
-    never is (e.g. a steady-state error larger than the band)."""
+    """First time after t_s with |Δq − h| <= ``band`` · |h| (s); None if never (a final
+    change off by more than the band)."""
     overshoot: float
-    """Peak beyond the final value relative to the final change (%), as python-control's
-    ``step_info``; 0 without overshoot."""
+    """Peak of Δq after t_s beyond the final change, relative to it (%), as
+    python-control's ``step_info``; 0 without overshoot."""
     steady_state_error: float
-    """Commanded end value minus the final value (m or rad); positive: short of the command
-    (a sag under the weight)."""
+    """q_ref(end) − q(end), the commanded end value minus the final value (m or rad);
+    positive: short of the command (a sag under the weight). Absolute, so it includes
+    ``pre_step_offset``'s standing error: h − final_change is the part the step adds."""
     coupling_x: float
     """max |x - x(0)| over the run (m)."""
     coupling_y: float
@@ -297,26 +302,30 @@ def step_metrics(result: Result, *, band: float = 0.02) -> StepMetrics:
         raise _core.ArgumentError(f"argument: band = {band}: expected a fraction in (0, 1), e.g. 0.02 for 2 %")
     params = result.signal["params"]
     k, height, t_step = int(params["dof"]), float(params["height"]), float(params["time"])
-    start = result.pose_ref[0]
-    y = result.pose[:, k] - start[k]
-    final = float(y[-1])
     after = result.t >= t_step
+    if not after.any():
+        raise _core.ArgumentError(f"argument: result ends at t = {result.t_reached:g} s, before the step at t = {t_step:g} s")
+    k_step = int(np.argmax(after))
+    start = result.pose_ref[0]
+    y = result.pose[:, k] - result.pose[k_step, k]
+    final = float(y[-1])
     tol = band * abs(height)
 
     def first_within(target: float) -> float | None:
         hits = np.flatnonzero(after & (np.abs(y - target) <= tol))
         return None if hits.size == 0 else float(result.t[hits[0]] - t_step)
 
-    peak = float(y.max() if final >= 0 else -y.min())
+    peak = float(y[after].max() if final >= 0 else -y[after].min())
     overshoot = 100.0 * max(0.0, peak - abs(final)) / abs(final) if final != 0 else 0.0
     return StepMetrics(
         dof=DOF[k],
         step=height,
+        pre_step_offset=float(result.pose[k_step, k] - result.pose_ref[k_step, k]),
         final_change=final,
         reach_final_time=first_within(final),
         reach_command_time=first_within(height),
         overshoot=overshoot,
-        steady_state_error=height - final,
+        steady_state_error=float(result.pose_ref[-1, k] - result.pose[-1, k]),
         coupling_x=float(np.abs(result.pose[:, 0] - start[0]).max()),
         coupling_y=float(np.abs(result.pose[:, 1] - start[1]).max()),
         band=band,

@@ -31,7 +31,7 @@ from .config import Config, load
 from .quality import quality, step_metrics
 from .result import Result
 
-__all__ = ["HAHN_CONTROLLERS", "NANUA_CONTROLLERS", "SWEEP_POLE_SCALES", "Study", "hahn2005", "nanua"]
+__all__ = ["HAHN_CONTROLLERS", "NANUA_CONTROLLERS", "NANUA_SETTLE", "SWEEP_POLE_SCALES", "Study", "hahn2005", "nanua"]
 
 HAHN_CONTROLLERS = ("PD", "MS", "PVG", "CF-LM", "CF-RM", "CF-NM", "FL-LMLP", "GS-LMLP", "FL-RMNP", "SM")
 """Wanted for :func:`hahn2005`: the controllers of Hahn Table 2 plus PD, MS, PVG and SM;
@@ -45,6 +45,13 @@ fastest pole (-180 rad/s) well below the 628 rad/s valve mode that FL-RMNP negle
 NANUA_CONTROLLERS = (("RATE", "servovalve"), ("FORCE", "proportional"), ("FORCE-FF", "proportional"))
 """Nanua's schemes and the hydraulic valve each drives: the rate-based scheme the two-stage
 servovalve, the force-based ones the proportional valve."""
+
+NANUA_SETTLE = 3.0
+"""Settle time of :func:`nanua` (s): each scheme holds the home pose this long before
+t = 0, so that the step starts from the closed loop's rest. On nanua-hydraulic RATE's
+creep towards the standing error that opens the servovalves against the piston leakage
+(+0.28 mm) is then 0.03 µm per 0.1 s (0.6 µm at 0.5 s, 0.1 µm at 2 s), FORCE's sag under
+the weight (-0.20 mm) 0.004 µm: far below 1 % of the 2 mm step (20 µm)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,18 +175,24 @@ def nanua(
     plant: str = "NMHY",
     t_end: float = 0.5,
     substeps: int = 8,
+    settle: float = NANUA_SETTLE,
     band: float = 0.02,
     progress: Progress | None = None,
 ) -> Study:
     """Nanua's step of the table height (:func:`servohex.signals.step` with its defaults:
     +2 mm at 0.1 s) on ``plant`` of ``config``, RK4 with ``substeps`` steps per 1 ms sample
-    for ``t_end`` s, for each scheme of :data:`NANUA_CONTROLLERS` the core registers.
+    for ``t_end`` s, for each scheme of :data:`NANUA_CONTROLLERS` the core registers. Nanua's
+    table is at rest when the step comes, so each run first settles for ``settle`` s with
+    the home pose held (see :data:`NANUA_SETTLE` and ``settle`` of
+    :func:`servohex.simulate`): the step starts from the closed loop's rest, standing error
+    included, not from the plant's equilibrium with centred valves.
 
     Writes under ``out``: ``results/step__<controller>.parquet``, ``step_responses.png``
     (x, y, z per scheme) and ``step.csv``/``step.md`` with, per scheme, the reach times
-    (first time within ``band`` of the step of the run's own final value, and of the
-    commanded end value), overshoot, steady-state error and the largest motion in x and y
-    (see :func:`servohex.quality.step_metrics`).
+    of z − z(t_s) after the step command t_s (first time within ``band`` of the step of the
+    run's own final change, and of the step), the standing offset at t_s, overshoot,
+    steady-state error (command − z at the end) and the largest motion in x and y (see
+    :func:`servohex.quality.step_metrics`).
     """
     begin = time.perf_counter()
     out = Path(out)
@@ -190,7 +203,7 @@ def nanua(
     step = _signals.step(home=cfg)
     planned = [
         Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve,
-                            "t_end": t_end, "substeps": substeps})
+                            "t_end": t_end, "substeps": substeps, "settle": settle})
         for name, valve in wanted
         if name in present
     ]
@@ -210,6 +223,7 @@ def nanua(
         ("controller", "controller", "{}"),
         ("valve", "valve", "{}"),
         ("status", "status", "{}"),
+        ("pre_step_offset", "offset at the step (m)", "{:.3g}"),
         ("reach_final_time", f"reach own final value ±{pct} (s)", "{:.4g}"),
         ("reach_command_time", f"reach command ±{pct} (s)", "{:.4g}"),
         ("overshoot", "overshoot (%)", "{:.3g}"),
@@ -219,7 +233,8 @@ def nanua(
         ("coupling_y", "max |y − y0| (m)", "{:.3g}"),
         ("error", "error", "{}"),
     )
-    notes.append(f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s; times from the step command")
+    notes.append(f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s, after settling {settle:g} s at the home pose; "
+                 "times and changes from the step command")
     paths += write_table(rows, out / "step", title=f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control", columns=columns, notes=notes)
     return Study(rows=rows, results=results, notes=notes, paths=paths, wall_time=time.perf_counter() - begin)
 

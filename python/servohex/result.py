@@ -146,7 +146,8 @@ class Result:
     """The command input: ``kind``, ``duration`` (s), ``home`` (6,) and ``params``."""
     options: dict[str, Any]
     """The run options: ``t_end``, ``ts``, ``integrator``, ``substeps``, ``rtol``, ``atol``,
-    ``h_min``, ``decimation``, ``hydraulic_valve``, ``sensors``, ``sensor_seed``."""
+    ``h_min``, ``decimation``, ``settle`` (s run before t = 0; 0 in files written before it
+    existed), ``hydraulic_valve``, ``sensors``, ``sensor_seed``, ``pose_from_fk``."""
     integrator_stats: dict[str, int]
     """``evaluations`` of the plant's right-hand side, ``accepted_steps``,
     ``rejected_steps``."""
@@ -337,7 +338,8 @@ class Result:
             error_time=info["error_time"],
             config_toml=meta[_KEYS["config"]].decode("utf-8"),
             signal=info["signal"],
-            options=info["options"],
+            # files written before the settle phase existed started from the equilibrium
+            options={"settle": 0.0, **info["options"]},
             integrator_stats=info["integrator_stats"],
             versions=json.loads(meta[_KEYS["versions"]].decode("utf-8")),
             **series,

@@ -12,7 +12,9 @@ and the reference and computes the valve commands u_k; the plant is integrated o
 by adaptive Dormand-Prince 5(4) (``integrator="dopri5"``, tolerances ``rtol``/``atol`` and
 the step floor ``h_min``); every ``decimation``-th sample is recorded. The run starts at rest
 at the plant's equilibrium in the reference's start pose (valves centred, chamber pressures
-that hold the weight).
+that hold the weight), or, with ``settle`` > 0, from where the closed loop comes to rest
+when it holds that pose for ``settle`` seconds before t = 0 (a hydraulic plant with piston
+leakage needs a standing valve opening, so its centred valves are no closed-loop rest).
 
 Plants (mechanics x actuators, Hahn Table 1): ``NMNPLV`` (the simulation plant of Hahn),
 ``NMNPTV``, ``RMNPLV``, ``RMNP`` for pneumatic configurations; ``NMHY``, ``RMHY`` for hydraulic
@@ -73,6 +75,7 @@ def simulate(
     atol: float = 1e-8,
     h_min: float = 1e-9,
     decimation: int = 1,
+    settle: float = 0.0,
     hydraulic_valve: str = "servovalve",
     sensors: Mapping[str, Mapping[str, float]] | None = None,
     sensor_seed: int = 1,
@@ -95,6 +98,12 @@ def simulate(
         rtol, atol: tolerances of ``"dopri5"`` (atol in the units of each state entry).
         h_min: smallest step of ``"dopri5"`` (s); a smaller one is a step-size underflow.
         decimation: record every ``decimation``-th sample.
+        settle: settle time (s, >= 0) run before t = 0: round(settle / ts) samples of the
+            same loop with the reference held at rest at the signal's start pose, not
+            recorded, so that the run starts from the closed loop's rest (controller state
+            carried over) instead of the plant's equilibrium. End-stop events of the settle
+            phase are reported with their negative times; a failure in it raises
+            SimulationError at its negative time, the message saying it was settling.
         hydraulic_valve: ``"servovalve"`` (command: current) or ``"proportional"``
             (command: spool position), for the hydraulic plants.
         sensors: imperfect sensors, by name: ``"z"``, ``"z_dot"``, ``"z_ddot"``,
@@ -120,7 +129,7 @@ def simulate(
     """
     spec, context = _describe(config, signal=signal, plant=plant, controller=controller, t_end=t_end, ts=ts,
                               integrator=integrator, substeps=substeps, rtol=rtol, atol=atol, h_min=h_min,
-                              decimation=decimation, hydraulic_valve=hydraulic_valve, sensors=sensors,
+                              decimation=decimation, settle=settle, hydraulic_valve=hydraulic_valve, sensors=sensors,
                               sensor_seed=sensor_seed, pose_from_fk=pose_from_fk)
     result, error = _result(_core.simulate(spec), context)
     if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
@@ -199,6 +208,7 @@ def _describe(
     atol: float,
     h_min: float,
     decimation: int,
+    settle: float,
     hydraulic_valve: str,
     sensors: Mapping[str, Mapping[str, float]] | None,
     sensor_seed: int,
@@ -221,6 +231,7 @@ def _describe(
         "atol": float(atol),
         "h_min": float(h_min),
         "decimation": _count(decimation, "decimation"),
+        "settle": float(settle),
         "hydraulic_valve": str(hydraulic_valve),
         "sensors": _sensors(sensors),
         "sensor_seed": int(sensor_seed),
@@ -239,6 +250,7 @@ def _describe(
         atol=options["atol"],
         h_min=options["h_min"],
         decimation=options["decimation"],
+        settle=options["settle"],
         hydraulic_valve=options["hydraulic_valve"],
         sensors=[(name, s["noise"], s["quantum"], s["hold"]) for name, s in options["sensors"].items()],
         sensor_seed=options["sensor_seed"],

@@ -66,6 +66,7 @@ def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
         (("--plant", "XXNP"), "supported plants: NMNPLV"),
         (("--signal-param", "radius=0.1"), "step has no such parameter"),
         (("--signal-param", "height=0.5"), "pose:"),
+        (("--settle", "-1"), "settle = -1 s: expected a finite value >= 0"),
     ],
 )
 def test_run_errors_are_one_line(args, message):

@@ -5,10 +5,12 @@ import csv
 import subprocess
 import sys
 
+import numpy as np
 
+import servohex as sx
 from servohex import reproduce
 
-STEP_COLUMNS = ["controller", "valve", "status", "reach_final_time", "reach_command_time", "overshoot",
+STEP_COLUMNS = ["controller", "valve", "status", "pre_step_offset", "reach_final_time", "reach_command_time", "overshoot",
                 "steady_state_error", "final_change", "coupling_x", "coupling_y", "error"]
 
 
@@ -26,6 +28,17 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
     assert [(r["controller"], r["valve"], r["status"]) for r in rows] == [
         (rate, "servovalve", "completed"), ("FORCE", "proportional", "completed"), ("FORCE-FF", "proportional", "completed")]
     by = {r["controller"]: r for r in rows}
+    # every scheme settled at the home pose first: the step starts from the loop's rest,
+    # RATE above home (the standing error that opens the servovalves against the leakage),
+    # FORCE below (the sag under the weight), FORCE-FF at home; no creep left (< 1 % of the step)
+    assert reproduce.NANUA_SETTLE == 3.0
+    for name in ("RATE", "FORCE", "FORCE-FF"):
+        r = sx.Result.load(out / "results" / f"step__{name}.parquet")
+        assert r.options["settle"] == reproduce.NANUA_SETTLE
+        before = r.t <= 0.1
+        assert np.ptp(r.pose[before, 2]) < 0.01 * 0.002, name
+    assert float(by["RATE"]["pre_step_offset"]) > 1e-4 and float(by["FORCE"]["pre_step_offset"]) < -1e-4
+    assert abs(float(by["FORCE-FF"]["pre_step_offset"])) < 1e-5
     # Nanua: the force-based scheme with the weight feed-forward reaches the step sooner
     assert float(by["FORCE-FF"]["reach_command_time"]) < float(by[rate]["reach_command_time"])
     # FORCE sags under the weight: short of the command; the feed-forward removes >= 90 %

@@ -56,6 +56,35 @@ def test_pd_holds_the_hydraulic_step_on_nmhy():
     assert proportional.command_unit == "m" and proportional.options["hydraulic_valve"] == "proportional"
 
 
+def test_settle_starts_from_the_closed_loops_rest_and_is_kept_in_the_result(tmp_path):
+    cfg = sx.load("nanua-hydraulic")
+    hold = sx.signals.step(time=1.0, duration=2.0)  # at rest at the home pose until t = 1 s
+    cold = sx.simulate(cfg, plant="NMHY", signal=hold, t_end=0.1)
+    warm = sx.simulate(cfg, plant="NMHY", signal=hold, t_end=0.1, settle=2.0)
+    assert cold.options["settle"] == 0.0 and warm.options["settle"] == 2.0
+    assert warm.t[0] == 0.0 and len(warm.t) == 101
+    # the cold start creeps while the loop opens the valves against the piston leakage
+    creep = lambda r: r.pose[-1, 2] - r.pose[0, 2]
+    assert abs(creep(cold)) > 5e-5 and abs(creep(warm)) < 1e-7
+    # simulate_many passes it through
+    [many] = sx.simulate_many([{"config": cfg, "signal": hold, "settle": 2.0}], plant="NMHY", t_end=0.1)
+    assert many.pose.tobytes() == warm.pose.tobytes() and many.options["settle"] == 2.0
+    # Parquet keeps it; a file written before the option existed loads with 0
+    path = warm.save(tmp_path / "warm.parquet")
+    assert sx.Result.load(path).options["settle"] == 2.0
+    import json
+
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    meta = dict(table.schema.metadata)
+    info = json.loads(meta[b"servohex.result"])
+    del info["options"]["settle"]
+    meta[b"servohex.result"] = json.dumps(info).encode()
+    pq.write_table(table.replace_schema_metadata(meta), tmp_path / "old.parquet")
+    assert sx.Result.load(tmp_path / "old.parquet").options["settle"] == 0.0
+
+
 def test_dopri5_agrees_with_rk4(hahn):
     signal = sx.signals.circle(turns=0.5, ramp=0.5)
     rk = sx.simulate(hahn, signal=signal, t_end=0.5, substeps=8)
@@ -146,6 +175,7 @@ def test_a_failure_raises_with_the_partial_result(hahn):
         ({"plant": "NMHY"}, ["hydraulic"]),
         ({"t_end": -1.0}, ["t_end"]),
         ({"decimation": 0}, ["decimation"]),
+        ({"settle": -1.0}, ["settle = -1 s", ">= 0"]),
     ],
 )
 def test_bad_names_and_options_list_what_is_supported(hahn, kwargs, words):

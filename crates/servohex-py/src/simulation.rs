@@ -74,7 +74,7 @@ impl PyRunSpec {
 // names and options => RunSpec, or the error of the first bad one
 #[pyfunction]
 #[pyo3(signature = (config, signal, *, plant, controller, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
-    decimation, hydraulic_valve, sensors, sensor_seed, pose_from_fk))]
+    decimation, settle, hydraulic_valve, sensors, sensor_seed, pose_from_fk))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec(
     config: &Bound<'_, PyConfig>,
@@ -89,6 +89,7 @@ fn run_spec(
     atol: f64,
     h_min: f64,
     decimation: usize,
+    settle: f64,
     hydraulic_valve: &str,
     sensors: Vec<(String, f64, f64, usize)>,
     sensor_seed: u64,
@@ -114,7 +115,7 @@ fn run_spec(
     if pose_from_fk {
         sensors = sensors.with_pose_from_forward_kinematics(&platform);
     }
-    let options = RunOptions { t_end, sample_time, integrator, decimation };
+    let options = RunOptions { t_end, sample_time, integrator, decimation, settle };
     let job = Job { plant, controller, signal: signal.get().inner.clone(), sensors, options };
     Ok(PyRunSpec { job: Mutex::new(Some(job)) })
 }

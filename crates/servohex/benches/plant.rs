@@ -28,7 +28,7 @@ fn benches(c: &mut Criterion) {
         let mut dx = State::zeros();
         c.bench_function(&format!("plant/rhs_{name}"), |b| b.iter(|| p.rhs(black_box(&x), black_box(&u), &mut dx).unwrap()));
         let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
-        let opts = RunOptions { t_end: 1.0, sample_time: cfg.simulation.sample_time, integrator: Integrator::Rk4 { substeps }, decimation: 1 };
+        let opts = RunOptions { t_end: 1.0, sample_time: cfg.simulation.sample_time, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0 };
         let platform = Platform::new(&cfg).unwrap();
         let mut group = c.benchmark_group("plant");
         group.sample_size(10);

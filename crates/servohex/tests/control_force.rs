@@ -2,14 +2,21 @@
 //! limb lengths to the servovalve current, Nanua 9) against FORCE and FORCE-FF (Nanua 10, 11,
 //! proportional valve with the same maximum spool opening).
 //!
-//! Figures of a run (0.5 s, the step smoothed over 20 ms):
-//! - final error: z − z_d at t = 0.5 s;
-//! - time to reach the final position: the first time after the step command (0.1 s) at which
-//!   |z − z_final| ≤ 2 % of the step, with z_final the run's own value at t = 0.5 s (what
-//!   Nanua compares: 0.122 s rate-based, 0.058 s force-based);
-//! - time to reach the command: the first time at which |z − z_d| ≤ 2 % of the step (never
-//!   for a run whose final error exceeds 2 %);
-//! - overshoot: max (z − z_home) above z_final, as a fraction of the step.
+//! Each run starts from the closed loop's rest: it settles for [`SETTLE`] with the reference
+//! at the home pose before t = 0 (piston leakage makes the centred valves of the plant's
+//! equilibrium no rest of the loop: RATE creeps +0.23 mm in the first 0.1 s without it).
+//!
+//! Figures of a run (0.5 s, the step smoothed over 20 ms), with z_pre = z(t_s) the height at
+//! the step command t_s = 0.1 s and Δz = z − z_pre:
+//! - final error: z − z_d at t = 0.5 s (absolute: includes the standing error the loop
+//!   already had before the step, e.g. FORCE's sag under the weight);
+//! - time to reach the final position: the first time after t_s at which |Δz − Δz_final| ≤
+//!   2 % of the step, with Δz_final the run's own value at t = 0.5 s (what Nanua compares:
+//!   0.122 s rate-based, 0.058 s force-based);
+//! - time to reach the command: the first time after t_s at which |Δz − h| ≤ 2 % of the step
+//!   h (never for a run whose final change is off by more than 2 %);
+//! - overshoot: max Δz above Δz_final after t_s, as a fraction of the step;
+//! - pre-step drift: z(t_s) − z(0), the creep left over from settling.
 
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
@@ -21,14 +28,17 @@ use servohex::{Config, Platform};
 
 const STEP: f64 = 0.002;
 const T_STEP: f64 = 0.1;
+/// Settle time before t = 0 (s): RATE's creep towards its standing error decays to 0.03 µm
+/// per 0.1 s by then (0.1 µm at 2 s, 0.6 µm at 0.5 s); FORCE's sag settles faster.
+const SETTLE: f64 = 3.0;
 
-fn step_run(name: &str, valve: HydraulicValveKind) -> (RunResult, Vector6<f64>) {
+fn step_run(name: &str, valve: HydraulicValveKind, settle: f64) -> (RunResult, Vector6<f64>) {
     let cfg = Config::preset("nanua-hydraulic").unwrap();
     let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
     let step = Step::new(home, StepParams::default()).unwrap();
     let plant = plant::build(&cfg, "NMHY", valve).unwrap();
     let mut c = control::build(&cfg, &Platform::new(&cfg).unwrap(), name).unwrap();
-    let opts = RunOptions { t_end: 0.5, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 8 }, decimation: 1 };
+    let opts = RunOptions { t_end: 0.5, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 8 }, decimation: 1, settle };
     (simulate(plant.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &opts), home)
 }
 
@@ -39,28 +49,29 @@ struct Figures {
     to_final: f64,
     to_command: Option<f64>,
     overshoot: f64,
+    pre_step_drift: f64,
 }
 
 fn figures(r: &RunResult, home: &Vector6<f64>) -> Figures {
-    let rise: Vec<f64> = r.recording.pose.iter().map(|p| p[2] - home[2]).collect();
-    let z_final = *rise.last().unwrap();
-    let first = |ok: &dyn Fn(f64) -> bool| {
-        let k = r.recording.t.iter().zip(&rise).position(|(&t, &z)| t >= T_STEP && ok(z))?;
-        Some(r.recording.t[k] - T_STEP)
-    };
+    let z: Vec<f64> = r.recording.pose.iter().map(|p| p[2] - home[2]).collect();
+    let k_step = r.recording.t.iter().position(|&t| t >= T_STEP).expect("the run reaches the step");
+    let rise: Vec<f64> = z[k_step..].iter().map(|zk| zk - z[k_step]).collect();
+    let change = *rise.last().unwrap();
+    let first = |ok: &dyn Fn(f64) -> bool| Some(r.recording.t[k_step + rise.iter().position(|&dz| ok(dz))?] - T_STEP);
     Figures {
-        final_error: z_final - STEP,
-        to_final: first(&|z| (z - z_final).abs() <= 0.02 * STEP).expect("reaches its final position"),
-        to_command: first(&|z| (z - STEP).abs() <= 0.02 * STEP),
-        overshoot: (rise.iter().cloned().fold(f64::MIN, f64::max) - z_final) / STEP,
+        final_error: z.last().unwrap() - STEP,
+        to_final: first(&|dz| (dz - change).abs() <= 0.02 * STEP).expect("reaches its final position"),
+        to_command: first(&|dz| (dz - STEP).abs() <= 0.02 * STEP),
+        overshoot: (rise.iter().cloned().fold(f64::MIN, f64::max) - change) / STEP,
+        pre_step_drift: z[k_step] - z[0],
     }
 }
 
 #[test]
 fn force_based_scheme_reaches_the_step_sooner_and_feed_forward_removes_the_steady_state_error() {
-    let (rate, home) = step_run("RATE", HydraulicValveKind::Servovalve);
-    let (force, _) = step_run("FORCE", HydraulicValveKind::Proportional);
-    let (force_ff, _) = step_run("FORCE-FF", HydraulicValveKind::Proportional);
+    let (rate, home) = step_run("RATE", HydraulicValveKind::Servovalve, SETTLE);
+    let (force, _) = step_run("FORCE", HydraulicValveKind::Proportional, SETTLE);
+    let (force_ff, _) = step_run("FORCE-FF", HydraulicValveKind::Proportional, SETTLE);
     for r in [&rate, &force, &force_ff] {
         assert!(r.error.is_none(), "{}: {:?}", r.controller, r.error);
         assert!(r.events.is_empty(), "{}: end stops {:?}", r.controller, r.events);
@@ -73,7 +84,13 @@ fn force_based_scheme_reaches_the_step_sooner_and_feed_forward_removes_the_stead
     eprintln!("RATE {f_rate:?}\nFORCE {f_force:?}\nFORCE-FF {f_ff:?}");
     for (name, f) in [("RATE", &f_rate), ("FORCE", &f_force), ("FORCE-FF", &f_ff)] {
         assert!(f.overshoot < 0.05, "{name}: overshoot {} of the step", f.overshoot);
+        // settled: the creep before the step is < 1 % of the step
+        assert!(f.pre_step_drift.abs() < 0.01 * STEP, "{name}: drift {:e} m before the step", f.pre_step_drift);
     }
+    // without settling RATE creeps by more than that: the settle phase is needed
+    let (cold, _) = step_run("RATE", HydraulicValveKind::Servovalve, 0.0);
+    let f_cold = figures(&cold, &home);
+    assert!(f_cold.pre_step_drift > 0.05 * STEP, "unsettled RATE drift {:e} m", f_cold.pre_step_drift);
     // FORCE sags under the weight (Nanua: the top member and the upper limbs); FORCE-FF's
     // weight and leakage feed-forward remove at least 90 % of that error
     assert!(f_force.final_error < -1e-4, "FORCE error {:e}", f_force.final_error);

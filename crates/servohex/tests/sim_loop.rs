@@ -1,5 +1,5 @@
 //! The sampled-data loop: PD on NMNPLV and NMHY, integrator agreement and convergence,
-//! errors with partial results.
+//! the settle phase, errors with partial results.
 
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
@@ -12,10 +12,14 @@ use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
 use servohex::{Config, Error, Platform};
 
 fn run_pd(preset: &str, plant_name: &str, signal: &dyn Signal, t_end: f64, integrator: Integrator) -> RunResult {
+    run_pd_settled(preset, plant_name, signal, t_end, integrator, 0.0)
+}
+
+fn run_pd_settled(preset: &str, plant_name: &str, signal: &dyn Signal, t_end: f64, integrator: Integrator, settle: f64) -> RunResult {
     let cfg = Config::preset(preset).unwrap();
     let plant = plant::build(&cfg, plant_name, HydraulicValveKind::Servovalve).unwrap();
     let mut pd = Pd::new(&Platform::new(&cfg).unwrap(), &cfg.control.pd).unwrap();
-    let opts = RunOptions { t_end, sample_time: 1e-3, integrator, decimation: 1 };
+    let opts = RunOptions { t_end, sample_time: 1e-3, integrator, decimation: 1, settle };
     simulate(plant.as_ref(), &mut pd, signal, &mut SensorChain::ideal(), &opts)
 }
 
@@ -72,6 +76,72 @@ fn pd_holds_the_hydraulic_step() {
     assert!((end - 0.002).abs() < 5e-4, "final heave {end}");
 }
 
+/// z of the table minus its home value (m), per recorded sample.
+fn heave(r: &RunResult, home: &Vector6<f64>) -> Vec<f64> {
+    r.recording.pose.iter().map(|p| p[2] - home[2]).collect()
+}
+
+#[test]
+fn settle_starts_the_run_from_the_closed_loops_rest() {
+    // NMHY's piston leakage: with the valves centred (the plant's equilibrium) PD lets the
+    // table creep until its standing error opens the valves against the leak
+    let home = home("nanua-hydraulic");
+    let hold = Step::new(home, StepParams { time: 1.0, duration: 2.0, ..Default::default() }).unwrap();
+    let rk4 = Integrator::Rk4 { substeps: 8 };
+    let cold = run_pd("nanua-hydraulic", "NMHY", &hold, 0.1, rk4);
+    let warm = run_pd_settled("nanua-hydraulic", "NMHY", &hold, 0.1, rk4, 2.0);
+    for r in [&cold, &warm] {
+        assert!(r.error.is_none(), "{:?}", r.error);
+        assert!(r.events.is_empty(), "end stops {:?}", r.events);
+    }
+    assert_eq!(warm.settle, 2.0);
+    assert_eq!(warm.recording.t.len(), 101, "the recording covers [0, t_end] only");
+    assert_eq!(warm.recording.t[0], 0.0);
+    assert_eq!(warm.controller_time.len(), 101, "the settle phase is not timed");
+    let (z_cold, z_warm) = (heave(&cold, &home), heave(&warm, &home));
+    let creep = |z: &[f64]| z.last().unwrap() - z[0];
+    assert!(creep(&z_cold).abs() > 5e-5, "cold start creeps: {:e} m", creep(&z_cold));
+    // at rest at t = 0: the settled start moves < 0.1 µm in 0.1 s, sits at its standing error
+    // and carries the standing valve command
+    assert!(creep(&z_warm).abs() < 1e-7, "settled start creeps {:e} m", creep(&z_warm));
+    assert!(z_warm[0] > 5e-5, "standing error {:e} m", z_warm[0]);
+    assert!(warm.recording.velocity[0].amax() < 1e-5 && warm.recording.acceleration[0].amax() < 1e-3,
+            "v {:e}, a {:e}", warm.recording.velocity[0].amax(), warm.recording.acceleration[0].amax());
+    // the chambers: the cold start's pressures jump as the loop closes (~1.6e7 Pa/s); the
+    // settled ones change < 0.5 %/s of the pressure (the slow tail of the leakage balance)
+    let p_rate = |r: &RunResult| (r.recording.p_i[1] - r.recording.p_i[0]).amax() / 1e-3;
+    let p0 = warm.recording.p_i[0].amax();
+    assert!(p_rate(&warm) < 5e-3 * p0 && p_rate(&warm) < 1e-2 * p_rate(&cold), "chamber I pressure rate {:e} Pa/s at t = 0 (cold {:e})", p_rate(&warm), p_rate(&cold));
+    assert!(warm.recording.u[0].amax() > 0.0 && cold.recording.u[0].amax() == 0.0);
+}
+
+#[test]
+fn the_settle_phase_is_the_same_loop_run_before_t0() {
+    // with a time-invariant controller (PD) and a reference at rest, settling for S then
+    // recording from 0 is the run without settling recorded from S (state and controller
+    // carried over, no reset at t = 0)
+    let home = home("nanua-hydraulic");
+    let rk4 = Integrator::Rk4 { substeps: 8 };
+    let hold = Step::new(home, StepParams { time: 1.0, duration: 2.0, ..Default::default() }).unwrap();
+    let warm = run_pd_settled("nanua-hydraulic", "NMHY", &hold, 0.1, rk4, 0.3);
+    let long = run_pd_settled("nanua-hydraulic", "NMHY", &hold, 0.4, rk4, 0.0);
+    let n = warm.recording.t.len();
+    assert_eq!(n, 101);
+    // equal up to the rounding of the sample times (t = −0.3 + k T_s against k T_s gives
+    // RK4 steps differing in the last bits)
+    let close = |a: &[LegVector<f64>], b: &[LegVector<f64>], scale: f64| a.iter().zip(b).all(|(a, b)| (a - b).amax() <= 1e-12 * scale);
+    let pose_close = warm.recording.pose.iter().zip(&long.recording.pose[300..]).all(|(a, b)| (a - b).amax() <= 1e-15);
+    assert!(pose_close, "pose of the settled run against the long run");
+    assert!(close(&warm.recording.p_i, &long.recording.p_i[300..], 1e7), "chamber I pressures");
+    assert!(close(&warm.recording.u, &long.recording.u[300..], 1.0), "valve commands");
+    assert!(close(&warm.recording.spool, &long.recording.spool[300..], 1e-3), "spool positions");
+    assert_eq!(warm.integrator.evaluations, long.integrator.evaluations, "the settle phase's work is counted");
+    // a settle time below half a sample is no settle phase
+    let none = run_pd_settled("nanua-hydraulic", "NMHY", &hold, 0.1, rk4, 0.4e-3);
+    let zero = run_pd("nanua-hydraulic", "NMHY", &hold, 0.1, rk4);
+    assert!(none.recording.pose == zero.recording.pose && none.recording.u == zero.recording.u && none.recording.p_i == zero.recording.p_i);
+}
+
 /// A controller that fails after a while, to check the partial result.
 struct Failing {
     after: f64,
@@ -95,7 +165,7 @@ fn errors_stop_the_run_and_keep_the_partial_result() {
     let cfg = Config::preset("hahn-map").unwrap();
     let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
     let step = Step::new(home("hahn-map"), StepParams::default()).unwrap();
-    let opts = RunOptions { t_end: 0.2, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1 };
+    let opts = RunOptions { t_end: 0.2, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.0 };
     let r = simulate(plant.as_ref(), &mut Failing { after: 0.05 }, &step, &mut SensorChain::ideal(), &opts);
     match &r.error {
         Some(Error::Simulation { time, message }) => {
@@ -112,7 +182,30 @@ fn errors_stop_the_run_and_keep_the_partial_result() {
     let msg = r.error.expect("underflow").to_string();
     assert!(msg.contains("underflow"), "{msg}");
     // bad options are errors too
-    let opts = RunOptions { t_end: -1.0, ..opts };
-    let r = simulate(plant.as_ref(), &mut pd, &step, &mut SensorChain::ideal(), &opts);
+    let bad = RunOptions { t_end: -1.0, ..opts };
+    let r = simulate(plant.as_ref(), &mut pd, &step, &mut SensorChain::ideal(), &bad);
     assert!(r.error.unwrap().to_string().contains("t_end"));
+    for settle in [-0.5, f64::NAN, f64::INFINITY] {
+        let r = simulate(plant.as_ref(), &mut pd, &step, &mut SensorChain::ideal(), &RunOptions { settle, ..opts });
+        let msg = r.error.expect("bad settle").to_string();
+        assert!(msg.contains(&format!("settle = {settle} s")) && msg.contains(">= 0"), "{msg}");
+    }
+}
+
+#[test]
+fn a_failure_while_settling_says_so_and_records_nothing() {
+    let cfg = Config::preset("hahn-map").unwrap();
+    let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
+    let step = Step::new(home("hahn-map"), StepParams::default()).unwrap();
+    let opts = RunOptions { t_end: 0.2, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.1 };
+    let r = simulate(plant.as_ref(), &mut Failing { after: -0.05 }, &step, &mut SensorChain::ideal(), &opts);
+    match &r.error {
+        Some(Error::Simulation { time, message }) => {
+            assert!((time + 0.05).abs() < 1e-9, "{time}");
+            assert!(message.contains("while settling") && message.contains("non-finite command"), "{message}");
+        }
+        other => panic!("expected a simulation error, got {other:?}"),
+    }
+    assert!(r.recording.t.is_empty() && r.controller_time.is_empty());
+    assert!(r.t_reached < 0.0);
 }

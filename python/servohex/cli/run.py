@@ -60,6 +60,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-8, metavar="R", help="dopri5 relative tolerance (default: %(default)g)")
     parser.add_argument("--atol", type=float, default=1e-8, metavar="A", help="dopri5 absolute tolerance (default: %(default)g)")
     parser.add_argument("--h-min", type=float, default=1e-9, metavar="S", help="dopri5 smallest step in s; a smaller one stops the run (default: %(default)g)")
+    parser.add_argument(
+        "--settle", type=float, default=0.0, metavar="S",
+        help="settle time in s run before t = 0 with the reference held at its start pose, unrecorded, so the "
+        "run starts from the closed loop's rest (default: %(default)g: from the plant's equilibrium)",
+    )
     parser.add_argument("--decimation", type=int, default=1, metavar="N", help="record every N-th sample (default: %(default)s)")
     add_hydraulic_valve(parser, "valve of the hydraulic plants")
     parser.add_argument(
@@ -105,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
                 atol=args.atol,
                 h_min=args.h_min,
                 decimation=args.decimation,
+                settle=args.settle,
                 hydraulic_valve=args.hydraulic_valve,
             )
         except Exception as exc:  # handed to the main thread

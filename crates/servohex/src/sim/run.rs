@@ -4,6 +4,11 @@
 //! integrated over [t_k, t_{k+1}] with u held (zero-order hold: u(t) = u_k). Every
 //! `decimation`-th sample is recorded. Any failure stops the run and is returned together
 //! with everything recorded up to that time.
+//!
+//! A settle phase (`RunOptions::settle` = S) runs the same loop for round(S / T_s) samples
+//! before t = 0 with r(t) = r(0) at rest, unrecorded: the run then starts from the closed
+//! loop's rest (e.g. the standing valve opening against piston leakage) instead of the
+//! plant's open-loop equilibrium.
 
 use super::integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
 use crate::control::Controller;
@@ -34,6 +39,10 @@ pub struct RunOptions {
     pub integrator: Integrator,
     /// Record every `decimation`-th sample (≥ 1).
     pub decimation: usize,
+    /// Settle time S before t = 0 (s, ≥ 0): the loop runs round(S / T_s) samples with the
+    /// reference at rest at the signal's start pose before the recorded run (see
+    /// [`simulate`]); 0 starts the run from the plant's equilibrium.
+    pub settle: f64,
 }
 
 impl RunOptions {
@@ -43,6 +52,9 @@ impl RunOptions {
         }
         if !(self.sample_time.is_finite() && self.sample_time > 0.0 && self.sample_time <= self.t_end) {
             return Err(Error::Argument(format!("sample time = {} s: expected 0 < T_s <= t_end = {} s", self.sample_time, self.t_end)));
+        }
+        if !(self.settle.is_finite() && self.settle >= 0.0) {
+            return Err(Error::Argument(format!("settle = {} s: expected a finite value >= 0", self.settle)));
         }
         if self.decimation == 0 {
             return Err(Error::Argument("decimation = 0: expected an integer >= 1".into()));
@@ -58,7 +70,7 @@ impl RunOptions {
 /// A piston entering or leaving an end stop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
-    /// Time of the sample that first saw it (s).
+    /// Time of the sample that first saw it (s); negative in the settle phase.
     pub time: f64,
     /// Leg index.
     pub leg: usize,
@@ -136,13 +148,16 @@ pub struct RunResult {
     pub n_legs: usize,
     pub recording: Recording,
     pub events: Vec<Event>,
+    /// Integrator work of the whole run, settle phase included.
     pub integrator: IntegratorStats,
-    /// Controller CPU time per step (s), every sample.
+    /// Controller CPU time per step (s), every sample from t = 0 on (not the settle phase).
     pub controller_time: Vec<f64>,
-    /// Wall time of the run (s).
+    /// Wall time of the run, settle phase included (s).
     pub wall_time: f64,
-    /// Simulated time reached (s).
+    /// Simulated time reached (s); negative when the run stopped in the settle phase.
     pub t_reached: f64,
+    /// Length of the settle phase before t = 0, n_s T_s (s; [`RunOptions::settle`]).
+    pub settle: f64,
     /// Why the run stopped early, if it did; the recording holds everything up to then.
     pub error: Option<Error>,
 }
@@ -159,9 +174,9 @@ impl RunResult {
         (q(0.5), q(0.99))
     }
 
-    /// Simulated seconds per wall-clock second.
+    /// Simulated seconds (settle phase included) per wall-clock second.
     pub fn real_time_factor(&self) -> f64 {
-        self.t_reached / self.wall_time.max(1e-12)
+        (self.settle + self.t_reached) / self.wall_time.max(1e-12)
     }
 }
 
@@ -177,18 +192,109 @@ impl Ode<MAX_STATES> for Held<'_> {
     }
 }
 
-fn at(time: f64, e: Error) -> Error {
-    match e {
-        Error::Simulation { .. } => e,
-        other => Error::Simulation { time, message: other.to_string() },
+/// Which part of a run the loop is in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// Before t = 0, reference held at rest at r(0).pose; nothing recorded or timed.
+    Settle,
+    /// From t = 0 on, following the signal; recorded and timed.
+    Run,
+}
+
+// error => simulation error at `time`; in the settle phase the message says so
+fn at(phase: Phase, time: f64, e: Error) -> Error {
+    let (time, message) = match e {
+        Error::Simulation { time, message } => (time, message),
+        other => (time, other.to_string()),
+    };
+    match phase {
+        Phase::Run => Error::Simulation { time, message },
+        Phase::Settle => Error::Simulation { time, message: format!("while settling (reference held at its t = 0 pose, before the recorded run): {message}") },
+    }
+}
+
+/// The sampled-data loop: plant, controller and sensors, and the state they carry from
+/// one sample to the next (plant state x, held command u, end-stop contacts, integrator).
+struct Loop<'a> {
+    plant: &'a dyn Plant,
+    controller: &'a mut dyn Controller,
+    sensors: &'a mut SensorChain,
+    options: &'a RunOptions,
+    dp: Option<DormandPrince>,
+    x: State,
+    u: LegVector<f64>,
+    contact: [i8; crate::MAX_LEGS],
+}
+
+impl Loop<'_> {
+    /// Samples t_k = t0 + k T_s for k = 0..n: y_k = sensors(x(t_k)), u_k = controller(t_k, y_k,
+    /// reference(t_k)), end-stop changes pushed to `result.events`; then x is integrated to
+    /// t_{k+1} with u_k held — after the last sample too when `hold_last` (the settle phase
+    /// hands x(t0 + n T_s) to the run). In [`Phase::Run`] every `decimation`-th sample (k
+    /// counted from t = 0) is recorded and the controller CPU time of each step is kept.
+    fn samples(&mut self, phase: Phase, t0: f64, n: usize, hold_last: bool, reference: &dyn Fn(f64) -> Reference, result: &mut RunResult) -> Result<()> {
+        let (plant, ts) = (self.plant, self.options.sample_time);
+        for k in 0..n {
+            let t = t0 + k as f64 * ts;
+            let outputs = plant.outputs(&self.x, &self.u).map_err(|e| at(phase, t, e))?;
+            let measured = self.sensors.measure(&outputs).map_err(|e| at(phase, t, e))?;
+            let r = reference(t);
+            let tick = Instant::now();
+            self.controller.step(t, &measured, &r, &mut self.u).map_err(|e| at(phase, t, e))?;
+            if phase == Phase::Run {
+                result.controller_time.push(tick.elapsed().as_secs_f64());
+            }
+            if let Some(i) = (0..plant.n_legs()).find(|&i| !self.u[i].is_finite()) {
+                let message = format!("controller {} gave a non-finite command for leg {i}: {}", self.controller.name(), self.u[i]);
+                return Err(at(phase, t, Error::Simulation { time: t, message }));
+            }
+            for i in 0..plant.n_legs() {
+                if outputs.contact[i] != self.contact[i] {
+                    result.events.push(Event { time: t, leg: i, contact: outputs.contact[i] });
+                    self.contact[i] = outputs.contact[i];
+                }
+            }
+            if phase == Phase::Run && k % self.options.decimation == 0 {
+                result.recording.push(t, &outputs, &r, &self.u, plant.supply_flow(&self.x, &self.u));
+            }
+            result.t_reached = t;
+            if k + 1 < n || hold_last {
+                self.hold(t, &mut result.integrator).map_err(|e| at(phase, t, e))?;
+            }
+        }
+        Ok(())
+    }
+
+    // x(t) => x(t + T_s) with u held, or the error (non-finite state at t + T_s)
+    fn hold(&mut self, t: f64, stats: &mut IntegratorStats) -> Result<()> {
+        let mut ode = Held { plant: self.plant, u: self.u };
+        let t1 = t + self.options.sample_time;
+        match (&mut self.dp, self.options.integrator) {
+            (Some(dp), _) => dp.integrate(&mut ode, t, t1, &mut self.x, stats),
+            (None, Integrator::Rk4 { substeps }) => Rk4 { substeps }.integrate(&mut ode, t, t1, &mut self.x, stats),
+            (None, _) => unreachable!("Dormand-Prince is built with the loop"),
+        }?;
+        if let Some(j) = (0..self.plant.n_states()).find(|&j| !self.x[j].is_finite()) {
+            return Err(Error::Simulation { time: t1, message: format!("non-finite state {} = {}", self.plant.state_names()[j], self.x[j]) });
+        }
+        Ok(())
     }
 }
 
 /// Runs `controller` on `plant` following `signal` from the plant's equilibrium at the
 /// signal's start pose. Never panics on bad input: errors come back in [`RunResult::error`].
+///
+/// With `options.settle` = S > 0, the loop first runs n_s = round(S / T_s) samples at
+/// t = −n_s T_s, …, −T_s with the reference at rest at r(0).pose (velocity, acceleration and
+/// jerk zero), so that the run starts at t = 0 from the closed loop's rest rather than the
+/// plant's open-loop equilibrium; the controller's state carries over. The settle phase is
+/// not recorded and its controller CPU time is not counted; its end-stop events are reported
+/// (with their negative times), and a failure in it is a [`Error::Simulation`] at its
+/// negative time whose message says it happened while settling.
 pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions) -> RunResult {
     let start = Instant::now();
     let steps = (options.t_end / options.sample_time).round() as usize;
+    let settle_samples = (options.settle / options.sample_time).round() as usize;
     let mut result = RunResult {
         plant: plant.name(),
         controller: controller.name().to_string(),
@@ -199,57 +305,26 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
         controller_time: Vec::with_capacity(steps + 1),
         wall_time: 0.0,
         t_reached: 0.0,
+        settle: 0.0,
         error: None,
     };
-    let names = plant.state_names();
     let outcome = (|| -> Result<()> {
         options.validate()?;
         require(&plant.name(), plant.sensors(), controller.sensors())?;
         result.recording.reserve(steps / options.decimation + 1);
-        let mut x = plant.equilibrium(&signal.sample(0.0).pose).map_err(|e| at(0.0, e))?;
-        let mut u = LegVector::zeros();
-        let mut contact = [0i8; crate::MAX_LEGS];
-        let mut dp = match options.integrator {
+        let start_pose = signal.sample(0.0).pose;
+        let dp = match options.integrator {
             Integrator::DormandPrince { rtol, atol, h_min } => Some(DormandPrince::new(rtol, atol, h_min, options.sample_time)?),
             Integrator::Rk4 { .. } => None,
         };
-        for k in 0..=steps {
-            let t = k as f64 * options.sample_time;
-            let outputs = plant.outputs(&x, &u).map_err(|e| at(t, e))?;
-            let measured = sensors.measure(&outputs).map_err(|e| at(t, e))?;
-            let reference = signal.sample(t);
-            let tick = Instant::now();
-            controller.step(t, &measured, &reference, &mut u).map_err(|e| at(t, e))?;
-            result.controller_time.push(tick.elapsed().as_secs_f64());
-            if let Some(i) = (0..plant.n_legs()).find(|&i| !u[i].is_finite()) {
-                return Err(Error::Simulation { time: t, message: format!("controller {} gave a non-finite command for leg {i}: {}", controller.name(), u[i]) });
-            }
-            for i in 0..plant.n_legs() {
-                if outputs.contact[i] != contact[i] {
-                    result.events.push(Event { time: t, leg: i, contact: outputs.contact[i] });
-                    contact[i] = outputs.contact[i];
-                }
-            }
-            if k % options.decimation == 0 {
-                result.recording.push(t, &outputs, &reference, &u, plant.supply_flow(&x, &u));
-            }
-            result.t_reached = t;
-            if k == steps {
-                break;
-            }
-            let mut ode = Held { plant, u };
-            let t1 = t + options.sample_time;
-            match (&mut dp, options.integrator) {
-                (Some(dp), _) => dp.integrate(&mut ode, t, t1, &mut x, &mut result.integrator),
-                (None, Integrator::Rk4 { substeps }) => Rk4 { substeps }.integrate(&mut ode, t, t1, &mut x, &mut result.integrator),
-                (None, _) => unreachable!("Dormand-Prince is built above"),
-            }
-            .map_err(|e| at(t, e))?;
-            if let Some(j) = (0..plant.n_states()).find(|&j| !x[j].is_finite()) {
-                return Err(Error::Simulation { time: t1, message: format!("non-finite state {} = {}", names[j], x[j]) });
-            }
-        }
-        Ok(())
+        // 0.0 − …: no settle phase starts at +0, not −0
+        let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
+        let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
+        let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
+        let mut run = Loop { plant, controller, sensors, options, dp, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
+        result.settle = -t_settle;
+        run.samples(Phase::Settle, t_settle, settle_samples, true, &|_| Reference::at_rest(start_pose), &mut result)?;
+        run.samples(Phase::Run, 0.0, steps + 1, false, &|t| signal.sample(t), &mut result)
     })();
     result.error = outcome.err();
     result.wall_time = start.elapsed().as_secs_f64();

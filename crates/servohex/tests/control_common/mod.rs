@@ -29,7 +29,7 @@ pub fn run_earthquake(name: &str, t_end: f64) -> (RunResult, f64, f64, f64, f64)
     let quake = Earthquake::new(home, Default::default()).unwrap();
     let mut c: Box<dyn Controller> = control::build(&cfg, &platform, name).unwrap();
     let dt = cfg.simulation.sample_time;
-    let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps }, decimation: 1 };
+    let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps }, decimation: 1, settle: 0.0 };
     let r = simulate(plant.as_ref(), c.as_mut(), &quake, &mut SensorChain::ideal(), &opts);
     let (qx, qa) = quality(&r, dt);
     let rec = &r.recording;
