@@ -55,11 +55,11 @@ use crate::mechanics::{dynamics, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::MAX_LEGS;
 use nalgebra::{DMatrix, SMatrix, Vector6};
 
-/// An n × n leg-space matrix, zero beyond n.
-pub type LegSquare = SMatrix<f64, MAX_LEGS, MAX_LEGS>;
+/// A leg-space matrix of the six legs the leg-space design admits (J_t6 M⁻¹ J_t6ᵀ is singular
+/// for more legs).
+pub type LegSquare = SMatrix<f64, 6, 6>;
 
 /// The legs linearised at rest in the home pose (shared by MS and PVG; see the module doc).
 #[derive(Debug, Clone, PartialEq)]
@@ -86,6 +86,9 @@ impl LegSpaceModel {
         let (z, p_i, p_ii) = rest_pressures(platform, &a, Model::Nm, &home)?;
         let d = dynamics(platform, Model::Nm, &home, &Vector6::zeros())?;
         let n = platform.n;
+        if n != 6 {
+            return Err(Error::Argument(format!("MS and PVG place their poles on the leg-space model of 6 legs (J_t6 M⁻¹ J_t6ᵀ is singular for more); the config has {n}")));
+        }
         let j = d.jacobian.rows(0, n).into_owned();
         let compliance = &j * d.factor()?.inverse() * j.transpose();
         let mass = compliance.try_inverse().ok_or_else(|| Error::Pose("J_t6 M⁻¹ J_t6ᵀ is singular at the home pose".into()))?;
@@ -110,9 +113,15 @@ impl LegSpaceModel {
     }
 }
 
-/// An n × n matrix padded with zeros to [`LegSquare`].
+/// A 6 × 6 design matrix as a [`LegSquare`].
 pub(crate) fn padded(m: &DMatrix<f64>) -> LegSquare {
-    LegSquare::from_fn(|i, j| if i < m.nrows() && j < m.ncols() { m[(i, j)] } else { 0.0 })
+    LegSquare::from_fn(|i, j| m[(i, j)])
+}
+
+/// The first six entries of a leg vector (the legs of the leg-space design).
+#[inline(always)]
+pub(crate) fn six(v: &LegVector<f64>) -> Vector6<f64> {
+    v.fixed_rows::<6>(0).into_owned()
 }
 
 /// The MS controller.
@@ -176,7 +185,8 @@ impl Controller for MultiSensor {
     fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let d = kinematic_prefilter(&self.platform, r)?;
         let [kz, kzd, kzdd] = &self.gains;
-        *u = kz * (d.z - m.z) + kzd * (d.z_dot - m.z_dot) + kzdd * (d.z_ddot - m.z_ddot);
+        let v = kz * six(&(d.z - m.z)) + kzd * six(&(d.z_dot - m.z_dot)) + kzdd * six(&(d.z_ddot - m.z_ddot));
+        u.fixed_rows_mut::<6>(0).copy_from(&v);
         Ok(())
     }
 }

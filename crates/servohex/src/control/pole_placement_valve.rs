@@ -40,7 +40,7 @@
 //! measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L places the
 //! eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
 
-use super::multi_sensor::{padded, LegSpaceModel, LegSquare};
+use super::multi_sensor::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::{ackermann, characteristic};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Config;
@@ -202,7 +202,7 @@ impl Controller for Pvg {
             spool_rate[i] = self.estimate[i][1];
         }
         let [kz, kzd, kzdd, kx, kxd] = &self.gains;
-        let v = kz * (d.z - m.z) + kzd * (d.z_dot - m.z_dot) + kzdd * (d.z_ddot - m.z_ddot) - kx * m.spool - kxd * spool_rate;
+        let v = kz * six(&(d.z - m.z)) + kzd * six(&(d.z_dot - m.z_dot)) + kzdd * six(&(d.z_ddot - m.z_ddot)) - kx * six(&m.spool) - kxd * six(&spool_rate);
         for i in 0..self.platform.n {
             u[i] = v[i].clamp(-self.command_max, self.command_max);
             self.previous[i] = u[i];
