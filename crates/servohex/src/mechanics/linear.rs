@@ -19,7 +19,7 @@
 //!
 //! leaving only ∂v̇0/∂p0 to AD, one `Dual64` evaluation per pose coordinate.
 
-use super::{dynamics, state_derivative, static_leg_forces, Actuation, Model};
+use super::{b_m, dynamics, state_derivative, static_leg_forces, Actuation, Model};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
@@ -92,16 +92,13 @@ pub fn linearize_at_standstill(platform: &Platform, model: Model, p0c: &Vector6<
     }
     // the velocity and input columns in closed form
     let d = dynamics(platform, model, p0c, &Vector6::zeros())?;
-    let chol = d.factor()?;
-    let jt = d.jacobian.transpose();
-    let (mut jt_d, mut jt_a) = (jt, jt);
+    let mut jt_d = d.jacobian.transpose();
     for i in 0..MAX_LEGS {
         jt_d.column_mut(i).scale_mut(act.damping[i]);
-        jt_a.column_mut(i).scale_mut(act.gain[i]);
     }
     a.fixed_view_mut::<6, 6>(0, 6).copy_from(&crate::geometry::t0(p0c)?);
-    a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-chol.solve_columns(&(jt_d * d.jacobian))));
-    b.fixed_view_mut::<6, MAX_LEGS>(6, 0).copy_from(&chol.solve_columns(&jt_a));
+    a.fixed_view_mut::<6, 6>(6, 6).copy_from(&(-d.factor()?.solve_columns(&(jt_d * d.jacobian))));
+    b.fixed_view_mut::<6, MAX_LEGS>(6, 0).copy_from(&b_m(&d, act)?);
     Ok(Linearization { model, x_c, u_c: u_n, f_c, a, b })
 }
 
