@@ -17,6 +17,7 @@ the ``servohex`` command line, figures and result files. SI units throughout.
 from ._core import (
     ArgumentError,
     ConfigError,
+    FileError,
     ForwardKinematicsError,
     MechanicsError,
     PoseError,
@@ -29,16 +30,19 @@ from .config import Config, load, presets
 from .platform import Linearization, Platform
 from .quality import Quality, quality
 from .result import EndStopEvent, Result
-from .simulation import controllers, plants, simulate, simulate_many
+from .simulation import ControllerInfo, PlantInfo, controller_catalogue, controllers, plant_catalogue, plants, simulate, simulate_many
 
 __all__ = [
     "ArgumentError",
     "Config",
     "ConfigError",
+    "ControllerInfo",
     "EndStopEvent",
+    "FileError",
     "ForwardKinematicsError",
     "Linearization",
     "MechanicsError",
+    "PlantInfo",
     "Platform",
     "PoseError",
     "Quality",
@@ -46,8 +50,10 @@ __all__ = [
     "ServohexError",
     "SimulationError",
     "__version__",
+    "controller_catalogue",
     "controllers",
     "load",
+    "plant_catalogue",
     "plants",
     "presets",
     "quality",

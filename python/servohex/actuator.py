@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
+from . import _core, files
 from .config import Config, load
 
 __all__ = ["ActuatorBenchResult", "ContactEvent", "actuator_bench", "plot_actuator_bench"]
@@ -262,5 +262,5 @@ def plot_actuator_bench(result: ActuatorBenchResult, path: str | os.PathLike[str
         ax_z.text(0.01, 0.02, f"failed at t = {result.failure_time:.4g} s: {result.message}", transform=ax_z.transAxes, color="red")
     for ax in (ax_z, ax_p, ax_x):
         ax.grid(True, lw=0.3)
-    fig.savefig(path)
+    files.save_figure(fig, path)
     return path

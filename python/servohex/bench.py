@@ -108,22 +108,23 @@ def bench(
     batch: int = 10_000,
     sim_seconds: float = 1.0,
     controllers: Sequence[str] | None = None,
-    hydraulic_valve: str = "servovalve",
+    hydraulic_valve: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> list[BenchRow]:
     """Measures the installed build; see the module doc.
 
     Args:
         preset: the machine the kernels and loops run on (a preset name or TOML path); the
-            loops are NMNPLV and RMNP for a pneumatic machine, NMHY and RMHY for a hydraulic
-            one, each under PD.
+            loops are NMNPLV and RMNPTV under PD for a pneumatic machine, NMHY and RMHY under
+            RATE (Nanua's PD on the limb lengths) for a hydraulic one.
         repeat: repetitions per figure (≥ 1); the median is reported.
         batch: poses or states per batched call (≥ 100).
         sim_seconds: simulated time per closed-loop run (s, > 0).
         controllers: controllers whose step is timed in the loop, on NMNPLV for a pneumatic
             preset and NMHY for a hydraulic one (default: every registered controller;
             those that do not build on ``preset`` are reported as skipped).
-        hydraulic_valve: the valve of NMHY, ``"servovalve"`` or ``"proportional"``.
+        hydraulic_valve: the valve of NMHY, ``"servovalve"`` or ``"proportional"`` (default:
+            the one that reads each controller's command).
         progress: called with a short label before each figure.
 
     Returns:
@@ -160,19 +161,20 @@ def bench(
         rows.append(_row("mechanics", f"{model} forward dynamics", t, per_pose.replace("poses", "states")))
 
     hydraulic = cfg.actuator == "hydraulic"
-    loop_plants = ("NMHY", "RMHY") if hydraulic else ("NMNPLV", "RMNP")
+    loop_plants = ("NMHY", "RMHY") if hydraulic else ("NMNPLV", "RMNPTV")
+    loop_controller = "RATE" if hydraulic else "PD"
     for plant in loop_plants:
-        say(f"{plant} + PD")
+        say(f"{plant} + {loop_controller}")
         signal = _circle(home, sim_seconds)
         runs = [
-            simulate(cfg, signal=signal, plant=plant, controller="PD", t_end=sim_seconds, hydraulic_valve=hydraulic_valve)
+            simulate(cfg, signal=signal, plant=plant, controller=loop_controller, t_end=sim_seconds, hydraulic_valve=hydraulic_valve)
             for _ in range(repeat)
         ]
         per_second = [r.wall_time / r.t_reached for r in runs]
         rows.append(
             _row(
                 "simulation",
-                f"{plant} + PD, one simulated second",
+                f"{plant} + {loop_controller}, one simulated second",
                 per_second,
                 f"{preset}, circle, {sim_seconds:g} s, {runs[0].options['substeps']} RK4 substeps; "
                 f"real-time factor {1 / statistics.median(per_second):.0f}",

@@ -8,9 +8,12 @@ quality indices, figures in the layout of Hahn sec. 4, and a table.
 ['PD', 'MS']
 >>> paths = c.write("out/compare")
 
-Controller names come from the registry (:func:`servohex.simulation.controllers`): a wanted
-name the installed core does not have is skipped and listed in ``Comparison.skipped``, so
-new controllers take part as soon as the core registers them.
+Controller names follow :func:`servohex.simulation.controller_name` (case-insensitive); an
+unknown name is an error listing the registered ones.
+
+With ``out``, :func:`compare` keeps a study folder (:mod:`servohex.manifest`): each run's
+result is saved as soon as its batch returns, the manifest says what is finished, and
+``resume=True`` runs only what an interrupted comparison left.
 """
 
 from __future__ import annotations
@@ -20,27 +23,30 @@ import dataclasses
 import math
 import os
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from . import _core, figures, signals as _signals
+from . import _core, figures, files, signals as _signals
 from .config import Config, load
+from .manifest import RESULTS, Manifest, file_name, result_file, signal_spec
 from .quality import Quality, quality
 from .result import Result
 from .signals import Signal
-from .simulation import controllers as _registry, simulate_many
+from .simulation import controller_name, plants, simulate_many
 
 __all__ = [
     "HAHN_REPRESENTATIVES",
     "SIGNALS",
     "Case",
     "Comparison",
-    "available",
+    "Write",
     "build_signal",
     "cases",
     "compare",
     "run_cases",
+    "table_paths",
+    "write_all",
     "write_table",
 ]
 
@@ -50,16 +56,9 @@ HAHN_REPRESENTATIVES = ("PD", "MS", "CF-RM", "FL-RMNP")
 SIGNALS = ("earthquake", "sine_sweep", "circle", "ball", "cylinder", "cube_corners")
 """Command inputs of Hahn sec. 4 by the names of their :mod:`servohex.signals` functions."""
 
-Progress = Callable[[int, int], None]
-"""Called with (runs done, runs in all) after each batch of parallel runs."""
-
-
-def available(wanted: Iterable[str]) -> tuple[list[str], list[str]]:
-    """``wanted`` controller names split into (those the core registers, those it does not),
-    each in the given order."""
-    have = set(_registry())
-    names = list(dict.fromkeys(wanted))
-    return [n for n in names if n in have], [n for n in names if n not in have]
+Progress = Callable[[int, int, str], None]
+"""Called with (done, in all, what): ``what`` is ``"runs"`` after each batch of parallel
+runs, ``"files"`` after each figure or table written."""
 
 
 def build_signal(name: str, config: Config) -> Signal:
@@ -85,28 +84,95 @@ class Case:
     arguments: Mapping[str, Any]
 
 
-def run_cases(cases: Sequence[Case], *, progress: Progress | None = None, batch: int | None = None) -> dict[tuple[str, str], Result]:
+def run_cases(
+    cases: Sequence[Case],
+    *,
+    progress: Progress | None = None,
+    batch: int | None = None,
+    manifest: Manifest | None = None,
+) -> dict[tuple[str, str], Result]:
     """Runs all ``cases`` with :func:`servohex.simulate_many`, ``batch`` at a time (default:
     one per core), calling ``progress`` after each batch. A run that stops early comes back
     with ``status == "failed"`` and what it recorded; bad arguments raise.
+
+    With a ``manifest`` (:class:`servohex.manifest.Manifest`) the runs it lists as finished
+    are loaded from the study folder instead of run, and each batch's results are saved as
+    soon as the batch returns.
 
     Returns the results keyed by (signal, label), in the order of ``cases``.
 
     Raises:
         ArgumentError: two cases with the same (signal, label), or a bad simulate argument.
+        KeyboardInterrupt: the runs were interrupted (Ctrl-C); with a manifest the runs
+            that had finished are saved (those the core stopped are not).
     """
     keys = [(c.signal, c.label) for c in cases]
     if len(set(keys)) != len(keys):
         raise _core.ArgumentError(f"argument: cases repeat a (signal, label) pair: {sorted(k for k in keys if keys.count(k) > 1)}")
+    results: dict[tuple[str, str], Result] = {} if manifest is None else manifest.finished(cases)
+    todo = [c for c in cases if (c.signal, c.label) not in results]
     size = max(1, batch or os.cpu_count() or 1)
-    results: dict[tuple[str, str], Result] = {}
-    for start in range(0, len(cases), size):
-        chunk = cases[start : start + size]
-        for case, result in zip(chunk, simulate_many([dict(c.arguments) for c in chunk], raise_on_error=False)):
-            results[(case.signal, case.label)] = result
+    if progress is not None:
+        progress(len(results), len(cases), "runs")
+    for start in range(0, len(todo), size):
+        chunk = todo[start : start + size]
+        try:
+            batch_results = simulate_many([dict(c.arguments) for c in chunk], raise_on_error=False)
+        except KeyboardInterrupt as exc:
+            # the core stopped the batch: keep the runs that had finished (complete or failed)
+            done = getattr(exc, "results", None) or []
+            _keep([(c, r) for c, r in zip(chunk, done) if r.status != "interrupted"], results, manifest)
+            raise
+        try:
+            _keep(list(zip(chunk, batch_results)), results, manifest)
+        finally:
+            if progress is not None:
+                progress(len(results), len(cases), "runs")
+    return {k: results[k] for k in keys}
+
+
+def _keep(finished: Sequence[tuple[Case, Result]], results: dict[tuple[str, str], Result], manifest: Manifest | None) -> None:
+    """Adds the ``finished`` runs of a batch to ``results`` and saves them: a Ctrl-C while
+    saving lets the rest of the batch be saved (a second one stops at once), then raises."""
+    interrupt: KeyboardInterrupt | None = None
+    k = 0
+    while k < len(finished):
+        case, result = finished[k]
+        try:
+            if manifest is not None:
+                manifest.record(case, result)
+        except KeyboardInterrupt as exc:
+            if interrupt is not None:
+                raise
+            interrupt = exc
+            continue
+        results[(case.signal, case.label)] = result
+        k += 1
+    if interrupt is not None:
+        raise interrupt
+
+
+@dataclasses.dataclass(frozen=True)
+class Write:
+    """One step of writing a study's files: ``make()`` writes ``paths``."""
+
+    paths: tuple[Path, ...]
+    make: Callable[[], object]
+
+
+def write_all(writes: Sequence[Write], *, progress: Progress | None = None, manifest: Manifest | None = None) -> list[Path]:
+    """Runs ``writes`` in order, calling ``progress(done, in all, "files")`` after each and
+    listing each in ``manifest``; returns the paths written."""
+    done: list[Path] = []
+    total = sum(len(w.paths) for w in writes)
+    for w in writes:
+        w.make()
+        done += w.paths
+        if manifest is not None:
+            manifest.wrote(w.paths)
         if progress is not None:
-            progress(len(results), len(cases))
-    return results
+            progress(len(done), total, "files")
+    return done
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,8 +185,6 @@ class Comparison:
     signals: tuple[str, ...]
     labels: tuple[str, ...]
     """Run labels (controller names) in column order."""
-    skipped: tuple[str, ...]
-    """Wanted controllers the core does not register."""
     results: dict[tuple[str, str], Result]
     """(signal, label) -> Result, failed runs included."""
     qualities: dict[tuple[str, str], Quality | None]
@@ -128,9 +192,13 @@ class Comparison:
     samples."""
     wall_time: float
     """Wall-clock time of all runs (s)."""
+    paths: tuple[Path, ...] = ()
+    """Files written under ``out`` of :func:`compare` (none without it)."""
+    notes: tuple[str, ...] = ()
+    """What the study folder showed, in words (runs loaded on resume)."""
 
     @classmethod
-    def of(cls, config: str, plant: str, results: Mapping[tuple[str, str], Result], *, skipped: Sequence[str] = (), wall_time: float = math.nan) -> Comparison:
+    def of(cls, config: str, plant: str, results: Mapping[tuple[str, str], Result], *, wall_time: float = math.nan) -> Comparison:
         """The comparison of ``results`` keyed by (signal, label), rated with
         :func:`servohex.quality`."""
         return cls(
@@ -138,7 +206,6 @@ class Comparison:
             plant=plant,
             signals=tuple(dict.fromkeys(k[0] for k in results)),
             labels=tuple(dict.fromkeys(k[1] for k in results)),
-            skipped=tuple(skipped),
             results=dict(results),
             qualities={k: _quality_or_none(r) for k, r in results.items()},
             wall_time=wall_time,
@@ -169,38 +236,54 @@ class Comparison:
             )
         return out
 
-    def write(self, out: str | os.PathLike[str], *, figure_labels: Sequence[str] | None = None, stem: str = "quality") -> list[Path]:
-        """Writes under ``out``: ``results/<signal>__<label>.parquet`` for every run; per
-        signal ``<signal>_tracking.png`` (Hahn Figs. 6a/7a/8b), ``<signal>_errors.png``
-        (Figs. 6b/7b/8a) and ``<signal>_spatial.png`` (Fig. 10) for ``figure_labels``
-        (default: all labels); ``<stem>.png`` (Fig. 11) and the table ``<stem>.csv`` and
-        ``<stem>.md`` over all runs. Returns the paths written."""
+    def write(
+        self,
+        out: str | os.PathLike[str],
+        *,
+        figure_labels: Sequence[str] | None = None,
+        stem: str = "quality",
+        progress: Progress | None = None,
+    ) -> list[Path]:
+        """Writes under ``out``: ``results/<signal>__<label>.parquet`` for every run, and the
+        figures and tables of :meth:`writes`; returns the paths written. (:func:`compare`
+        with ``out`` saves the results as they finish instead.)"""
         out = Path(out)
-        (out / "results").mkdir(parents=True, exist_ok=True)
-        written = []
-        for (sig, label), result in self.results.items():
-            written.append(result.save(out / "results" / f"{_file_name(sig)}__{_file_name(label)}.parquet"))
+        (out / RESULTS).mkdir(parents=True, exist_ok=True)
+        saves = [
+            Write((p,), lambda r=result, p=p: r.save(p))
+            for (sig, label), result in self.results.items()
+            for p in [out / result_file(sig, label)]
+        ]
+        return write_all(saves + self.writes(out, figure_labels=figure_labels, stem=stem), progress=progress)
+
+    def writes(self, out: str | os.PathLike[str], *, figure_labels: Sequence[str] | None = None, stem: str = "quality", notes: Sequence[str] = ()) -> list[Write]:
+        """The figures and tables under ``out`` as :class:`Write` steps: per signal
+        ``<signal>_tracking.png`` (Hahn Figs. 6a/7a/8b), ``<signal>_errors.png`` (Figs.
+        6b/7b/8a) and ``<signal>_spatial.png`` (Fig. 10) for ``figure_labels`` (default: all
+        labels); ``<stem>.png`` (Fig. 11) and the table ``<stem>.csv`` and ``<stem>.md`` over
+        all runs, with ``notes``."""
+        out = Path(out)
+        steps = []
         shown = list(self.labels if figure_labels is None else [lb for lb in figure_labels if lb in self.labels])
         for sig in self.signals:
             runs = {lb: self.results[(sig, lb)] for lb in shown if (sig, lb) in self.results}
             if not runs:
                 continue
-            base = out / _file_name(sig)
+            base = out / file_name(sig)
             for suffix, draw in (
-                ("tracking", lambda p: figures.tracking(runs, path=p)),
-                ("errors", lambda p: figures.tracking(runs, errors=True, path=p)),
-                ("spatial", lambda p: figures.spatial(runs, path=p)),
+                ("tracking", lambda p, runs=runs: figures.tracking(runs, path=p)),
+                ("errors", lambda p, runs=runs: figures.tracking(runs, errors=True, path=p)),
+                ("spatial", lambda p, runs=runs: figures.spatial(runs, path=p)),
             ):
                 path = Path(f"{base}_{suffix}.png")
-                draw(path)
-                written.append(path)
+                steps.append(Write((path,), lambda draw=draw, path=path: draw(path)))
         rows = self.rows()
-        figures.quality_bars(rows, title=f"{self.config}, {self.plant}: quality indices (Hahn 25a, 25b)", path=out / f"{stem}.png")
-        written.append(out / f"{stem}.png")
-        title = f"{self.config}, {self.plant}: quality per controller and command input"
-        notes = [f"skipped (not in this core's registry): {', '.join(self.skipped)}"] if self.skipped else []
-        written += write_table(rows, out / stem, title=title, notes=notes)
-        return written
+        title = f"{self.config}, {self.plant}: quality indices (Hahn 25a, 25b)"
+        steps.append(Write((out / f"{stem}.png",), lambda: figures.quality_bars(rows, title=title, path=out / f"{stem}.png")))
+        table = f"{self.config}, {self.plant}: quality per controller and command input"
+        stem_path = out / stem
+        steps.append(Write(table_paths(stem_path), lambda: write_table(rows, stem_path, title=table, notes=notes)))
+        return steps
 
 
 def cases(
@@ -227,9 +310,11 @@ def compare(
     *,
     signals: Sequence[str | Signal] = ("earthquake",),
     controllers: Sequence[str] = HAHN_REPRESENTATIVES,
-    plant: str = "NMNPLV",
+    plant: str | None = None,
     t_end: float | None = None,
     progress: Progress | None = None,
+    out: str | os.PathLike[str] | None = None,
+    resume: bool = False,
     **options: Any,
 ) -> Comparison:
     """Runs every controller on ``plant`` of ``config`` for every command input, in
@@ -238,32 +323,61 @@ def compare(
     Args:
         config: a Config, or a preset name or TOML path.
         signals: names of :data:`SIGNALS` (with their defaults) or built signals.
-        controllers: wanted controller names; those the core does not register are skipped
-            (``Comparison.skipped``).
-        plant: plant name.
+        controllers: controller names (:func:`servohex.simulation.controller_name`).
+        plant: plant name; default the config's default plant
+            (:func:`servohex.simulation.plants`).
         t_end: end time of every run (s); default each signal's duration.
-        progress: called with (runs done, runs in all) as batches finish.
+        progress: called with (done, in all, ``"runs"``/``"files"``) as batches finish and
+            files are written.
+        out: the study folder: each run's result is saved there as soon as it is finished,
+            with ``manifest.json`` saying what is done, then the figures and tables of
+            :meth:`Comparison.writes`; the manifest says ``"complete"`` at the end. Without
+            it nothing is written (see :meth:`Comparison.write`).
+        resume: with ``out``, finish an interrupted comparison: load the runs it saved, run
+            the rest.
         **options: further :func:`servohex.simulate` arguments for every run.
 
     Raises:
-        ArgumentError: no wanted controller is registered, an unknown signal name, or a bad
-            simulate argument.
+        ArgumentError: an unknown controller or signal name, a bad simulate argument;
+            ``resume`` without a study in ``out``, or of one with other arguments; a new
+            comparison into a folder that holds an incomplete one.
+        KeyboardInterrupt: interrupted (Ctrl-C); with ``out`` the finished runs are saved,
+            the manifest says ``"incomplete"`` and ``exc.manifest`` is the
+            :class:`~servohex.manifest.Manifest`.
     """
     cfg = config if isinstance(config, Config) else load(config)
-    present, missing = _registered(controllers)
-    planned = cases(cfg, signals=signals, controllers=present, plant=plant, t_end=t_end, **options)
+    plant = plant or plants(cfg)[0]
+    names = list(dict.fromkeys(controller_name(c) for c in controllers))
+    if not names:
+        raise _core.ArgumentError("argument: controllers is empty: expected at least one controller name")
+    planned = cases(cfg, signals=signals, controllers=names, plant=plant, t_end=t_end, **options)
     start = time.perf_counter()
-    results = run_cases(planned, progress=progress)
-    return Comparison.of(cfg.name, plant, results, skipped=missing, wall_time=time.perf_counter() - start)
+    if out is None:
+        results = run_cases(planned, progress=progress)
+        return Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start)
+    arguments = {
+        "signals": [signal_spec(c.arguments["signal"]) for c in planned[:: len(names)]],
+        "controllers": names,
+        "plant": plant,
+        "t_end": t_end,
+        "options": options,
+    }
+    manifest = Manifest.open(out, study="compare", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
+    try:
+        results = run_cases(planned, progress=progress, manifest=manifest)
+        comparison = Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start)
+        notes = [*manifest.notes, f"{len(results)} runs, {_state(manifest)}"]
+        paths = write_all(comparison.writes(out, notes=notes), progress=progress, manifest=manifest)
+        manifest.finish()
+    except KeyboardInterrupt as exc:
+        raise manifest.interrupted(exc) from None
+    saved = [manifest.result_path(k) for k in results]
+    return dataclasses.replace(comparison, paths=tuple(saved + paths), notes=tuple(manifest.notes))
 
 
-def _registered(controllers: Sequence[str]) -> tuple[list[str], list[str]]:
-    present, missing = available(controllers)
-    if not present:
-        raise _core.ArgumentError(
-            f"argument: controllers {list(controllers)}: none is registered; registered: {', '.join(_registry())}"
-        )
-    return present, missing
+def _state(manifest: Manifest) -> str:
+    resumed = next((n for n in manifest.notes if n.startswith("resumed")), None)
+    return "complete" + ("" if resumed is None else f" ({resumed})")
 
 
 def _quality_or_none(result: Result) -> Quality | None:
@@ -295,10 +409,9 @@ def write_table(
 ) -> list[Path]:
     """Writes ``rows`` as ``<stem>.csv`` (keys as header, full precision) and ``<stem>.md``
     (``columns``: (key, header with unit, format)); returns both paths."""
-    stem = Path(stem)
-    csv_path, md_path = stem.with_suffix(".csv"), stem.with_suffix(".md")
+    csv_path, md_path = table_paths(stem)
     keys = [k for k, _, _ in columns]
-    with csv_path.open("w", newline="", encoding="utf-8") as f:
+    with files.atomic(csv_path, "w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for row in rows:
@@ -312,17 +425,17 @@ def write_table(
     for row in rows:
         cells = []
         for k, _, f in columns:
-            v = row.get(k, "")
-            if isinstance(v, float) and math.isnan(v):
-                cells.append("—")
-            elif v is None:
-                cells.append("—")
+            v = row.get(k)
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                cells.append("—")  # missing or not a number
             else:
                 cells.append(f.format(v).replace("|", "\\|"))
         lines.append("| " + " | ".join(cells) + " |")
-    md_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    files.write_text(md_path, "\n".join(lines) + "\n")
     return [csv_path, md_path]
 
 
-def _file_name(text: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)
+def table_paths(stem: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """The files :func:`write_table` writes for ``stem``: ``<stem>.csv``, ``<stem>.md``."""
+    stem = Path(stem)
+    return stem.with_name(stem.name + ".csv"), stem.with_name(stem.name + ".md")

@@ -40,36 +40,23 @@ def load(name_or_path: str | os.PathLike[str]) -> Config:
     a :class:`os.PathLike` is always a path.
 
     Raises:
-        ConfigError: unknown preset (the message lists the names), malformed TOML, an
-            unknown key, or a value outside its range.
-        FileNotFoundError: the path does not exist.
+        ConfigError: unknown preset (the message lists the names), a file that is not UTF-8
+            text, malformed TOML (the message gives the path, line and column), an unknown
+            key, a value of the wrong type, or a value outside its range.
+        FileError: the path does not exist, is a directory, cannot be read, or is larger
+            than a parameter file can be (``err.path`` is the path).
     """
-    text = str(name_or_path)
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise _core.ArgumentError(
+            f"argument: load() takes a preset name or a path, not {type(name_or_path).__name__}"
+        )
+    text = os.fsdecode(os.fspath(name_or_path))
     is_path = isinstance(name_or_path, os.PathLike) or _looks_like_path(text)
-    if not is_path and text not in _core.preset_names() and Path(text).is_file():
+    if not is_path and text not in _core.preset_names() and Path(text).exists():
         is_path = True
     if is_path:
-        path = Path(name_or_path)
-        return _from_toml(path.read_text(encoding="utf-8"), str(path))
+        return Config(_core.Config.from_file(text))
     return Config(_core.Config.preset(text))
-
-
-_SPAN = re.compile(r"^bytes (\d+)\.\.(\d+)$")
-
-
-def _from_toml(text: str, source: str | None) -> Config:
-    try:
-        return Config(_core.Config.from_toml(text))
-    except _core.ConfigError as exc:
-        # a parse error carries a byte span of the text: say line and column instead
-        span = _SPAN.match(getattr(exc, "value", "")) if getattr(exc, "field", None) == "toml" else None
-        if span is None:
-            raise
-        start = len(text.encode("utf-8")[: int(span.group(1))].decode("utf-8", errors="ignore"))
-        line = text.count("\n", 0, start) + 1
-        column = start - (text.rfind("\n", 0, start) + 1) + 1
-        where = f"{source}, line {line}, column {column}" if source else f"line {line}, column {column}"
-        raise _config_error("toml", where, exc.expected, quote=False) from None
 
 
 def _looks_like_path(text: str) -> bool:
@@ -97,9 +84,12 @@ class Config:
 
         Raises:
             ConfigError: malformed TOML, an unknown or missing key, a value of the wrong
-                type (the message gives the line and column), or a value out of range.
+                type or an array of the wrong length (the message gives the line and
+                column), or a value out of range.
         """
-        return _from_toml(text, None)
+        if not isinstance(text, str):
+            raise _config_error("toml", type(text).__name__, "TOML text as a str")
+        return Config(_core.Config.from_toml(text))
 
     @property
     def name(self) -> str:
@@ -156,6 +146,10 @@ class Config:
             ConfigError: naming the field, for an unknown key, a value of the wrong type,
                 or a value outside its range.
         """
+        if overrides is not None and not isinstance(overrides, Mapping):
+            raise _core.ArgumentError(
+                f"argument: overrides must be a mapping of dotted keys to values, not {type(overrides).__name__}"
+            )
         items = list(_flatten(overrides or {}, ""))
         items += list(_flatten(tables, ""))
         current = self.to_dict()
@@ -177,12 +171,18 @@ class Config:
         return f"<Config {self.name!r}: {self.n_legs} {self.leg_type} legs, {self.actuator}{desc}>"
 
 
-def _flatten(mapping: Mapping[str, Any], prefix: str):
+# a parameter value nests at most this deep (leg_overrides -> table -> matrix -> row)
+_MAX_DEPTH = 8
+
+
+def _flatten(mapping: Mapping[str, Any], prefix: str, depth: int = 0):
+    if depth > _MAX_DEPTH:
+        raise _config_error(prefix.rstrip("."), "...", f"at most {_MAX_DEPTH} levels of nested tables")
     for key, value in mapping.items():
         if not isinstance(key, str):
             raise _config_error(prefix + str(key), key, "a string key")
         if isinstance(value, Mapping):
-            yield from _flatten(value, f"{prefix}{key}.")
+            yield from _flatten(value, f"{prefix}{key}.", depth + 1)
         else:
             yield prefix + key, value
 
@@ -198,15 +198,17 @@ def _lookup(tree: Any, key: str) -> Any:
     return tree
 
 
-def _config_error(field: str, value: Any, expected: str, quote: bool = True) -> _core.ConfigError:
-    text = repr(value) if quote else str(value)
+def _config_error(field: str, value: Any, expected: str) -> _core.ConfigError:
+    text = repr(value)
     err = _core.ConfigError(f"config: {field} = {text}: {expected}")
     err.field, err.value, err.expected = field, text, expected
     return err
 
 
-def _toml_value(key: str, value: Any, current: Any) -> str:
+def _toml_value(key: str, value: Any, current: Any, depth: int = 0) -> str:
     """Python value -> TOML value text; numbers take the type of ``current``."""
+    if depth > _MAX_DEPTH:
+        raise _config_error(key, "...", f"a value nested at most {_MAX_DEPTH} levels deep")
     if isinstance(value, np.ndarray):
         value = value.tolist()
     if isinstance(value, (bool, np.bool_)):
@@ -216,26 +218,33 @@ def _toml_value(key: str, value: Any, current: Any) -> str:
             raise _config_error(key, value, "a real number")
         if isinstance(current, bool):
             raise _config_error(key, value, "true or false")
+        if isinstance(value, numbers.Integral):
+            whole = int(value)
+            if not -(2**63) <= whole < 2**63:
+                raise _config_error(key, f"an integer of {whole.bit_length()} bits", "a number within the range of a 64-bit integer")
+            return _float(float(whole)) if isinstance(current, float) else str(whole)
+        try:
+            x = float(value)
+        except OverflowError:
+            raise _config_error(key, value, "a real number within the range of a 64-bit float") from None
         if isinstance(current, int):
-            if isinstance(value, numbers.Integral) or float(value).is_integer():
-                return str(int(value))
+            if x.is_integer() and -(2**63) <= x < 2**63:
+                return str(int(x))
             raise _config_error(key, value, "an integer")
-        if isinstance(value, numbers.Integral) and not isinstance(current, float):
-            return str(int(value))
-        return _float(float(value))
+        return _float(x)
     if isinstance(value, str):
-        return _string(value)
+        return _string(key, value)
     if isinstance(value, (list, tuple)):
         inner = current if isinstance(current, list) else []
         return "[" + ", ".join(
-            _toml_value(f"{key}[{i}]", v, inner[i] if i < len(inner) else _MISSING) for i, v in enumerate(value)
+            _toml_value(f"{key}[{i}]", v, inner[i] if i < len(inner) else _MISSING, depth + 1) for i, v in enumerate(value)
         ) + "]"
     if isinstance(value, Mapping):
         inner = current if isinstance(current, dict) else {}
         parts = []
         for k, v in value.items():
-            bare = str(k) if _BARE_KEY.match(str(k)) else _string(str(k))
-            parts.append(f"{bare} = {_toml_value(f'{key}.{k}', v, inner.get(k, _MISSING))}")
+            bare = str(k) if _BARE_KEY.match(str(k)) else _string(f"{key}.{k}", str(k))
+            parts.append(f"{bare} = {_toml_value(f'{key}.{k}', v, inner.get(k, _MISSING), depth + 1)}")
         return "{ " + ", ".join(parts) + " }"
     raise _config_error(key, value, f"a number, string, bool, sequence or mapping, not {type(value).__name__}")
 
@@ -249,7 +258,11 @@ def _float(x: float) -> str:
     return text if any(c in text for c in ".en") else text + ".0"
 
 
-def _string(text: str) -> str:
+def _string(key: str, text: str) -> str:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise _config_error(key, text, f"valid Unicode text ({exc.reason} at position {exc.start})") from None
     out = []
     for ch in text:
         if ch == '"':

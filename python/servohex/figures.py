@@ -11,7 +11,8 @@ Agg, no display needed).
   one column per run.
 
 Every function takes runs as an ordered mapping label -> :class:`servohex.Result`, returns
-the matplotlib Figure and saves it to ``path`` when given.
+the matplotlib Figure and saves it to ``path`` when given (atomically:
+:func:`servohex.files.save_figure`).
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from . import files
 from .result import DOF, Result
 
 __all__ = ["quality_bars", "spatial", "step_responses", "tracking"]
@@ -42,7 +43,7 @@ def _stride(n: int) -> int:
 
 def _save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     if path is not None:
-        fig.savefig(Path(path))
+        files.save_figure(fig, path)
     return fig
 
 

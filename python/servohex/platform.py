@@ -25,6 +25,7 @@ shape (6,), or a batch, shape (B, 6), and returns results with the same leading 
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from typing import Any
 
 import numpy as np
@@ -161,9 +162,10 @@ class Platform:
                 row, each row starting from the previous row's solution (a trajectory).
             guess: starting pose, shape (6,). Default: this platform's last solution, else
                 the home pose.
-            tolerance: converged when max_i |t_t,i(p0) - z_i| < tolerance (m).
-            max_iterations: iteration cap per solve.
-            stroke_tolerance: z may lie this far outside [0, stroke] (m).
+            tolerance: converged when max_i |t_t,i(p0) - z_i| < tolerance (m);
+                0 < tolerance <= 1e-3 m.
+            max_iterations: iteration cap per solve, an integer 1 to 1000.
+            stroke_tolerance: z may lie this far outside [0, stroke] (m); 0 to stroke.
 
         Returns:
             p0, shape (6,) or (B, 6).
@@ -171,6 +173,7 @@ class Platform:
         Raises:
             ForwardKinematicsError: z outside the stroke, no convergence (the message names
                 the residual), or convergence to another assembly mode.
+            ArgumentError: an option outside its range (the message names it).
         """
         zz, batched = _batch(z, self.n_legs, "z")
         if guess is None:
@@ -180,9 +183,9 @@ class Platform:
         poses, _, _ = self._inner.forward_kinematics(
             zz,
             start,
-            tolerance=float(tolerance),
-            max_iterations=int(max_iterations),
-            stroke_tolerance=float(stroke_tolerance),
+            tolerance=_real(tolerance, "tolerance"),
+            max_iterations=max_iterations,
+            stroke_tolerance=_real(stroke_tolerance, "stroke_tolerance"),
         )
         if len(poses):
             self._last_pose = poses[-1].copy()
@@ -471,10 +474,29 @@ class Platform:
 
 
 def _as_float_array(x: ArrayLike, what: str) -> Array:
+    """``x`` as a C-contiguous float64 array; a batch (first axis) longer than the core's
+    cap is refused before it is copied."""
     try:
-        return np.ascontiguousarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        a = np.asarray(x)
+        if np.iscomplexobj(a):
+            raise TypeError("complex values")
+        if a.ndim >= 1 and a.shape[0] > _core.MAX_BATCH:
+            raise _core.ArgumentError(
+                f"argument: {what} has {a.shape[0]} rows: expected at most {_core.MAX_BATCH} per call (split the batch)"
+            )
+        return np.ascontiguousarray(a, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
         raise _core.ArgumentError(f"argument: {what} is not an array of numbers ({exc})") from None
+
+
+def _real(x: Any, what: str) -> float:
+    """A real number argument as a float; its range is checked by the core."""
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (numbers.Real, np.floating, np.integer)):
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected a real number")
+    try:
+        return float(x)
+    except OverflowError:
+        raise _core.ArgumentError(f"argument: {what}: a number beyond the range of a 64-bit float") from None
 
 
 def _batch(x: ArrayLike, width: int, what: str) -> tuple[Array, bool]:

@@ -11,6 +11,11 @@ tables.
 >>> from servohex import reproduce
 >>> study = reproduce.nanua("out/nanua")
 >>> names = [row["controller"] for row in study.rows]  # RATE, FORCE, FORCE-FF
+
+Both keep their folder as a study folder (:mod:`servohex.manifest`): every run's result is
+saved as soon as its batch returns, ``manifest.json`` says what is finished and whether the
+study is complete, and ``resume=True`` finishes an interrupted study, running only what is
+missing.
 """
 
 from __future__ import annotations
@@ -25,17 +30,19 @@ from typing import Any
 
 import numpy as np
 
-from . import figures, signals as _signals
-from .compare import HAHN_REPRESENTATIVES, SIGNALS, Case, Comparison, Progress, _file_name, available, cases, run_cases, write_table
+from . import _core, figures, signals as _signals
+from .compare import HAHN_REPRESENTATIVES, SIGNALS, Case, Comparison, Progress, Write, cases, run_cases, table_paths, write_all, write_table
 from .config import Config, load
+from .manifest import Manifest
 from .quality import quality, step_metrics
 from .result import Result
+from .simulation import controller_name
 
 __all__ = ["HAHN_CONTROLLERS", "NANUA_CONTROLLERS", "NANUA_SETTLE", "SWEEP_POLE_SCALES", "Study", "hahn2005", "nanua"]
 
 HAHN_CONTROLLERS = ("PD", "MS", "PVG", "CF-LM", "CF-RM", "CF-NM", "FL-LMLP", "GS-LMLP", "FL-RMNP", "SM")
-"""Wanted for :func:`hahn2005`: the controllers of Hahn Table 2 plus PD, MS, PVG and SM;
-those the core does not register yet are skipped with a note."""
+"""The controllers of :func:`hahn2005`: those of Hahn Table 2 plus PD, MS, PVG and SM
+(each must be registered: an unknown name is an error)."""
 
 SWEEP_POLE_SCALES = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 3.0)
 """Factors on all ``[control.fl] poles`` of the preset scanned for the tuned sine sweep
@@ -63,9 +70,9 @@ class Study:
     results: dict[tuple[str, str], Result]
     """(signal, label) -> Result of every run."""
     notes: list[str]
-    """What was skipped or chosen, in words."""
+    """What was chosen or loaded from an earlier attempt, in words."""
     paths: list[Path]
-    """Files written."""
+    """Files written (results first)."""
     wall_time: float
     """Wall-clock time of the study, runs and files (s)."""
 
@@ -81,31 +88,46 @@ def hahn2005(
     sweep_scales: Sequence[float] = SWEEP_POLE_SCALES,
     t_end: float | None = None,
     progress: Progress | None = None,
+    resume: bool = False,
 ) -> Study:
     """Hahn sec. 4 on ``plant`` of ``config``, written under ``out``.
 
     Every command input of ``signals`` (default all of :data:`~servohex.compare.SIGNALS`
     with their default durations: earthquake and sine sweep 16 s as in the paper) × every
-    registered controller of ``controllers``, all in one parallel batch with the preset
-    gains. The time-history figures (Figs. 6–8, 10) show ``figure_controllers``, the
-    quality bars (Fig. 11) and ``summary.csv``/``summary.md`` all runs. When the sine sweep
-    and FL-RMNP take part, FL-RMNP also runs the sweep with ``[control.fl] poles`` scaled
-    by each of ``sweep_scales``; the scale with the largest √(q_x q_ẍ) of the completed
-    runs is chosen (trajectory and acceleration tracking weighted alike: a factor gained in
-    one index counts as much as the same factor lost in the other) (``sweep_tuning.csv``/``.md``, and ``sine_sweep_tuned_tracking.png`` in the
-    layout of Fig. 9). ``t_end`` (s) shortens every run (for quick checks).
+    controller of ``controllers``, in parallel batches with the preset gains. The
+    time-history figures (Figs. 6–8, 10) show ``figure_controllers``, the quality bars
+    (Fig. 11) and ``summary.csv``/``summary.md`` all runs. When the sine sweep and FL-RMNP
+    take part, FL-RMNP also runs the sweep with ``[control.fl] poles`` scaled by each of
+    ``sweep_scales``; the scale with the largest √(q_x q_ẍ) of the completed runs is chosen
+    (trajectory and acceleration tracking weighted alike: a factor gained in one index
+    counts as much as the same factor lost in the other) (``sweep_tuning.csv``/``.md``, and
+    ``sine_sweep_tuned_tracking.png`` in the layout of Fig. 9). ``t_end`` (s) shortens every
+    run (for quick checks).
+
+    ``out`` is a study folder (:mod:`servohex.manifest`): each run is saved to
+    ``out/results`` as its batch returns; ``resume=True`` finishes an interrupted study
+    with the same arguments, running only the runs it has not saved.
+
+    Raises:
+        ArgumentError: an unknown controller or signal name; ``resume`` without a study in
+            ``out`` or of one with other arguments; a new study into a folder that holds
+            an incomplete one.
+        KeyboardInterrupt: interrupted (Ctrl-C): the finished runs are saved, the manifest
+            says ``"incomplete"``, ``exc.manifest`` is the
+            :class:`~servohex.manifest.Manifest`.
     """
     begin = time.perf_counter()
     out = Path(out)
     cfg = config if isinstance(config, Config) else load(config)
-    present, missing = available(controllers)
-    notes = [f"skipped, not registered in this core: {', '.join(missing)}"] if missing else []
-    planned = cases(cfg, signals=signals, controllers=present, plant=plant, t_end=t_end)
-    tuning = "sine_sweep" in [s.replace("-", "_") for s in signals] and "FL-RMNP" in present
+    names = _controllers(controllers)
+    shown = [controller_name(c) for c in figure_controllers]
+    planned = cases(cfg, signals=signals, controllers=names, plant=plant, t_end=t_end)
+    signal_names = list(dict.fromkeys(c.signal for c in planned))
+    tuning = "sine_sweep" in signal_names and "FL-RMNP" in names
     scan: dict[str, float] = {}
+    poles = np.asarray(cfg.to_dict()["control"]["fl"]["poles"], dtype=np.float64)
     if tuning:
         sweep = next(c.arguments["signal"] for c in planned if c.signal == "sine_sweep")
-        poles = np.asarray(cfg.to_dict()["control"]["fl"]["poles"], dtype=np.float64)
         for scale in sorted({1.0, *map(float, sweep_scales)}):
             if scale == 1.0:
                 scan["FL-RMNP"] = 1.0  # the preset run of the main table
@@ -114,59 +136,91 @@ def hahn2005(
             scan[label] = float(scale)
             tuned = cfg.replace({"control.fl.poles": (poles * scale).tolist()})
             planned.append(Case("sine_sweep", label, {"config": tuned, "signal": sweep, "plant": plant, "controller": "FL-RMNP", "t_end": t_end}))
-    results = run_cases(planned, progress=progress)
-    main = {k: r for k, r in results.items() if k[1] in present}
-    comparison = Comparison.of(cfg.name, plant, main, skipped=missing, wall_time=time.perf_counter() - begin)
-    paths = comparison.write(out, figure_labels=figure_controllers, stem="quality")
-    rows = comparison.rows()
-    if tuning:
-        scan_rows = []
-        for label, scale in scan.items():
-            r = results[("sine_sweep", label)]
-            q = quality(r) if len(r.t) >= 2 else None
-            scan_rows.append({
-                "scale": scale,
-                "poles": " ".join(f"{p:g}" for p in poles[0] * scale),
-                "status": r.status,
-                "q_x": math.nan if q is None else q.q_x,
-                "q_xdd": math.nan if q is None else q.q_xdd,
-                "error": r.error or "",
-            })
-        completed = [row for row in scan_rows if row["status"] == "completed" and math.isfinite(row["q_xdd"])]
-        if completed:
-            best = max(completed, key=lambda row: math.sqrt(row["q_x"] * row["q_xdd"]))
-            best_label = next(lb for lb, sc in scan.items() if sc == best["scale"])
-            preset = next(row for row in scan_rows if row["scale"] == 1.0)
-            notes.append(
-                f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}: "
-                f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest sqrt(q_x q_xdd): "
-                f"q_x {best['q_x']:.4g}, q_xdd {best['q_xdd']:.4g} (preset poles: q_x {preset['q_x']:.4g}, q_xdd {preset['q_xdd']:.4g})"
-            )
-            tuned_row = Comparison.of(cfg.name, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()[0]
-            tuned_row["controller"] = f"FL-RMNP tuned (poles x{best['scale']:g})"
-            rows.append(tuned_row)
-            # Hahn Figs. 8b and 9 side by side: the preset run and every scanned scale
-            fig9 = {(f"poles x{sc:g}" + (" (chosen)" if lb == best_label else "")): results[("sine_sweep", lb)] for lb, sc in scan.items()}
-            path = out / "sine_sweep_tuned_tracking.png"
-            figures.tracking(fig9, title=f"{cfg.name}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled (Hahn Fig. 9)", path=path)
-            paths.append(path)
-        else:
-            notes.append("tuned sine sweep (Fig. 9): no scanned pole scale completed the sweep")
-        for label in scan:
-            if label != "FL-RMNP":
-                paths.append(results[("sine_sweep", label)].save(out / "results" / f"sine_sweep__{_file_name(label)}.parquet"))
-        paths += write_table(
-            scan_rows,
-            out / "sweep_tuning",
-            title=f"{cfg.name}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled",
-            columns=(("scale", "pole scale", "{:g}"), ("poles", "poles per DOF (rad/s)", "{}"), ("status", "status", "{}"),
-                     ("q_x", "q_x (1/(m s))", "{:.4g}"), ("q_xdd", "q_ẍ (1/(m/s))", "{:.4g}"), ("error", "error", "{}")),
-            notes=notes[-1:],
+    arguments = {"signals": signal_names, "controllers": names, "plant": plant, "t_end": t_end, "sweep_scales": list(scan.values())}
+    manifest = Manifest.open(out, study="hahn2005", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
+    try:
+        results = run_cases(planned, progress=progress, manifest=manifest)
+        main = {k: r for k, r in results.items() if k[1] in names}
+        comparison = Comparison.of(cfg.name, plant, main, wall_time=time.perf_counter() - begin)
+        steps = comparison.writes(out, figure_labels=shown, stem="quality")
+        rows = comparison.rows()
+        notes = list(manifest.notes)
+        if tuning:
+            steps += _sweep_tuning(cfg.name, plant, out, results, scan, poles, rows, notes)
+        notes.append(f"{len(results)} runs, complete; wall time of the runs {time.perf_counter() - begin:.1f} s")
+        summary = out / "summary"
+        steps.append(Write(table_paths(summary), lambda: write_table(rows, summary, title=f"{cfg.name}, {plant}: Hahn 2005 sec. 4 reproduced", notes=notes)))
+        paths = write_all(steps, progress=progress, manifest=manifest)
+        manifest.finish()
+    except KeyboardInterrupt as exc:
+        raise manifest.interrupted(exc) from None
+    saved = [manifest.result_path(k) for k in results]
+    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)
+
+
+def _controllers(wanted: Sequence[str]) -> list[str]:
+    names = list(dict.fromkeys(controller_name(c) for c in wanted))
+    if not names:
+        raise _core.ArgumentError("argument: controllers is empty: expected at least one controller name")
+    return names
+
+
+def _sweep_tuning(
+    config: str,
+    plant: str,
+    out: Path,
+    results: dict[tuple[str, str], Result],
+    scan: dict[str, float],
+    poles: np.ndarray,
+    rows: list[dict[str, Any]],
+    notes: list[str],
+) -> list[Write]:
+    """The tuned sine sweep (Hahn Fig. 9): the scan table, the chosen scale appended to
+    ``rows`` and described in ``notes``, and the steps that write its figure and table."""
+    steps = []
+    scan_rows = []
+    for label, scale in scan.items():
+        r = results[("sine_sweep", label)]
+        q = quality(r) if len(r.t) >= 2 else None
+        scan_rows.append({
+            "scale": scale,
+            "poles": " ".join(f"{p:g}" for p in poles[0] * scale),
+            "status": r.status,
+            "q_x": math.nan if q is None else q.q_x,
+            "q_xdd": math.nan if q is None else q.q_xdd,
+            "error": r.error or "",
+        })
+    completed = [row for row in scan_rows if row["status"] == "completed" and math.isfinite(row["q_xdd"])]
+    if completed:
+        best = max(completed, key=lambda row: math.sqrt(row["q_x"] * row["q_xdd"]))
+        best_label = next(lb for lb, sc in scan.items() if sc == best["scale"])
+        preset = next(row for row in scan_rows if row["scale"] == 1.0)
+        notes.append(
+            f"tuned sine sweep (Fig. 9): of the pole scales {', '.join(f'x{sc:g}' for sc in scan.values())}: "
+            f"x{best['scale']:g} (per DOF {best['poles']} rad/s) gives the largest sqrt(q_x q_xdd): "
+            f"q_x {best['q_x']:.4g}, q_xdd {best['q_xdd']:.4g} (preset poles: q_x {preset['q_x']:.4g}, q_xdd {preset['q_xdd']:.4g})"
         )
-    elapsed = time.perf_counter() - begin
-    notes.append(f"{len(results)} runs, wall time {elapsed:.1f} s")
-    paths += write_table(rows, out / "summary", title=f"{cfg.name}, {plant}: Hahn 2005 sec. 4 reproduced", notes=notes)
-    return Study(rows=rows, results=results, notes=notes, paths=paths, wall_time=time.perf_counter() - begin)
+        tuned_row = Comparison.of(config, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()[0]
+        tuned_row["controller"] = f"FL-RMNP tuned (poles x{best['scale']:g})"
+        rows.append(tuned_row)
+        # Hahn Figs. 8b and 9 side by side: the preset run and every scanned scale
+        fig9 = {(f"poles x{sc:g}" + (" (chosen)" if lb == best_label else "")): results[("sine_sweep", lb)] for lb, sc in scan.items()}
+        path = out / "sine_sweep_tuned_tracking.png"
+        title = f"{config}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled (Hahn Fig. 9)"
+        steps.append(Write((path,), lambda: figures.tracking(fig9, title=title, path=path)))
+    else:
+        notes.append("tuned sine sweep (Fig. 9): no scanned pole scale completed the sweep")
+    stem = out / "sweep_tuning"
+    note = notes[-1:]
+    steps.append(Write(table_paths(stem), lambda: write_table(
+        scan_rows,
+        stem,
+        title=f"{config}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled",
+        columns=(("scale", "pole scale", "{:g}"), ("poles", "poles per DOF (rad/s)", "{}"), ("status", "status", "{}"),
+                 ("q_x", "q_x (1/(m s))", "{:.4g}"), ("q_xdd", "q_ẍ (1/(m/s))", "{:.4g}"), ("error", "error", "{}")),
+        notes=note,
+    )))
+    return steps
 
 
 def nanua(
@@ -179,63 +233,76 @@ def nanua(
     settle: float = NANUA_SETTLE,
     band: float = 0.02,
     progress: Progress | None = None,
+    resume: bool = False,
 ) -> Study:
     """Nanua's step of the table height (:func:`servohex.signals.step` with its defaults:
     +2 mm at 0.1 s) on ``plant`` of ``config``, RK4 with ``substeps`` steps per 1 ms sample
-    for ``t_end`` s, for each scheme of :data:`NANUA_CONTROLLERS` the core registers. Nanua's
-    table is at rest when the step comes, so each run first settles for ``settle`` s with
-    the home pose held (see :data:`NANUA_SETTLE` and ``settle`` of
-    :func:`servohex.simulate`): the step starts from the closed loop's rest, standing error
-    included, not from the plant's equilibrium with centred valves.
+    for ``t_end`` s, for each scheme of :data:`NANUA_CONTROLLERS`. Nanua's table is at rest
+    when the step comes, so each run first settles for ``settle`` s with the home pose held
+    (see :data:`NANUA_SETTLE` and ``settle`` of :func:`servohex.simulate`): the step starts
+    from the closed loop's rest, standing error included, not from the plant's equilibrium
+    with centred valves.
 
-    Writes under ``out``: ``results/step__<controller>.parquet``, ``step_responses.png``
-    (x, y, z per scheme) and ``step.csv``/``step.md`` with, per scheme, the reach times
-    of z − z(t_s) after the step command t_s (first time within ``band`` of the step of the
-    run's own final change, and of the step), the standing offset at t_s, overshoot,
-    steady-state error (command − z at the end) and the largest motion in x and y (see
-    :func:`servohex.quality.step_metrics`).
+    Writes under ``out``: ``results/step__<controller>.parquet`` (each as soon as it is
+    finished, with ``manifest.json``; ``resume=True`` finishes an interrupted study),
+    ``step_responses.png`` (x, y, z per scheme) and ``step.csv``/``step.md`` with, per
+    scheme, the reach times of z − z(t_s) after the step command t_s (first time within
+    ``band`` of the step of the run's own final change, and of the step), the standing
+    offset at t_s, overshoot, steady-state error (command − z at the end) and the largest
+    motion in x and y (see :func:`servohex.quality.step_metrics`).
+
+    Raises:
+        ArgumentError: a scheme of :data:`NANUA_CONTROLLERS` is not registered; ``resume``
+            without a study in ``out`` or of one with other arguments; a new study into a
+            folder that holds an incomplete one.
+        KeyboardInterrupt: interrupted (Ctrl-C), as for :func:`hahn2005`.
     """
     begin = time.perf_counter()
     out = Path(out)
     cfg = config if isinstance(config, Config) else load(config)
-    wanted = NANUA_CONTROLLERS
-    present, missing = available([n for n, _ in wanted])
-    notes = [f"skipped, not registered in this core: {', '.join(missing)}"] if missing else []
+    wanted = [(controller_name(name), valve) for name, valve in NANUA_CONTROLLERS]
     step = _signals.step(home=cfg)
+    options = {"t_end": t_end, "substeps": substeps, "settle": settle}
     planned = [
-        Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve,
-                            "t_end": t_end, "substeps": substeps, "settle": settle})
+        Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve, **options})
         for name, valve in wanted
-        if name in present
     ]
-    results = run_cases(planned, progress=progress)
-    (out / "results").mkdir(parents=True, exist_ok=True)
-    paths = [r.save(out / "results" / f"step__{label}.parquet") for (_, label), r in results.items()]
-    rows = []
-    for (_, label), r in results.items():
-        m = step_metrics(r, band=band)
-        rows.append({"controller": label, "valve": r.options["hydraulic_valve"], "status": r.status, **m.to_dict(), "error": r.error or ""})
-    runs = {label: r for (_, label), r in results.items()}
-    path = out / "step_responses.png"
-    figures.step_responses(runs, step_time=float(step.params["time"]), path=path)
-    paths.append(path)
-    pct = f"{100 * band:g} %"
-    columns = (
-        ("controller", "controller", "{}"),
-        ("valve", "valve", "{}"),
-        ("status", "status", "{}"),
-        ("pre_step_offset", "offset at the step (m)", "{:.3g}"),
-        ("reach_final_time", f"reach own final value ±{pct} (s)", "{:.4g}"),
-        ("reach_command_time", f"reach command ±{pct} (s)", "{:.4g}"),
-        ("overshoot", "overshoot (%)", "{:.3g}"),
-        ("steady_state_error", "steady-state error (m)", "{:.3g}"),
-        ("final_change", "final change (m)", "{:.4g}"),
-        ("coupling_x", "max |x − x0| (m)", "{:.3g}"),
-        ("coupling_y", "max |y − y0| (m)", "{:.3g}"),
-        ("error", "error", "{}"),
-    )
-    notes.append(f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s, after settling {settle:g} s at the home pose; "
-                 "times and changes from the step command")
-    paths += write_table(rows, out / "step", title=f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control", columns=columns, notes=notes)
-    return Study(rows=rows, results=results, notes=notes, paths=paths, wall_time=time.perf_counter() - begin)
-
+    arguments = {"controllers": wanted, "plant": plant, **options}
+    manifest = Manifest.open(out, study="nanua", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
+    try:
+        results = run_cases(planned, progress=progress, manifest=manifest)
+        rows = []
+        for (_, label), r in results.items():
+            m = step_metrics(r, band=band)
+            rows.append({"controller": label, "valve": r.options["hydraulic_valve"], "status": r.status, **m.to_dict(), "error": r.error or ""})
+        runs = {label: r for (_, label), r in results.items()}
+        figure = out / "step_responses.png"
+        pct = f"{100 * band:g} %"
+        columns = (
+            ("controller", "controller", "{}"),
+            ("valve", "valve", "{}"),
+            ("status", "status", "{}"),
+            ("pre_step_offset", "offset at the step (m)", "{:.3g}"),
+            ("reach_final_time", f"reach own final value ±{pct} (s)", "{:.4g}"),
+            ("reach_command_time", f"reach command ±{pct} (s)", "{:.4g}"),
+            ("overshoot", "overshoot (%)", "{:.3g}"),
+            ("steady_state_error", "steady-state error (m)", "{:.3g}"),
+            ("final_change", "final change (m)", "{:.4g}"),
+            ("coupling_x", "max |x − x0| (m)", "{:.3g}"),
+            ("coupling_y", "max |y − y0| (m)", "{:.3g}"),
+            ("error", "error", "{}"),
+        )
+        notes = [*manifest.notes,
+                 f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s, after settling {settle:g} s at the home pose; "
+                 "times and changes from the step command", f"{len(results)} runs, complete"]
+        table = out / "step"
+        title = f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control"
+        paths = write_all([
+            Write((figure,), lambda: figures.step_responses(runs, step_time=float(step.params["time"]), path=figure)),
+            Write(table_paths(table), lambda: write_table(rows, table, title=title, columns=columns, notes=notes)),
+        ], progress=progress, manifest=manifest)
+        manifest.finish()
+    except KeyboardInterrupt as exc:
+        raise manifest.interrupted(exc) from None
+    saved = [manifest.result_path(k) for k in results]
+    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)

@@ -19,13 +19,18 @@ The Parquet file has one float64 column per series and component (``t``, ``pose_
 in the field metadata; the schema metadata holds the configuration (``servohex.config``,
 TOML), the versions (``servohex.versions``: servohex, numpy, pyarrow, python) and everything
 else about the run (``servohex.result``, JSON). :meth:`Result.load` reads it back exactly:
-the arrays bit for bit, the metadata equal.
+the arrays bit for bit, the metadata equal. Files are written atomically (complete under the
+final name or not at all) with Parquet page checksums and ``servohex.checksum``, the SHA-256
+of the other servohex metadata; :meth:`Result.load` verifies both and that data and metadata
+agree, and raises :class:`servohex.FileError` for any file that is not a sound result.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -33,7 +38,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from . import _core
+from . import _core, files
 from .config import Config
 
 __all__ = ["EndStopEvent", "Result"]
@@ -55,8 +60,19 @@ _POSE_SERIES = {
 }
 # unit per leg series; None: the unit of the command (u) or of the supply (supply_flow)
 _LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N", "supply_flow": None}
-_FORMAT = "servohex.result/1"
-_KEYS = {"config": b"servohex.config", "versions": b"servohex.versions", "result": b"servohex.result", "format": b"servohex.format"}
+_FORMAT = "servohex.result/2"
+"""Format of the files :meth:`Result.save` writes: /2 adds page checksums and
+``servohex.checksum`` (SHA-256 of the other servohex metadata) to /1, which is still read."""
+_FORMATS = ("servohex.result/1", _FORMAT)
+_KEYS = {
+    "config": b"servohex.config",
+    "versions": b"servohex.versions",
+    "result": b"servohex.result",
+    "format": b"servohex.format",
+    "checksum": b"servohex.checksum",
+}
+_COMMAND_UNITS = ("V", "A", "m")
+_STATUSES = ("completed", "failed", "interrupted")
 
 
 class EndStopEvent(NamedTuple):
@@ -268,14 +284,24 @@ class Result:
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Writes the run to a Parquet file (see the module documentation); returns the path.
+        """Writes the run to a Parquet file (see the module documentation) atomically (a
+        temporary file renamed when complete, :func:`servohex.files.atomic`), with page
+        checksums and a checksum of the metadata; returns the path.
 
         Needs pyarrow.
+
+        Raises:
+            ArgumentError: a series has the wrong shape (the file could not be read back).
         """
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         path = Path(path)
+        n = len(self.t)
+        for name, width in [*((s, 6) for s in _POSE_SERIES), *((s, self.n_legs) for s in _LEG_SERIES)]:
+            shape = np.shape(getattr(self, name))
+            if shape != (n, width):
+                raise _core.ArgumentError(f"argument: Result.{name} has shape {shape}, expected ({n}, {width}) (samples, columns)")
         fields, arrays = [], []
         for name, values in self.columns().items():
             fields.append(pa.field(name, pa.float64(), nullable=False, metadata={"unit": _unit(name, self.command_unit)}))
@@ -286,64 +312,30 @@ class Result:
             _KEYS["versions"]: json.dumps(self.versions).encode("utf-8"),
             _KEYS["result"]: json.dumps(self._metadata()).encode("utf-8"),
         }
+        metadata[_KEYS["checksum"]] = _checksum(metadata).encode()
         table = pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=metadata))
-        pq.write_table(table, path, compression="zstd")
+        with files.atomic(path) as f:
+            pq.write_table(table, f, compression="zstd", write_page_checksum=True)
         return path
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Result:
-        """Reads a run written by :meth:`save`.
+        """Reads a run written by :meth:`save`, checking the page and metadata checksums and
+        that data and metadata agree.
 
         Raises:
-            ArgumentError: the file is not a servohex result (names what is missing).
+            FileError: the file is not a readable Parquet file, not a servohex result, or
+                damaged: a checksum does not match, a column is missing, extra, of the wrong
+                type or holds non-finite values, the metadata is malformed or contradicts the
+                data. The message names the file and what is wrong; ``.path`` is the file.
             FileNotFoundError: no such file.
         """
-        import pyarrow.parquet as pq
-
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise FileNotFoundError(2, "No such file or directory", str(path))
-        table = pq.read_table(path)
-        meta = table.schema.metadata or {}
-        if meta.get(_KEYS["format"]) != _FORMAT.encode():
-            found = meta.get(_KEYS["format"], b"none").decode("utf-8", "replace")
-            raise _core.ArgumentError(f"argument: {path} is not a servohex result file (format {found!r}, expected {_FORMAT!r})")
-        info = json.loads(meta[_KEYS["result"]].decode("utf-8"))
-        n = int(info["n_legs"])
-        names = set(table.column_names)
-
-        def column(name: str) -> Array:
-            if name not in names:
-                raise _core.ArgumentError(f"argument: {path}: column {name!r} is missing")
-            return table.column(name).to_numpy().astype(np.float64, copy=False)
-
-        series: dict[str, Array] = {"t": np.ascontiguousarray(column("t"))}
-        for name in _POSE_SERIES:
-            series[name] = _stack([column(f"{name}_{d}") for d in DOF], 6)
-        for name in _LEG_SERIES:
-            series[name] = _stack([column(f"{name}_{i}") for i in range(n)], n)
-        return cls(
-            plant=info["plant"],
-            controller=info["controller"],
-            n_legs=n,
-            events=[EndStopEvent(float(t), int(leg), int(c)) for t, leg, c in info["events"]],
-            command_unit=info["command_unit"],
-            controller_time_median=info["controller_time_median"],
-            controller_time_p99=info["controller_time_p99"],
-            wall_time=info["wall_time"],
-            real_time_factor=info["real_time_factor"],
-            t_reached=info["t_reached"],
-            status=info["status"],
-            error=info["error"],
-            error_time=info["error_time"],
-            config_toml=meta[_KEYS["config"]].decode("utf-8"),
-            signal=info["signal"],
-            # files written before the settle phase existed started from the equilibrium
-            options={"settle": 0.0, **info["options"]},
-            integrator_stats=info["integrator_stats"],
-            versions=json.loads(meta[_KEYS["versions"]].decode("utf-8")),
-            **series,
-        )
+        if not path.is_file():
+            raise files.error(path, "is not a regular file")
+        return _Reader(path).result(cls)
 
     # --- figures ---------------------------------------------------------------------
 
@@ -373,7 +365,7 @@ class Result:
             title += f" (stopped at t = {self.error_time:.4g} s)"
         fig.suptitle(title)
         if path is not None:
-            fig.savefig(Path(path))
+            files.save_figure(fig, path)
         return fig
 
     def __repr__(self) -> str:
@@ -402,3 +394,206 @@ def _stack(cols: list[Array], width: int) -> Array:
     if not cols:
         return np.zeros((0, width))
     return np.ascontiguousarray(np.column_stack(cols), dtype=np.float64)
+
+
+def _checksum(metadata: dict[bytes, bytes]) -> str:
+    """SHA-256 (hex) of the servohex metadata other than the checksum, each entry framed by
+    its key and length."""
+    digest = hashlib.sha256()
+    for key in (_KEYS["format"], _KEYS["config"], _KEYS["versions"], _KEYS["result"]):
+        value = metadata.get(key, b"")
+        digest.update(b"%s %d\n" % (key, len(value)))
+        digest.update(value)
+    return digest.hexdigest()
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def _count(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool) and x >= 0
+
+
+# servohex.result entries: key -> (check, what is expected)
+_INFO = {
+    "plant": (lambda v: isinstance(v, str) and v != "", "a plant name"),
+    "controller": (lambda v: isinstance(v, str) and v != "", "a controller name"),
+    "n_legs": (lambda v: _count(v) and v >= 1, "an integer >= 1"),
+    "events": (lambda v: isinstance(v, list), "a list of [time, leg, contact]"),
+    "command_unit": (lambda v: v in _COMMAND_UNITS, f"one of {', '.join(_COMMAND_UNITS)}"),
+    "controller_time_median": (_number, "a number (s)"),
+    "controller_time_p99": (_number, "a number (s)"),
+    "wall_time": (_number, "a number (s)"),
+    "real_time_factor": (_number, "a number"),
+    "t_reached": (_number, "a number (s)"),
+    "status": (lambda v: v in _STATUSES, f"one of {', '.join(_STATUSES)}"),
+    "error": (lambda v: v is None or isinstance(v, str), "a message or null"),
+    "error_time": (lambda v: v is None or _number(v), "a time (s) or null"),
+    "signal": (lambda v: isinstance(v, dict) and isinstance(v.get("kind"), str), "a dict with a kind"),
+    "options": (lambda v: isinstance(v, dict) and _number(v.get("t_end")), "a dict with t_end"),
+    "integrator_stats": (
+        lambda v: isinstance(v, dict) and all(_count(v.get(k)) for k in ("evaluations", "accepted_steps", "rejected_steps")),
+        "a dict of evaluations, accepted_steps, rejected_steps (integers >= 0)",
+    ),
+}
+
+
+class _Reader:
+    """Reads and checks one result file; every problem is a FileError naming the file."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def error(self, what: str) -> _core.FileError:
+        return files.error(self.path, what)
+
+    def result(self, cls: type[Result]) -> Result:
+        table = self.table()
+        meta = table.schema.metadata or {}
+        self.format(meta)
+        config_toml = self.text(meta, "config")
+        info = self.json(meta, "result", dict)
+        versions = self.json(meta, "versions", dict)
+        if not all(isinstance(k, str) and isinstance(v, str) for k, v in versions.items()):
+            raise self.error("metadata servohex.versions: expected names -> version strings")
+        for key, (ok, expected) in _INFO.items():
+            if key not in info:
+                raise self.error(f"metadata servohex.result has no {key!r}")
+            if not ok(info[key]):
+                raise self.error(f"metadata servohex.result {key} = {info[key]!r}: expected {expected}")
+        if (info["status"] == "completed") != (info["error"] is None):
+            raise self.error(f"metadata servohex.result: status {info['status']!r} with error {info['error']!r} (a completed run has no error, others have one)")
+        try:
+            config = Config.from_toml(config_toml)
+        except _core.ServohexError as exc:
+            raise self.error(f"metadata servohex.config does not load: {exc}") from None
+        n = info["n_legs"]
+        if config.n_legs != n:
+            raise self.error(f"metadata servohex.result n_legs = {n} but its configuration has {config.n_legs} legs")
+        columns = self.columns(table, n, info["command_unit"])
+        events = []
+        for e in info["events"]:
+            if not (isinstance(e, list) and len(e) == 3 and _number(e[0]) and math.isfinite(e[0]) and isinstance(e[1], int)
+                    and 0 <= e[1] < n and e[2] in (-1, 0, 1)):
+                raise self.error(f"metadata servohex.result: end-stop event {e!r}: expected [time (s), leg 0..{n - 1}, contact -1/0/1]")
+            events.append(EndStopEvent(float(e[0]), int(e[1]), int(e[2])))
+        t = columns["t"]
+        if len(t) and not t[-1] <= info["t_reached"]:
+            raise self.error(f"the last sample t = {t[-1]:g} s is after t_reached = {info['t_reached']:g} s of the metadata")
+        series: dict[str, Array] = {"t": t}
+        for name in _POSE_SERIES:
+            series[name] = _stack([columns[f"{name}_{d}"] for d in DOF], 6)
+        for name in _LEG_SERIES:
+            series[name] = _stack([columns[f"{name}_{i}"] for i in range(n)], n)
+        return cls(
+            plant=info["plant"],
+            controller=info["controller"],
+            n_legs=n,
+            events=events,
+            command_unit=info["command_unit"],
+            controller_time_median=info["controller_time_median"],
+            controller_time_p99=info["controller_time_p99"],
+            wall_time=info["wall_time"],
+            real_time_factor=info["real_time_factor"],
+            t_reached=info["t_reached"],
+            status=info["status"],
+            error=info["error"],
+            error_time=info["error_time"],
+            config_toml=config_toml,
+            signal=info["signal"],
+            # files written before the settle phase existed started from the equilibrium
+            options={"settle": 0.0, **info["options"]},
+            integrator_stats=info["integrator_stats"],
+            versions=versions,
+            **series,
+        )
+
+    def table(self) -> Any:
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(self.path, page_checksum_verification=True)
+        except Exception as exc:  # pyarrow's ArrowInvalid, OSError, ... on a damaged or foreign file
+            text = " ".join(str(exc).split()) or type(exc).__name__
+            raise self.error(f"not a readable Parquet file, or damaged ({text})") from None
+        try:
+            table.column_names
+        except UnicodeDecodeError as exc:
+            raise self.error(f"a column name is not UTF-8 text ({exc.object!r}): damaged") from None
+        return table
+
+    def format(self, meta: dict[bytes, bytes]) -> str:
+        if _KEYS["format"] not in meta:
+            raise self.error("not a servohex result file (its Parquet metadata has no servohex.format; written by another program?)")
+        fmt = self.text(meta, "format")
+        if fmt not in _FORMATS:
+            raise self.error(f"format {fmt!r} is not one this version reads ({', '.join(_FORMATS)})")
+        if fmt == _FORMAT:
+            stored = meta.get(_KEYS["checksum"])
+            if stored is None:
+                raise self.error(f"format {fmt} without servohex.checksum: damaged")
+            if stored != _checksum(meta).encode():
+                raise self.error("the metadata does not match its checksum servohex.checksum: damaged or changed after it was written")
+        elif _KEYS["checksum"] in meta:
+            raise self.error(f"format {fmt} has no checksum, but the file holds one: damaged")
+        return fmt
+
+    def text(self, meta: dict[bytes, bytes], key: str) -> str:
+        if _KEYS[key] not in meta:
+            raise self.error(f"metadata has no servohex.{key}")
+        try:
+            return meta[_KEYS[key]].decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise self.error(f"metadata servohex.{key} is not UTF-8 text (byte {exc.start})") from None
+
+    def json(self, meta: dict[bytes, bytes], key: str, kind: type) -> Any:
+        try:
+            value = json.loads(self.text(meta, key))
+        except json.JSONDecodeError as exc:
+            raise self.error(f"metadata servohex.{key} is not valid JSON ({exc})") from None
+        if not isinstance(value, kind):
+            raise self.error(f"metadata servohex.{key} is a JSON {type(value).__name__}, expected an object")
+        return value
+
+    def columns(self, table: Any, n: int, command_unit: str) -> dict[str, Array]:
+        import pyarrow as pa
+
+        expected = ["t", *(f"{s}_{d}" for s in _POSE_SERIES for d in DOF), *(f"{s}_{i}" for s in _LEG_SERIES for i in range(n))]
+        names = table.column_names
+        if len(set(names)) != len(names):
+            twice = sorted({c for c in names if names.count(c) > 1})
+            raise self.error(f"columns {twice} appear more than once")
+        missing = [c for c in expected if c not in names]
+        extra = [c for c in names if c not in set(expected)]
+        if missing or extra:
+            legs = sorted({int(c[2:]) for c in names if c.startswith("u_") and c[2:].isdigit()})
+            found = f"leg columns u_0 ... u_{legs[-1]} ({len(legs)} legs)" if legs else "no leg columns"
+            what = ", ".join(p for p in (f"missing {missing[:6]}{' ...' if len(missing) > 6 else ''}" if missing else "",
+                                         f"unexpected {extra[:6]}{' ...' if len(extra) > 6 else ''}" if extra else "") if p)
+            raise self.error(f"columns do not match the metadata n_legs = {n} ({what}; the file has {found})")
+        out: dict[str, Array] = {}
+        for name in expected:
+            field = table.schema.field(name)
+            if field.type != pa.float64():
+                raise self.error(f"column {name!r} is {field.type}, expected double (float64)")
+            unit = (field.metadata or {}).get(b"unit")
+            want = _unit(name, command_unit)
+            if unit != want.encode():
+                raise self.error(f"column {name!r} has unit {unit!r}, expected {want!r}")
+            column = table.column(name)
+            if column.null_count:
+                raise self.error(f"column {name!r} has {column.null_count} missing values")
+            values = np.ascontiguousarray(column.to_numpy(), dtype=np.float64)
+            bad = ~np.isfinite(values)
+            if name.startswith("supply_flow_"):
+                bad &= ~np.isnan(values)  # NaN: a plant without a supply model
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise self.error(f"column {name!r} holds the non-finite value {values[k]} at row {k}")
+            out[name] = values
+        t = out["t"]
+        if len(t) > 1 and not np.all(np.diff(t) > 0):
+            k = int(np.argmax(~(np.diff(t) > 0)))
+            raise self.error(f"column 't' is not increasing: t[{k}] = {t[k]:g} s, t[{k + 1}] = {t[k + 1]:g} s")
+        return out

@@ -27,6 +27,12 @@ Signals (Hahn 2005 sec. 4; Nanua):
 actuator speed) and raises :class:`servohex.PoseError` naming the first time, the leg and
 the amount.
 
+Every parameter is checked by the Rust core against a documented range (``signals/limits.rs``:
+times up to 10⁶ s, ramps and periods from 1 µs, positions and amplitudes up to 10 m or rad,
+frequencies up to 10⁴ Hz, at most 10⁶ samples or grid points); a value outside raises
+:class:`servohex.ArgumentError` naming the parameter, the value and the range, and a defect
+of a file raises :class:`servohex.FileError` naming the file and the line.
+
 >>> import servohex as sx
 >>> import servohex.signals
 >>> cfg = sx.load("hahn-map")
@@ -39,7 +45,6 @@ the amount.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 import os
@@ -157,7 +162,7 @@ class Signal:
     def sample(self, t: ArrayLike) -> Reference:
         """Pose and its first three time derivatives at time(s) ``t`` (s): a scalar gives
         arrays of shape (6,), a 1-D array of N times gives (N, 6)."""
-        times = np.asarray(t, dtype=np.float64)
+        times = _array(t, "t")
         if times.ndim > 1:
             raise _core.ArgumentError(f"argument: t has shape {times.shape}, expected () or (N,)")
         flat = np.ascontiguousarray(times.reshape(-1))
@@ -167,10 +172,14 @@ class Signal:
         return Reference(flat, pose, vel, acc, jerk)
 
     def times(self, step: float = 1e-3) -> Array:
-        """0, step, 2 step, ... up to ``duration`` (s), shape (N,)."""
-        if not step > 0:
-            raise _core.ArgumentError(f"argument: step = {step}: expected > 0 (s)")
-        n = int(math.floor(self.duration / step + 1e-9))
+        """0, step, 2 step, ... up to ``duration`` (s), shape (N,); at most 10⁷ times."""
+        step = _float(step, "step")
+        count = self.duration / step if step > 0 else math.inf
+        if not (step > 0 and count < _MAX_EVALUATIONS):
+            raise _core.ArgumentError(
+                f"argument: step = {step}: expected > 0 (s) and at most {_MAX_EVALUATIONS} times over the {self.duration:g} s of the signal"
+            )
+        n = int(math.floor(count + 1e-9))
         t = np.arange(n + 1) * step
         return t if self.duration - t[-1] <= 1e-12 else np.append(t, self.duration)
 
@@ -196,7 +205,7 @@ def _home_of(home: Any) -> Array | None:
     config = getattr(home, "config", None)
     if isinstance(config, Config):
         return np.asarray(config.to_dict()["geometry"]["home_pose"], dtype=np.float64)
-    h = np.asarray(home, dtype=np.float64)
+    h = _array(home, "home")
     if h.shape != (6,):
         raise _core.ArgumentError(f"argument: home has shape {h.shape}, expected (6,), a Config or a Platform")
     return h
@@ -206,8 +215,48 @@ def _core_home(home: Array | None) -> Array:
     return np.zeros(6) if home is None else np.ascontiguousarray(home, dtype=np.float64)
 
 
+_MAX_EVALUATIONS = 10_000_000  # the core's cap on poses evaluated in one call (signals/limits.rs)
+
+
+def _array(x: Any, what: str) -> Array:
+    """``x`` as a float array, or ArgumentError naming it."""
+    try:
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected numbers") from None
+
+
+def _float(x: Any, what: str) -> float:
+    """``x`` as a float, or ArgumentError naming it (ranges are checked by the core)."""
+    try:
+        return float(x)
+    except (TypeError, ValueError, OverflowError):
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected a number") from None
+
+
+def _integer(x: Any, what: str, top: int = 2**63 - 1) -> int:
+    """``x`` as an integer 0..=top (what the core's unsigned type holds; the core checks the
+    parameter's own range), or ArgumentError naming it."""
+    if isinstance(x, (int, np.integer)):
+        value = int(x)
+    elif isinstance(x, (float, np.floating)) and math.isfinite(x) and float(x).is_integer():
+        value = int(x)
+    else:
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected an integer")
+    if not 0 <= value <= top:
+        raise _core.ArgumentError(f"argument: {what} = {value}: expected an integer 0 ..= {top}")
+    return value
+
+
+def _flag(x: Any, what: str) -> bool:
+    """``x`` as a bool (True, False, 1 or 0), or ArgumentError naming it."""
+    if isinstance(x, (bool, np.bool_)) or (isinstance(x, (int, np.integer)) and int(x) in (0, 1)):
+        return bool(x)
+    raise _core.ArgumentError(f"argument: {what} = {x!r}: expected True or False")
+
+
 def _floats(x: ArrayLike, n: int, what: str) -> list[float]:
-    a = np.asarray(x, dtype=np.float64).reshape(-1)
+    a = _array(x, what).reshape(-1)
     if a.size == 1 and n > 1:
         a = np.repeat(a, n)
     if a.size != n:
@@ -215,21 +264,27 @@ def _floats(x: ArrayLike, n: int, what: str) -> list[float]:
     return [float(v) for v in a]
 
 
+def _integers(x: Any, what: str) -> list[int]:
+    if isinstance(x, (str, bytes)) or not hasattr(x, "__iter__"):
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected a sequence of integers")
+    return [_integer(v, f"{what}[{k}]") for k, v in enumerate(x)]
+
+
 def _build(kind: str, inner: _core.Signal, params: dict[str, Any], home: Array | None) -> Signal:
     return Signal(inner, {"kind": kind, **params}, home)
 
 
 # how each parameter goes to the core, by name (a name means the same in every signal): a
-# callable converts the value, a number n makes it n floats (one value is repeated), and a
-# name not listed is a float
+# callable converts the value (value, name), a number n makes it n floats (one value is
+# repeated), and a name not listed is a float
 _CONVERT: dict[str, Any] = {
-    "seed": int,
-    "baseline_order": int,
-    "filter_order": int,
-    "dof": int,
-    "ideal": bool,
-    "order": lambda v: [int(k) for k in v],
-    "start": lambda v: None if v is None else float(v),
+    "seed": lambda v, name: _integer(v, name, 2**64 - 1),
+    "baseline_order": _integer,
+    "filter_order": lambda v, name: _integer(v, name, 2**32 - 1),
+    "dof": _integer,
+    "ideal": lambda v, name: _flag(v, name),
+    "order": _integers,
+    "start": lambda v, name: None if v is None else _float(v, name),
     "band": 2,
     "axis": 3,
     "displacement_limit": 3,
@@ -244,8 +299,8 @@ def _converted(values: dict[str, Any]) -> dict[str, Any]:
     """Keyword arguments of a signal function -> those of its ``_core`` function."""
     out = {}
     for name, value in values.items():
-        convert = _CONVERT.get(name, float)
-        out[name] = _floats(value, convert, name) if isinstance(convert, int) else convert(value)
+        convert = _CONVERT.get(name, _float)
+        out[name] = _floats(value, convert, name) if isinstance(convert, int) else convert(value, name)
     return out
 
 
@@ -265,9 +320,10 @@ def read_at2(path: str | os.PathLike[str]) -> GroundMotion:
     then accelerations in g). Returns the acceleration in m/s².
 
     Raises:
-        ArgumentError: the file cannot be read, or a defect, naming the file and the line.
+        FileError: the file cannot be read, or a defect (NPTS above 10⁶, DT outside
+            1 µs .. 1 s, a value that is not a number), naming the file and the line.
     """
-    name, dt, acc = _core.read_at2(Path(path))
+    name, dt, acc = _core.read_at2(_path(path))
     return GroundMotion(name, dt, acc)
 
 
@@ -299,7 +355,7 @@ def synthetic_ground_motion(
     ``peak_ground_acceleration`` (m/s², default 0.3 g).
     """
     values = dict(locals())
-    component = int(values.pop("component"))
+    component = _integer(values.pop("component"), "component")
     name, dt, acc = _core.synthetic_ground_motion(component, **_converted(values))
     return GroundMotion(name, dt, acc)
 
@@ -416,7 +472,10 @@ def earthquake(
             comps[1] = fema_p695_record(record_set, record_id, "b")
     records = None
     if any(c is not None for c in comps):
-        records = [None if c is None else (c.name, float(c.dt), np.ascontiguousarray(c.acceleration, dtype=np.float64)) for c in comps]
+        records = [
+            None if c is None else (str(c.name), _float(c.dt, "dt"), np.ascontiguousarray(_array(c.acceleration, "acceleration").reshape(-1)))
+            for c in comps
+        ]
     inner = _core.signal_earthquake(_core_home(h), records=records, **_converted(params))
     params["records"] = [None if c is None else c.name for c in comps]
     return _build("earthquake", inner, params, h)
@@ -564,9 +623,9 @@ def tabulated(
     Before the first and after the last sample it rests there.
     """
     h = _home_of(home)
-    t = np.ascontiguousarray(times, dtype=np.float64)
-    arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (pose, velocity, acceleration)]
-    j = None if jerk is None else np.ascontiguousarray(jerk, dtype=np.float64)
+    t = np.ascontiguousarray(_array(times, "times"))
+    arrays = [np.ascontiguousarray(_array(a, name)) for a, name in ((pose, "pose"), (velocity, "velocity"), (acceleration, "acceleration"))]
+    j = None if jerk is None else np.ascontiguousarray(_array(jerk, "jerk"))
     for name, a in zip(("pose", "velocity", "acceleration", "jerk"), [*arrays, j]):
         if a is not None and (a.ndim != 2 or a.shape[1] != 6):
             raise _core.ArgumentError(f"argument: {name} has shape {a.shape}, expected (N, 6)")
@@ -585,111 +644,79 @@ def from_csv(
     tolerance: float | ArrayLike = 1e-5,
     delimiter: str | None = None,
 ) -> Signal:
-    """A user trajectory from a CSV file of t (s) and the six DOF (m, rad), one sample per
-    row, with or without a header line.
+    """A user trajectory from a CSV file of t and the six DOF, one sample per row.
 
-    ``columns`` picks the seven columns t, x, y, z, phi, theta, psi by index or header name
-    (default: the first seven). ``relative=True`` (default): the DOF are offsets from ``home``;
-    ``relative=False``: they are absolute poses (``home`` is then ignored and the signal's
-    home is the origin). ``delimiter`` defaults to what the first line uses (``,``, ``;``,
-    tab or spaces).
+    Reading (in the Rust core, ``signals/trajectory_csv.rs``): with a header line the columns
+    are picked by name — ``t`` (or ``time``), ``x``, ``y``, ``z``, ``phi``, ``theta``, ``psi`` —
+    wherever they stand, and every other column (an index column as pandas ``to_csv`` writes
+    it, extra data) is ignored. A header cell may give the unit: ``x [mm]``, ``x (mm)``,
+    ``x_mm`` or ``x/mm``; time s, ms, us, min; length m, cm, mm, um; angle rad, mrad, deg.
+    Values are converted to s, m and rad; without a unit a column is read in s, m or rad.
+    A file without a header line must have exactly seven columns t, x, y, z, phi, theta,
+    psi in s, m and rad. ``columns`` picks the seven columns by position (0-based, counting
+    every field) or by header cell instead. ``delimiter`` defaults to what the first line
+    uses (``,``, ``;``, tab, else white space). ``signal.params`` records the header cells and
+    units read.
+
+    ``relative=True`` (default): the DOF are offsets from ``home``; ``relative=False``: they
+    are absolute poses (``home`` is then ignored and the signal's home is the origin).
 
     Derivatives come from a quintic smoothing spline per DOF (scipy ``make_splrep``, k = 5,
     s = N tolerance²): ``tolerance`` (m or rad, one value or six) bounds the RMS deviation of
     the spline from the samples; 0 interpolates. The spline's pose, velocity, acceleration
     and jerk at the sample times go to :func:`tabulated` (septic Hermite), which reproduces
-    the quintic spline exactly, so the jerk is continuous. Needs at least 6 samples.
+    the quintic spline exactly, so the jerk is continuous.
 
     Raises:
-        ArgumentError: unreadable file, a cell that is not a number (naming the line and the
-            column), too few samples, or times not strictly increasing (naming the line).
+        FileError: the file cannot be read or is ambiguous or malformed, naming the file, the
+            line and the column, what was found and what is expected: no header and not seven
+            columns, a name given twice or missing, an unknown unit, a cell that is not a
+            finite number, times not increasing by at least 1 µs or negative, a coordinate
+            beyond 10 m or rad (a file in mm without a unit), fewer than 6 or more than 10⁶
+            rows, more than 256 MiB, not UTF-8.
+        ArgumentError: ``columns``, ``delimiter`` or ``tolerance`` inadmissible.
     """
     from scipy.interpolate import make_splrep
 
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise _core.ArgumentError(f"argument: CSV file {path}: cannot be read: {exc}") from None
-    lines = [(k + 1, line) for k, line in enumerate(text.splitlines()) if line.strip() and not line.lstrip().startswith("#")]
-    if not lines:
-        raise _core.ArgumentError(f"argument: CSV file {path}: no data")
-    delim = delimiter or _sniff_delimiter(lines[0][1])
-    rows = [(k, _split(line, delim)) for k, line in lines]
-    header: list[str] | None = None
-    if not all(_is_number(c) for c in rows[0][1]):
-        header = [c.strip() for c in rows[0][1]]
-        rows = rows[1:]
-    picks = _pick_columns(columns, header, path)
-    data = np.empty((len(rows), 7))
-    for r, (line_no, cells) in enumerate(rows):
-        for c, col in enumerate(picks):
-            if col >= len(cells):
-                raise _core.ArgumentError(f"argument: CSV file {path}: line {line_no} has {len(cells)} columns, expected at least {col + 1}")
-            cell = cells[col].strip()
-            try:
-                data[r, c] = float(cell)
-            except ValueError:
-                raise _core.ArgumentError(f"argument: CSV file {path}: line {line_no}, column {col + 1}: cannot read {cell!r} as a number") from None
-            if not math.isfinite(data[r, c]):
-                raise _core.ArgumentError(f"argument: CSV file {path}: line {line_no}, column {col + 1}: {cell!r} is not finite")
-    if len(rows) < 6:
-        raise _core.ArgumentError(f"argument: CSV file {path}: {len(rows)} samples, expected at least 6 for a quintic spline")
-    t = data[:, 0]
-    for r in range(1, len(t)):
-        if not t[r] > t[r - 1]:
-            raise _core.ArgumentError(
-                f"argument: CSV file {path}: line {rows[r][0]}: t = {t[r]} is not greater than {t[r - 1]} on the line before (times must increase)"
-            )
-    tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (6,))
-    if np.any(tol < 0) or not np.all(np.isfinite(tol)):
-        raise _core.ArgumentError(f"argument: tolerance = {tolerance}: expected >= 0 (m, rad)")
+    path = _path(path)
+    if columns is not None:
+        if isinstance(columns, (str, bytes)) or not hasattr(columns, "__iter__"):
+            raise _core.ArgumentError(f"argument: columns = {columns!r}: expected 7 field indices or header names")
+        columns = [c if isinstance(c, str) else _integer(c, "columns entry") for c in columns]
+    if delimiter is not None and not isinstance(delimiter, str):
+        raise _core.ArgumentError(f"argument: delimiter = {delimiter!r}: expected one character or None")
+    tol = _array(tolerance, "tolerance")
+    if tol.shape not in ((), (1,), (6,)) or not np.all(np.isfinite(tol)) or np.any(tol < 0):
+        raise _core.ArgumentError(f"argument: tolerance = {tolerance!r}: expected one number or six, each finite and >= 0 (m, rad)")
+    tol = np.broadcast_to(tol.reshape(-1), (6,))
+    t, pose, names, units = _core.read_trajectory_csv(path, columns=columns, delimiter=delimiter)
     derivs = np.empty((4, len(t), 6))
     for i in range(6):
-        spline = make_splrep(t, data[:, i + 1], k=5, s=float(len(t) * tol[i] ** 2))
+        spline = make_splrep(t, pose[:, i], k=5, s=float(len(t) * tol[i] ** 2))
         for q in range(4):
             derivs[q, :, i] = spline(t, nu=q)
     h = np.zeros(6) if not relative else _home_of(home)
-    sig = tabulated(t, derivs[0], derivs[1], derivs[2], derivs[3], home=h)
-    sig._params = {"kind": "tabulated", "path": str(path), "relative": bool(relative), "tolerance": tol.tolist(), "samples": len(t)}
+    try:
+        sig = tabulated(t, derivs[0], derivs[1], derivs[2], derivs[3], home=h)
+    except _core.ArgumentError as exc:
+        exc.add_note(f"in the spline through the samples of {path} (a larger tolerance smooths them)")
+        raise
+    sig._params = {
+        "kind": "tabulated",
+        "path": str(path),
+        "relative": bool(relative),
+        "tolerance": tol.tolist(),
+        "samples": len(t),
+        "columns": list(names),
+        "units": list(units),
+    }
     return sig
 
 
-def _sniff_delimiter(line: str) -> str | None:
-    for d in (",", ";", "\t"):
-        if d in line:
-            return d
-    return None  # whitespace
-
-
-def _split(line: str, delim: str | None) -> list[str]:
-    if delim is None:
-        return line.split()
-    return next(csv.reader([line], delimiter=delim))
-
-
-def _is_number(cell: str) -> bool:
-    try:
-        float(cell)
-    except ValueError:
-        return False
-    return True
-
-
-def _pick_columns(columns: Sequence[int | str] | None, header: list[str] | None, path: Path) -> list[int]:
-    if columns is None:
-        return list(range(7))
-    if len(columns) != 7:
-        raise _core.ArgumentError(f"argument: columns has {len(columns)} entries, expected 7 (t, x, y, z, phi, theta, psi)")
-    picks = []
-    for c in columns:
-        if isinstance(c, str):
-            if header is None or c not in header:
-                raise _core.ArgumentError(f"argument: CSV file {path}: no column named {c!r} (header: {header})")
-            picks.append(header.index(c))
-        else:
-            picks.append(int(c))
-    return picks
+def _path(path: Any) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise _core.ArgumentError(f"argument: path = {path!r}: expected a file path")
+    return Path(path)
 
 
 # --- feasibility ----------------------------------------------------------------------

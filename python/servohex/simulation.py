@@ -16,11 +16,19 @@ that hold the weight), or, with ``settle`` > 0, from where the closed loop comes
 when it holds that pose for ``settle`` seconds before t = 0 (a hydraulic plant with piston
 leakage needs a standing valve opening, so its centred valves are no closed-loop rest).
 
-Plants (mechanics x actuators, Hahn Table 1): ``NMNPLV`` (the simulation plant of Hahn),
-``NMNPTV``, ``RMNPLV``, ``RMNP`` for pneumatic configurations; ``NMHY``, ``RMHY`` for hydraulic
-ones (Nanua; ``hydraulic_valve`` chooses the servovalve or the proportional valve).
-Controllers: ``PD`` on the actuator displacements behind the kinematic prefilter (gains
-``control.pd`` of the config). Unknown names are errors that list the supported ones.
+Plants (mechanics x actuators, Hahn Table 1; :func:`plant_catalogue` says what each name
+contains): ``NMNPLV`` (the simulation plant of Hahn, the default for a pneumatic config),
+``NMNPTV``, ``RMNPLV``, ``RMNPTV``, ``RMNP`` (exactly Hahn's RMNP, eq. 18) and ``LMLP`` for
+pneumatic configurations; ``NMHY`` (the default for a hydraulic config) and ``RMHY`` for
+hydraulic ones (Nanua). The valve of a hydraulic plant follows the controller: RATE writes a
+servovalve current (A), FORCE and FORCE-FF a proportional-valve spool position (m); a
+``hydraulic_valve`` that reads another command than the controller writes is an error naming
+both. Controllers: :func:`controllers`, :func:`controller_catalogue` (with the reason a config
+cannot host one). Names are case-insensitive; unknown names are errors that list the known ones.
+
+Interrupting: Ctrl-C during :func:`simulate` or :func:`simulate_many` stops the runs within a
+few hundred samples and raises ``KeyboardInterrupt`` whose ``result`` (``results``) holds the
+partial Result(s), with ``status == "interrupted"``.
 
 Failure: when a run stops early (non-finite state, step-size underflow, a pressure outside
 physical bounds, an inadmissible pose of the reference, ...) :func:`simulate` raises
@@ -37,6 +45,7 @@ import json
 import os
 import platform as _python
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -46,27 +55,113 @@ from .config import Config, load
 from .result import EndStopEvent, Result
 from .signals import Signal
 
-__all__ = ["controllers", "plants", "simulate", "simulate_many"]
+__all__ = [
+    "ControllerInfo",
+    "PlantInfo",
+    "controller_catalogue",
+    "controller_name",
+    "controllers",
+    "plant_catalogue",
+    "plants",
+    "simulate",
+    "simulate_many",
+]
 
 _SENSOR_KEYS = ("noise", "quantum", "hold")
 
 
-def plants() -> list[str]:
-    """Names of the plants :func:`simulate` runs."""
-    return list(_core.simulation_names()["plants"])
+@dataclass(frozen=True)
+class PlantInfo:
+    """What a plant name means (from the core's registry)."""
+
+    name: str
+    description: str
+    medium: str
+    """``"pneumatic"`` or ``"hydraulic"``: the config section the plant needs."""
+    chambers: str | None
+    """Default chamber equations (``"thermal"`` or ``"hahn"``; None for hydraulic plants)."""
+    friction: str
+    """Default friction law: ``"stribeck"``, ``"viscous"`` or ``"off"``."""
+    end_stops: bool
+    """Whether the end stops act by default."""
 
 
-def controllers() -> list[str]:
-    """Names of the controllers :func:`simulate` runs."""
-    return list(_core.simulation_names()["controllers"])
+@dataclass(frozen=True)
+class ControllerInfo:
+    """What a controller name means, and whether a config can host it."""
+
+    name: str
+    model: str
+    """The model it is based on (Hahn Table 2) or its law."""
+    sensors: tuple[str, ...]
+    command: str
+    """The valve command it writes, e.g. ``"voltage"``."""
+    unit: str
+    """Its unit: ``"V"``, ``"A"`` or ``"m"``."""
+    medium: str
+    """``"pneumatic"`` or ``"hydraulic"``: the valves its command drives."""
+    reason: str | None = None
+    """Why the config asked about cannot host it; None when it can (or none was asked about)."""
+
+
+def plant_catalogue() -> list[PlantInfo]:
+    """Every plant with what its name contains and its default options."""
+    return [PlantInfo(*entry) for entry in _core.simulation_names()["plant_catalogue"]]
+
+
+def plants(config: Config | str | os.PathLike[str] | None = None) -> list[str]:
+    """Names of the plants :func:`simulate` runs; with a config, those it can host (of its
+    actuator medium), the default first."""
+    if config is None:
+        return list(_core.simulation_names()["plants"])
+    hosted = _core.hosted(_config(config)._inner)
+    default = hosted["default_plant"]
+    return [default] + [p for p in hosted["plants"] if p != default]
+
+
+def controller_catalogue(config: Config | str | os.PathLike[str] | None = None) -> list[ControllerInfo]:
+    """Every controller with its model, sensors and command; with a config, each one that
+    config cannot host carries the reason in ``reason``."""
+    reasons: dict[str, str | None] = {}
+    if config is not None:
+        reasons = dict(_core.hosted(_config(config)._inner)["controllers"])
+    return [
+        ControllerInfo(name, model, tuple(sensors), command, unit, medium, reasons.get(name))
+        for name, model, sensors, command, unit, medium in _core.simulation_names()["controller_catalogue"]
+    ]
+
+
+def controllers(config: Config | str | os.PathLike[str] | None = None) -> list[str]:
+    """Names of the controllers :func:`simulate` runs; with a config, those it can host, the
+    default first (:func:`controller_catalogue` gives the reason for the others)."""
+    names = [c.name for c in controller_catalogue(config) if c.reason is None]
+    if config is None:
+        return names
+    default = _core.hosted(_config(config)._inner)["default_controller"]
+    return [default] + [n for n in names if n != default]
+
+
+def controller_name(name: str) -> str:
+    """The registered name of controller ``name`` (case-insensitive: ``"fl-rmnp"`` ->
+    ``"FL-RMNP"``); an unknown name raises :class:`servohex.ArgumentError` listing the known ones.
+    """
+    known = controllers()
+    for k in known:
+        if str(name).upper() == k.upper():
+            return k
+    raise _core.ArgumentError(f"argument: controller {name!r} is not registered; known controllers: {', '.join(known)}")
+
+
+def _config(config: Config | str | os.PathLike[str]) -> Config:
+    return config if isinstance(config, Config) else load(config)
 
 
 def simulate(
     config: Config | str | os.PathLike[str],
     *,
     signal: Signal,
-    plant: str = "NMNPLV",
-    controller: str = "PD",
+    plant: str | None = None,
+    controller: str | None = None,
     t_end: float | None = None,
     ts: float | None = None,
     integrator: str = "rk4",
@@ -76,7 +171,10 @@ def simulate(
     h_min: float = 1e-9,
     decimation: int = 1,
     settle: float = 0.0,
-    hydraulic_valve: str = "servovalve",
+    hydraulic_valve: str | None = None,
+    chambers: str | None = None,
+    friction: str | None = None,
+    end_stops: bool | None = None,
     sensors: Mapping[str, Mapping[str, float]] | None = None,
     sensor_seed: int = 1,
     pose_from_fk: bool = False,
@@ -89,8 +187,10 @@ def simulate(
             :func:`servohex.load`.
         signal: a command input from :mod:`servohex.signals`; one without a home pose is
             placed at the config's home pose.
-        plant: plant name (see the module documentation and :func:`plants`).
-        controller: controller name (see :func:`controllers`).
+        plant: plant name (see the module documentation and :func:`plant_catalogue`); default
+            NMNPLV for a pneumatic config, NMHY for a hydraulic one.
+        controller: controller name (see :func:`controllers`), case-insensitive; default PD
+            for a pneumatic config, RATE (Nanua's PD on the limb lengths) for a hydraulic one.
         t_end: end time (s); default the signal's duration.
         ts: controller sample time (s); default ``simulation.sample_time`` of the config.
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
@@ -104,8 +204,15 @@ def simulate(
             carried over) instead of the plant's equilibrium. End-stop events of the settle
             phase are reported with their negative times; a failure in it raises
             SimulationError at its negative time, the message saying it was settling.
-        hydraulic_valve: ``"servovalve"`` (command: current) or ``"proportional"``
-            (command: spool position), for the hydraulic plants.
+        hydraulic_valve: ``"servovalve"`` (command: current, A) or ``"proportional"``
+            (command: spool position, m), for the hydraulic plants; default: the valve that
+            reads the controller's command.
+        chambers: chamber equations of a pneumatic plant, ``"thermal"`` (pressure and
+            temperature, mass and energy balanced) or ``"hahn"`` (Hahn eq. 11c, 11d); default:
+            the plant's (``"hahn"`` for RMNP, ``"thermal"`` otherwise).
+        friction: ``"stribeck"`` (viscous plus Stribeck), ``"viscous"`` (d_k only) or
+            ``"off"``; default: the plant's (``"viscous"`` for RMNP).
+        end_stops: whether the end stops act; default: the plant's (off for RMNP).
         sensors: imperfect sensors, by name: ``"z"``, ``"z_dot"``, ``"z_ddot"``,
             ``"pressure"``, ``"spool"``, ``"pose"``, ``"velocity"``, ``"acceleration"``, each
             mapped to ``{"noise": sigma, "quantum": q, "hold": k}`` (white noise of standard
@@ -123,14 +230,18 @@ def simulate(
 
     Raises:
         SimulationError: the run stopped early (``err.result`` is the partial result).
+        KeyboardInterrupt: Ctrl-C stopped the run (``err.result`` is the partial result,
+            ``status == "interrupted"``).
         ArgumentError: an unknown plant, controller, integrator, valve or sensor name (the
-            message lists the supported ones), or an option out of range.
+            message lists the supported ones), a controller whose command the plant does not
+            read, or an option out of range.
         ConfigError: the config cannot host the plant or the controller.
     """
     spec, context = _describe(config, signal=signal, plant=plant, controller=controller, t_end=t_end, ts=ts,
                               integrator=integrator, substeps=substeps, rtol=rtol, atol=atol, h_min=h_min,
-                              decimation=decimation, settle=settle, hydraulic_valve=hydraulic_valve, sensors=sensors,
-                              sensor_seed=sensor_seed, pose_from_fk=pose_from_fk)
+                              decimation=decimation, settle=settle, hydraulic_valve=hydraulic_valve, chambers=chambers,
+                              friction=friction, end_stops=end_stops, sensors=sensors, sensor_seed=sensor_seed,
+                              pose_from_fk=pose_from_fk)
     result, error = _result(_core.simulate(spec), context)
     if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
         raise error
@@ -165,6 +276,8 @@ def simulate_many(
         SimulationError: with ``raise_on_error`` (default), for the first run that stopped
             early; ``err.result`` is its partial result and ``err.results`` all results.
             Otherwise failed runs come back with ``status == "failed"``.
+        KeyboardInterrupt: Ctrl-C stopped the runs; ``err.results`` holds every result
+            (finished ones complete, the others with ``status == "interrupted"``).
         ArgumentError, ConfigError: a bad argument of a run (a note names the run).
     """
     if isinstance(runs, (Mapping, str, bytes)):
@@ -186,6 +299,10 @@ def simulate_many(
         contexts.append(context)
     pairs = [_result(raw, ctx) for raw, ctx in zip(_core.simulate_many(specs), contexts)]
     results = [r for r, _ in pairs]
+    interrupted = next((e for _, e in pairs if isinstance(e, KeyboardInterrupt)), None)
+    if interrupted is not None:
+        interrupted.results = results
+        raise interrupted
     for k, (_, error) in enumerate(pairs):
         if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
             error.results = results
@@ -198,8 +315,8 @@ def _describe(
     config: Config | str | os.PathLike[str],
     *,
     signal: Signal,
-    plant: str,
-    controller: str,
+    plant: str | None,
+    controller: str | None,
     t_end: float | None,
     ts: float | None,
     integrator: str,
@@ -209,39 +326,40 @@ def _describe(
     h_min: float,
     decimation: int,
     settle: float,
-    hydraulic_valve: str,
+    hydraulic_valve: str | None,
+    chambers: str | None,
+    friction: str | None,
+    end_stops: bool | None,
     sensors: Mapping[str, Mapping[str, float]] | None,
     sensor_seed: int,
     pose_from_fk: bool,
 ) -> tuple[_core.RunSpec, dict[str, Any]]:
-    """Arguments of :func:`simulate` -> the core's run spec and what the Result records."""
-    if not isinstance(config, Config):
-        config = load(config)
+    """Arguments of :func:`simulate` -> the core's run spec and what the Result records (the
+    options as the core resolved them: plant, valve, command unit, sample time, ...)."""
+    config = _config(config)
     if not isinstance(signal, Signal):
         raise TypeError(f"signal must be a servohex.signals.Signal, got {type(signal).__name__}")
     if signal.home is None:
         signal = signal.at_home(config)
-    defaults = config.to_dict()["simulation"]
-    options = {
-        "t_end": float(signal.duration if t_end is None else t_end),
-        "ts": float(defaults["sample_time"] if ts is None else ts),
+    options: dict[str, Any] = {
+        "t_end": None if t_end is None else _number(t_end, "t_end"),
+        "ts": None if ts is None else _number(ts, "ts"),
         "integrator": str(integrator),
-        "substeps": _count(defaults["substeps"] if substeps is None else substeps, "substeps"),
-        "rtol": float(rtol),
-        "atol": float(atol),
-        "h_min": float(h_min),
+        "substeps": None if substeps is None else _count(substeps, "substeps"),
+        "rtol": _number(rtol, "rtol"),
+        "atol": _number(atol, "atol"),
+        "h_min": _number(h_min, "h_min"),
         "decimation": _count(decimation, "decimation"),
-        "settle": float(settle),
-        "hydraulic_valve": str(hydraulic_valve),
+        "settle": _number(settle, "settle"),
         "sensors": _sensors(sensors),
-        "sensor_seed": int(sensor_seed),
+        "sensor_seed": _count(sensor_seed, "sensor_seed", low=0),
         "pose_from_fk": bool(pose_from_fk),
     }
-    spec = _core.run_spec(
+    spec, resolved = _core.run_spec(
         config._inner,
         signal._inner,
-        plant=str(plant),
-        controller=str(controller),
+        plant=None if plant is None else str(plant),
+        controller=None if controller is None else str(controller),
         t_end=options["t_end"],
         sample_time=options["ts"],
         integrator=options["integrator"],
@@ -251,20 +369,30 @@ def _describe(
         h_min=options["h_min"],
         decimation=options["decimation"],
         settle=options["settle"],
-        hydraulic_valve=options["hydraulic_valve"],
+        hydraulic_valve=None if hydraulic_valve is None else str(hydraulic_valve),
+        chambers=None if chambers is None else str(chambers),
+        friction=None if friction is None else str(friction),
+        end_stops=None if end_stops is None else bool(end_stops),
         sensors=[(name, s["noise"], s["quantum"], s["hold"]) for name, s in options["sensors"].items()],
         sensor_seed=options["sensor_seed"],
         pose_from_fk=options["pose_from_fk"],
     )
-    if config.actuator == "pneumatic":
-        command_unit = "V"
-    else:
-        command_unit = "A" if hydraulic_valve == "servovalve" else "m"
+    options.update(
+        t_end=resolved["t_end"],
+        ts=resolved["ts"],
+        substeps=resolved.get("substeps", options["substeps"]),
+        plant=resolved["plant"],
+        controller=resolved["controller"],
+        hydraulic_valve=resolved["hydraulic_valve"],
+        chambers=resolved["chambers"],
+        friction=resolved["friction"],
+        end_stops=resolved["end_stops"],
+        command=resolved["command_quantity"],
+    )
     context = {
         "config_toml": config.to_toml(),
         "signal": _plain({"kind": signal.kind, "duration": signal.duration, "home": signal.home, "params": signal.params}),
         "options": options,
-        "command_unit": command_unit,
     }
     return spec, context
 
@@ -293,13 +421,13 @@ def _result(raw: dict[str, Any], context: dict[str, Any]) -> tuple[Result, BaseE
         force=raw["force"],
         supply_flow=raw["supply_flow"],
         events=[EndStopEvent(float(t), int(leg), int(c)) for t, leg, c in raw["events"]],
-        command_unit=context["command_unit"],
+        command_unit=raw["command_unit"],
         controller_time_median=float(raw["controller_time_median"]),
         controller_time_p99=float(raw["controller_time_p99"]),
         wall_time=float(raw["wall_time"]),
         real_time_factor=float(raw["real_time_factor"]),
         t_reached=float(raw["t_reached"]),
-        status="completed" if error is None else "failed",
+        status="completed" if error is None else "interrupted" if isinstance(error, KeyboardInterrupt) else "failed",
         error=None if error is None else str(error),
         error_time=None if error is None else _time_of(error),
         config_toml=context["config_toml"],
@@ -322,14 +450,26 @@ def _time_of(error: BaseException) -> float:
     return float(getattr(error, "time", 0.0))
 
 
-def _count(x: Any, what: str) -> int:
+_COUNT_MAX = 2**63 - 1
+
+
+def _count(x: Any, what: str, *, low: int = 1) -> int:
     try:
-        ok = not isinstance(x, bool) and float(x).is_integer() and int(x) >= 1
+        ok = not isinstance(x, bool) and float(x).is_integer() and low <= int(x) <= _COUNT_MAX
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected an integer >= 1")
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected an integer in {low}..={_COUNT_MAX}")
     return int(x)
+
+
+def _number(x: Any, what: str) -> float:
+    try:
+        if isinstance(x, bool):
+            raise TypeError
+        return float(x)
+    except (TypeError, ValueError, OverflowError):
+        raise _core.ArgumentError(f"argument: {what} = {x!r}: expected a number") from None
 
 
 def _sensors(sensors: Mapping[str, Mapping[str, float]] | None) -> dict[str, dict[str, float]]:
@@ -345,8 +485,8 @@ def _sensors(sensors: Mapping[str, Mapping[str, float]] | None) -> dict[str, dic
         if unknown:
             raise _core.ArgumentError(f"argument: sensors[{name!r}] has unknown keys {unknown}; expected some of {list(_SENSOR_KEYS)}")
         out[str(name)] = {
-            "noise": float(spec.get("noise", 0.0)),
-            "quantum": float(spec.get("quantum", 0.0)),
+            "noise": _number(spec.get("noise", 0.0), f"sensors[{name!r}].noise"),
+            "quantum": _number(spec.get("quantum", 0.0), f"sensors[{name!r}].quantum"),
             "hold": _count(spec.get("hold", 1), f"sensors[{name!r}].hold"),
         }
     return out

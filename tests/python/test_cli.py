@@ -60,7 +60,7 @@ def test_kinematics_degrees_and_default_pose():
         (("kinematics", "--preset", "no-such-preset"), "config: preset = no-such-preset", 1),
         (("kinematics", "--pose", "0", "0", "0.9", "0", "0", "0"), "outside its stroke", 1),
         (("kinematics", "--pose", "0", "0"), "--pose", 2),
-        (("kinematics", "--preset", "/no/such/file.toml"), "No such file", 1),
+        (("kinematics", "--preset", "/no/such/file.toml"), "no such file", 1),
         (("frobnicate",), "invalid choice", 2),
         ((), "required", 2),
     ],

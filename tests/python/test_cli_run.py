@@ -41,7 +41,7 @@ def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
     done = servohex("run", "--preset", "nanua-hydraulic", "--signal", "step", "--signal-param", "height=0.001",
                     "--t-end", "0.2", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "NMHY + PD" in done.stdout
+    assert "NMHY + RATE" in done.stdout  # the hydraulic preset's default plant and controller
     assert list(tmp_path.iterdir()) == []
 
 

@@ -1,6 +1,8 @@
-"""servohex compare: the files it writes, its table, skipped controllers, bad names."""
+"""servohex compare: the files it writes, its table, controller names (one rule with run),
+bad names."""
 
 import csv
+import json
 import subprocess
 import sys
 
@@ -16,12 +18,11 @@ def servohex(*args):
 
 def test_compare_writes_figures_table_and_results(tmp_path):
     out = tmp_path / "cmp"
-    done = servohex("compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "PD,NO-SUCH,FL-RMNP",
+    done = servohex("compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "pd,FL-rmnp",
                     "--t-end", "1", "--out", str(out))
     assert done.returncode == 0, done.stderr
-    assert "NO-SUCH is not registered" in done.stdout
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "quality.csv", "quality.md",
+    assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json", "quality.csv", "quality.md",
                      "quality.png", "results"]
     for name in names:
         if name.endswith(".png"):
@@ -34,7 +35,11 @@ def test_compare_writes_figures_table_and_results(tmp_path):
     assert float(rows[0]["q_x"]) == pytest.approx(sx.quality(saved).q_x)
     assert float(rows[0]["cpu_median_us"]) == pytest.approx(saved.controller_time_median * 1e6)
     md = (out / "quality.md").read_text()
-    assert "| circle | FL-RMNP | completed |" in md and "skipped" in md and "NO-SUCH" in md
+    assert "| circle | FL-RMNP | completed |" in md and "- 2 runs, complete" in md
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["state"] == "complete" and manifest["study"] == "compare"
+    assert [(r["label"], r["file"]) for r in manifest["runs"]] == [("PD", "results/circle__PD.parquet"), ("FL-RMNP", "results/circle__FL-RMNP.parquet")]
+    assert sorted(manifest["files"]) == sorted(n for n in names if n not in ("manifest.json", "results"))
 
 
 def test_failed_runs_are_kept_in_the_table_with_their_error():
@@ -51,10 +56,22 @@ def test_unknown_names_are_clear_errors(tmp_path):
     done = servohex("compare", "--signal", "earthquake,wobble", "--out", str(tmp_path / "x"))
     assert done.returncode == 1
     assert done.stderr.strip() == "servohex: error: argument: signal 'wobble' is not one of earthquake, sine_sweep, circle, ball, cylinder, cube_corners"
-    with pytest.raises(sx.ArgumentError, match="none is registered"):
-        compare.compare("hahn-map", signals=["circle"], controllers=["NOPE"], t_end=0.1)
-    assert not (tmp_path / "x").exists()
+    with pytest.raises(sx.ArgumentError, match="controller 'NOPE' is not registered; known controllers: PD, MS"):
+        compare.compare("hahn-map", signals=["circle"], controllers=["PD", "NOPE"], t_end=0.1, out=tmp_path / "y")
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
 
-def test_available_splits_by_the_registry():
-    assert compare.available(["PD", "NOPE", "PD", "MS"]) == (["PD", "MS"], ["NOPE"])
+def test_one_controller_name_rule_for_run_and_compare(tmp_path):
+    # run accepts fl-rmnp; so does compare, under the registered name; an unknown name is an
+    # error with exit status 1 for both, never a skip
+    ran = servohex("run", "--controller", "fl-rmnp", "--signal", "circle", "--t-end", "0.05")
+    assert ran.returncode == 0, ran.stderr
+    c = compare.compare("hahn-map", signals=["circle"], controllers=["fl-rmnp", "Pd", "PD"], t_end=0.05)
+    assert c.labels == ("FL-RMNP", "PD") and c.results[("circle", "FL-RMNP")].controller == "FL-RMNP"
+    for command in (["run", "--controller", "fl-rmpn", "--signal", "circle", "--t-end", "0.05"],
+                    ["compare", "--signal", "circle", "--controllers", "PD,fl-rmpn", "--t-end", "0.05", "--out", str(tmp_path / "c")]):
+        done = servohex(*command)
+        assert done.returncode == 1, command
+        assert done.stderr.startswith("servohex: error: argument: controller ") and "fl-rmpn" in done.stderr
+        assert "controllers: PD, MS, PVG" in done.stderr and "Traceback" not in done.stderr
+    assert not (tmp_path / "c").exists()

@@ -105,7 +105,7 @@ def test_replace_errors_name_the_field(overrides, field):
 
 
 def test_range_error_message_has_value_and_range():
-    with pytest.raises(sx.ConfigError, match=r"config: table\.mass = -1: a finite value > 0"):
+    with pytest.raises(sx.ConfigError, match=r"config: table\.mass = -1: a finite value from 1e-6 to 1e4 kg"):
         sx.load("hahn-map").replace({"table.mass": -1})
 
 
@@ -119,5 +119,87 @@ def test_malformed_file_and_missing_file(tmp_path):
     bad.write_text(sx.load("hahn-map").to_toml().replace("[table]", "[table]\ncolour = 1"))
     with pytest.raises(sx.ConfigError, match="colour"):
         sx.load(bad)
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(sx.FileError, match="no such file") as info:
         sx.load(tmp_path / "missing.toml")
+    assert info.value.path.endswith("missing.toml")
+
+
+def test_files_that_are_not_parameter_files_are_servohex_errors(tmp_path):
+    with pytest.raises(sx.FileError, match="is a directory"):
+        sx.load(tmp_path)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"name = 'x'\n\xff\xfe\x00\x81 garbage")
+    with pytest.raises(sx.ConfigError, match=r"binary.toml, line 2, byte 11: UTF-8 text") as info:
+        sx.load(binary)
+    assert info.value.field == "toml"
+    latin1 = tmp_path / "latin1.toml"
+    latin1.write_bytes(sx.load("hahn-map").to_toml().replace("description = ", "# caf\xe9\ndescription = ").encode("latin-1"))
+    with pytest.raises(sx.ConfigError, match="UTF-8"):
+        sx.load(latin1)
+    huge = tmp_path / "huge.toml"
+    huge.write_bytes(b"#" * (2 << 20))
+    with pytest.raises(sx.FileError, match="larger than"):
+        sx.load(huge)
+    with pytest.raises(sx.ArgumentError):
+        sx.load(42)
+
+
+def test_parsing_is_as_strict_as_replace(tmp_path):
+    from importlib.resources import files
+
+    text = (files("servohex") / "presets" / "hahn-map.toml").read_text(encoding="utf-8")
+    assert "home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]" in text and "substeps = 4" in text
+    seven = text.replace("home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]", "home_pose = [0, 0, 0.5, 0, 0, 0, 99]")
+    with pytest.raises(sx.ConfigError, match=r"geometry.home_pose = 7 entries: an array of 6 entries"):
+        sx.Config.from_toml(seven)
+    with pytest.raises(sx.ConfigError, match="geometry.home_pose"):
+        sx.load("hahn-map").replace({"geometry.home_pose": [0, 0, 0.5, 0, 0, 0, 99]})
+    path = tmp_path / "overflow.toml"
+    path.write_text(text.replace("substeps = 4", "substeps = 99999999999999999999"))
+    with pytest.raises(sx.ConfigError, match=r"overflow.toml, line \d+, column \d+") as info:
+        sx.load(path)
+    assert info.value.field == "toml"
+    with pytest.raises(sx.ConfigError, match=r"line \d+, column \d+"):
+        sx.Config.from_toml(text.replace("substeps = 4", "substeps = 4.0"))
+    with pytest.raises(sx.ConfigError, match="toml"):
+        sx.Config.from_toml(text.encode())
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("simulation.substeps", 99999999999999999999),
+        ("simulation.substeps", 10**400),
+        ("simulation.substeps", 1e300),
+        ("simulation.substeps", float("inf")),
+        ("table.mass", 10**400),
+        ("table.mass", float("nan")),
+        ("name", "\ud800"),
+        ("geometry.home_pose", [[[[[[[[[[0.0]]]]]]]]]]),
+    ],
+)
+def test_replace_with_unrepresentable_values_is_a_config_error(key, value):
+    with pytest.raises(sx.ConfigError) as info:
+        sx.load("hahn-map").replace({key: value})
+    assert info.value.field.startswith(key)
+
+
+def test_replace_needs_a_mapping():
+    with pytest.raises(sx.ArgumentError, match="mapping"):
+        sx.load("hahn-map").replace([("table.mass", 3.0)])
+
+
+def test_physically_absurd_values_are_refused_with_their_range():
+    nanua = sx.load("nanua-hydraulic")
+    with pytest.raises(sx.ConfigError, match=r"hydraulic.supply_pressure = 1e12: a finite value from 1e6 to 1e8 Pa") as info:
+        nanua.replace({"hydraulic.supply_pressure": 1e12})
+    assert info.value.field == "hydraulic.supply_pressure"
+    with pytest.raises(sx.ConfigError, match=r"pneumatic.dead_volume_i = 0: a finite value from 1e-9 to 1e-2 m\^3"):
+        sx.load("hahn-map").replace({"pneumatic.dead_volume_i": 0.0})
+    with pytest.raises(sx.ConfigError, match=r"simulation.sample_time = 1e-12: a finite value from 1e-6 to 1 s"):
+        sx.load("hahn-map").replace({"simulation.sample_time": 1e-12})
+    with pytest.raises(sx.ConfigError, match=r"simulation.substeps = 1001"):
+        sx.load("hahn-map").replace({"simulation.substeps": 1001})
+    # on the bounds the values are accepted
+    assert nanua.replace({"hydraulic.supply_pressure": 1e8}).to_dict()["hydraulic"]["supply_pressure"] == 1e8
+    assert sx.load("hahn-map").replace({"simulation.substeps": 1000}).to_dict()["simulation"]["substeps"] == 1000

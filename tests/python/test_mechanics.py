@@ -148,3 +148,38 @@ def test_bad_arguments_are_clear_errors(platform):
         platform.mass_matrix(home, model="NM-DAE")
     with pytest.raises(sx.ArgumentError, match="leg_forces has shape"):
         platform.forward_dynamics(home, np.zeros(6), np.zeros(3))
+
+
+@pytest.mark.parametrize("model", ["NM", "RM", "NM-DAE"])
+def test_non_finite_forces_and_velocities_are_errors_not_nan(platform, model):
+    home = platform.home_pose
+    forces = platform.static_leg_forces(home)
+    bad = forces.copy()
+    bad[2] = np.nan
+    with pytest.raises(sx.ArgumentError, match=r"leg_forces\[2\] = NaN N: expected a finite value with \|F\| <= 1e8 N"):
+        platform.forward_dynamics(home, np.zeros(6), bad, model=model)
+    with pytest.raises(sx.ArgumentError, match=r"v0\[1\] \(y_dot\) = inf m/s"):
+        platform.forward_dynamics(home, [0, np.inf, 0, 0, 0, 0], forces, model=model)
+    pose = home.copy()
+    pose[3] = np.nan
+    with pytest.raises(sx.PoseError, match=r"p0\[3\] \(phi\) = NaN rad"):
+        platform.forward_dynamics(pose, np.zeros(6), forces, model=model)
+    with pytest.raises(sx.PoseError, match=r"p0\[3\] \(phi\)"):
+        platform.static_leg_forces(pose, model=model)
+
+
+def test_mass_matrix_and_linearize_refuse_non_finite_input(platform):
+    pose = platform.home_pose.copy()
+    pose[2] = np.inf
+    with pytest.raises(sx.PoseError, match=r"p0\[2\] \(z\)"):
+        platform.mass_matrix(pose)
+    with pytest.raises(sx.PoseError, match=r"p0\[2\] \(z\)"):
+        platform.geometry(pose)
+    with pytest.raises(sx.PoseError, match=r"p0\[2\] \(z\)"):
+        platform.linearize(pose)
+    with pytest.raises(sx.ArgumentError, match=r"input\[0\]"):
+        platform.linearize(platform.home_pose, input=[np.nan] * platform.n_legs)
+    with pytest.raises(sx.ArgumentError, match=r"damping\[0\]"):
+        platform.linearize(platform.home_pose, damping=-1.0)
+    with pytest.raises(sx.ArgumentError, match=r"gain\[0\]"):
+        platform.linearize(platform.home_pose, area=np.inf)

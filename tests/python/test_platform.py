@@ -117,7 +117,84 @@ def test_bad_shapes_raise_argument_errors(platform):
 
 
 def test_exception_hierarchy():
-    for cls in (sx.ConfigError, sx.PoseError, sx.ForwardKinematicsError, sx.MechanicsError, sx.SimulationError, sx.ArgumentError):
+    for cls in (sx.ConfigError, sx.PoseError, sx.ForwardKinematicsError, sx.MechanicsError, sx.SimulationError, sx.ArgumentError, sx.FileError):
         assert issubclass(cls, sx.ServohexError)
         assert cls.__module__ == "servohex"
     assert issubclass(sx.ServohexError, Exception)
+
+
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan, 1e300])
+def test_non_finite_poses_are_pose_errors_naming_the_coordinate(platform, bad):
+    # an infinite pose used to hang check_pose in an SVD of a NaN Jacobian, with the GIL held
+    pose = platform.home_pose.copy()
+    pose[0] = bad
+    for call in (platform.check_pose, platform.inverse_kinematics, platform.jacobian, platform.leg_frames):
+        with pytest.raises(sx.PoseError, match=r"p0\[0\] \(x\) = .* m: expected a finite value with \|x\| <= 1000 m"):
+            call(pose)
+    with pytest.raises(sx.PoseError, match=r"p0\[0\] \(x\)"):
+        platform.check_trajectory([0.0, 0.1], np.vstack([platform.home_pose, pose]))
+    with pytest.raises(sx.ArgumentError, match=r"vel\[3\] \(omega_x\) = NaN rad/s"):
+        platform.jacobian_dot_v(platform.home_pose, [0, 0, 0, np.nan, 0, 0])
+
+
+def test_angles_beyond_a_full_turn_are_refused(platform):
+    pose = platform.home_pose.copy()
+    pose[5] = 30.0  # degrees given as radians
+    with pytest.raises(sx.PoseError, match=r"p0\[5\] \(psi\) = 30 rad: .* <= 2 pi rad"):
+        platform.inverse_kinematics(pose)
+
+
+@pytest.mark.parametrize(
+    "options, name",
+    [
+        ({"tolerance": float("nan")}, "tolerance"),
+        ({"tolerance": 0.0}, "tolerance"),
+        ({"tolerance": 1.0}, "tolerance"),
+        ({"tolerance": "tight"}, "tolerance"),
+        ({"tolerance": 10**400}, "tolerance"),
+        ({"max_iterations": 0}, "max_iterations"),
+        ({"max_iterations": 10**6}, "max_iterations"),
+        ({"max_iterations": 10**30}, "max_iterations"),
+        ({"max_iterations": -3}, "max_iterations"),
+        ({"max_iterations": 5.5}, "max_iterations"),
+        ({"stroke_tolerance": float("nan")}, "stroke_tolerance"),
+        ({"stroke_tolerance": -1e-3}, "stroke_tolerance"),
+    ],
+)
+def test_fk_options_are_checked_naming_the_option(platform, options, name):
+    z = platform.inverse_kinematics(platform.home_pose)
+    guess = platform.home_pose + [0.05, 0, 0, 0, 0, 0]
+    with pytest.raises(sx.ArgumentError, match=name):
+        platform.forward_kinematics(z, guess=guess, **options)
+    # with an empty batch too: the options are checked before anything is solved
+    with pytest.raises(sx.ArgumentError, match=name):
+        platform.forward_kinematics(np.zeros((0, platform.n_legs)), guess=guess, **options)
+
+
+def test_fk_with_a_nan_guess_or_z_is_an_error(platform):
+    z = platform.inverse_kinematics(platform.home_pose)
+    with pytest.raises(sx.PoseError, match=r"guess\[2\] \(z\)"):
+        platform.forward_kinematics(z, guess=[0, 0, np.nan, 0, 0, 0])
+    z[1] = np.nan
+    with pytest.raises(sx.ForwardKinematicsError, match="leg 1: z = NaN"):
+        platform.forward_kinematics(z)
+
+
+def test_batches_beyond_the_cap_are_refused_before_copying(platform):
+    # a broadcast view costs no memory; copying it would take 48 GB
+    huge = np.broadcast_to(platform.home_pose, (10**9, 6))
+    for call in (platform.inverse_kinematics, platform.check_pose, platform.jacobian, platform.mass_matrix):
+        with pytest.raises(sx.ArgumentError, match=f"pose has 1000000000 rows: expected at most {sx._core.MAX_BATCH}"):
+            call(huge)
+    with pytest.raises(sx.ArgumentError, match="at most"):
+        platform.forward_dynamics(huge, huge, np.broadcast_to(np.zeros(platform.n_legs), (10**9, platform.n_legs)))
+    # at the cap, a batch is evaluated
+    at_cap = np.broadcast_to(platform.home_pose, (sx._core.MAX_BATCH, 6))
+    assert platform.inverse_kinematics(at_cap[:1000]).shape == (1000, platform.n_legs)
+
+
+def test_complex_or_ragged_poses_are_argument_errors(platform):
+    with pytest.raises(sx.ArgumentError, match="not an array of numbers"):
+        platform.inverse_kinematics(platform.home_pose + 1j)
+    with pytest.raises(sx.ArgumentError, match="not an array of numbers"):
+        platform.inverse_kinematics([[0, 0, 0.5, 0, 0, 0], [0, 0]])

@@ -2,10 +2,12 @@
 Hahn study through the library."""
 
 import csv
+import json
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 import servohex as sx
 from servohex import reproduce
@@ -19,7 +21,7 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
     done = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--out", str(out)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["results", "step.csv", "step.md", "step_responses.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "results", "step.csv", "step.md", "step_responses.png"]
     with (out / "step.csv").open() as f:
         reader = csv.DictReader(f)
         rows = list(reader)
@@ -50,20 +52,37 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
 
 
 def test_hahn2005_short_run_writes_all_parts(tmp_path):
-    study = reproduce.hahn2005(tmp_path, signals=["sine_sweep"], controllers=["PD", "FL-RMNP", "NOT-YET"],
-                               sweep_scales=(1.5,), t_end=0.6)
+    study = reproduce.hahn2005(tmp_path, signals=["sine_sweep"], controllers=["PD", "fl-rmnp"], sweep_scales=(1.5,), t_end=0.6)
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"summary.csv", "summary.md", "quality.png", "quality.csv", "sweep_tuning.csv", "sweep_tuning.md",
-            "sine_sweep_tracking.png", "sine_sweep_errors.png", "sine_sweep_spatial.png",
-            "sine_sweep_tuned_tracking.png", "results"} <= names
+    assert names == {"summary.csv", "summary.md", "quality.png", "quality.csv", "quality.md", "sweep_tuning.csv", "sweep_tuning.md",
+                     "sine_sweep_tracking.png", "sine_sweep_errors.png", "sine_sweep_spatial.png",
+                     "sine_sweep_tuned_tracking.png", "results", "manifest.json"}
     assert sorted(p.name for p in (tmp_path / "results").iterdir()) == [
         "sine_sweep__FL-RMNP.parquet", "sine_sweep__FL-RMNP_poles_x1.5.parquet", "sine_sweep__PD.parquet"]
     assert [r["controller"] for r in study.rows][:2] == ["PD", "FL-RMNP"]
     assert study.rows[-1]["controller"].startswith("FL-RMNP tuned (poles x")
-    assert any("NOT-YET" in n for n in study.notes)
     with (tmp_path / "sweep_tuning.csv").open() as f:
         scan = list(csv.DictReader(f))
     assert [float(r["scale"]) for r in scan] == [1.0, 1.5]
     assert scan[1]["poles"] == "-45 -67.5 -90"
-    assert "NOT-YET" in (tmp_path / "summary.md").read_text()
+    assert "- 3 runs, complete" in (tmp_path / "summary.md").read_text()
     assert study.wall_time > 0
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["state"] == "complete" and manifest["planned"] == 3 and len(manifest["runs"]) == 3
+    assert manifest["arguments"] == {"signals": ["sine_sweep"], "controllers": ["PD", "FL-RMNP"], "plant": "NMNPLV", "t_end": 0.6,
+                                     "sweep_scales": [1.0, 1.5]}
+    assert {tmp_path / f for f in manifest["files"]} | {tmp_path / r["file"] for r in manifest["runs"]} == set(study.paths)
+
+
+def test_a_controller_hahn2005_does_not_know_is_an_error_before_anything_is_written(tmp_path):
+    with pytest.raises(sx.ArgumentError, match="controller 'NOT-YET' is not registered; known controllers"):
+        reproduce.hahn2005(tmp_path / "h", signals=["circle"], controllers=["PD", "NOT-YET"], t_end=0.1)
+    done = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "hahn2005", "--signals", "circle", "--controllers", "PD,NOT-YET",
+                           "--out", str(tmp_path / "c")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1 and "'NOT-YET' is not registered" in done.stderr
+    assert not (tmp_path / "h").exists() and not (tmp_path / "c").exists()
+    # every controller the study names by default is registered
+    assert [sx.simulation.controller_name(c) for c in reproduce.HAHN_CONTROLLERS] == list(reproduce.HAHN_CONTROLLERS)
+    nanua = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--controllers", "RATE", "--out", str(tmp_path / "n")],
+                           capture_output=True, text=True, timeout=120)
+    assert nanua.returncode == 1 and "--signals and --controllers apply to hahn2005 only" in nanua.stderr

@@ -165,8 +165,9 @@ def test_at2_file_drives_an_earthquake(tmp_path):
     bad = path.read_text().splitlines()
     bad[6] = bad[6].replace("E", "Q", 1)
     path.write_text("\n".join(bad) + "\n")
-    with pytest.raises(sx.ArgumentError, match="line 7"):
+    with pytest.raises(sx.FileError, match="line 7") as info:
         signals.read_at2(path)
+    assert info.value.path == str(path)
 
 
 def test_from_csv_spline_derivatives(tmp_path):
@@ -214,13 +215,13 @@ def test_from_csv_spline_derivatives(tmp_path):
 def test_from_csv_errors_name_the_line(tmp_path):
     path = tmp_path / "bad.csv"
     path.write_text("t,x,y,z,phi,theta,psi\n" + "".join(f"{k * 0.1},0,0,0,0,0,0\n" for k in range(8)) + "0.8,0,zero,0,0,0,0\n")
-    with pytest.raises(sx.ArgumentError, match=r"line 10, column 3"):
+    with pytest.raises(sx.FileError, match=r"line 10, column 3 \('y'\): cannot read 'zero' as a number"):
         signals.from_csv(path)
-    path.write_text("".join(f"{k * 0.1},0,0,0,0,0,0\n" for k in (0, 1, 2, 3, 3, 4, 5, 6)))
-    with pytest.raises(sx.ArgumentError, match=r"line 5"):
+    path.write_text("".join(f"{k / 10},0,0,0,0,0,0\n" for k in (0, 1, 2, 3, 3, 4, 5, 6)))
+    with pytest.raises(sx.FileError, match=r"line 5: t = 0.3 s is not later than t = 0.3 s on line 4"):
         signals.from_csv(path)
     path.write_text("0,0,0,0,0,0,0\n1,0,0,0,0,0,0\n")
-    with pytest.raises(sx.ArgumentError, match="at least 6"):
+    with pytest.raises(sx.FileError, match="2 rows of samples: expected at least 6"):
         signals.from_csv(path)
 
 

@@ -44,15 +44,15 @@ def test_pd_tracks_a_circle_on_nmnplv(circle_run, hahn):
     assert s["units"]["phi"] == "rad" and s["end_stop_entries"] == 0
 
 
-def test_pd_holds_the_hydraulic_step_on_nmhy():
+def test_rate_holds_the_hydraulic_step_on_nmhy():
     cfg = sx.load("nanua-hydraulic")
     step = sx.signals.step()
-    r = sx.simulate(cfg, plant="NMHY", signal=step)  # t_end: the signal's 0.5 s
+    r = sx.simulate(cfg, plant="NMHY", signal=step)  # RATE by default; t_end: the signal's 0.5 s
     assert r.status == "completed" and r.t[-1] == pytest.approx(step.duration)
     heave = r.pose[-1, 2] - cfg.to_dict()["geometry"]["home_pose"][2]
     assert abs(heave - 0.002) < 5e-4
     assert r.command_unit == "A"
-    proportional = sx.simulate(cfg, plant="NMHY", signal=step, hydraulic_valve="proportional", t_end=0.05)
+    proportional = sx.simulate(cfg, plant="NMHY", controller="FORCE", signal=step, t_end=0.05)
     assert proportional.command_unit == "m" and proportional.options["hydraulic_valve"] == "proportional"
 
 
@@ -81,6 +81,8 @@ def test_settle_starts_from_the_closed_loops_rest_and_is_kept_in_the_result(tmp_
     info = json.loads(meta[b"servohex.result"])
     del info["options"]["settle"]
     meta[b"servohex.result"] = json.dumps(info).encode()
+    meta[b"servohex.format"] = b"servohex.result/1"  # the format of that time, without a metadata checksum
+    del meta[b"servohex.checksum"]
     pq.write_table(table.replace_schema_metadata(meta), tmp_path / "old.parquet")
     assert sx.Result.load(tmp_path / "old.parquet").options["settle"] == 0.0
 
@@ -125,7 +127,7 @@ def test_round_trip_of_a_failed_run_and_bad_files(hahn, tmp_path):
     import pyarrow.parquet as pq
 
     pq.write_table(pa.table({"t": [0.0]}), tmp_path / "other.parquet")
-    with pytest.raises(sx.ArgumentError, match="not a servohex result"):
+    with pytest.raises(sx.FileError, match="not a servohex result"):
         sx.Result.load(tmp_path / "other.parquet")
 
 

@@ -18,6 +18,11 @@ impl PyConfig {
     }
 
     #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        Config::from_file(&path).map(|inner| PyConfig { inner }).map_err(to_py)
+    }
+
+    #[staticmethod]
     fn preset(name: &str) -> PyResult<Self> {
         Config::preset(name).map(|inner| PyConfig { inner }).map_err(to_py)
     }

@@ -7,6 +7,8 @@ use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2}
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 use servohex::kinematics::LegVector;
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyInt};
+use servohex::platform::check_batch;
 use servohex::Error;
 
 /// Owned float64 numpy arrays handed back to Python.
@@ -14,13 +16,29 @@ pub type Out2<'py> = Bound<'py, PyArray2<f64>>;
 pub type Out3<'py> = Bound<'py, PyArray3<f64>>;
 pub type Out4<'py> = Bound<'py, numpy::PyArray4<f64>>;
 
-// (B, cols) array => view, or ArgumentError naming the argument
+// (B, cols) array => view, or ArgumentError naming the argument; B is capped by
+// servohex::platform::MAX_BATCH before anything is sized from it
 pub fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what: &str) -> PyResult<ArrayView2<'a, f64>> {
     let v = a.as_array();
     if v.ncols() != cols {
         return Err(to_py(Error::Argument(format!("{what} has {} columns, expected {cols}", v.ncols()))));
     }
+    check_batch(what, v.nrows()).map_err(to_py)?;
     Ok(v)
+}
+
+// a Python integer => usize, or ArgumentError naming the argument (its range is checked by
+// the core function that takes it)
+pub fn count(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
+    let shown = || obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+    if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
+        return Err(to_py(Error::Argument(format!("{what} = {}: expected an integer", shown()))));
+    }
+    match obj.extract::<i128>() {
+        Ok(v) if v < 0 => Err(to_py(Error::Argument(format!("{what} = {v}: expected an integer >= 0")))),
+        Ok(v) => usize::try_from(v).map_err(|_| to_py(Error::Argument(format!("{what} = {v}: expected an integer < 2^64")))),
+        Err(_) => Err(to_py(Error::Argument(format!("{what} = {}: expected an integer < 2^64", shown())))),
+    }
 }
 
 // (B, 6) array => poses

@@ -45,6 +45,13 @@ create_exception!(
     "An argument has the wrong size or an inadmissible value."
 );
 
+create_exception!(
+    servohex,
+    FileError,
+    ServohexError,
+    "A file cannot be read or written, or its content is malformed. Attribute: path."
+);
+
 // servohex::Error => Python exception of the matching class
 pub fn to_py(e: Error) -> PyErr {
     let msg = e.to_string();
@@ -71,6 +78,21 @@ pub fn to_py(e: Error) -> PyErr {
             err
         }
         Error::Argument(_) => ArgumentError::new_err(msg),
+        Error::File { path, .. } => {
+            let err = FileError::new_err(msg);
+            Python::attach(|py| {
+                let _ = err.value(py).setattr("path", path);
+            });
+            err
+        }
+        // a stopped run is Python's KeyboardInterrupt (the caller attaches the partial result)
+        Error::Interrupted { time } => {
+            let err = pyo3::exceptions::PyKeyboardInterrupt::new_err(msg);
+            Python::attach(|py| {
+                let _ = err.value(py).setattr("time", time);
+            });
+            err
+        }
     }
 }
 
@@ -83,5 +105,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MechanicsError", py.get_type::<MechanicsError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("ArgumentError", py.get_type::<ArgumentError>())?;
+    m.add("FileError", py.get_type::<FileError>())?;
     Ok(())
 }

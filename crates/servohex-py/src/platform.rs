@@ -7,6 +7,7 @@ use crate::errors::to_py;
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use servohex::geometry::check_velocity_values;
 use servohex::kinematics::{self as kin, FkOptions};
 use servohex::{Error, Platform};
 
@@ -76,7 +77,10 @@ impl PyPlatform {
         let out = p
             .iter()
             .zip(&v)
-            .map(|(p, v)| kin::inverse_kinematics(&self.inner, p).map(|ik| kin::jacobian_dot_v(&ik, v)))
+            .map(|(p, v)| {
+                check_velocity_values("vel", v)?;
+                kin::inverse_kinematics(&self.inner, p).map(|ik| kin::jacobian_dot_v(&ik, v))
+            })
             .collect::<servohex::Result<Vec<_>>>()
             .map_err(to_py)?;
         Ok(conv::leg_rows(py, &out, self.inner.n))
@@ -91,10 +95,11 @@ impl PyPlatform {
         z: PyReadonlyArray2<'py, f64>,
         guess: PyReadonlyArray1<'py, f64>,
         tolerance: f64,
-        max_iterations: usize,
+        max_iterations: &Bound<'py, PyAny>,
         stroke_tolerance: f64,
     ) -> PyResult<(Out2<'py>, Vec<usize>, Vec<f64>)> {
-        let options = FkOptions { tolerance, max_iterations, stroke_tolerance };
+        let options = FkOptions { tolerance, max_iterations: conv::count(max_iterations, "max_iterations")?, stroke_tolerance };
+        options.check(self.inner.stroke).map_err(to_py)?;
         let z = conv::rows(&z, self.inner.n, "z")?;
         let mut guess = conv::pose(&guess, "guess")?;
         let (mut poses, mut iterations, mut residuals) = (Vec::new(), Vec::new(), Vec::new());
@@ -135,8 +140,10 @@ impl PyPlatform {
 
     // times (T,), poses (T, 6) => None, or PoseError at the first violation
     fn check_trajectory(&self, times: PyReadonlyArray1<'_, f64>, poses: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        let poses = conv::poses(&poses, "poses")?;
+        servohex::platform::check_batch("t", times.as_array().len()).map_err(to_py)?;
         let t = times.as_array().to_vec();
-        kin::check_trajectory(&self.inner, &t, &conv::poses(&poses, "poses")?).map_err(to_py)
+        kin::check_trajectory(&self.inner, &t, &poses).map_err(to_py)
     }
 
     // (B, 6) => housing and piston orientations A^{R,body} (B, n, 3, 3) each
@@ -160,5 +167,6 @@ impl PyPlatform {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPlatform>()?;
+    m.add("MAX_BATCH", servohex::platform::MAX_BATCH)?;
     Ok(())
 }

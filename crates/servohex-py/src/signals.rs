@@ -1,7 +1,7 @@
 //! `servohex::signals` for Python: one constructor per signal kind (all parameters explicit
 //! and keyword-only; the defaults and their documentation live in `python/servohex/signals.py`,
 //! which a test checks against `signal_defaults()`), the `Signal` handle with batch sampling,
-//! the AT2 reader and the feasibility check. Conversion only.
+//! the AT2 and trajectory CSV readers and the feasibility check. Conversion only.
 
 use crate::config::PyConfig;
 use crate::conv;
@@ -12,7 +12,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::signals::{
-    self as sig, Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams,
+    self as sig, Ball, BallParams, Circle, CircleParams, Column, CsvOptions, CubeCorners, CubeCornersParams, Cylinder, CylinderParams,
     Earthquake, EarthquakeParams, EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep,
     SineSweepParams, Step, StepParams, SyntheticParams, Tabulated,
 };
@@ -54,19 +54,19 @@ impl PySignal {
     }
 
     // times (N,) => pose, velocity, acceleration, jerk, each (N, 6)
-    fn sample<'py>(&self, py: Python<'py>, times: PyReadonlyArray1<'py, f64>) -> (Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>) {
-        let t = times.as_array();
-        let refs: Vec<sig::Reference> = py.detach(|| t.iter().map(|&t| self.inner.sample(t)).collect());
+    fn sample<'py>(&self, py: Python<'py>, times: PyReadonlyArray1<'py, f64>) -> PyResult<(Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>)> {
+        let t = times.as_array().to_vec();
+        let refs = py.detach(|| sig::sample_all(self.inner.as_ref(), &t)).map_err(to_py)?;
         let pick = |f: fn(&sig::Reference) -> &Vector6<f64>| {
             Array2::from_shape_fn((refs.len(), 6), |(k, i)| f(&refs[k])[i]).into_pyarray(py)
         };
-        (pick(|r| &r.pose), pick(|r| &r.velocity), pick(|r| &r.acceleration), pick(|r| &r.jerk))
+        Ok((pick(|r| &r.pose), pick(|r| &r.velocity), pick(|r| &r.acceleration), pick(|r| &r.jerk)))
     }
 
     // pose + shift, derivatives unchanged
     fn shifted(&self, py: Python<'_>, shift: PyReadonlyArray1<'_, f64>) -> PyResult<PySignal> {
         let shift = conv::pose(&shift, "shift")?;
-        let inner: Arc<dyn Signal> = Arc::new(Shifted { inner: self.inner.clone(), shift });
+        let inner: Arc<dyn Signal> = Arc::new(Shifted::new(self.inner.clone(), shift).map_err(to_py)?);
         Ok(PySignal { inner, kind: self.kind.clone(), details: self.details.bind(py).copy()?.unbind() })
     }
 }
@@ -299,6 +299,44 @@ fn read_at2<'py>(py: Python<'py>, path: std::path::PathBuf) -> PyResult<(String,
     Ok((g.name, g.dt, g.acceleration.to_pyarray(py)))
 }
 
+// path, columns (7 ints or str, or None), delimiter (one character or None)
+//   => times (N,) in s, poses (N, 6) in m and rad, the header cells read, their units
+#[pyfunction]
+#[pyo3(signature = (path, *, columns, delimiter))]
+#[allow(clippy::type_complexity)]
+fn read_trajectory_csv<'py>(
+    py: Python<'py>,
+    path: std::path::PathBuf,
+    columns: Option<Vec<Bound<'py, PyAny>>>,
+    delimiter: Option<String>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Arr2<'py>, Vec<String>, Vec<String>)> {
+    let columns = match columns {
+        None => None,
+        Some(list) => Some(
+            list.iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    if let Ok(name) = c.extract::<String>() {
+                        return Ok(Column::Name(name));
+                    }
+                    c.extract::<usize>().map(Column::Index).map_err(|_| {
+                        to_py(Error::Argument(format!("columns[{k}] = {c}: expected a field index >= 0 or a header name")))
+                    })
+                })
+                .collect::<PyResult<Vec<_>>>()?,
+        ),
+    };
+    let delimiter = match delimiter.as_deref().map(|d| (d, d.chars().count())) {
+        None => None,
+        Some((d, 1)) => d.chars().next(),
+        Some((d, _)) => return Err(to_py(Error::Argument(format!("delimiter = {d:?}: expected one character or None")))),
+    };
+    let options = CsvOptions { columns, delimiter };
+    let s = py.detach(|| sig::read_trajectory_csv(&path, &options)).map_err(to_py)?;
+    let poses = Array2::from_shape_fn((s.poses.len(), 6), |(k, i)| s.poses[k][i]).into_pyarray(py);
+    Ok((s.times.to_pyarray(py), poses, s.columns.to_vec(), s.units.to_vec()))
+}
+
 // component (0, 1, 2) => (name, dt, acceleration (N,) in m/s²)
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -392,7 +430,7 @@ fn signal_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySignal>()?;
     add_functions!(m; signal_earthquake, signal_sine_sweep, signal_circle, signal_ball, signal_cylinder,
-        signal_cube_corners, signal_step, signal_tabulated, read_at2, synthetic_ground_motion,
+        signal_cube_corners, signal_step, signal_tabulated, read_at2, read_trajectory_csv, synthetic_ground_motion,
         signal_feasibility, signal_defaults);
     Ok(())
 }

@@ -10,48 +10,26 @@ use crate::errors::to_py;
 use crate::signals::PySignal;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use servohex::actuator::HydraulicValveKind;
-use servohex::control::{self, Controller};
-use servohex::plant::sensors::{SensorChain, SensorSpec};
-use servohex::plant::{self, Plant, SensorKind};
+use servohex::actuator::{ChamberFormulation, CommandKind, FrictionLaw, HydraulicValveKind};
+use servohex::control;
+use servohex::plant::sensors::SensorSpec;
+use servohex::plant::{self, PlantOptions, SensorKind};
 use servohex::signals::Signal;
-use servohex::sim::{self, Integrator, RunOptions, RunResult};
-use servohex::{Error, Platform};
+use servohex::sim::{self, IntegratorKind, Run, RunResult, RunSpec};
+use servohex::Error;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-
-const SENSORS: &[(&str, SensorKind)] = &[
-    ("z", SensorKind::ActuatorPosition),
-    ("z_dot", SensorKind::ActuatorVelocity),
-    ("z_ddot", SensorKind::ActuatorAcceleration),
-    ("pressure", SensorKind::ChamberPressure),
-    ("spool", SensorKind::SpoolPosition),
-    ("pose", SensorKind::TablePose),
-    ("velocity", SensorKind::TableVelocity),
-    ("acceleration", SensorKind::TableAcceleration),
-];
-
-const HYDRAULIC_VALVES: &[(&str, HydraulicValveKind)] =
-    &[("servovalve", HydraulicValveKind::Servovalve), ("proportional", HydraulicValveKind::Proportional)];
-
-const INTEGRATORS: &[&str] = &["rk4", "dopri5"];
-
-// name => value, or ArgumentError listing the names
-fn choice<T: Copy>(what: &str, name: &str, options: &[(&str, T)]) -> PyResult<T> {
-    conv::choice(name, options, |names| format!("{what} \"{name}\" is not supported; supported: {}", names.join(", ")))
-}
+use std::time::Duration;
 
 /// Everything one run needs, built from names and options.
 struct Job {
-    plant: Box<dyn Plant>,
-    controller: Box<dyn Controller>,
+    run: Run,
     signal: Arc<dyn Signal>,
-    sensors: SensorChain,
-    options: RunOptions,
 }
 
 impl Job {
-    fn run(&mut self) -> RunResult {
-        sim::simulate(self.plant.as_ref(), self.controller.as_mut(), self.signal.as_ref(), &mut self.sensors, &self.options)
+    fn run(&mut self, stop: &AtomicBool) -> RunResult {
+        self.run.run(self.signal.as_ref(), stop)
     }
 }
 
@@ -71,53 +49,99 @@ impl PyRunSpec {
     }
 }
 
-// names and options => RunSpec, or the error of the first bad one
+// names and options => (RunSpec, what they resolved to), or the error of the first bad one
 #[pyfunction]
 #[pyo3(signature = (config, signal, *, plant, controller, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
-    decimation, settle, hydraulic_valve, sensors, sensor_seed, pose_from_fk))]
+    decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk))]
 #[allow(clippy::too_many_arguments)]
-fn run_spec(
-    config: &Bound<'_, PyConfig>,
-    signal: &Bound<'_, PySignal>,
-    plant: &str,
-    controller: &str,
-    t_end: f64,
-    sample_time: f64,
+fn run_spec<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    signal: &Bound<'py, PySignal>,
+    plant: Option<String>,
+    controller: Option<String>,
+    t_end: Option<f64>,
+    sample_time: Option<f64>,
     integrator: &str,
-    substeps: usize,
+    substeps: Option<usize>,
     rtol: f64,
     atol: f64,
     h_min: f64,
     decimation: usize,
     settle: f64,
-    hydraulic_valve: &str,
+    hydraulic_valve: Option<&str>,
+    chambers: Option<&str>,
+    friction: Option<&str>,
+    end_stops: Option<bool>,
     sensors: Vec<(String, f64, f64, usize)>,
     sensor_seed: u64,
     pose_from_fk: bool,
-) -> PyResult<PyRunSpec> {
-    let cfg = &config.get().inner;
-    let valve = choice("hydraulic valve", hydraulic_valve, HYDRAULIC_VALVES)?;
-    let plant = plant::build(cfg, plant, valve).map_err(to_py)?;
-    let platform = Platform::new(cfg).map_err(to_py)?;
-    let controller = control::build(cfg, &platform, controller).map_err(to_py)?;
-    let integrator = match integrator {
-        "rk4" => Integrator::Rk4 { substeps },
-        "dopri5" => Integrator::DormandPrince { rtol, atol, h_min },
-        other => {
-            return Err(to_py(Error::Argument(format!("integrator \"{other}\" is not supported; supported: {}", INTEGRATORS.join(", ")))))
-        }
+) -> PyResult<(PyRunSpec, Bound<'py, PyDict>)> {
+    let spec = RunSpec {
+        plant,
+        plant_options: PlantOptions {
+            chambers: chambers.map(ChamberFormulation::from_name).transpose().map_err(to_py)?,
+            friction: friction.map(FrictionLaw::from_name).transpose().map_err(to_py)?,
+            end_stops,
+        },
+        hydraulic_valve: hydraulic_valve.map(HydraulicValveKind::from_name).transpose().map_err(to_py)?,
+        controller,
+        t_end,
+        sample_time,
+        integrator: IntegratorKind::from_name(integrator).map_err(to_py)?,
+        substeps,
+        rtol,
+        atol,
+        h_min,
+        decimation,
+        settle,
+        sensors: sensors
+            .iter()
+            .map(|(name, noise, quantum, hold)| Ok((SensorKind::from_key(name)?, SensorSpec { noise: *noise, quantum: *quantum, hold: *hold })))
+            .collect::<servohex::Result<Vec<_>>>()
+            .map_err(to_py)?,
+        sensor_seed,
+        pose_from_fk,
     };
-    let specs = sensors
-        .iter()
-        .map(|(name, noise, quantum, hold)| Ok((choice("sensor", name, SENSORS)?, SensorSpec { noise: *noise, quantum: *quantum, hold: *hold })))
-        .collect::<PyResult<Vec<_>>>()?;
-    let mut sensors = SensorChain::new(&specs, sensor_seed).map_err(to_py)?;
-    if pose_from_fk {
-        sensors = sensors.with_pose_from_forward_kinematics(&platform);
+    let signal = signal.get().inner.clone();
+    let run = spec.build(&config.get().inner, signal.as_ref()).map_err(to_py)?;
+    let r = &run.resolved;
+    let d = PyDict::new(py);
+    d.set_item("plant", r.plant.name)?;
+    d.set_item("controller", r.controller.name)?;
+    d.set_item("hydraulic_valve", r.hydraulic_valve.map(|v| v.name()))?;
+    d.set_item("chambers", r.plant_options.chambers.map(|c| c.name()))?;
+    d.set_item("friction", r.plant_options.friction.name())?;
+    d.set_item("end_stops", r.plant_options.end_stops)?;
+    d.set_item("command_quantity", r.command.quantity())?;
+    d.set_item("command_unit", r.command.unit())?;
+    d.set_item("t_end", r.options.t_end)?;
+    d.set_item("ts", r.options.sample_time)?;
+    if let sim::Integrator::Rk4 { substeps } = r.options.integrator {
+        d.set_item("substeps", substeps)?;
     }
-    let options = RunOptions { t_end, sample_time, integrator, decimation, settle };
-    let job = Job { plant, controller, signal: signal.get().inner.clone(), sensors, options };
-    Ok(PyRunSpec { job: Mutex::new(Some(job)) })
+    Ok((PyRunSpec { job: Mutex::new(Some(Job { run, signal })) }, d))
+}
+
+// `work` on a scoped thread while this thread, without the GIL, looks for a pending signal
+// (Ctrl-C) every 20 ms; when Python's handler raises, `stop` is set and the runs end at their
+// next interrupt check with their partial results
+fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce() -> T + Send) -> T {
+    py.detach(|| {
+        std::thread::scope(|s| {
+            let handle = s.spawn(work);
+            while !handle.is_finished() {
+                std::thread::sleep(Duration::from_millis(20));
+                if !stop.load(Ordering::Relaxed) && Python::attach(|py| py.check_signals()).is_err() {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            }
+            match handle.join() {
+                Ok(t) => t,
+                Err(panic) => std::panic::resume_unwind(panic),
+            }
+        })
+    })
 }
 
 // RunResult => dict of arrays; `error` is the exception the error maps to (or None)
@@ -128,6 +152,7 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
     d.set_item("plant", r.plant.as_str())?;
     d.set_item("controller", r.controller.as_str())?;
     d.set_item("n_legs", n)?;
+    d.set_item("command_unit", r.command.unit())?;
     d.set_item("t", numpy::PyArray1::from_slice(py, &rec.t))?;
     for (name, v) in [
         ("pose", &rec.pose),
@@ -161,38 +186,65 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
     Ok(d)
 }
 
-// RunSpec => dict (GIL released while it runs)
+// RunSpec => dict (GIL released while it runs; Ctrl-C stops it with its partial result)
 #[pyfunction]
 fn simulate<'py>(py: Python<'py>, spec: &Bound<'py, PyRunSpec>) -> PyResult<Bound<'py, PyDict>> {
     let mut job = spec.get().take()?;
-    let r = py.detach(move || job.run());
+    let stop = AtomicBool::new(false);
+    let r = interruptible(py, &stop, || job.run(&stop));
     result_dict(py, r)
 }
 
-// [RunSpec] => [dict], in order, run in parallel on all cores (GIL released)
+// [RunSpec] => [dict], in order, run in parallel on all cores (GIL released; Ctrl-C stops all)
 #[pyfunction]
 fn simulate_many<'py>(py: Python<'py>, specs: Vec<Bound<'py, PyRunSpec>>) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let jobs = specs.iter().map(|s| s.get().take().map(Mutex::new)).collect::<PyResult<Vec<_>>>()?;
-    let results = py.detach(move || sim::simulate_many(jobs.len(), |k| jobs[k].lock().unwrap_or_else(|e| e.into_inner()).run()));
+    let stop = AtomicBool::new(false);
+    let results = interruptible(py, &stop, || sim::simulate_many(jobs.len(), |k| jobs[k].lock().unwrap_or_else(|e| e.into_inner()).run(&stop)));
     results.into_iter().map(|r| result_dict(py, r)).collect()
 }
 
-// the names run_spec accepts, for messages and the CLI
+// the registries: plants, controllers (with command), valves, integrators, sensors
 #[pyfunction]
 fn simulation_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("plants", plant::SUPPORTED_PLANTS.to_vec())?;
-    d.set_item("controllers", control::CONTROLLERS.iter().map(|(n, _, _)| *n).collect::<Vec<_>>())?;
-    let catalogue = control::CONTROLLERS.iter().map(|(n, model, sensors)| (*n, *model, sensors.iter().map(|s| s.name()).collect::<Vec<_>>())).collect::<Vec<_>>();
+    d.set_item("plants", plant::PLANTS.iter().map(|p| p.name).collect::<Vec<_>>())?;
+    let plants = plant::PLANTS
+        .iter()
+        .map(|p| (p.name, p.description, p.medium.name(), p.defaults.chambers.map(|c| c.name()), p.defaults.friction.name(), p.defaults.end_stops))
+        .collect::<Vec<_>>();
+    d.set_item("plant_catalogue", plants)?;
+    d.set_item("controllers", control::CONTROLLERS.iter().map(|c| c.name).collect::<Vec<_>>())?;
+    let catalogue = control::CONTROLLERS
+        .iter()
+        .map(|c| (c.name, c.model, c.sensors.iter().map(|s| s.name()).collect::<Vec<_>>(), c.command.quantity(), c.command.unit(), c.medium().name()))
+        .collect::<Vec<_>>();
     d.set_item("controller_catalogue", catalogue)?;
-    d.set_item("integrators", INTEGRATORS.to_vec())?;
-    d.set_item("hydraulic_valves", HYDRAULIC_VALVES.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;
-    d.set_item("sensors", SENSORS.iter().map(|(n, _)| *n).collect::<Vec<_>>())?;
+    d.set_item("integrators", IntegratorKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
+    d.set_item("hydraulic_valves", HydraulicValveKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
+    d.set_item("chambers", ChamberFormulation::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
+    d.set_item("friction", FrictionLaw::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
+    d.set_item("sensors", servohex::plant::sensors::ALL_SENSORS.iter().map(|k| k.key()).collect::<Vec<_>>())?;
+    d.set_item("commands", CommandKind::ALL.iter().map(|k| (k.quantity(), k.unit())).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
+// for a config: the plants it hosts and its default plant; every controller with None (it
+// can host it) or the reason it cannot
+#[pyfunction]
+fn hosted<'py>(py: Python<'py>, config: &Bound<'py, PyConfig>) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = &config.get().inner;
+    let d = PyDict::new(py);
+    d.set_item("plants", plant::hosted(cfg))?;
+    d.set_item("default_plant", plant::default_plant(cfg).name)?;
+    d.set_item("default_controller", control::default_controller(cfg).name)?;
+    let controllers = control::hosted(cfg).into_iter().map(|(c, verdict)| (c.name, verdict.err())).collect::<Vec<_>>();
+    d.set_item("controllers", controllers)?;
     Ok(d)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRunSpec>()?;
-    add_functions!(m; run_spec, simulate, simulate_many, simulation_names);
+    add_functions!(m; run_spec, simulate, simulate_many, simulation_names, hosted);
     Ok(())
 }

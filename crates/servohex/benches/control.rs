@@ -41,8 +41,9 @@ fn benches(c: &mut Criterion) {
     let pneumatic = moving_state("hahn-map", "NMNPLV");
     let hydraulic = moving_state("nanua-hydraulic", "NMHY");
     let mut group = c.benchmark_group("control");
-    for (name, _, _) in control::CONTROLLERS {
-        let (cfg, platform, m, r) = if control::HYDRAULIC_CONTROLLERS.contains(name) { &hydraulic } else { &pneumatic };
+    for info in control::CONTROLLERS {
+        let name = info.name;
+        let (cfg, platform, m, r) = if info.medium() == servohex::plant::Medium::Hydraulic { &hydraulic } else { &pneumatic };
         let mut ctrl = control::build(cfg, platform, name).unwrap();
         let mut u = LegVector::zeros();
         group.bench_function(format!("step_{name}"), |b| b.iter(|| ctrl.step(black_box(T), black_box(m), black_box(r), &mut u).unwrap()));

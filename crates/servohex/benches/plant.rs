@@ -14,7 +14,7 @@ use servohex::{Config, Platform};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    for (preset, name, substeps) in [("hahn-map", "NMNPLV", 4), ("hahn-map", "RMNP", 4), ("nanua-hydraulic", "NMHY", 8)] {
+    for (preset, name, substeps) in [("hahn-map", "NMNPLV", 4), ("hahn-map", "RMNPTV", 4), ("nanua-hydraulic", "NMHY", 8)] {
         let cfg = Config::preset(preset).unwrap();
         let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
         let home = Vector6::from_column_slice(&cfg.geometry.home_pose);

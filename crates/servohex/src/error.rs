@@ -28,12 +28,23 @@ pub enum Error {
     /// An argument of a function has the wrong size or an inadmissible value.
     #[error("argument: {0}")]
     Argument(String),
+    /// A file cannot be read or written, or its content is malformed: the path and what is wrong.
+    #[error("file {path}: {message}")]
+    File { path: String, message: String },
+    /// A run was stopped on request (an interrupt) at `time`; the result holds everything up to then.
+    #[error("interrupted at t = {time} s")]
+    Interrupted { time: f64 },
 }
 
 /// Result alias used throughout the library.
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// A file error naming the path and what is wrong with it.
+    pub fn file(path: impl std::fmt::Display, message: impl Into<String>) -> Self {
+        Error::File { path: path.to_string(), message: message.into() }
+    }
+
     /// A configuration error naming the dotted field, the offending value and the allowed range.
     pub fn config(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
         Error::Config {

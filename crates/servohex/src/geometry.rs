@@ -13,10 +13,67 @@ use nalgebra::{Matrix3, RealField, Vector3, Vector6};
 /// |cos θ| below this is treated as the Bryant-angle singularity θ = ±90°.
 pub const BRYANT_SINGULARITY_COS: f64 = 1e-6;
 
+/// Largest |x|, |y|, |z| of a pose (m): far beyond any platform, small enough that every
+/// square and product of the kinematics stays finite.
+pub const MAX_POSITION: f64 = 1e3;
+/// Largest |φ|, |θ|, |ψ| of a pose (rad): one full turn either way (a larger value is most
+/// likely an angle in degrees).
+pub const MAX_ANGLE: f64 = 2.0 * std::f64::consts::PI;
+/// Largest |ṙ| component of a table velocity v0 (m/s).
+pub const MAX_LINEAR_VELOCITY: f64 = 1e3;
+/// Largest |ω| component of a table velocity v0 (rad/s).
+pub const MAX_ANGULAR_VELOCITY: f64 = 1e3;
+
+/// Names of the six pose coordinates p0 = (x, y, z, φ, θ, ψ).
+pub const POSE_NAMES: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
+/// Names of the six velocity coordinates v0 = (ṙ in R, ω in L0).
+pub const VELOCITY_NAMES: [&str; 6] = ["x_dot", "y_dot", "z_dot", "omega_x", "omega_y", "omega_z"];
+
 /// Converts an f64 constant into the scalar type.
 #[inline(always)]
 pub fn c<T: RealField + Copy>(x: f64) -> T {
     nalgebra::convert(x)
+}
+
+/// The f64 value of a scalar (the real part of a dual number); NaN if it has none.
+#[inline(always)]
+pub fn to_f64<T: RealField + Copy>(x: T) -> f64 {
+    x.to_subset().unwrap_or(f64::NAN)
+}
+
+/// A pose p0 enters the kinematics only if every coordinate is finite, |x|, |y|, |z| ≤
+/// [`MAX_POSITION`] and |φ|, |θ|, |ψ| ≤ [`MAX_ANGLE`]; the error names `what`, the
+/// coordinate, its value and the allowed range.
+#[inline]
+pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Result<()> {
+    for k in 0..6 {
+        let v = to_f64(p0[k]);
+        let (limit, unit, bound) = if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
+        if !(v.abs() <= limit) {
+            return Err(Error::Pose(format!(
+                "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {bound}",
+                POSE_NAMES[k], POSE_NAMES[k]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// A velocity v0 = (ṙ in R, ω in L0) enters the mechanics only if every component is finite
+/// and within [`MAX_LINEAR_VELOCITY`] resp. [`MAX_ANGULAR_VELOCITY`].
+#[inline]
+pub fn check_velocity_values<T: RealField + Copy>(what: &str, v0: &Vector6<T>) -> Result<()> {
+    for k in 0..6 {
+        let v = to_f64(v0[k]);
+        let (limit, unit) = if k < 3 { (MAX_LINEAR_VELOCITY, "m/s") } else { (MAX_ANGULAR_VELOCITY, "rad/s") };
+        if !(v.abs() <= limit) {
+            return Err(Error::Argument(format!(
+                "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {limit} {unit}",
+                VELOCITY_NAMES[k], VELOCITY_NAMES[k]
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Skew-symmetric matrix: `skew(a) * b = a × b` (Hahn's tilde operator).
@@ -129,7 +186,7 @@ fn check_bryant<T: RealField + Copy>(cos_theta: T, theta: T) -> Result<()> {
         return Err(Error::Pose(format!(
             "theta = {:.6} rad is at the Bryant-angle singularity (|cos theta| < {:e}); \
              keep theta away from ±pi/2",
-            theta.to_subset().unwrap_or(f64::NAN),
+            to_f64(theta),
             BRYANT_SINGULARITY_COS
         )));
     }
@@ -182,5 +239,23 @@ mod tests {
         let err = h0(0.1, std::f64::consts::FRAC_PI_2).unwrap_err();
         assert!(err.to_string().contains("theta"), "{err}");
         assert!(t0(&Vector6::new(0.0, 0.0, 0.5, 0.0, -std::f64::consts::FRAC_PI_2, 0.0)).is_err());
+    }
+
+    #[test]
+    fn pose_and_velocity_values_are_bounded_and_finite() {
+        let ok = Vector6::new(MAX_POSITION, -MAX_POSITION, 0.5, MAX_ANGLE, 0.0, -MAX_ANGLE);
+        assert!(check_pose_values("p0", &ok).is_ok());
+        for (k, bad) in [(0, f64::INFINITY), (2, f64::NAN), (1, MAX_POSITION * (1.0 + 1e-12)), (4, -MAX_ANGLE * (1.0 + 1e-12)), (5, f64::NAN)] {
+            let mut p = ok;
+            p[k] = bad;
+            let err = check_pose_values("p0", &p).unwrap_err().to_string();
+            assert!(err.contains(&format!("p0[{k}] ({})", POSE_NAMES[k])) && err.contains("expected a finite value"), "{err}");
+        }
+        let v = Vector6::new(MAX_LINEAR_VELOCITY, 0.0, 0.0, 0.0, -MAX_ANGULAR_VELOCITY, 0.0);
+        assert!(check_velocity_values("v0", &v).is_ok());
+        let mut w = v;
+        w[3] = f64::NEG_INFINITY;
+        let err = check_velocity_values("v0", &w).unwrap_err().to_string();
+        assert!(err.contains("v0[3] (omega_x) = -inf rad/s"), "{err}");
     }
 }

@@ -3,9 +3,24 @@
 //! reference (model/data split as in Pinocchio); nothing here changes during a run.
 
 use crate::config::{Config, LegType, RigidBody};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::MAX_LEGS;
 use nalgebra::{Matrix3, Vector3, Vector6};
+
+/// Most rows one batched evaluation (poses, velocities, leg forces or displacements of a
+/// trajectory) may have: 2^20, a 17-minute trajectory at 1 kHz or a 100³ workspace grid.
+/// Larger batches are split by the caller; the cap keeps the result arrays below a few
+/// hundred MB.
+pub const MAX_BATCH: usize = 1 << 20;
+
+/// A batch of `rows` rows of `what` is admissible if it has at most [`MAX_BATCH`] rows;
+/// checked before anything is sized from it.
+pub fn check_batch(what: &str, rows: usize) -> Result<()> {
+    if rows > MAX_BATCH {
+        return Err(Error::Argument(format!("{what} has {rows} rows: expected at most {MAX_BATCH} per call (split the batch)")));
+    }
+    Ok(())
+}
 
 /// Mass properties of one body in its own frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -180,8 +180,11 @@ fn bad_inputs_are_errors_naming_the_argument() {
     expect(&BenchSpec { command: CommandSignal::Samples { dt: 0.01, values: vec![] }, ..base.clone() }, "command");
     expect(&BenchSpec { command: CommandSignal::step(f64::NAN, 1.0), ..base.clone() }, "command");
     expect(&BenchSpec { initial_pressures: Some([-1.0, 2e5]), ..base.clone() }, "initial_pressures");
-    // a config without dead volume cannot host the chamber model
-    let no_dead = cfg.replace(&[("pneumatic.dead_volume_i", "0.0")]).unwrap();
+    // a config without dead volume cannot host the chamber model: validation refuses it,
+    // and so does the model when the value is set behind validation's back
+    assert!(matches!(cfg.replace(&[("pneumatic.dead_volume_i", "0.0")]), Err(Error::Config { .. })));
+    let mut no_dead = cfg.clone();
+    no_dead.pneumatic.as_mut().unwrap().dead_volume_i = 0.0;
     assert!(matches!(bench::run(&no_dead, &base), Err(Error::Config { .. })));
 }
 

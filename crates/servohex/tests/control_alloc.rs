@@ -30,9 +30,10 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn controller_steps_do_not_allocate() {
-    for name in control::CONTROLLERS.iter().map(|c| c.0) {
+    for info in control::CONTROLLERS {
+        let name = info.name;
         // Nanua's schemes are designed for the hydraulic platform
-        let (preset, plant_name) = if control::HYDRAULIC_CONTROLLERS.contains(&name) { ("nanua-hydraulic", "NMHY") } else { ("hahn-map", "NMNPLV") };
+        let (preset, plant_name) = if info.medium() == servohex::plant::Medium::Hydraulic { ("nanua-hydraulic", "NMHY") } else { ("hahn-map", "NMNPLV") };
         let cfg = Config::preset(preset).unwrap();
         let platform = Platform::new(&cfg).unwrap();
         let p = plant::build(&cfg, plant_name, HydraulicValveKind::Proportional).unwrap();

@@ -13,8 +13,8 @@ use servohex::Config;
 fn every_controller_rides_the_earthquake_on_nmnplv() {
     let mut q = Vec::new();
     // Nanua's schemes belong to the hydraulic platform (tests/control_force.rs)
-    for (name, _, _) in control::CONTROLLERS.iter().filter(|c| !control::HYDRAULIC_CONTROLLERS.contains(&c.0)) {
-        q.push((*name, ride_earthquake(name)));
+    for info in control::CONTROLLERS.iter().filter(|c| c.medium() == servohex::plant::Medium::Pneumatic) {
+        q.push((info.name, ride_earthquake(info.name)));
     }
     let qx = |n: &str| q.iter().find(|(m, _)| *m == n).unwrap().1;
     assert!(qx("FL-RMNP") > qx("PD"), "q_x: FL-RMNP {} vs PD {}", qx("FL-RMNP"), qx("PD"));

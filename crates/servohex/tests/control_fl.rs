@@ -5,10 +5,8 @@ mod control_common;
 
 use control_common::third_order_response;
 use nalgebra::Vector6;
-use servohex::actuator::{ChamberFormulation, ValveDynamics};
 use servohex::control::{Controller, FlRmnp};
 use servohex::kinematics::LegVector;
-use servohex::mechanics::Model;
 use servohex::plant::sensors::SensorChain;
 use servohex::plant::{ActuatedPlant, Measurements, Plant, State};
 use servohex::signals::{Reference, Signal};
@@ -27,8 +25,9 @@ fn model_config(measured_acceleration: bool, poles: [f64; 3]) -> Config {
     cfg
 }
 
+/// Hahn's RMNP (18): viscous friction only, Hahn's chambers, TV, no end stops.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
-    ActuatedPlant::pneumatic(cfg, Model::Rm, ValveDynamics::Tv, ChamberFormulation::Hahn).unwrap()
+    ActuatedPlant::rmnp(cfg).unwrap()
 }
 
 fn home(cfg: &Config) -> Vector6<f64> {

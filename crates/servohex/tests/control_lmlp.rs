@@ -8,10 +8,8 @@ mod mechanics_common;
 use control_common::{ride_earthquake, third_order_response};
 use mechanics_common::redundant_hahn_config;
 use nalgebra::{DMatrix, Vector6};
-use servohex::actuator::{ChamberFormulation, ValveDynamics};
 use servohex::control::{self, Controller};
 use servohex::kinematics::LegVector;
-use servohex::mechanics::Model;
 use servohex::plant::{ActuatedPlant, LinearPlant, Lmlp, LmlpVector, Measurements, Plant, State};
 use servohex::signals::Reference;
 use servohex::sim::{IntegratorStats, Ode, Rk4};
@@ -160,9 +158,9 @@ fn an_offset_in_one_dof_decays_at_its_poles_and_leaves_the_others_at_rest() {
     }
 }
 
-/// RMNP in Hahn's form without Coulomb/Stribeck friction: the nonlinear model LMLP linearises.
+/// Hahn's RMNP (18): the nonlinear model LMLP linearises.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
-    ActuatedPlant::pneumatic(cfg, Model::Rm, ValveDynamics::Tv, ChamberFormulation::Hahn).unwrap()
+    ActuatedPlant::rmnp(cfg).unwrap()
 }
 
 #[test]

@@ -6,6 +6,7 @@
 use nalgebra::{Complex, SMatrix};
 use servohex::control::pole_placement::{closed_loop_matrix, place, place_chain};
 use servohex::control::{self, FlRmnp, MultiSensor, Pvg};
+use servohex::plant::Medium;
 use servohex::{Config, Platform};
 
 fn eigenvalues<const N: usize>(a: SMatrix<f64, N, N>) -> Vec<Complex<f64>> {
@@ -101,24 +102,25 @@ fn registry_lists_and_builds_every_controller_and_rejects_unknown_names() {
     let platform = Platform::new(&cfg).unwrap();
     let hydraulic = Config::preset("nanua-hydraulic").unwrap();
     let hydraulic_platform = Platform::new(&hydraulic).unwrap();
-    for (name, model, sensors) in control::CONTROLLERS {
-        let c = if control::HYDRAULIC_CONTROLLERS.contains(name) {
+    for info in control::CONTROLLERS {
+        let name = info.name;
+        let c = if info.medium() == Medium::Hydraulic {
             control::build(&hydraulic, &hydraulic_platform, name).unwrap()
         } else {
             control::build(&cfg, &platform, name).unwrap()
         };
-        assert_eq!(c.name(), *name);
-        assert!(!model.is_empty());
-        assert_eq!(c.sensors(), *sensors, "{name}: sensors of the table and of the controller");
+        assert_eq!(c.name(), name);
+        assert!(!info.model.is_empty());
+        assert_eq!(c.sensors(), info.sensors, "{name}: sensors of the table and of the controller");
     }
     let err = control::build(&cfg, &platform, "XYZ").err().unwrap().to_string();
     assert!(err.contains("XYZ") && err.contains("FL-RMNP"), "{err}");
     // the model-based controllers need their design table: a clear error names it
     let hyd = Config::preset("nanua-hydraulic").unwrap();
     let hp = Platform::new(&hyd).unwrap();
-    assert!(control::build(&hyd, &hp, "PD").is_ok());
+    // a pneumatic controller's voltage drives no hydraulic valve: the error names the command
     let err = control::build(&hyd, &hp, "FL-RMNP").err().unwrap().to_string();
-    assert!(err.contains("control.fl"), "{err}");
+    assert!(err.contains("voltage (V)") && err.contains("hydraulic actuators"), "{err}");
     // a pole in the right half-plane is a config error naming the field
     let bad = cfg.replace(&[("control.ms.poles", "[-20.0, 5.0, -40.0]")]).unwrap_err().to_string();
     assert!(bad.contains("control.ms.poles[1]"), "{bad}");

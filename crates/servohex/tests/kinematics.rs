@@ -231,3 +231,79 @@ fn pose_and_trajectory_checks_name_leg_time_and_amount() {
     assert!(err.contains("t = 1 s") && err.contains("leg 0") && err.contains("exceeds"), "{err}");
     assert!(check_pose(&p, &Vector6::new(0.0, 0.0, 0.5, 0.0, std::f64::consts::FRAC_PI_2, 0.0)).is_err());
 }
+
+/// A non-finite or out-of-range pose is refused where it enters, naming the coordinate, before
+/// any Jacobian or SVD is formed (an infinite pose used to hang the SVD of check_pose).
+#[test]
+fn non_finite_and_absurd_poses_are_refused_naming_the_coordinate() {
+    for name in ["hahn-map", "nanua-hydraulic"] {
+        let p = platform(name);
+        for (k, bad) in [(0, f64::INFINITY), (1, f64::NAN), (2, -f64::INFINITY), (3, f64::NAN), (4, 1e300), (5, 7.0), (0, 1001.0)] {
+            let mut pose = p.home_pose;
+            pose[k] = bad;
+            let coordinate = ["x", "y", "z", "phi", "theta", "psi"][k];
+            for err in [
+                check_pose(&p, &pose).unwrap_err(),
+                inverse_kinematics(&p, &pose).unwrap_err(),
+                check_trajectory(&p, &[0.0], &[pose]).unwrap_err(),
+            ] {
+                let msg = err.to_string();
+                assert!(matches!(err, servohex::Error::Pose(_)), "{msg}");
+                assert!(msg.contains(&format!("p0[{k}] ({coordinate})")) && msg.contains("expected a finite value"), "{msg}");
+                assert!(!msg.contains("zero length"), "{msg}");
+            }
+        }
+        // the largest admissible pose still gives a finite report
+        let far = Vector6::new(1000.0, 0.0, 0.5, 0.0, 0.0, 0.0);
+        let report = check_pose(&p, &far).unwrap();
+        assert!(report.singularity_margin.is_finite() && report.violations.len() == p.n);
+    }
+}
+
+#[test]
+fn fk_options_and_guess_are_checked_with_their_range() {
+    let p = platform("hahn-map");
+    let z = inverse_kinematics(&p, &p.home_pose).unwrap().z;
+    let z = &z.as_slice()[..6];
+    let argument = |opts: FkOptions, guess: Vector6<f64>, needle: &str| {
+        match forward_kinematics(&p, z, &guess, &opts) {
+            Err(e) => assert!(e.to_string().contains(needle), "{e} should name {needle}"),
+            Ok(s) => panic!("accepted {opts:?} from {guess:?}: {s:?}"),
+        }
+    };
+    let d = FkOptions::default();
+    // a NaN tolerance used to return the guess as the solution
+    let guess = p.home_pose + Vector6::new(0.1, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for t in [f64::NAN, 0.0, -1e-9, 1e-3 * (1.0 + 1e-9), f64::INFINITY] {
+        argument(FkOptions { tolerance: t, ..d }, guess, "tolerance");
+    }
+    for m in [0, servohex::kinematics::forward::MAX_ITERATIONS + 1, usize::MAX] {
+        argument(FkOptions { max_iterations: m, ..d }, guess, "max_iterations");
+    }
+    for s in [f64::NAN, -1e-9, p.stroke * 1.01] {
+        argument(FkOptions { stroke_tolerance: s, ..d }, guess, "stroke_tolerance");
+    }
+    let mut nan_guess = p.home_pose;
+    nan_guess[2] = f64::NAN;
+    argument(d, nan_guess, "guess[2] (z)");
+    let mut bad_z = z.to_vec();
+    bad_z[3] = f64::NAN;
+    assert!(forward_kinematics(&p, &bad_z, &p.home_pose, &d).unwrap_err().to_string().contains("leg 3"));
+    // at the boundaries the solve works
+    let loose = FkOptions { tolerance: 1e-3, max_iterations: 1, stroke_tolerance: p.stroke };
+    assert!(forward_kinematics(&p, z, &p.home_pose, &loose).is_ok());
+    let sol = forward_kinematics(&p, z, &guess, &FkOptions { max_iterations: servohex::kinematics::forward::MAX_ITERATIONS, ..d }).unwrap();
+    assert!((sol.pose - p.home_pose).amax() < 1e-9);
+}
+
+#[test]
+fn trajectory_times_and_lengths_are_checked() {
+    let p = platform("hahn-map");
+    let err = check_trajectory(&p, &[0.0, f64::NAN], &[p.home_pose, p.home_pose]).unwrap_err().to_string();
+    assert!(err.contains("times[1] = NaN"), "{err}");
+    assert!(check_trajectory(&p, &[0.0], &[p.home_pose, p.home_pose]).is_err());
+    let many = vec![p.home_pose; servohex::platform::MAX_BATCH + 1];
+    let times = vec![0.0; many.len()];
+    let err = check_trajectory(&p, &times, &many).unwrap_err().to_string();
+    assert!(err.contains("at most 1048576"), "{err}");
+}

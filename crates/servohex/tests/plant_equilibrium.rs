@@ -26,11 +26,11 @@ fn run(plant: &dyn Plant, x: &mut State, u: LegVector<f64>, t_end: f64, h: f64) 
 
 #[test]
 fn every_plant_rests_at_its_equilibrium() {
-    for (preset, names) in [("hahn-map", vec!["NMNPLV", "NMNPTV", "RMNPLV", "RMNP"]), ("nanua-hydraulic", vec!["NMHY", "RMHY"])] {
+    for (preset, names) in [("hahn-map", vec!["NMNPLV", "NMNPTV", "RMNPLV", "RMNPTV", "RMNP"]), ("nanua-hydraulic", vec!["NMHY", "RMHY"])] {
         let cfg = Config::preset(preset).unwrap();
         for name in names {
             let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
-            assert_eq!(p.name(), if name == "RMNP" { "RMNPTV".to_string() } else { name.to_string() });
+            assert_eq!(p.name(), name);
             let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
             let mut x = p.equilibrium(&home).unwrap();
             let mut dx = State::zeros();
@@ -92,5 +92,5 @@ fn unknown_plant_lists_the_supported_ones() {
     let err = plant::build(&cfg, "XXNP", HydraulicValveKind::Servovalve).err().unwrap().to_string();
     assert!(err.contains("NMNPLV") && err.contains("NMHY"), "{err}");
     let err = plant::build(&cfg, "NMHY", HydraulicValveKind::Servovalve).err().unwrap().to_string();
-    assert!(err.contains("[hydraulic]"), "{err}");
+    assert!(err.contains("needs hydraulic actuators") && err.contains("NMNPLV, NMNPTV"), "{err}");
 }

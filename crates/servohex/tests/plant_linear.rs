@@ -1,10 +1,9 @@
 //! LMLP against the nonlinear RMNP it linearises, for small motions.
 
 use nalgebra::Vector6;
-use servohex::actuator::{ChamberFormulation, HydraulicValveKind, ValveDynamics};
+use servohex::actuator::HydraulicValveKind;
 use servohex::kinematics::LegVector;
-use servohex::mechanics::Model;
-use servohex::plant::{self, ActuatedPlant, Plant, State};
+use servohex::plant::{self, Plant, State};
 use servohex::sim::{IntegratorStats, Ode, Rk4};
 use servohex::Config;
 
@@ -25,10 +24,11 @@ fn pulse(p: &dyn Plant, home: &Vector6<f64>, u: LegVector<f64>) -> Vector6<f64> 
 
 #[test]
 fn lmlp_matches_rmnp_for_small_valve_pulses() {
-    // without Coulomb/Stribeck friction the only difference is the linearisation
-    let cfg = Config::preset("hahn-map").unwrap().replace(&[("friction.coulomb", "0.0"), ("friction.static_force", "0.0")]).unwrap();
+    // Hahn's RMNP (18): viscous friction only, Hahn's chambers, TV; the only difference is the
+    // linearisation
+    let cfg = Config::preset("hahn-map").unwrap();
     let lin = plant::build(&cfg, "LMLP", HydraulicValveKind::Servovalve).unwrap();
-    let nonlin = ActuatedPlant::pneumatic(&cfg, Model::Rm, ValveDynamics::Tv, ChamberFormulation::Hahn).unwrap();
+    let nonlin = plant::build(&cfg, "RMNP", HydraulicValveKind::Servovalve).unwrap();
     let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
     let mut dx = State::zeros();
     lin.rhs(&lin.equilibrium(&home).unwrap(), &LegVector::zeros(), &mut dx).unwrap();
@@ -37,8 +37,8 @@ fn lmlp_matches_rmnp_for_small_valve_pulses() {
         let mut u = LegVector::zeros();
         // both edges slope-averaged: compare the symmetric pulse response (±u) of RMNP
         u[leg] = sign * 0.02 * lin.full_command();
-        let (a, b) = (pulse(lin.as_ref(), &home, u), pulse(&nonlin, &home, u));
-        let b_neg = pulse(&nonlin, &home, -u);
+        let (a, b) = (pulse(lin.as_ref(), &home, u), pulse(nonlin.as_ref(), &home, u));
+        let b_neg = pulse(nonlin.as_ref(), &home, -u);
         let b_lin = (b - b_neg) / 2.0; // odd part: what a linear model reproduces
         let scale = b_lin.amax();
         assert!(scale > 1e-6, "motion {scale:e}");

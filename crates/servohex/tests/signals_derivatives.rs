@@ -192,8 +192,9 @@ fn tabulated_interpolates_consistently_and_accurately() {
 
 #[test]
 fn septic_tabulation_has_a_continuous_jerk_and_reproduces_septic_polynomials() {
-    // a degree-7 polynomial is reproduced exactly from its samples
-    let c = [0.3, -1.0, 0.5, 0.25, -0.7, 0.2, 0.05, -0.01];
+    // a degree-7 polynomial is reproduced exactly from its samples (values within the 10 m
+    // of a pose offset)
+    let c = [0.03, -0.1, 0.05, 0.025, -0.07, 0.02, 0.005, -0.001];
     let poly = |t: f64, q: usize| -> f64 {
         (q..8).map(|n| {
             let fall: f64 = (0..q).map(|k| (n - k) as f64).product();

@@ -16,10 +16,11 @@ def add_preset(parser: argparse.ArgumentParser) -> None:
 
 
 def add_hydraulic_valve(parser: argparse.ArgumentParser, what: str) -> None:
-    """``--hydraulic-valve {servovalve,proportional}`` (default servovalve)."""
+    """``--hydraulic-valve {servovalve,proportional}`` (default: the valve that reads the
+    controller's command)."""
     parser.add_argument(
         "--hydraulic-valve",
         choices=("servovalve", "proportional"),
-        default="servovalve",
-        help=f"{what} (default: %(default)s)",
+        help=f"{what} (default: the one that reads the controller's command: servovalve current for RATE, "
+        "proportional spool position for FORCE and FORCE-FF)",
     )

@@ -1,24 +1,58 @@
-"""A progress bar for batches of runs, shared by the commands that run many simulations."""
+"""Progress and interruption of the commands that run many simulations (``compare``,
+``reproduce``): a live bar for runs and then for the files written, and the one line that
+says how to resume after Ctrl-C."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+import shlex
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+INTERRUPTED = 130
+"""Exit status after Ctrl-C (128 + SIGINT)."""
+
 
 @contextmanager
-def run_progress(console: Console, description: str) -> Iterator[Callable[[int, int], None]]:
-    """A live bar with runs done / all and the elapsed time (refreshed while the core runs
-    without the GIL); yields the ``progress(done, total)`` callback of
-    :func:`servohex.compare.run_cases`."""
-    columns = (SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("runs"), TimeElapsedColumn())
+def run_progress(console: Console, description: str) -> Iterator[Callable[[int, int, str], None]]:
+    """A live bar with done / all, what is counted (runs, then files) and the elapsed time
+    (refreshed while the core runs without the GIL); yields the ``progress(done, total,
+    what)`` callback of :func:`servohex.compare.run_cases` and
+    :func:`servohex.compare.write_all`."""
+    columns = (
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[what]}"),
+        TimeElapsedColumn(),
+    )
     with Progress(*columns, console=console, transient=False) as bar:
-        task = bar.add_task(description, total=None)
+        tasks: dict[str, object] = {}
 
-        def update(done: int, total: int) -> None:
-            bar.update(task, completed=done, total=total)
+        def update(done: int, total: int, what: str) -> None:
+            if what not in tasks:
+                label = description if not tasks else f"{description}: writing"
+                tasks[what] = bar.add_task(label, total=total, what=what)
+            bar.update(tasks[what], completed=done, total=total)  # type: ignore[arg-type]
 
         yield update
+
+
+def interrupted(exc: KeyboardInterrupt, command: Sequence[str]) -> int:
+    """Prints the one line after Ctrl-C: what the study folder holds and the command that
+    finishes it (``command`` plus ``--resume``); returns :data:`INTERRUPTED`."""
+    manifest = getattr(exc, "manifest", None)
+    if manifest is None:
+        print("servohex: interrupted", file=sys.stderr)
+        return INTERRUPTED
+    again = " ".join(shlex.quote(str(a)) for a in [*command, "--resume"])
+    print(
+        f"servohex: interrupted: {manifest.saved} of {manifest.planned} runs saved in {manifest.folder} "
+        f"(incomplete, see {manifest.path.name}); to finish: {again}",
+        file=sys.stderr,
+    )
+    return INTERRUPTED

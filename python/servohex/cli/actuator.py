@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
             inclination=args.inclination,
             valve=args.valve,
             chambers=args.chambers,
-            hydraulic_valve=args.hydraulic_valve,
+            hydraulic_valve=args.hydraulic_valve or "servovalve",
         )
     console.print(
         f"{cfg.name}: {result.kind} actuator of leg {args.leg}, moving mass {result.moving_mass:g} kg, "

@@ -14,6 +14,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from .. import files
 from ._arguments import add_hydraulic_valve, add_preset
 
 NAME = "bench"
@@ -75,8 +76,8 @@ def run(args: argparse.Namespace) -> int:
     Console(highlight=False).print(table)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "bench.md").write_text("\n".join(lines) + "\n")
+        files.write_text(args.out / "bench.md", "\n".join(lines) + "\n")
         record = {"date": date.today().isoformat(), "cpu": _cpu_model(), "repeat": args.repeat, "rows": [r.to_dict() for r in rows]}
-        (args.out / "bench.json").write_text(json.dumps(record, indent=2, allow_nan=True) + "\n")
+        files.write_text(args.out / "bench.json", json.dumps(record, indent=2, allow_nan=True) + "\n")
         console.print(f"wrote {args.out / 'bench.md'} and {args.out / 'bench.json'}")
     return 0

@@ -1,5 +1,7 @@
 """``servohex compare``: several controllers on one plant following one or more command
-inputs; Hahn's quality indices, the figures of Hahn sec. 4 and a table under ``--out``."""
+inputs; Hahn's quality indices, the figures of Hahn sec. 4 and a table under ``--out``.
+Each run is saved as soon as it is finished; after Ctrl-C (exit status 130) ``--resume``
+runs only what is missing."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ from pathlib import Path
 from rich.console import Console
 
 from ._arguments import add_preset
-from ._progress import run_progress
+from ._progress import interrupted, run_progress
 
 NAME = "compare"
 HELP = "run several controllers on one plant and command inputs; write q_x/q_xdd table, Hahn-style figures and results"
@@ -28,10 +30,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     add_preset(parser)
     parser.add_argument(
-        "--plant", metavar="NAME", help="plant (default: NMNPLV for a pneumatic preset, NMHY for a hydraulic one)"
+        "--plant", metavar="NAME", help="plant (default: the preset's, NMNPLV for a pneumatic preset, NMHY for a hydraulic one)"
     )
     parser.add_argument(
         "--signal",
+        "--signals",
+        dest="signal",
         type=_names,
         default=["earthquake"],
         metavar="S[,S...]",
@@ -42,27 +46,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_names,
         default=list(HAHN_REPRESENTATIVES),
         metavar="C[,C...]",
-        help=f"controllers, comma-separated; names this version does not have are skipped with a note "
+        help=f"controllers, comma-separated, case-insensitive; an unknown name is an error "
         f"(default: {','.join(HAHN_REPRESENTATIVES)})",
     )
     parser.add_argument("--t-end", type=float, metavar="S", help="end time of every run in s (default: each signal's duration)")
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the results, figures and table")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the results, figures, table and manifest.json")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="finish an interrupted comparison in --out (same arguments): load the runs it saved, run only the rest",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     from .. import load
     from ..compare import build_signal, compare
+    from ..simulation import controller_name, plants
     from . import fail
 
     cfg = load(args.preset)
-    plant = args.plant or ("NMNPLV" if cfg.actuator == "pneumatic" else "NMHY")
+    plant = args.plant or plants(cfg)[0]
     signals = [build_signal(s, cfg) for s in args.signal]  # unknown names fail before any run
+    controllers = [controller_name(c) for c in args.controllers]
+    command = ["servohex", "compare", "--preset", args.preset, "--plant", plant, "--signal", ",".join(args.signal),
+               "--controllers", ",".join(controllers), *(["--t-end", f"{args.t_end!r}"] if args.t_end is not None else []), "--out", args.out]
     console = Console(highlight=False)
-    with run_progress(console, f"{cfg.name}: {plant}") as progress:
-        comparison = compare(cfg, signals=signals, controllers=args.controllers, plant=plant, t_end=args.t_end, progress=progress)
-    for name in comparison.skipped:
-        console.print(f"note: controller {name} is not registered in this version; skipped", soft_wrap=True)
-    paths = comparison.write(args.out)
+    try:
+        with run_progress(console, f"{cfg.name}: {plant}") as progress:
+            comparison = compare(cfg, signals=signals, controllers=controllers, plant=plant, t_end=args.t_end, progress=progress,
+                                 out=args.out, resume=args.resume)
+    except KeyboardInterrupt as exc:
+        return interrupted(exc, command)
+    for note in comparison.notes:
+        console.print(f"note: {note}", soft_wrap=True)
     for row in comparison.rows():
         state = row["status"] + ("" if not row["error"] else f" ({row['error']})")
         console.print(
@@ -70,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             f"CPU median {row['cpu_median_us']:.3g} us  {state}",
             soft_wrap=True,
         )
-    console.print(f"{len(comparison.results)} runs in {comparison.wall_time:.1f} s; wrote {len(paths)} files under {args.out}", soft_wrap=True)
+    console.print(f"{len(comparison.results)} runs in {comparison.wall_time:.1f} s; wrote {len(comparison.paths)} files under {args.out}", soft_wrap=True)
     failed = [f"{sig} + {label}" for (sig, label), r in comparison.results.items() if r.status != "completed"]
     if failed:
         fail(f"{len(failed)} of {len(comparison.results)} runs stopped early ({', '.join(failed)}); see {args.out / 'quality.md'}")

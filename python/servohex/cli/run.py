@@ -1,8 +1,10 @@
 """``servohex run``: one simulation run of a preset (plant, controller, command input), with
 the result, a summary and a figure written under ``--out``.
 
-Progress: the Rust loop runs a whole simulation in one call, so the run goes to a worker
-thread (the core releases the GIL) while the terminal shows a spinner with the elapsed time.
+Progress: the Rust loop runs a whole simulation in one call on this (the main) thread, so
+that Ctrl-C reaches it (the core stops within a few hundred samples and hands back what it
+recorded, which is then written like a finished run with status "interrupted"); a small
+thread keeps the spinner's elapsed time current meanwhile.
 """
 
 from __future__ import annotations
@@ -36,12 +38,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--plant",
         metavar="NAME",
-        help="plant: NMNPLV, NMNPTV, RMNPLV, RMNP (pneumatic) or NMHY, RMHY (hydraulic) "
-        "(default: NMNPLV for a pneumatic preset, NMHY for a hydraulic one)",
+        help="plant: NMNPLV, NMNPTV, RMNPLV, RMNPTV, RMNP (Hahn eq. 18), LMLP (pneumatic) or NMHY, RMHY "
+        "(hydraulic); 'servohex info' says what each contains (default: NMNPLV for a pneumatic preset, "
+        "NMHY for a hydraulic one)",
     )
-    parser.add_argument("--controller", default="PD", metavar="NAME", help="controller (default: %(default)s)")
+    from ..simulation import controller_catalogue
+
+    by_medium: dict[str, list[str]] = {}
+    for c in controller_catalogue():
+        by_medium.setdefault(c.medium, []).append(c.name)
     parser.add_argument(
+        "--controller",
+        metavar="NAME",
+        help="controller, case-insensitive: for a "
+        + "; for a ".join(f"{medium} preset {', '.join(names)}" for medium, names in by_medium.items())
+        + " ('servohex info --preset P' says which P can host, and why not the others) (default: PD for a "
+        "pneumatic preset, RATE for a hydraulic one)",
+    )
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
         "--signal", choices=SIGNALS, default="earthquake", help="command input, with its defaults (default: %(default)s)"
+    )
+    source.add_argument(
+        "--signal-file", type=Path, metavar="PATH",
+        help="command input from a trajectory CSV file instead: columns t, x, y, z, phi, theta, psi picked by header name, "
+        "units from the header such as 'x [mm]', offsets from the home pose (see help(servohex.signals.from_csv); "
+        "--signal-param sets its options, e.g. tolerance=1e-4 or relative=False)",
     )
     parser.add_argument(
         "--signal-param",
@@ -67,6 +89,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--decimation", type=int, default=1, metavar="N", help="record every N-th sample (default: %(default)s)")
     add_hydraulic_valve(parser, "valve of the hydraulic plants")
+    parser.add_argument("--chambers", choices=("thermal", "hahn"), help="chamber equations of a pneumatic plant (default: the plant's)")
+    parser.add_argument("--friction", choices=("stribeck", "viscous", "off"), help="friction law (default: the plant's)")
+    parser.add_argument(
+        "--end-stops", choices=("on", "off"), help="whether the end stops act (default: the plant's)"
+    )
     parser.add_argument(
         "--force", action="store_true", help="run even if the reference fails the feasibility check (stroke, singularity, speed)"
     )
@@ -80,27 +107,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import SimulationError, load, signals, simulate
+    from ..simulation import controllers, plants
     from . import fail
 
     cfg = load(args.preset)
-    plant = args.plant or ("NMNPLV" if cfg.actuator == "pneumatic" else "NMHY")
-    signal = _signal(signals, args.signal, args.signal_param, cfg)
+    plant = args.plant or plants(cfg)[0]
+    controller = args.controller or controllers(cfg)[0]
+    if args.signal_file is None:
+        signal, label = _signal(signals, args.signal, args.signal_param, cfg), args.signal
+    else:
+        signal, label = _signal(signals, "from_csv", args.signal_param, cfg, path=args.signal_file), str(args.signal_file)
     if not args.force:
         signals.feasibility(cfg, signal)
     t_end = signal.duration if args.t_end is None else args.t_end
     console = Console(highlight=False)
     console.print(
-        f"{cfg.name}: {plant} + {args.controller}, {args.signal} for {t_end:g} s, {args.integrator}", soft_wrap=True
+        f"{cfg.name}: {plant} + {controller}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True
     )
 
-    outcome: dict[str, Any] = {}
+    done = threading.Event()
+    error: BaseException | None = None
+    start = time.perf_counter()
+    with console.status(f"simulating {t_end:g} s") as status:
 
-    def work() -> None:
+        def tick() -> None:
+            while not done.wait(0.1):
+                status.update(f"simulating {t_end:g} s of {label} on {plant} + {controller}: {time.perf_counter() - start:.1f} s elapsed")
+
+        threading.Thread(target=tick, name="servohex-progress", daemon=True).start()
         try:
-            outcome["result"] = simulate(
+            result = simulate(
                 cfg,
                 plant=plant,
-                controller=args.controller,
+                controller=controller,
                 signal=signal,
                 t_end=t_end,
                 ts=args.ts,
@@ -112,37 +151,35 @@ def run(args: argparse.Namespace) -> int:
                 decimation=args.decimation,
                 settle=args.settle,
                 hydraulic_valve=args.hydraulic_valve,
+                chambers=args.chambers,
+                friction=args.friction,
+                end_stops=None if args.end_stops is None else args.end_stops == "on",
             )
-        except Exception as exc:  # handed to the main thread
-            outcome["error"] = exc
+        except (SimulationError, KeyboardInterrupt) as exc:
+            if getattr(exc, "result", None) is None:
+                raise
+            error, result = exc, exc.result  # type: ignore[union-attr]
+        finally:
+            done.set()
 
-    worker = threading.Thread(target=work, name="servohex-run", daemon=True)
-    start = time.perf_counter()
-    with console.status(f"simulating {t_end:g} s") as status:
-        worker.start()
-        while worker.is_alive():
-            worker.join(0.1)
-            status.update(f"simulating {t_end:g} s of {args.signal} on {plant} + {args.controller}: {time.perf_counter() - start:.1f} s elapsed")
-
-    error = outcome.get("error")
-    if error is not None and not isinstance(error, SimulationError):
-        raise error
-    result = outcome["result"] if error is None else error.result
     summary = result.summary()
     for line in _console_lines(summary):
         console.print(line, soft_wrap=True)
     if args.out is not None:
         written = write_outputs(result, summary, args.out)
         console.print("wrote " + ", ".join(str(p) for p in written), soft_wrap=True)
+    if isinstance(error, KeyboardInterrupt):
+        console.print(f"interrupted at t = {result.t_reached:g} s; the partial result is marked status \"interrupted\"")
+        return 130
     if error is not None:
         fail(error)
         return 1
     return 0
 
 
-def _signal(signals: Any, name: str, params: list[str], cfg: Any) -> Any:
+def _signal(signals: Any, name: str, params: list[str], cfg: Any, **given: Any) -> Any:
     build = getattr(signals, name)
-    allowed = [p for p in inspect.signature(build).parameters if p != "home"]
+    allowed = [p for p in inspect.signature(build).parameters if p != "home" and p not in given]
     kwargs: dict[str, Any] = {}
     for item in params:
         key, sep, text = item.partition("=")
@@ -155,7 +192,7 @@ def _signal(signals: Any, name: str, params: list[str], cfg: Any) -> Any:
             kwargs[key] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             kwargs[key] = text
-    return build(home=cfg, **kwargs)
+    return build(home=cfg, **given, **kwargs)
 
 
 def _console_lines(s: dict[str, Any]) -> list[str]:
@@ -172,12 +209,15 @@ def _console_lines(s: dict[str, Any]) -> list[str]:
 
 
 def write_outputs(result: Any, summary: dict[str, Any], out: Path) -> list[Path]:
-    """Writes result.parquet, summary.json, summary.md and pose.png into ``out``."""
+    """Writes result.parquet, summary.json, summary.md and pose.png into ``out``, each
+    atomically (:func:`servohex.files.atomic`)."""
+    from .. import files
+
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "result.parquet", out / "summary.json", out / "summary.md", out / "pose.png"]
     result.save(paths[0])
-    paths[1].write_text(json.dumps(_finite_or_null(summary), indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    paths[2].write_text(summary_markdown(summary), encoding="utf-8")
+    files.write_text(paths[1], json.dumps(_finite_or_null(summary), indent=2, allow_nan=False) + "\n")
+    files.write_text(paths[2], summary_markdown(summary))
     result.plot(paths[3])
     return paths
 

@@ -31,7 +31,53 @@ pub struct FrictionModel {
     pub smoothing_velocity: f64,
 }
 
+/// Which parts of the friction law a plant applies (a plant option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionLaw {
+    /// Viscous plus smoothed Stribeck: the friction models of Hahn's simulation plant (sec. 4).
+    Stribeck,
+    /// The viscous part d_k ż alone: Hahn's D_k ż inside RM (Hahn eq. 8c) and LM.
+    Viscous,
+    /// No friction at all.
+    Off,
+}
+
+impl FrictionLaw {
+    /// Every law, by [`FrictionLaw::name`].
+    pub const ALL: [FrictionLaw; 3] = [FrictionLaw::Stribeck, FrictionLaw::Viscous, FrictionLaw::Off];
+
+    /// The name used in options: "stribeck", "viscous" or "off".
+    pub fn name(self) -> &'static str {
+        match self {
+            FrictionLaw::Stribeck => "stribeck",
+            FrictionLaw::Viscous => "viscous",
+            FrictionLaw::Off => "off",
+        }
+    }
+
+    /// The law named `name` (case-insensitive), or an error listing the names.
+    pub fn from_name(name: &str) -> crate::Result<FrictionLaw> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| crate::Error::Argument(format!("friction \"{name}\" is not supported; supported: stribeck, viscous, off")))
+    }
+}
+
 impl FrictionModel {
+    /// The model with only the parts of `law`: the Stribeck level (F_C, F_S) zero for
+    /// [`FrictionLaw::Viscous`], everything zero for [`FrictionLaw::Off`].
+    pub fn with_law(mut self, law: FrictionLaw) -> FrictionModel {
+        if law != FrictionLaw::Stribeck {
+            self.coulomb = 0.0;
+            self.static_force = 0.0;
+        }
+        if law == FrictionLaw::Off {
+            self.viscous = 0.0;
+        }
+        self
+    }
+
     /// Copies the validated `[friction]` section.
     pub fn new(f: &Friction) -> FrictionModel {
         FrictionModel {

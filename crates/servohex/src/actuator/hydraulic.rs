@@ -77,20 +77,15 @@ pub struct HydraulicModel {
 }
 
 impl HydraulicModel {
-    /// Builds the actuator from a validated config with a `[hydraulic]` section; the rod end
-    /// sees `hydraulic.ambient_pressure`.
+    /// Builds the actuator from a config with a `[hydraulic]` section; the rod end sees
+    /// `hydraulic.ambient_pressure`. The config is validated ([`Config::validate`]: a positive
+    /// dead volume, …), which is the one place of every rule on its values.
     pub fn new(cfg: &Config, valve: HydraulicValveKind) -> Result<HydraulicModel> {
         let h = cfg
             .hydraulic
             .as_ref()
             .ok_or_else(|| Error::config("hydraulic", "absent", "a [hydraulic] section for a hydraulic actuator model"))?;
-        if h.dead_volume.is_nan() || h.dead_volume <= 0.0 {
-            return Err(Error::config(
-                "hydraulic.dead_volume",
-                h.dead_volume,
-                "> 0 for the chamber model: the compressibility law divides by the chamber volume",
-            ));
-        }
+        cfg.validate()?;
         let full = PI / 4.0 * h.bore * h.bore;
         Ok(HydraulicModel {
             supply_pressure: h.supply_pressure,

@@ -9,6 +9,7 @@
 //! - [`servovalve`]: two-stage servovalve and proportional valve (Nanua app. B);
 //! - [`friction`]: viscous plus smoothed Stribeck friction;
 //! - [`end_stop`]: stiff one-sided stops at z = 0 and z = stroke;
+//! - [`command`]: the quantity and unit of a valve command, checked between controller and plant;
 //! - [`mod@bench`]: a single actuator pushing a mass, integrated by fixed-step RK4.
 //!
 //! Conventions: SI, pressures absolute. z is the piston position from the chamber-I stop;
@@ -23,6 +24,7 @@
 //! ([`end_stop::force`]).
 
 pub mod bench;
+pub mod command;
 pub mod end_stop;
 pub mod friction;
 pub mod hydraulic;
@@ -31,8 +33,9 @@ pub mod pneumatic;
 pub mod servovalve;
 pub mod valve;
 
+pub use command::CommandKind;
 pub use end_stop::{Contact, EndStopModel};
-pub use friction::FrictionModel;
+pub use friction::{FrictionLaw, FrictionModel};
 pub use hydraulic::{HydraulicModel, HydraulicState};
 pub use linear_pneumatics::{Lp, LpActuator, LpOperatingPoint};
 pub use pneumatic::{ChamberFormulation, Np, PneumaticModel, PneumaticState};

@@ -65,6 +65,27 @@ pub enum ChamberFormulation {
     Hahn,
 }
 
+impl ChamberFormulation {
+    /// Both forms, by [`ChamberFormulation::name`].
+    pub const ALL: [ChamberFormulation; 2] = [ChamberFormulation::Thermal, ChamberFormulation::Hahn];
+
+    /// The name used in options: "thermal" or "hahn".
+    pub fn name(self) -> &'static str {
+        match self {
+            ChamberFormulation::Thermal => "thermal",
+            ChamberFormulation::Hahn => "hahn",
+        }
+    }
+
+    /// The form named `name` (case-insensitive), or an error listing the names.
+    pub fn from_name(name: &str) -> Result<ChamberFormulation> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| Error::Argument(format!("chambers \"{name}\" is not supported; supported: thermal, hahn")))
+    }
+}
+
 /// One servopneumatic actuator: gas, cylinder and valve parameters (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PneumaticModel {
@@ -107,21 +128,15 @@ pub struct PneumaticModel {
 }
 
 impl PneumaticModel {
-    /// Builds the actuator model from a validated config with a `[pneumatic]` section.
+    /// Builds the actuator model from a config with a `[pneumatic]` section. The config is
+    /// validated ([`Config::validate`]: positive dead volumes, κ > 1, …), which is the one
+    /// place of every rule on its values.
     pub fn new(cfg: &Config, dynamics: ValveDynamics, formulation: ChamberFormulation) -> Result<PneumaticModel> {
         let p = cfg
             .pneumatic
             .as_ref()
             .ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for a pneumatic actuator model"))?;
-        for (field, v) in [("pneumatic.dead_volume_i", p.dead_volume_i), ("pneumatic.dead_volume_ii", p.dead_volume_ii)] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(Error::config(
-                    field,
-                    v,
-                    "> 0 for the chamber model: p V = m R T needs a positive volume at the end stop",
-                ));
-            }
-        }
+        cfg.validate()?;
         let full = PI / 4.0 * p.bore * p.bore;
         Ok(PneumaticModel {
             supply_pressure: p.supply_pressure,

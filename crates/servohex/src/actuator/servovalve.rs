@@ -37,6 +37,42 @@ pub enum HydraulicValveKind {
     Proportional,
 }
 
+impl HydraulicValveKind {
+    /// Both kinds, by [`HydraulicValveKind::name`].
+    pub const ALL: [HydraulicValveKind; 2] = [HydraulicValveKind::Servovalve, HydraulicValveKind::Proportional];
+
+    /// The name used in options and files: "servovalve" or "proportional".
+    pub fn name(self) -> &'static str {
+        match self {
+            HydraulicValveKind::Servovalve => "servovalve",
+            HydraulicValveKind::Proportional => "proportional",
+        }
+    }
+
+    /// One line on the valve.
+    pub fn description(self) -> &'static str {
+        match self {
+            HydraulicValveKind::Servovalve => "two-stage servovalve",
+            HydraulicValveKind::Proportional => "proportional valve",
+        }
+    }
+
+    /// The kind named `name` (case-insensitive), or an error listing the names.
+    pub fn from_name(name: &str) -> crate::Result<HydraulicValveKind> {
+        Self::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(name)).ok_or_else(|| {
+            crate::Error::Argument(format!("hydraulic valve \"{name}\" is not supported; supported: servovalve, proportional"))
+        })
+    }
+
+    /// The command this valve reads.
+    pub fn command(self) -> super::CommandKind {
+        match self {
+            HydraulicValveKind::Servovalve => super::CommandKind::Current,
+            HydraulicValveKind::Proportional => super::CommandKind::SpoolPosition,
+        }
+    }
+}
+
 /// Spool dynamics of one hydraulic valve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpoolValveModel {

@@ -1,17 +1,25 @@
 //! Parameter sets: TOML files deserialised with serde, then validated value by value.
 //!
-//! All values are SI (m, kg, s, Pa absolute, K, V). Unknown keys are rejected with the key's
-//! name; every range check names the dotted field, the value and the allowed range
-//! ([`validate`]). Presets ship inside the Python package (`python/servohex/presets`) and are
-//! compiled into the library ([`presets`]) so the Rust side can load them by name too.
+//! All values are SI (m, kg, s, Pa absolute, K, V). Parsing is strict: unknown keys, values
+//! of the wrong type, integers out of range and arrays of the wrong length are rejected with
+//! the key's name or the line and column; every range check names the dotted field, the
+//! value and the allowed range ([`validate`]). Presets ship inside the Python package
+//! (`python/servohex/presets`) and are compiled into the library ([`presets`]) so the Rust
+//! side can load them by name too.
 
 mod presets;
 mod validate;
 
 pub use presets::{preset_names, preset_toml};
+pub use validate::{scalar_rules, ScalarRule};
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
+use std::io::Read;
+use std::path::Path;
+
+/// Largest parameter text or file (bytes); the presets are about 10 kB.
+pub const MAX_TOML_BYTES: usize = 1 << 20;
 
 /// 3-vector in a config file.
 pub type Vec3 = [f64; 3];
@@ -352,17 +360,22 @@ pub struct FlDesign {
     pub measured_acceleration: bool,
 }
 
-/// SM on RMNP: sliding surface σ = ë + C2 ė + C1 e, reaching law σ̇ = −η sat(σ/φ).
+/// SM on RMNP: sliding surface σ = ë + C2 ė + C1 e, reaching law σ̇ = −ρ σ − K sat(σ/Φ)
+/// with the switching gain K from the uncertainty bounds and the boundary layer Φ from the
+/// bandwidth of the dynamics RMNP leaves out (`control::sliding_mode`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SmDesign {
-    /// Two real poles per DOF of the motion on the surface (rad/s, < 0).
+    /// Two real poles per DOF of the motion on the surface (rad/s, < 0), rows x, y, z, phi,
+    /// theta, psi.
     pub surface_poles: [[f64; 2]; 6],
-    /// Reaching gain η per DOF (m/s³ for x, y, z; rad/s³ for the angles), > 0.
-    pub reaching_gain: [f64; 6],
-    /// Boundary-layer half-width φ per DOF (m/s², rad/s²), > 0; inside it the reaching law
-    /// is linear with the pole −η/φ.
-    pub boundary_layer: [f64; 6],
+    /// −ρ: pole of the proportional part of the reaching law (rad/s, < 0); it must be slower
+    /// than the boundary layer's −λ_Φ.
+    pub reaching_pole: f64,
+    /// δ: the table + payload mass and inertia of the plant may be (1 ± δ) times the
+    /// configured ones; the switching gain covers that and the leg inertia RM leaves out
+    /// (relative, 0 ≤ δ < 1).
+    pub mass_uncertainty: f64,
     /// Φ3 = p̈0 from the table acceleration sensor (true) or the RMNP model (false), as for FL.
     pub measured_acceleration: bool,
 }
@@ -378,18 +391,44 @@ pub struct PdGains {
 }
 
 impl Config {
-    /// Parses and validates a TOML parameter set.
+    /// Parses and validates a TOML parameter set. A syntax error, an unknown key or a value of
+    /// the wrong type is an [`Error::Config`] on the field `"toml"` whose value gives the line
+    /// and column.
     pub fn from_toml(text: &str) -> Result<Config> {
-        let cfg: Config = toml::from_str(text).map_err(|e| {
-            let msg = e.message().to_string();
-            Error::config(
-                "toml",
-                e.span().map(|s| format!("bytes {}..{}", s.start, s.end)).unwrap_or_default(),
-                msg,
+        parse(text, None)
+    }
+
+    /// Reads, parses and validates a TOML parameter file. A file that cannot be read (missing,
+    /// a directory, no permission, larger than [`MAX_TOML_BYTES`]) is an [`Error::File`]; one
+    /// that is not UTF-8 text or not a valid parameter set is an [`Error::Config`] whose value
+    /// names the path and the place.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Config> {
+        let path = path.as_ref();
+        let shown = path.display();
+        let io = |e: std::io::Error| {
+            Error::file(
+                &shown,
+                match e.kind() {
+                    std::io::ErrorKind::NotFound => "no such file".to_string(),
+                    std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+                    _ => e.to_string(),
+                },
             )
+        };
+        if std::fs::metadata(path).map_err(io)?.is_dir() {
+            return Err(Error::file(&shown, "is a directory, expected a TOML parameter file"));
+        }
+        let mut bytes = Vec::new();
+        std::fs::File::open(path).and_then(|f| f.take(MAX_TOML_BYTES as u64 + 1).read_to_end(&mut bytes)).map_err(io)?;
+        if bytes.len() > MAX_TOML_BYTES {
+            return Err(Error::file(&shown, format!("larger than {MAX_TOML_BYTES} bytes: not a parameter file")));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let line = e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+            Error::config("toml", format!("{shown}, line {line}, byte {at}"), "UTF-8 text (the file is not a TOML text file)")
         })?;
-        cfg.validate()?;
-        Ok(cfg)
+        parse(&text, Some(&shown.to_string()))
     }
 
     /// Loads a shipped preset by name.
@@ -426,6 +465,67 @@ impl Config {
     pub fn n_legs(&self) -> usize {
         self.geometry.base_joints.len()
     }
+}
+
+/// Parses `text` strictly (see the module doc) and validates it; errors give the line and
+/// column, after `source` if given.
+fn parse(text: &str, source: Option<&str>) -> Result<Config> {
+    let place = |span: Option<std::ops::Range<usize>>| {
+        let at = span.map_or(0, |s| s.start);
+        let (line, column) = line_and_column(text, at);
+        match source {
+            Some(path) => format!("{path}, line {line}, column {column}"),
+            None => format!("line {line}, column {column}"),
+        }
+    };
+    if text.len() > MAX_TOML_BYTES {
+        return Err(Error::config("toml", format!("{} bytes", text.len()), format!("at most {MAX_TOML_BYTES} bytes of TOML")));
+    }
+    let cfg: Config = toml::from_str(text).map_err(|e| Error::config("toml", place(e.span()), e.message().to_string()))?;
+    // serde fills a fixed-size array from the first entries of a longer one: compare the
+    // lengths of every array of the text with those of the parsed config
+    let table: toml::Table = toml::from_str(text).map_err(|e| Error::config("toml", place(e.span()), e.message().to_string()))?;
+    let canonical = toml::Table::try_from(&cfg).expect("a Config always serialises");
+    array_lengths(&toml::Value::Table(table), &toml::Value::Table(canonical), "")?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// 1-based line and column (in characters) of byte offset `at` of `text`.
+fn line_and_column(text: &str, at: usize) -> (usize, usize) {
+    let mut end = at.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// Every array of `given` has the length of the same array of `parsed` (keys absent from
+/// `parsed` are empty optional tables and are skipped).
+fn array_lengths(given: &toml::Value, parsed: &toml::Value, path: &str) -> Result<()> {
+    match (given, parsed) {
+        (toml::Value::Table(g), toml::Value::Table(p)) => {
+            for (key, value) in g {
+                if let Some(q) = p.get(key) {
+                    let sub = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+                    array_lengths(value, q, &sub)?;
+                }
+            }
+        }
+        (toml::Value::Array(g), toml::Value::Array(p)) => {
+            if g.len() != p.len() {
+                return Err(Error::config(path, format!("{} entries", g.len()), format!("an array of {} entries", p.len())));
+            }
+            for (k, (a, b)) in g.iter().zip(p).enumerate() {
+                array_lengths(a, b, &format!("{path}[{k}]"))?;
+            }
+        }
+        _ => {}
+    }
+    Ok(())
 }
 
 fn parse_toml_value(key: &str, text: &str) -> Result<toml::Value> {

@@ -25,7 +25,7 @@ pub use multi_sensor::MultiSensor;
 pub use pd::Pd;
 pub use pole_placement_valve::Pvg;
 pub use prefilter::{kinematic_prefilter, kinematic_prefilter_rates, LegRates, LegReference};
-pub use registry::{build, CONTROLLERS, HYDRAULIC_CONTROLLERS};
+pub use registry::{build, default_controller, hosted, info, ControllerInfo, CONTROLLERS};
 pub use sliding_mode::SlidingMode;
 
 use crate::error::Result;

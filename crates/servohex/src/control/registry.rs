@@ -1,42 +1,118 @@
 //! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
-//! sensors it reads, and how it is built from a configuration.
+//! sensors it reads, the valve command it writes, and how it is built from a configuration.
 
 use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pvg, SlidingMode};
+use crate::actuator::{CommandKind, HydraulicValveKind};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
-use crate::plant::SensorKind;
+use crate::plant::{Medium, SensorKind};
 use crate::platform::Platform;
 
 use SensorKind::*;
 
-/// (name, model it is based on (Hahn Table 2), sensors), in the order of Hahn sec. 3 and
-/// Table 2. The sensors of FL-RMNP, FL-LMLP, GS-LMLP and SM are those of the presets
-/// (`measured_acceleration = true`); with `false` they do without the table acceleration.
-pub const CONTROLLERS: &[(&str, &str, &[SensorKind])] = &[
-    ("PD", "kinematic prefilter (3a)", &[ActuatorPosition, ActuatorVelocity]),
-    ("MS", "kinematic prefilter (3a); leg-space linear model (valve, air springs, leg-space mass matrix)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
-    ("PVG", "kinematic prefilter (3a); leg-space linear model with LV (10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
-    ("CF-NM", "nonlinear 13-mass model NM (5)", &[TablePose, TableVelocity, ChamberPressure]),
-    ("CF-RM", "nonlinear single-mass model RM (8)", &[TablePose, TableVelocity, ChamberPressure]),
-    ("CF-LM", "linear single-mass model LM (9)", &[TablePose, TableVelocity, ChamberPressure]),
-    ("FL-RMNP", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
-    ("FL-LMLP", "LM (9), LP (15) and TV (10a) about rest in the home pose", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
-    ("GS-LMLP", "LM (9), LP (15) and TV (10a) re-derived at the measured operating point (p0c, p_Lc) every sample", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
-    ("SM", "RM (8), NP (14) and TV (10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
-    ("RATE", "Nanua (9): per-leg PD on limb lengths to the two-stage servovalve current", &[ActuatorPosition, ActuatorVelocity]),
-    ("FORCE", "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve", &[TablePose, TableVelocity, ChamberPressure]),
-    ("FORCE-FF", "FORCE plus feed-forward of the NM static leg forces and of the piston leakage flow", &[TablePose, TableVelocity, ChamberPressure]),
+/// What a controller name means.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerInfo {
+    pub name: &'static str,
+    /// The model it is based on (Hahn Table 2) or its law, in words.
+    pub model: &'static str,
+    /// Sensors it reads (those of the presets, `measured_acceleration = true`, for FL-RMNP,
+    /// FL-LMLP, GS-LMLP and SM; with `false` they do without the table acceleration).
+    pub sensors: &'static [SensorKind],
+    /// The valve command it writes.
+    pub command: CommandKind,
+}
+
+impl ControllerInfo {
+    /// The medium of the valves its command drives.
+    pub fn medium(&self) -> Medium {
+        match self.command {
+            CommandKind::Voltage => Medium::Pneumatic,
+            CommandKind::Current | CommandKind::SpoolPosition => Medium::Hydraulic,
+        }
+    }
+
+    /// The hydraulic valve its command drives (Nanua's pairing: RATE the servovalve, FORCE
+    /// and FORCE-FF the proportional valve); `None` for pneumatic controllers.
+    pub fn hydraulic_valve(&self) -> Option<HydraulicValveKind> {
+        self.command.hydraulic_valve()
+    }
+}
+
+const fn pneumatic(name: &'static str, model: &'static str, sensors: &'static [SensorKind]) -> ControllerInfo {
+    ControllerInfo { name, model, sensors, command: CommandKind::Voltage }
+}
+
+/// Every controller, in the order of Hahn sec. 3 and Table 2, then Nanua's.
+pub const CONTROLLERS: &[ControllerInfo] = &[
+    pneumatic("PD", "kinematic prefilter (Hahn eq. 3a); PD on the actuator displacements", &[ActuatorPosition, ActuatorVelocity]),
+    pneumatic("MS", "kinematic prefilter (Hahn eq. 3a); leg-space linear model (valve, air springs, leg-space mass matrix)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
+    pneumatic("PVG", "kinematic prefilter (Hahn eq. 3a); leg-space linear model with LV (Hahn eq. 10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
+    pneumatic("CF-NM", "nonlinear 13-mass model NM (Hahn eq. 5)", &[TablePose, TableVelocity, ChamberPressure]),
+    pneumatic("CF-RM", "nonlinear single-mass model RM (Hahn eq. 8)", &[TablePose, TableVelocity, ChamberPressure]),
+    pneumatic("CF-LM", "linear single-mass model LM (Hahn eq. 9)", &[TablePose, TableVelocity, ChamberPressure]),
+    pneumatic("FL-RMNP", "RM (Hahn eq. 8), NP (Hahn eq. 14) and TV (Hahn eq. 10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    pneumatic("FL-LMLP", "LM (Hahn eq. 9), LP (Hahn eq. 15) and TV (Hahn eq. 10a) about rest in the home pose", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    pneumatic(
+        "GS-LMLP",
+        "LM (Hahn eq. 9), LP (Hahn eq. 15) and TV (Hahn eq. 10a) re-derived at the measured operating point (p0c, p_Lc) every sample",
+        &[TablePose, TableVelocity, TableAcceleration, ChamberPressure],
+    ),
+    pneumatic("SM", "RM (Hahn eq. 8), NP (Hahn eq. 14) and TV (Hahn eq. 10a) with a sliding surface and a switching term", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    ControllerInfo {
+        name: "RATE",
+        model: "Nanua (9): per-leg PD on limb lengths to the two-stage servovalve current",
+        sensors: &[ActuatorPosition, ActuatorVelocity],
+        command: CommandKind::Current,
+    },
+    ControllerInfo {
+        name: "FORCE",
+        model: "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve",
+        sensors: &[TablePose, TableVelocity, ChamberPressure],
+        command: CommandKind::SpoolPosition,
+    },
+    ControllerInfo {
+        name: "FORCE-FF",
+        model: "FORCE plus feed-forward of the NM static leg forces and of the piston leakage flow",
+        sensors: &[TablePose, TableVelocity, ChamberPressure],
+        command: CommandKind::SpoolPosition,
+    },
 ];
 
-/// The controllers of [`CONTROLLERS`] that drive hydraulic valves (Nanua's schemes) and are
-/// built from a hydraulic configuration; all others need a pneumatic one.
-pub const HYDRAULIC_CONTROLLERS: &[&str] = &["RATE", "FORCE", "FORCE-FF"];
+/// The controller named `name` (case-insensitive), or an error listing the names.
+pub fn info(name: &str) -> Result<&'static ControllerInfo> {
+    CONTROLLERS.iter().find(|c| c.name.eq_ignore_ascii_case(name)).ok_or_else(|| {
+        let names: Vec<&str> = CONTROLLERS.iter().map(|c| c.name).collect();
+        Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names.join(", ")))
+    })
+}
+
+/// The controller a config runs when none is named: PD for pneumatic actuators, Nanua's
+/// RATE (PD on the limb lengths to the servovalve current) for hydraulic ones.
+pub fn default_controller(config: &Config) -> &'static ControllerInfo {
+    let name = match Medium::of(config) {
+        Medium::Pneumatic => "PD",
+        Medium::Hydraulic => "RATE",
+    };
+    info(name).expect("the default controllers are in CONTROLLERS")
+}
 
 /// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
 pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
-    let upper = name.to_ascii_uppercase();
-    Ok(match upper.as_str() {
+    let info = info(name)?;
+    let medium = Medium::of(config);
+    if info.medium() != medium {
+        return Err(Error::Argument(format!(
+            "controller {} writes a {} for {} valves; config \"{}\" has {} actuators",
+            info.name,
+            info.command,
+            info.medium().name(),
+            config.name,
+            medium.name()
+        )));
+    }
+    Ok(match info.name {
         "PD" => Box::new(Pd::new(platform, &config.control.pd)?),
         "MS" => Box::new(MultiSensor::new(config, platform)?),
         "PVG" => Box::new(Pvg::new(config, platform)?),
@@ -50,9 +126,22 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         "RATE" => Box::new(Pd::rate(config, platform)?),
         "FORCE" => Box::new(ForceFeedback::new(config, platform, false)?),
         "FORCE-FF" => Box::new(ForceFeedback::new(config, platform, true)?),
-        _ => {
-            let names: Vec<&str> = CONTROLLERS.iter().map(|c| c.0).collect();
-            return Err(Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names.join(", "))));
-        }
+        other => unreachable!("controller {other} is in CONTROLLERS but has no constructor"),
     })
+}
+
+/// Every controller with whether `config` can host it: `Ok` or the reason it cannot (the
+/// error of building it).
+pub fn hosted(config: &Config) -> Vec<(&'static ControllerInfo, std::result::Result<(), String>)> {
+    let platform = Platform::new(config);
+    CONTROLLERS
+        .iter()
+        .map(|c| {
+            let verdict = match &platform {
+                Ok(p) => build(config, p, c.name).map(|_| ()).map_err(|e| e.to_string()),
+                Err(e) => Err(e.to_string()),
+            };
+            (c, verdict)
+        })
+        .collect()
 }

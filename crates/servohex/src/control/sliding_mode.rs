@@ -1,23 +1,62 @@
-//! SM: a sliding-mode controller on RMNP with a boundary layer (Hahn sec. 4 names it; the
-//! design here is documented in full).
+//! SM: sliding-mode control of RMNP with a boundary layer. Hahn names SM among the simulated
+//! controllers (sec. 4) and judges every controller also by its sensitivity to the mass and
+//! inertia of the table and load (sec. 4 (iii), (iv)), but gives no law; the design here is the
+//! classic one for a model with bounded parametric uncertainty (Slotine and Li, *Applied
+//! Nonlinear Control*, 1991, sec. 7.1–7.3), worked out for RMNP.
 //!
-//! # Design
+//! # Plant form
 //!
-//! The output y = p0 has relative degree 3 per DOF on RMNP, y⃛ = α(x) + β(x) u (see
-//! [`super::feedback_linearization`] for α, β, Φ2, Φ3 and the edge branches). With the error
+//! The output y = p0 has relative degree 3 per DOF on RMNP, y⃛ = α(x) + β(x) u (Hahn 23b, 23c;
+//! see [`super::feedback_linearization`] for α, β, Φ2, Φ3 and the edge branches). With
 //! e = y_d − y, ė = ẏ_d − Φ2, ë = ÿ_d − Φ3:
 //!
-//! - **surface**, per DOF: σ = ë + C2 ė + C1 e. On σ = 0 the error obeys ë + C2 ė + C1 e = 0,
-//!   with C1 = λ1 λ2, C2 = −(λ1 + λ2) from `[control.sm] surface_poles`.
-//! - **reaching law**: σ̇ = −η sat(σ/φ), sat(s) = clamp(s, −1, 1). Since
-//!   σ̇ = y⃛_d − α − β u + C2 ë + C1 ė, the control is
-//!   u = β⁻¹ (y⃛_d − α + C2 ë + C1 ė + η sat(σ/φ)).
-//!   Outside the layer |σ| > φ the surface is reached at the rate η (`reaching_gain`) against
-//!   any model error whose effect on y⃛ is smaller than η.
-//! - **boundary layer** |σ| ≤ φ (`boundary_layer`): the switching is replaced by the linear
-//!   law σ̇ = −(η/φ) σ, which removes the chattering that a pure sign law excites in the valve
-//!   and the air springs; inside the layer SM is the FL law with the poles λ1, λ2 and −η/φ,
-//!   and the error stays within the layer's image |ë + C2 ė + C1 e| ≤ φ.
+//! - **surface**, per DOF: σ = ë + C2 ė + C1 e, C1 = λ1 λ2, C2 = −(λ1 + λ2) from
+//!   `[control.sm] surface_poles`. On σ = 0 the error obeys ë + C2 ė + C1 e = 0.
+//! - **law**: u = β⁻¹ (v − α), v = w + r,
+//!   w = y⃛_d + C2 ë + C1 ė + ρ σ,  r_j = K_j sat(σ_j / Φ_j),  sat(s) = clamp(s, −1, 1),
+//!   with −ρ = `reaching_pole`. On the design model σ̇ = −ρ σ − r: outside the layer
+//!   (|σ_j| > Φ_j) σ̇_j = −ρ σ_j − K_j sign σ_j, inside it σ̇_j = −λ_Φ σ_j.
+//!
+//! # Switching gain K (from the uncertainty bounds)
+//!
+//! **Mass and inertia.** The leg forces reach the output through T0 M⁻¹ J_t6ᵀ, so a plant whose
+//! mass matrix is M instead of RM's M̂ turns the commanded jerk v into (I + E) v with
+//! E = T0 M⁻¹ M̂ T0⁻¹ − I (the jerk of T0's and J_t6's rates, which the mass does not scale, is
+//! left out of the bound). M ranges over M_NM + s M̂ for |s| ≤ δ (`mass_uncertainty`): NM adds
+//! the leg inertia that RM leaves out, s M̂ a table and payload heavier or lighter by the fraction
+//! s. |E| is the entrywise largest |E| over 11 values of s from −δ to δ, at rest in the home pose.
+//!
+//! **Friction.** RM keeps the viscous leg damping; the Coulomb and static friction of the plant
+//! (at most F_f = `friction.static_force` per leg) acts on ÿ through T0 M⁻¹ J_t6ᵀ, at most
+//! D_j = max_s Σ_i |(T0 M⁻¹ J_t6ᵀ)_ji| F_f in DOF j. It is constant between leg reversals and
+//! steps at a reversal, which no finite K can dominate at the level of y⃛: σ jumps by up to
+//! 2 D_j. The reaching margin η_j = 2 D_j |λ_slow,j| (λ_slow the slower surface pole) undoes the
+//! largest such jump within 1/|λ_slow,j|, the time constant of the motion on the surface.
+//!
+//! With the true σ̇ = −ρ σ − (I + E) r − E w outside the layer, σ_j σ̇_j ≤ −(ρ |σ_j| + η_j) |σ_j|
+//! holds for every E within the bound if (I − |E|) K ≥ |E| |w| + η, i.e. per sample
+//!
+//! K = (I − |E|)⁻¹ (|E| |w| + η),
+//!
+//! which needs (I − |E|)⁻¹ ≥ 0 entrywise (spectral radius of |E| below 1; checked when the
+//! controller is built). K grows with the jerk that the mass error would scale.
+//!
+//! # Boundary layer Φ (from the unmodelled bandwidth)
+//!
+//! Inside the layer the switching term is the linear r = (λ_Φ − ρ) σ, i.e. Φ = K / (λ_Φ − ρ),
+//! and the law is linear with the poles λ1, λ2 and −λ_Φ. λ_Φ is limited by what RMNP leaves
+//! out (Slotine and Li sec. 7.3: λ ≤ 1/(3 T_A) for an unmodelled delay T_A): the valve lag, TV
+//! for LV (Hahn 10a for 10b; a second-order lag of natural frequency ω_v and damping ζ delays
+//! by 2 ζ/ω_v), and the sample-and-hold (T_s/2):
+//!
+//! λ_Φ = 1 / (3 (2 ζ/ω_v + T_s/2))    ([`layer_bandwidth`]; 122 rad/s for the preset).
+//!
+//! Outside the layer the correction is held at K, the bound of what the model errors can take
+//! away; the state leaves the layer where the uncertainty exceeds the bounds (a start off the
+//! reference, friction or mass beyond them, the valve lag at high frequency). So SM differs
+//! from FL-RMNP, whose third pole is placed below the valve mode with no uncertainty in view,
+//! by a layer pole at the limit the unmodelled dynamics allow and by the saturation at K; with
+//! K → 0 it is FL-RMNP with the poles λ1, λ2, −ρ.
 //!
 //! ë uses Φ3 from the model or from the table acceleration sensor (`measured_acceleration`,
 //! see FL-RMNP for why the preset measures it).
@@ -30,11 +69,40 @@ use super::pole_placement::place_chain;
 use super::Controller;
 use crate::config::Config;
 use crate::error::{Error, Result};
+use crate::geometry::t0;
 use crate::kinematics::LegVector;
+use crate::mechanics::{mass_matrix, rm_dynamics, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use nalgebra::Vector6;
+use nalgebra::{Matrix6, Vector6};
+
+/// Number of table + payload mass fractions s in [−δ, δ] at which the bound |E| is taken.
+const MASS_SAMPLES: usize = 11;
+
+/// λ_Φ = 1 / (3 (2 ζ/ω_v + T_s/2)) (rad/s): the boundary-layer bandwidth that the valve lag
+/// (natural frequency ω_v in rad/s, damping ζ) and the sample-and-hold (T_s in s) allow.
+pub fn layer_bandwidth(natural_frequency: f64, damping: f64, sample_time: f64) -> f64 {
+    1.0 / (3.0 * (2.0 * damping / natural_frequency + 0.5 * sample_time))
+}
+
+/// The sliding variable and the switching term at one sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Surface {
+    /// σ per DOF (m/s², rad/s²).
+    pub sigma: Vector6<f64>,
+    /// Switching gain K per DOF (m/s³, rad/s³).
+    pub gain: Vector6<f64>,
+    /// Boundary-layer half-width Φ = K / (λ_Φ − ρ) per DOF (m/s², rad/s²).
+    pub layer: Vector6<f64>,
+}
+
+impl Surface {
+    /// True if some DOF is outside its boundary layer, |σ_j| > Φ_j.
+    pub fn outside(&self) -> bool {
+        (0..6).any(|j| self.sigma[j].abs() > self.layer[j])
+    }
+}
 
 /// The SM controller.
 #[derive(Debug, Clone)]
@@ -42,33 +110,121 @@ pub struct SlidingMode {
     model: RmnpModel,
     c1: Vector6<f64>,
     c2: Vector6<f64>,
-    eta: Vector6<f64>,
-    inv_phi: Vector6<f64>,
+    /// ρ (1/s).
+    rate: f64,
+    /// λ_Φ (1/s).
+    layer_bandwidth: f64,
+    /// |E|.
+    coupling: Matrix6<f64>,
+    /// (I − |E|)⁻¹.
+    gain_map: Matrix6<f64>,
+    /// η (m/s³, rad/s³).
+    margin: Vector6<f64>,
+    /// D: the largest friction acceleration per DOF (m/s², rad/s²).
+    friction: Vector6<f64>,
     command_max: f64,
     measured_acceleration: bool,
+    last: Surface,
 }
 
 impl SlidingMode {
-    /// SM from `[control.sm]` of a pneumatic configuration.
+    /// SM from `[control.sm]` of a pneumatic configuration, with the gain bounds of the
+    /// configured masses, friction and valve.
     pub fn new(config: &Config, platform: &Platform) -> Result<SlidingMode> {
         let design = config.control.sm.as_ref().ok_or_else(|| Error::config("control.sm", "absent", "a [control.sm] table with the SM design"))?;
+        let pn = config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section: SM is designed on RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
-        let (mut c1, mut c2) = (Vector6::zeros(), Vector6::zeros());
+        let (mut c1, mut c2, mut slow) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
         for (dof, p) in design.surface_poles.iter().enumerate() {
             let [a, b] = place_chain(p);
             c1[dof] = a;
             c2[dof] = b;
+            slow[dof] = p[0].abs().min(p[1].abs());
         }
+        let (coupling, friction) = uncertainty_bounds(config, platform, design.mass_uncertainty)?;
+        // (I − |E|) is a Z-matrix: its inverse is ≥ 0 exactly when the gain condition can be met
+        let gain_map = (Matrix6::identity() - coupling)
+            .try_inverse()
+            .filter(|g| g.iter().all(|v| *v >= 0.0))
+            .ok_or_else(|| {
+                Error::config(
+                    "control.sm.mass_uncertainty",
+                    design.mass_uncertainty,
+                    format!(
+                        "a bound for which the switching gain exists: the relative input-gain error |E| reaches {:.3} (the spectral radius of |E| must be < 1)",
+                        coupling.amax()
+                    ),
+                )
+            })?;
         Ok(SlidingMode {
             command_max: model.actuator.valve.command_max,
             model,
             c1,
             c2,
-            eta: Vector6::from_column_slice(&design.reaching_gain),
-            inv_phi: Vector6::from_fn(|k, _| 1.0 / design.boundary_layer[k]),
+            rate: -design.reaching_pole,
+            layer_bandwidth: layer_bandwidth(pn.valve.natural_frequency, pn.valve.damping, config.simulation.sample_time),
+            coupling,
+            gain_map,
+            margin: (friction * 2.0).component_mul(&slow),
+            friction,
             measured_acceleration: design.measured_acceleration,
+            last: Surface::default(),
         })
     }
+
+    /// λ_Φ (rad/s), the pole of σ inside the boundary layer.
+    pub fn layer_bandwidth(&self) -> f64 {
+        self.layer_bandwidth
+    }
+
+    /// ρ (1/s), the rate of the proportional part of the reaching law.
+    pub fn reaching_rate(&self) -> f64 {
+        self.rate
+    }
+
+    /// |E|, the bound of the relative input-gain error.
+    pub fn coupling(&self) -> &Matrix6<f64> {
+        &self.coupling
+    }
+
+    /// D, the largest acceleration per DOF of the friction RM leaves out (m/s², rad/s²).
+    pub fn friction_bound(&self) -> &Vector6<f64> {
+        &self.friction
+    }
+
+    /// η, the reaching margin per DOF (m/s³, rad/s³).
+    pub fn margin(&self) -> &Vector6<f64> {
+        &self.margin
+    }
+
+    /// σ, K and Φ of the last step.
+    pub fn surface(&self) -> &Surface {
+        &self.last
+    }
+}
+
+/// |E| and D (see the module doc) at rest in the home pose.
+fn uncertainty_bounds(config: &Config, platform: &Platform, delta: f64) -> Result<(Matrix6<f64>, Vector6<f64>)> {
+    let home = Vector6::from_column_slice(&config.geometry.home_pose);
+    let m_rm = mass_matrix(platform, Model::Rm, &home)?;
+    let m_nm = mass_matrix(platform, Model::Nm, &home)?;
+    let t = t0(&home)?;
+    let t_inv = t.try_inverse().ok_or_else(|| Error::Pose("T0 is singular in the home pose".into()))?;
+    let jacobian = rm_dynamics(platform, &home, &Vector6::zeros())?.jacobian;
+    let f_max = config.friction.static_force.max(config.friction.coulomb);
+    let (mut coupling, mut friction) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
+    for k in 0..MASS_SAMPLES {
+        let s = delta * (2.0 * k as f64 / (MASS_SAMPLES - 1) as f64 - 1.0);
+        let m_inv = (m_nm + m_rm * s).cholesky().ok_or_else(|| Error::Mechanics("NM mass matrix with the payload range is not positive definite".into()))?.inverse();
+        let e = t * m_inv * m_rm * t_inv - Matrix6::identity();
+        coupling = coupling.zip_map(&e, |a, b| a.max(b.abs()));
+        let to_output = t * m_inv * jacobian.transpose();
+        for j in 0..6 {
+            let d: f64 = (0..platform.n).map(|i| to_output[(j, i)].abs()).sum::<f64>() * f_max;
+            friction[j] = friction[j].max(d);
+        }
+    }
+    Ok((coupling, friction))
 }
 
 impl Controller for SlidingMode {
@@ -86,9 +242,13 @@ impl Controller for SlidingMode {
         let e_dot = r.velocity - terms.phi2;
         let e_ddot = r.acceleration - if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
         let sigma = e_ddot + self.c2.component_mul(&e_dot) + self.c1.component_mul(&e);
-        let reach = Vector6::from_fn(|k, _| self.eta[k] * (sigma[k] * self.inv_phi[k]).clamp(-1.0, 1.0));
-        let jerk = r.jerk - terms.alpha + self.c2.component_mul(&e_ddot) + self.c1.component_mul(&e_dot) + reach;
-        self.model.invert(&terms, &jerk, u)?;
+        let w = r.jerk + self.c2.component_mul(&e_ddot) + self.c1.component_mul(&e_dot) + sigma * self.rate;
+        let gain = self.gain_map * (self.coupling * w.abs() + self.margin);
+        let slope = self.layer_bandwidth - self.rate;
+        // K sat(σ/Φ) with Φ = K/slope, written so that K = 0 needs no division
+        let switching = Vector6::from_fn(|j, _| (slope * sigma[j]).clamp(-gain[j], gain[j]));
+        self.last = Surface { sigma, gain, layer: gain / slope };
+        self.model.invert(&terms, &(w + switching - terms.alpha), u)?;
         for i in 0..self.model.platform.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);
         }

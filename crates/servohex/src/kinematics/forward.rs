@@ -28,6 +28,33 @@ impl Default for FkOptions {
     }
 }
 
+/// Largest admissible [`FkOptions::tolerance`] (m): a looser "solution" is not a pose.
+pub const MAX_TOLERANCE: f64 = 1e-3;
+/// Largest admissible [`FkOptions::max_iterations`]: Newton converges in a handful of
+/// iterations or not at all.
+pub const MAX_ITERATIONS: usize = 1000;
+
+impl FkOptions {
+    /// Checks the options: 0 < tolerance ≤ [`MAX_TOLERANCE`], 1 ≤ max_iterations ≤
+    /// [`MAX_ITERATIONS`], 0 ≤ stroke_tolerance ≤ `stroke`; the error names the option, its
+    /// value and the range.
+    pub fn check(&self, stroke: f64) -> Result<()> {
+        if !(self.tolerance > 0.0 && self.tolerance <= MAX_TOLERANCE) {
+            return Err(Error::Argument(format!("tolerance = {} m: expected 0 < tolerance <= {MAX_TOLERANCE:e} m", self.tolerance)));
+        }
+        if !(1..=MAX_ITERATIONS).contains(&self.max_iterations) {
+            return Err(Error::Argument(format!("max_iterations = {}: expected an integer 1 to {MAX_ITERATIONS}", self.max_iterations)));
+        }
+        if !(self.stroke_tolerance >= 0.0 && self.stroke_tolerance <= stroke) {
+            return Err(Error::Argument(format!(
+                "stroke_tolerance = {} m: expected 0 <= stroke_tolerance <= leg.stroke = {stroke} m",
+                self.stroke_tolerance
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// A converged forward-kinematics solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FkSolution {
@@ -50,9 +77,12 @@ fn residual(platform: &Platform, p0: &Vector6<f64>, z: &[f64]) -> Result<(f64, s
 
 /// Solves t_t(p0) = z from `guess` (typically the last solution, else the home pose).
 ///
-/// Fails, naming the residual, when the iteration does not converge, and fails when it
-/// converges outside the workspace (another assembly mode, or a Bryant-angle singularity).
+/// Fails for inadmissible options ([`FkOptions::check`]), leg displacements or guess, fails,
+/// naming the residual, when the iteration does not converge, and fails when it converges
+/// outside the workspace (another assembly mode, or a Bryant-angle singularity).
 pub fn forward_kinematics(platform: &Platform, z: &[f64], guess: &Vector6<f64>, options: &FkOptions) -> Result<FkSolution> {
+    options.check(platform.stroke)?;
+    crate::geometry::check_pose_values("guess", guess)?;
     if z.len() != platform.n {
         return Err(Error::Argument(format!("z has {} entries, the platform has {} legs", z.len(), platform.n)));
     }
@@ -66,6 +96,7 @@ pub fn forward_kinematics(platform: &Platform, z: &[f64], guess: &Vector6<f64>, 
     }
     let mut p = *guess;
     let (mut res, mut ik) = residual(platform, &p, z)?;
+
     let mut lambda = 0.0;
     let mut iterations = 0;
     while res >= options.tolerance {

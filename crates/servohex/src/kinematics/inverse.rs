@@ -10,7 +10,7 @@
 
 use super::{LegMatrix, LegVector};
 use crate::error::{Error, Result};
-use crate::geometry::{c, split_pose};
+use crate::geometry::{c, check_pose_values, split_pose};
 use crate::platform::Platform;
 use nalgebra::{Matrix3, RealField, Vector3, Vector6};
 
@@ -46,9 +46,11 @@ pub struct InverseKinematics<T: RealField + Copy> {
     pub z: LegVector<T>,
 }
 
-/// z = t_t(p0) with the leg vectors (Hahn 3a). Fails if a leg has zero length; stroke limits
-/// are checked separately ([`super::check_pose`]).
+/// z = t_t(p0) with the leg vectors (Hahn 3a). Fails for a pose outside the admissible values
+/// ([`check_pose_values`]) and if a leg has zero length; stroke limits are checked separately
+/// ([`super::check_pose`]).
 pub fn inverse_kinematics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>) -> Result<InverseKinematics<T>> {
+    check_pose_values("p0", p0)?;
     let (r, a) = split_pose(p0);
     let zero = Vector3::zeros();
     let empty = LegGeometry { base: zero, top: zero, arm: zero, vector: zero, length: T::zero(), unit: zero };

@@ -20,7 +20,7 @@
 use super::InverseKinematics;
 use crate::config::LegType;
 use crate::error::{Error, Result};
-use crate::geometry::{c, skew};
+use crate::geometry::{c, skew, to_f64};
 use crate::platform::Platform;
 use nalgebra::{Matrix3, Matrix3x6, RealField, Vector3};
 
@@ -53,7 +53,7 @@ fn joint_frame<T: RealField + Copy>(axis: &Vector3<T>, u: &Vector3<T>, leg: usiz
     if !(s > c(UNIVERSAL_JOINT_MIN_SINE)) {
         return Err(Error::Pose(format!(
             "leg {leg}: the {which} universal joint is in gimbal lock (leg axis parallel to its fixed axis, sine {:.3e})",
-            s.to_subset().unwrap_or(f64::NAN)
+            to_f64(s)
         )));
     }
     let ex = cross / s;

@@ -44,20 +44,31 @@ fn characteristic_length(platform: &Platform) -> f64 {
     (0..platform.n).map(|i| platform.table_joints[i].norm()).sum::<f64>() / platform.n as f64
 }
 
+/// Iteration cap of the SVD of J_t6 (a 6 × n matrix converges in a few dozen sweeps).
+const SVD_MAX_ITERATIONS: usize = 1000;
+
 /// (condition number, smallest singular value) of J_t6 with rotational columns scaled by L_c.
-pub fn jacobian_condition(platform: &Platform, ik: &InverseKinematics<f64>) -> (f64, f64) {
+/// Fails if J_t6 is not finite or its SVD does not converge within the iteration cap.
+pub fn jacobian_condition(platform: &Platform, ik: &InverseKinematics<f64>) -> Result<(f64, f64)> {
     let j = jacobian(ik);
     let lc = characteristic_length(platform);
     let scaled = DMatrix::from_fn(platform.n, 6, |i, k| if k < 3 { j[(i, k)] } else { j[(i, k)] / lc });
-    let sv = scaled.singular_values();
+    let at = || format!("at p0 = {:?}", ik.pose.as_slice());
+    if !scaled.iter().all(|x| x.is_finite()) {
+        return Err(Error::Pose(format!("J_t6 is not finite {}", at())));
+    }
+    let svd = scaled
+        .try_svd(false, false, f64::EPSILON, SVD_MAX_ITERATIONS)
+        .ok_or_else(|| Error::Pose(format!("the SVD of J_t6 did not converge in {SVD_MAX_ITERATIONS} iterations {}", at())))?;
+    let sv = svd.singular_values;
     let (max, min) = (sv.max(), sv.min());
-    (if min > 0.0 { max / min } else { f64::INFINITY }, min)
+    Ok((if min > 0.0 { max / min } else { f64::INFINITY }, min))
 }
 
-/// Stroke margins and conditioning at `p0`; fails only for degenerate poses.
+/// Stroke margins and conditioning at `p0`; fails only for inadmissible or degenerate poses.
 pub fn check_pose(platform: &Platform, p0: &Vector6<f64>) -> Result<PoseReport> {
-    crate::geometry::t0(p0)?;
     let ik = inverse_kinematics(platform, p0)?;
+    crate::geometry::t0(p0)?;
     let mut margin = LegVector::zeros();
     let mut violations = Vec::new();
     for i in 0..platform.n {
@@ -70,7 +81,7 @@ pub fn check_pose(platform: &Platform, p0: &Vector6<f64>) -> Result<PoseReport> 
         }
     }
     let min_margin = (0..platform.n).map(|i| margin[i]).fold(f64::INFINITY, f64::min);
-    let (condition, singularity_margin) = jacobian_condition(platform, &ik);
+    let (condition, singularity_margin) = jacobian_condition(platform, &ik)?;
     Ok(PoseReport { z: ik.z, stroke_margin: margin, min_margin, condition, singularity_margin, violations })
 }
 
@@ -79,6 +90,10 @@ pub fn check_pose(platform: &Platform, p0: &Vector6<f64>) -> Result<PoseReport> 
 pub fn check_trajectory(platform: &Platform, times: &[f64], poses: &[Vector6<f64>]) -> Result<()> {
     if times.len() != poses.len() {
         return Err(Error::Argument(format!("{} times but {} poses", times.len(), poses.len())));
+    }
+    crate::platform::check_batch("poses", poses.len())?;
+    if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+        return Err(Error::Argument(format!("times[{k}] = {} s: expected finite sample times", times[k])));
     }
     for (t, p) in times.iter().zip(poses) {
         let report = check_pose(platform, p).map_err(|e| Error::Pose(format!("t = {t} s: {e}")))?;

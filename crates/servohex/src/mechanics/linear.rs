@@ -19,6 +19,7 @@
 //!
 //! leaving only ∂v̇0/∂p0 to AD, one `Dual64` evaluation per pose coordinate.
 
+use super::state_space::check_input;
 use super::{b_m, dynamics, state_derivative, static_leg_forces, Actuation, Model};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -50,6 +51,7 @@ pub struct Linearization {
 
 /// Linearises `model` at the state `x_c` = (p0, v0) and input `u_c`.
 pub fn linearize(platform: &Platform, model: Model, x_c: &SVector<f64, 12>, u_c: &LegVector<f64>, act: &Actuation) -> Result<Linearization> {
+    check_input(platform, u_c)?;
     let seed = |re: f64, k: usize| D::new(re, Derivative::derivative_generic(Const::<DIRECTIONS>, U1, k));
     let x = SVector::<D, 12>::from_fn(|k, _| seed(x_c[k], k));
     let u = LegVector::<D>::from_fn(|i, _| if i < platform.n { seed(u_c[i], 12 + i) } else { D::from_re(0.0) });
@@ -75,6 +77,7 @@ pub fn linearize(platform: &Platform, model: Model, x_c: &SVector<f64, 12>, u_c:
 /// [`linearize`] at x_c = (`p0c`, v0 = 0) and input `u_c` by the standstill structure of the
 /// module doc: six directional derivatives instead of 12 + n. Allocates nothing.
 pub fn linearize_at_standstill(platform: &Platform, model: Model, p0c: &Vector6<f64>, u_c: &LegVector<f64>, act: &Actuation) -> Result<Linearization> {
+    check_input(platform, u_c)?;
     let n = platform.n;
     let mut x_c = SVector::<f64, 12>::zeros();
     x_c.fixed_rows_mut::<6>(0).copy_from(p0c);

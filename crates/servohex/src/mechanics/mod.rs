@@ -53,6 +53,7 @@ pub mod reference_dae;
 pub mod state_space;
 pub mod statics;
 
+pub(crate) use crate::geometry::to_f64;
 use crate::error::{Error, Result};
 use crate::kinematics::{LegMatrix, LegVector};
 use crate::platform::Platform;
@@ -151,7 +152,27 @@ pub fn dynamics<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vec
     }
 }
 
-/// Forward dynamics: v̇0 for leg forces F (N) at (p0, v0) (Hahn 1b).
+/// Largest |F_i| of a leg force given to the mechanics (N): a hundred times the largest
+/// hydraulic actuators of shaking tables.
+pub const MAX_LEG_FORCE: f64 = 1e8;
+
+/// Leg forces enter the mechanics only if the first n are finite with |F_i| ≤ [`MAX_LEG_FORCE`];
+/// the error names the leg, the value and the range.
+pub fn check_leg_forces<T: RealField + Copy>(platform: &Platform, leg_forces: &[T]) -> Result<()> {
+    if leg_forces.len() < platform.n {
+        return Err(Error::Argument(format!("leg_forces has {} entries, the platform has {} legs", leg_forces.len(), platform.n)));
+    }
+    for (i, f) in leg_forces.iter().take(platform.n).enumerate() {
+        let v = to_f64(*f);
+        if !(v.abs() <= MAX_LEG_FORCE) {
+            return Err(Error::Argument(format!("leg_forces[{i}] = {v} N: expected a finite value with |F| <= {MAX_LEG_FORCE:e} N")));
+        }
+    }
+    Ok(())
+}
+
+/// Forward dynamics: v̇0 for leg forces F (N) at (p0, v0) (Hahn 1b). Fails for an inadmissible
+/// pose, velocity or leg force ([`check_leg_forces`]).
 pub fn forward_dynamics<T: RealField + Copy>(
     platform: &Platform,
     model: Model,
@@ -159,14 +180,11 @@ pub fn forward_dynamics<T: RealField + Copy>(
     v0: &Vector6<T>,
     leg_forces: &LegVector<T>,
 ) -> Result<Vector6<T>> {
+    check_leg_forces(platform, leg_forces.as_slice())?;
     dynamics(platform, model, p0, v0)?.acceleration(leg_forces)
 }
 
 /// The generalised mass matrix M(p0) of `model` (kg, kg m, kg m²).
 pub fn mass_matrix<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vector6<T>) -> Result<Matrix6<T>> {
     Ok(dynamics(platform, model, p0, &Vector6::zeros())?.mass)
-}
-
-pub(crate) fn to_f64<T: RealField + Copy>(x: T) -> f64 {
-    x.to_subset().unwrap_or(f64::NAN)
 }

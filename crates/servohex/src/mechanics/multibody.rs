@@ -234,6 +234,7 @@ fn leg_motion<T: RealField + Copy>(
 /// Velocities and bias accelerations of every leg's housing and piston at the pose of `ik`
 /// and velocity v0; entries ≥ n are zero.
 pub fn leg_motions<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<[LegMotion<T>; MAX_LEGS]> {
+    crate::geometry::check_velocity_values("v0", v0)?;
     let (z3, zm) = (Vector3::zeros(), Matrix3::zeros());
     let empty = LegMotion {
         length: T::zero(),
@@ -331,9 +332,11 @@ fn local_terms<T: RealField + Copy>(
 
 /// NM at (p0, v0): M, q_G, q_W (Hahn 1b, 2c–2e) and J_t6.
 ///
-/// Fails for poses where a leg has zero length or a universal joint is in gimbal lock
-/// ([`crate::error::Error::Pose`]).
+/// Fails for an inadmissible pose or velocity ([`crate::geometry::check_pose_values`],
+/// [`crate::geometry::check_velocity_values`]) and for poses where a leg has zero length or a
+/// universal joint is in gimbal lock ([`crate::error::Error::Pose`]).
 pub fn nm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    crate::geometry::check_velocity_values("v0", v0)?;
     let (legs, a) = leg_geometries(platform, p0)?;
     let mut out = rm_from_geometry(platform, &legs, &a, v0);
     let rdot = Vector3::new(v0[0], v0[1], v0[2]);

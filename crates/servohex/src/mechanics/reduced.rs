@@ -14,7 +14,7 @@
 use super::inertia::JointInertia;
 use super::Dynamics;
 use crate::error::{Error, Result};
-use crate::geometry::{c, skew, split_pose};
+use crate::geometry::{c, check_pose_values, check_velocity_values, skew, split_pose};
 use crate::kinematics::{LegMatrix, LegVector};
 use crate::platform::Platform;
 use crate::MAX_LEGS;
@@ -56,9 +56,11 @@ pub(crate) struct Leg<T: RealField + Copy> {
     pub length: T,
 }
 
-/// The legs at p0 (entries ≥ n zero) and A^{RL0}; fails if a leg has zero length.
+/// The legs at p0 (entries ≥ n zero) and A^{RL0}; fails for an inadmissible pose
+/// ([`check_pose_values`]) or if a leg has zero length.
 #[inline]
 pub(crate) fn leg_geometries<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>) -> Result<([Leg<T>; MAX_LEGS], Matrix3<T>)> {
+    check_pose_values("p0", p0)?;
     let (r, a) = split_pose(p0);
     let z = Vector3::zeros();
     let mut legs = [Leg { arm: z, unit: z, length: T::zero() }; MAX_LEGS];
@@ -95,8 +97,10 @@ pub(crate) fn rm_from_geometry<T: RealField + Copy>(platform: &Platform, legs: &
 }
 
 /// RM at (p0, v0): M0, q_G0, q_W0 (Hahn 7b, in the sign convention of [`super`]) and J_t6.
-/// Fails if a leg has zero length.
+/// Fails for an inadmissible pose or velocity ([`check_pose_values`], [`check_velocity_values`])
+/// or if a leg has zero length.
 pub fn rm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    check_velocity_values("v0", v0)?;
     let (legs, a) = leg_geometries(platform, p0)?;
     Ok(rm_from_geometry(platform, &legs, &a, v0))
 }

@@ -352,6 +352,8 @@ fn position_residual(platform: &Platform, bodies: &[BodyState], joints: &[Joint]
 
 /// Builds the consistent configuration at table pose p0 and velocity v0 = (ṙ in R, ω in L0).
 pub fn assemble(platform: &Platform, p0: &Vector6<f64>, v0: &Vector6<f64>) -> Result<Assembly> {
+    crate::geometry::check_pose_values("p0", p0)?;
+    crate::geometry::check_velocity_values("v0", v0)?;
     let mut bodies = place_bodies(platform, p0)?;
     let joints = joints(platform);
     let position_residual = position_residual(platform, &bodies, &joints);
@@ -432,10 +434,7 @@ fn check_forces(platform: &Platform, leg_forces: &[f64]) -> Result<()> {
     if leg_forces.len() != platform.n {
         return Err(Error::Argument(format!("leg_forces has {} entries, the platform has {} legs", leg_forces.len(), platform.n)));
     }
-    if let Some(i) = leg_forces.iter().position(|f| !f.is_finite()) {
-        return Err(Error::Argument(format!("leg_forces[{i}] = {} is not finite", leg_forces[i])));
-    }
-    Ok(())
+    super::check_leg_forces(platform, leg_forces)
 }
 
 /// Mass matrix diag(m I, I^R) and forces (m g + F_a, τ_a − ω × I ω) of every body.

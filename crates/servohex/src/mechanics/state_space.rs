@@ -22,6 +22,25 @@ use crate::platform::Platform;
 use crate::MAX_LEGS;
 use nalgebra::{RealField, SMatrix, SVector, Vector6};
 
+/// Largest |A_k| of [`Actuation`]: 1 for a force input, a piston area (m², at most about 1)
+/// for a pressure input.
+pub const MAX_GAIN: f64 = 1e3;
+/// Largest D_k of [`Actuation`] (N s/m).
+pub const MAX_DAMPING: f64 = 1e9;
+/// Largest |u_i| of an input given to the linearisation (N for forces, Pa for pressures).
+pub const MAX_INPUT: f64 = 1e9;
+
+/// An input u enters the linearisation only if its first n entries are finite with |u_i| ≤
+/// [`MAX_INPUT`].
+pub fn check_input(platform: &Platform, u: &LegVector<f64>) -> Result<()> {
+    for i in 0..platform.n {
+        if !(u[i].abs() <= MAX_INPUT) {
+            return Err(Error::Argument(format!("input[{i}] = {}: expected a finite value with |u| <= {MAX_INPUT:e} (N or Pa)", u[i])));
+        }
+    }
+    Ok(())
+}
+
 /// Per-leg constants of F_k = A_k u − D_k ż (Hahn 2f); entries ≥ n are zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuation {
@@ -51,11 +70,11 @@ impl Actuation {
         }
         let mut out = Actuation { gain: LegVector::zeros(), damping: LegVector::zeros() };
         for i in 0..n {
-            if !gain[i].is_finite() || gain[i] == 0.0 {
-                return Err(Error::Argument(format!("actuation gain[{i}] = {}: expected a finite non-zero value", gain[i])));
+            if !(gain[i] != 0.0 && gain[i].abs() <= MAX_GAIN) {
+                return Err(Error::Argument(format!("actuation gain[{i}] = {}: expected a non-zero value with |A_k| <= {MAX_GAIN:e}", gain[i])));
             }
-            if !damping[i].is_finite() || damping[i] < 0.0 {
-                return Err(Error::Argument(format!("actuation damping[{i}] = {}: expected a finite value >= 0", damping[i])));
+            if !(damping[i] >= 0.0 && damping[i] <= MAX_DAMPING) {
+                return Err(Error::Argument(format!("actuation damping[{i}] = {} N s/m: expected 0 <= D_k <= {MAX_DAMPING:e} N s/m", damping[i])));
             }
             out.gain[i] = gain[i];
             out.damping[i] = damping[i];

@@ -11,8 +11,9 @@
 //! force, friction (viscous plus Stribeck, this includes Hahn's D_k ż of 2f) and end stop.
 
 use super::sensors::ALL_SENSORS;
-use super::{Outputs, Plant, SensorKind, State};
-use crate::actuator::{end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, PneumaticState, ValveDynamics};
+use super::registry::{PlantInfo, ResolvedOptions};
+use super::{Outputs, Plant, SensorKind, State, PRESSURE_MARGIN, STROKE_MARGIN};
+use crate::actuator::{end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, PneumaticState, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
@@ -28,8 +29,10 @@ pub trait RestActuator: Actuator + Send + Sync {
     fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]);
     /// The sum p_I + p_II held at an equilibrium (Pa): supply plus return pressure.
     fn pressure_sum(&self) -> f64;
-    /// Short name of the actuator and valve for plant names.
-    fn letters(&self) -> &'static str;
+    /// Supply pressure p_S (Pa, absolute).
+    fn supply(&self) -> f64;
+    /// The valve command the actuator reads.
+    fn command(&self) -> CommandKind;
     /// What the actuator draws from its supply line at its flat state and valve command:
     /// air mass flow (kg/s) for a pneumatic actuator, oil volume flow (m³/s) for a
     /// hydraulic one.
@@ -43,11 +46,11 @@ impl RestActuator for PneumaticModel {
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.exhaust_pressure
     }
-    fn letters(&self) -> &'static str {
-        match self.dynamics {
-            ValveDynamics::Lv => "NPLV",
-            ValveDynamics::Tv => "NPTV",
-        }
+    fn supply(&self) -> f64 {
+        self.supply_pressure
+    }
+    fn command(&self) -> CommandKind {
+        CommandKind::Voltage
     }
     fn supply_flow(&self, x: &[f64], command: f64) -> f64 {
         let s = PneumaticState::from_array(x[..Self::N_STATES].try_into().expect("a pneumatic actuator state"));
@@ -62,8 +65,11 @@ impl RestActuator for HydraulicModel {
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.return_pressure
     }
-    fn letters(&self) -> &'static str {
-        "HY"
+    fn supply(&self) -> f64 {
+        self.supply_pressure
+    }
+    fn command(&self) -> CommandKind {
+        self.valve.kind.command()
     }
     fn supply_flow(&self, x: &[f64], command: f64) -> f64 {
         // the supply edge of Nanua b2 (x_s >= 0, into chamber I) or of b9 (x_s < 0, into II)
@@ -78,6 +84,10 @@ impl RestActuator for HydraulicModel {
 /// Mechanics + n actuators of kind `A` + friction + end stops.
 #[derive(Debug, Clone)]
 pub struct ActuatedPlant<A: RestActuator> {
+    /// The plant's name ([`super::PLANTS`]).
+    pub name: &'static str,
+    /// The options it was built with.
+    pub options: ResolvedOptions,
     pub platform: Platform,
     pub mechanics: Model,
     pub actuator: A,
@@ -86,32 +96,45 @@ pub struct ActuatedPlant<A: RestActuator> {
 }
 
 impl ActuatedPlant<PneumaticModel> {
-    /// NMNPLV, NMNPTV, RMNPLV or RMNP for a pneumatic configuration.
-    pub fn pneumatic(config: &Config, mechanics: Model, valve: ValveDynamics, formulation: ChamberFormulation) -> Result<Self> {
-        Ok(ActuatedPlant {
-            platform: Platform::new(config)?,
-            mechanics,
-            actuator: PneumaticModel::new(config, valve, formulation)?,
-            friction: FrictionModel::new(&config.friction),
-            end_stop: EndStopModel::new(&config.end_stops, config.leg.stroke),
-        })
+    /// A pneumatic plant of [`super::PLANTS`] (NMNPLV, NMNPTV, RMNPLV, RMNPTV, RMNP) for a
+    /// pneumatic configuration, with resolved options.
+    pub fn pneumatic(config: &Config, info: &PlantInfo, valve: ValveDynamics, options: &ResolvedOptions) -> Result<Self> {
+        let formulation = options.chambers.unwrap_or(ChamberFormulation::Thermal);
+        Self::with(config, info, PneumaticModel::new(config, valve, formulation)?, options)
+    }
+
+    /// Hahn's RMNP (Hahn eq. 18) with its default options, as a typed plant: the registry's
+    /// `RMNP`, the design model of FL-RMNP.
+    pub fn rmnp(config: &Config) -> Result<Self> {
+        let info = super::registry::info("RMNP")?;
+        Self::pneumatic(config, info, ValveDynamics::Tv, &info.defaults)
     }
 }
 
 impl ActuatedPlant<HydraulicModel> {
-    /// NMHY or RMHY for a hydraulic configuration.
-    pub fn hydraulic(config: &Config, mechanics: Model, valve: HydraulicValveKind) -> Result<Self> {
-        Ok(ActuatedPlant {
-            platform: Platform::new(config)?,
-            mechanics,
-            actuator: HydraulicModel::new(config, valve)?,
-            friction: FrictionModel::new(&config.friction),
-            end_stop: EndStopModel::new(&config.end_stops, config.leg.stroke),
-        })
+    /// NMHY or RMHY for a hydraulic configuration, with resolved options.
+    pub fn hydraulic(config: &Config, info: &PlantInfo, valve: HydraulicValveKind, options: &ResolvedOptions) -> Result<Self> {
+        Self::with(config, info, HydraulicModel::new(config, valve)?, options)
     }
 }
 
 impl<A: RestActuator> ActuatedPlant<A> {
+    fn with(config: &Config, info: &PlantInfo, actuator: A, options: &ResolvedOptions) -> Result<Self> {
+        let mut end_stop = EndStopModel::new(&config.end_stops, config.leg.stroke);
+        if !options.end_stops {
+            (end_stop.stiffness, end_stop.damping) = (0.0, 0.0);
+        }
+        Ok(ActuatedPlant {
+            name: info.name,
+            options: *options,
+            platform: Platform::new(config)?,
+            mechanics: info.mechanics,
+            actuator,
+            friction: FrictionModel::new(&config.friction).with_law(options.friction),
+            end_stop,
+        })
+    }
+
     #[inline]
     fn offset(i: usize) -> usize {
         12 + i * A::N_STATES
@@ -148,7 +171,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
 
 impl<A: RestActuator> Plant for ActuatedPlant<A> {
     fn name(&self) -> String {
-        format!("{}{}", self.mechanics.name(), self.actuator.letters())
+        self.name.to_string()
     }
 
     fn n_legs(&self) -> usize {
@@ -168,6 +191,10 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
             }
         }
         names
+    }
+
+    fn command(&self) -> CommandKind {
+        self.actuator.command()
     }
 
     fn full_command(&self) -> f64 {
@@ -264,5 +291,28 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
 
     fn sensors(&self) -> &'static [SensorKind] {
         ALL_SENSORS
+    }
+
+    fn admissible(&self, o: &Outputs) -> Result<()> {
+        let stroke = self.end_stop.stroke;
+        let (z_lo, z_hi) = (-STROKE_MARGIN * stroke, (1.0 + STROKE_MARGIN) * stroke);
+        let p_hi = PRESSURE_MARGIN * self.actuator.supply();
+        for i in 0..self.platform.n {
+            if !(o.z[i] >= z_lo && o.z[i] <= z_hi) {
+                return Err(Error::Argument(format!(
+                    "leg {i}: piston position z = {:.4} m left the physical range [{z_lo:.4}, {z_hi:.4}] m (stroke {stroke} m, {:.0} % margin for the end stops' deformation)",
+                    o.z[i],
+                    100.0 * STROKE_MARGIN
+                )));
+            }
+            for (chamber, p) in [("p_I", o.p_i[i]), ("p_II", o.p_ii[i])] {
+                if !(p > 0.0 && p <= p_hi) {
+                    return Err(Error::Argument(format!(
+                        "leg {i}: chamber pressure {chamber} = {p:.4e} Pa left the physical range (0, {p_hi:.4e}] Pa ({PRESSURE_MARGIN} x the supply pressure)"
+                    )));
+                }
+            }
+        }
+        Ok(())
     }
 }

@@ -207,6 +207,9 @@ impl Plant for LinearPlant {
         names.extend((0..self.model.n).map(|i| format!("leg{i}.p_L [Pa]")));
         names
     }
+    fn command(&self) -> crate::actuator::CommandKind {
+        crate::actuator::CommandKind::Voltage
+    }
     fn full_command(&self) -> f64 {
         self.lmlp.actuator().valve.command_max
     }

@@ -7,17 +7,17 @@
 
 mod actuated;
 mod linear;
+pub mod registry;
 pub mod sensors;
 
 pub use actuated::ActuatedPlant;
+pub use registry::{build, build_with, default_plant, hosted, Medium, PlantInfo, PlantOptions, ResolvedOptions, PLANTS};
 pub use linear::{LinearModel, LinearPlant, Lmlp, LmlpVector, LMLP_DIM};
 pub use sensors::{Measurements, SensorKind};
 
-use crate::actuator::{ChamberFormulation, HydraulicValveKind, ValveDynamics};
-use crate::config::Config;
-use crate::error::{Error, Result};
+use crate::actuator::CommandKind;
+use crate::error::Result;
 use crate::kinematics::LegVector;
-use crate::mechanics::Model;
 use nalgebra::{SVector, Vector6};
 
 /// Largest state of any plant: (p0, v0) and up to 6 actuator states for up to 8 legs.
@@ -25,60 +25,13 @@ pub const MAX_STATES: usize = 12 + 6 * crate::MAX_LEGS;
 /// A plant state; entries past [`Plant::n_states`] are zero and stay zero.
 pub type State = SVector<f64, MAX_STATES>;
 
-/// Plant names this version supports.
-pub const SUPPORTED_PLANTS: &[&str] = &["NMNPLV", "NMNPTV", "RMNPLV", "RMNP", "LMLP", "NMHY", "RMHY"];
-
-/// A plant composition.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct PlantKind {
-    /// Mechanics model (NM or RM).
-    pub mechanics: Model,
-    /// Actuators: pneumatic with the valve model, or hydraulic with the valve kind.
-    pub actuator: ActuatorKind,
-}
-
-/// The actuator part of a plant name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActuatorKind {
-    /// NP with TV (Hahn 10a) or LV (10b).
-    Pneumatic(ValveDynamics),
-    /// Nanua's hydraulic cylinders with the servovalve or the proportional valve.
-    Hydraulic(HydraulicValveKind),
-}
-
-impl PlantKind {
-    /// Parses a plant name (Hahn Table 1 letters): NMNPLV, NMNPTV, RMNPLV, RMNP (= RMNPTV,
-    /// Hahn 18), NMHY, RMHY. The hydraulic valve kind is chosen separately.
-    pub fn parse(name: &str, hydraulic_valve: HydraulicValveKind) -> Result<PlantKind> {
-        let upper = name.to_ascii_uppercase();
-        let (mechanics, rest) = match upper.get(..2) {
-            Some("NM") => (Model::Nm, &upper[2..]),
-            Some("RM") => (Model::Rm, &upper[2..]),
-            _ => return Err(unsupported(name)),
-        };
-        let actuator = match rest {
-            "NPLV" => ActuatorKind::Pneumatic(ValveDynamics::Lv),
-            "NPTV" | "NP" => ActuatorKind::Pneumatic(ValveDynamics::Tv),
-            "HY" => ActuatorKind::Hydraulic(hydraulic_valve),
-            _ => return Err(unsupported(name)),
-        };
-        Ok(PlantKind { mechanics, actuator })
-    }
-
-    /// The canonical name, e.g. "NMNPLV".
-    pub fn name(&self) -> String {
-        let act = match self.actuator {
-            ActuatorKind::Pneumatic(ValveDynamics::Lv) => "NPLV",
-            ActuatorKind::Pneumatic(ValveDynamics::Tv) => "NPTV",
-            ActuatorKind::Hydraulic(_) => "HY",
-        };
-        format!("{}{}", self.mechanics.name(), act)
-    }
-}
-
-fn unsupported(name: &str) -> Error {
-    Error::Argument(format!("plant \"{name}\" is not supported; supported plants: {}", SUPPORTED_PLANTS.join(", ")))
-}
+/// Largest excursion of a piston past an end stop, as a fraction of the stroke, before a run
+/// stops as physically absurd: a stiff stop deforms by millimetres, not by 10 % of the stroke.
+pub const STROKE_MARGIN: f64 = 0.1;
+/// Largest chamber pressure, as a multiple of the supply pressure (absolute), before a run
+/// stops as physically absurd: compression by the load may push a closed chamber above the
+/// supply, but not to twice it in a working machine.
+pub const PRESSURE_MARGIN: f64 = 2.0;
 
 /// What the loop and the sensors see of a plant at one state and command.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,6 +71,8 @@ pub trait Plant: Send + Sync {
     fn n_states(&self) -> usize;
     /// Name and unit of each state entry, in layout order.
     fn state_names(&self) -> Vec<String>;
+    /// The valve command the plant reads (quantity and unit).
+    fn command(&self) -> CommandKind;
     /// Valve command that opens a valve fully (V for pneumatic valves, A for the
     /// servovalve, m for the proportional valve).
     fn full_command(&self) -> f64;
@@ -136,29 +91,10 @@ pub trait Plant: Send + Sync {
     }
     /// Sensors this plant can provide.
     fn sensors(&self) -> &'static [SensorKind];
-}
-
-/// Builds the plant `name` for a configuration.
-pub fn build(config: &Config, name: &str, hydraulic_valve: HydraulicValveKind) -> Result<Box<dyn Plant>> {
-    if name.eq_ignore_ascii_case("LMLP") {
-        if config.pneumatic.is_none() {
-            return Err(Error::Argument(format!("plant LMLP needs a [pneumatic] section; config \"{}\" has hydraulic actuators", config.name)));
-        }
-        return Ok(Box::new(LinearPlant::new(config)?));
-    }
-    let kind = PlantKind::parse(name, hydraulic_valve)?;
-    match kind.actuator {
-        ActuatorKind::Pneumatic(dynamics) => {
-            if config.pneumatic.is_none() {
-                return Err(Error::Argument(format!("plant {} needs a [pneumatic] section; config \"{}\" has hydraulic actuators", kind.name(), config.name)));
-            }
-            Ok(Box::new(ActuatedPlant::pneumatic(config, kind.mechanics, dynamics, ChamberFormulation::default())?))
-        }
-        ActuatorKind::Hydraulic(valve) => {
-            if config.hydraulic.is_none() {
-                return Err(Error::Argument(format!("plant {} needs a [hydraulic] section; config \"{}\" has pneumatic actuators", kind.name(), config.name)));
-            }
-            Ok(Box::new(ActuatedPlant::hydraulic(config, kind.mechanics, valve)?))
-        }
+    /// Ok while the outputs are physically possible: pistons within the stroke up to
+    /// [`STROKE_MARGIN`], chamber pressures in (0, [`PRESSURE_MARGIN`] p_S]; otherwise an error
+    /// naming the leg, the quantity, its value and the range. The loop checks every sample.
+    fn admissible(&self, _outputs: &Outputs) -> Result<()> {
+        Ok(())
     }
 }

@@ -39,6 +39,29 @@ pub enum SensorKind {
 }
 
 impl SensorKind {
+    /// The short key of options and files: z, z_dot, z_ddot, pressure, spool, pose, velocity,
+    /// acceleration.
+    pub fn key(self) -> &'static str {
+        match self {
+            SensorKind::ActuatorPosition => "z",
+            SensorKind::ActuatorVelocity => "z_dot",
+            SensorKind::ActuatorAcceleration => "z_ddot",
+            SensorKind::ChamberPressure => "pressure",
+            SensorKind::SpoolPosition => "spool",
+            SensorKind::TablePose => "pose",
+            SensorKind::TableVelocity => "velocity",
+            SensorKind::TableAcceleration => "acceleration",
+        }
+    }
+
+    /// The kind with key `key`, or an error listing the keys.
+    pub fn from_key(key: &str) -> Result<SensorKind> {
+        ALL_SENSORS.iter().copied().find(|k| k.key() == key).ok_or_else(|| {
+            let keys: Vec<&str> = ALL_SENSORS.iter().map(|k| k.key()).collect();
+            Error::Argument(format!("sensor \"{key}\" is not supported; supported: {}", keys.join(", ")))
+        })
+    }
+
     /// Name used in messages.
     pub fn name(self) -> &'static str {
         match self {

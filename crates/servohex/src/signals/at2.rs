@@ -7,15 +7,26 @@
 //! number per line (usually five, Fortran E format, Fortran `D` exponents accepted). The
 //! values are converted to m/s² with g₀ = 9.80665 m/s².
 //!
-//! Every defect is an [`Error::Argument`] naming the file and the line: a header line missing,
-//! a velocity or displacement file given instead, NPTS or DT unreadable or not positive, a
-//! token that is not a finite number, fewer or more values than NPTS.
+//! Every defect is an [`Error::File`] naming the file and the line: a file larger than
+//! [`MAX_AT2_BYTES`] or not UTF-8, a header line missing, a velocity or displacement file
+//! given instead, NPTS not a whole number in 2..=[`MAX_SAMPLES`], DT outside
+//! [`MIN_TIME`]..=[`MAX_RECORD_STEP`], a token that is not a finite number or exceeds
+//! [`MAX_ACCELERATION`], fewer or more values than NPTS.
 
+use super::limits::{show, MAX_ACCELERATION, MAX_SAMPLES, MIN_TIME};
+use super::text_file::read_text;
 use crate::error::{Error, Result};
 use std::path::Path;
 
 /// Standard gravity (m/s²), the unit "g" of the records.
 pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Longest time step of a ground motion (s); strong-motion records use 0.001–0.02 s.
+pub const MAX_RECORD_STEP: f64 = 1.0;
+
+/// Largest `.AT2` file read (bytes): [`MAX_SAMPLES`] values in the usual E15.7 format and
+/// more.
+pub const MAX_AT2_BYTES: u64 = 64 << 20;
 
 /// A recorded or synthetic ground acceleration, one component.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,22 +40,27 @@ pub struct GroundMotion {
 }
 
 impl GroundMotion {
-    /// Validates a ground motion given as samples (m/s²) at step `dt` (s).
+    /// Validates a ground motion given as samples (m/s², |a| <= [`MAX_ACCELERATION`]) at step
+    /// `dt` (s, [`MIN_TIME`]..=[`MAX_RECORD_STEP`]); 2..=[`MAX_SAMPLES`] samples.
     pub fn new(name: impl Into<String>, dt: f64, acceleration: Vec<f64>) -> Result<GroundMotion> {
         let name = name.into();
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(Error::Argument(format!("ground motion {name}: dt = {dt}: expected > 0 (s)")));
-        }
-        if acceleration.len() < 2 {
+        if !(dt >= MIN_TIME && dt <= MAX_RECORD_STEP) {
             return Err(Error::Argument(format!(
-                "ground motion {name}: {} samples: expected at least 2",
-                acceleration.len()
+                "ground motion {name}: dt = {}: expected {} ..= {} (s)",
+                show(dt),
+                show(MIN_TIME),
+                show(MAX_RECORD_STEP)
             )));
         }
-        if let Some(k) = acceleration.iter().position(|a| !a.is_finite()) {
+        let n = acceleration.len();
+        if !(2..=MAX_SAMPLES).contains(&n) {
+            return Err(Error::Argument(format!("ground motion {name}: {n} samples: expected 2 ..= {MAX_SAMPLES}")));
+        }
+        if let Some(k) = acceleration.iter().position(|a| !(a.abs() <= MAX_ACCELERATION)) {
             return Err(Error::Argument(format!(
-                "ground motion {name}: acceleration[{k}] = {}: expected a finite number (m/s²)",
-                acceleration[k]
+                "ground motion {name}: acceleration[{k}] = {}: expected a finite number with |a| <= {} (m/s²)",
+                show(acceleration[k]),
+                show(MAX_ACCELERATION)
             )));
         }
         Ok(GroundMotion { name, dt, acceleration })
@@ -59,14 +75,13 @@ impl GroundMotion {
 /// Reads a PEER NGA `.AT2` file.
 pub fn read_at2(path: impl AsRef<Path>) -> Result<GroundMotion> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::Argument(format!("AT2 file {}: cannot be read: {e}", path.display())))?;
+    let text = read_text(path, MAX_AT2_BYTES, "a PEER .AT2 acceleration record")?;
     parse_at2(&text, &path.display().to_string())
 }
 
 /// Parses the text of a PEER NGA `.AT2` file; `source` names it in error messages.
 pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
-    let err = |line: usize, msg: String| Error::Argument(format!("AT2 file {source}: line {line}: {msg}"));
+    let err = |line: usize, msg: String| Error::file(source, format!("line {line}: {msg}"));
     let lines: Vec<&str> = text.lines().collect();
     if lines.len() < 4 {
         return Err(err(
@@ -81,11 +96,11 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
     let (npts, dt) = parse_npts_dt(lines[3]).ok_or_else(|| {
         err(4, format!("cannot read NPTS and DT from '{}' (expected 'NPTS= 3700, DT= .0100 SEC' or '3700 0.0100 NPTS, DT')", lines[3].trim()))
     })?;
-    if !(npts >= 2.0 && npts.fract() == 0.0) {
-        return Err(err(4, format!("NPTS = {npts}: expected a whole number >= 2")));
+    if !(npts >= 2.0 && npts <= MAX_SAMPLES as f64 && npts.fract() == 0.0) {
+        return Err(err(4, format!("NPTS = {}: expected a whole number 2 ..= {MAX_SAMPLES}", show(npts))));
     }
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(err(4, format!("DT = {dt}: expected > 0 (s)")));
+    if !(dt >= MIN_TIME && dt <= MAX_RECORD_STEP) {
+        return Err(err(4, format!("DT = {}: expected {} ..= {} (s)", show(dt), show(MIN_TIME), show(MAX_RECORD_STEP))));
     }
     let npts = npts as usize;
     let mut acc = Vec::with_capacity(npts);
@@ -94,6 +109,12 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
             let value = parse_number(token)
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| err(k + 1, format!("cannot read '{token}' as a number (acceleration in g)")))?;
+            if !(value.abs() * STANDARD_GRAVITY <= MAX_ACCELERATION) {
+                return Err(err(
+                    k + 1,
+                    format!("'{token}' g: expected |a| <= {} g ({} m/s²)", show(MAX_ACCELERATION / STANDARD_GRAVITY), show(MAX_ACCELERATION)),
+                ));
+            }
             if acc.len() == npts {
                 return Err(err(k + 1, format!("more values than NPTS = {npts}")));
             }
@@ -105,7 +126,11 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
     }
     let name = lines[1].trim();
     let name = if name.is_empty() { source } else { name };
-    GroundMotion::new(name, dt, acc)
+    // every value was checked above; a remaining defect is still the file's
+    GroundMotion::new(name, dt, acc).map_err(|e| match e {
+        Error::Argument(m) => Error::file(source, m),
+        other => other,
+    })
 }
 
 fn parse_number(token: &str) -> Option<f64> {

@@ -12,7 +12,8 @@
 use super::circle::check_common;
 use super::jet::Jet;
 use super::route::{Curve, Route};
-use super::{ensure_finite_pose, Reference, Signal};
+use super::limits::home_pose;
+use super::{Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -63,7 +64,7 @@ impl Ball {
     /// Validates the parameters and builds the route about `home`.
     pub fn new(home: Vector6<f64>, params: BallParams) -> Result<Ball> {
         let p = params;
-        ensure_finite_pose("ball.home", &home)?;
+        home_pose("ball.home", &home)?;
         check_common("ball", p.radius, p.turns, p.period, p.ramp, p.approach)?;
         let curve = BallCurve { radius: p.radius, turns: p.turns };
         let start = Route::curve_start(&curve);

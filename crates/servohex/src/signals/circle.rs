@@ -12,7 +12,8 @@
 
 use super::jet::Jet;
 use super::route::{plane_basis, Curve, Route};
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, positive, show, time_span, total_length, MAX_DURATION, MAX_POSITION, MIN_TIME};
+use super::{ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::TAU;
@@ -64,7 +65,7 @@ impl Circle {
     /// Validates the parameters and builds the route about `home`.
     pub fn new(home: Vector6<f64>, params: CircleParams) -> Result<Circle> {
         let p = params;
-        ensure_finite_pose("circle.home", &home)?;
+        home_pose("circle.home", &home)?;
         check_common("circle", p.radius, p.turns, p.period, p.ramp, p.approach)?;
         let axis = check_axis("circle.axis", p.axis)?;
         let (e1, e2, _) = plane_basis(&axis);
@@ -92,22 +93,26 @@ impl Signal for Circle {
     }
 }
 
-// checks shared by circle, ball and cylinder
+// checks shared by circle, ball and cylinder (ranges of super::limits); the route is an
+// approach, the curve (turns × period + ramp) and the way back
 pub(crate) fn check_common(name: &str, radius: f64, turns: f64, period: f64, ramp: f64, approach: f64) -> Result<()> {
-    ensure(radius.is_finite() && radius > 0.0, &format!("{name}.radius"), radius, "> 0 (m)")?;
-    ensure(turns.is_finite() && turns > 0.0, &format!("{name}.turns"), turns, "> 0")?;
-    ensure(period.is_finite() && period > 0.0, &format!("{name}.period"), period, "> 0 (s)")?;
+    positive(&format!("{name}.radius"), radius, MAX_POSITION, "m")?;
+    positive(&format!("{name}.turns"), turns, MAX_DURATION / MIN_TIME, "turns")?;
+    time_span(&format!("{name}.period"), period)?;
     ensure(
-        ramp.is_finite() && ramp > 0.0 && ramp <= turns * period,
+        ramp >= MIN_TIME && ramp <= turns * period,
         &format!("{name}.ramp"),
-        ramp,
-        &format!("0 < ramp <= turns * period = {} (s)", turns * period),
+        show(ramp),
+        &format!("{} <= ramp <= turns * period = {} (s)", show(MIN_TIME), show(turns * period)),
     )?;
-    ensure(approach.is_finite() && approach > 0.0, &format!("{name}.approach"), approach, "> 0 (s)")
+    time_span(&format!("{name}.approach"), approach)?;
+    total_length(&format!("{name} length"), 2.0 * approach + turns * period + ramp, "2 approach + turns * period + ramp")
 }
 
+// a direction: finite, not zero; scaled by its largest entry first, so any finite size works
 pub(crate) fn check_axis(name: &str, axis: [f64; 3]) -> Result<Vector3<f64>> {
     let a = Vector3::from(axis);
-    ensure(a.iter().all(|x| x.is_finite()) && a.norm() > 1e-12, name, format!("{axis:?}"), "a non-zero finite 3-vector")?;
-    Ok(a.normalize())
+    let largest = a.amax();
+    ensure(a.iter().all(|x| x.is_finite()) && largest > 0.0, name, format!("{axis:?}"), "a non-zero finite 3-vector")?;
+    Ok((a / largest).normalize())
 }

@@ -13,9 +13,13 @@
 //! 52.5 a/T³ (jerk).
 
 use super::route::{NoCurve, Route};
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, in_range, positive, time_span, total_length, MAX_DURATION, MAX_POSITION};
+use super::{ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
+
+/// Most corner visits of one signal.
+pub const MAX_VISITS: usize = 10_000;
 
 /// Parameters of [`CubeCorners`].
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +30,8 @@ pub struct CubeCornersParams {
     pub move_time: f64,
     /// Rest at each corner (s, ≥ 0). Default 0.5.
     pub dwell: f64,
-    /// Corners to visit in turn, each 0..=7, at least one. Default [0, 1, 3, 2, 6, 7, 5, 4].
+    /// Corners to visit in turn, each 0..=7, at least one and at most [`MAX_VISITS`]. Default
+    /// [0, 1, 3, 2, 6, 7, 5, 4].
     pub order: Vec<usize>,
 }
 
@@ -53,14 +58,22 @@ impl CubeCorners {
     /// Validates the parameters and builds the route about `home`.
     pub fn new(home: Vector6<f64>, params: CubeCornersParams) -> Result<CubeCorners> {
         let p = &params;
-        ensure_finite_pose("cube_corners.home", &home)?;
-        ensure(p.edge.is_finite() && p.edge > 0.0, "cube_corners.edge", p.edge, "> 0 (m)")?;
-        ensure(p.move_time.is_finite() && p.move_time > 0.0, "cube_corners.move_time", p.move_time, "> 0 (s)")?;
-        ensure(p.dwell.is_finite() && p.dwell >= 0.0, "cube_corners.dwell", p.dwell, ">= 0 (s)")?;
+        home_pose("cube_corners.home", &home)?;
+        positive("cube_corners.edge", p.edge, MAX_POSITION, "m")?;
+        time_span("cube_corners.move_time", p.move_time)?;
+        in_range("cube_corners.dwell", p.dwell, 0.0, MAX_DURATION, "s")?;
         ensure(!p.order.is_empty(), "cube_corners.order", "[]", "at least one corner index 0..=7")?;
-        if let Some(bad) = p.order.iter().find(|&&k| k > 7) {
-            ensure(false, "cube_corners.order", format!("{:?} (contains {bad})", p.order), "corner indices 0..=7")?;
+        ensure(
+            p.order.len() <= MAX_VISITS,
+            "cube_corners.order",
+            format!("{} corner visits", p.order.len()),
+            &format!("at most {MAX_VISITS} visits"),
+        )?;
+        if let Some(k) = p.order.iter().position(|&c| c > 7) {
+            ensure(false, &format!("cube_corners.order[{k}]"), p.order[k], "a corner index 0..=7")?;
         }
+        let length = (p.order.len() + 1) as f64 * p.move_time + p.order.len() as f64 * p.dwell;
+        total_length("cube_corners length", length, "(visits + 1) * move_time + visits * dwell")?;
         let mut route = Route::new(home, NoCurve);
         for &k in &p.order {
             route = route.line(corner_offset(k, p.edge), p.move_time).hold(p.dwell);

@@ -12,7 +12,8 @@
 use super::circle::{check_axis, check_common};
 use super::jet::Jet;
 use super::route::{plane_basis, Curve, Route};
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, in_range, MAX_POSITION};
+use super::{Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
 use std::f64::consts::TAU;
@@ -69,9 +70,9 @@ impl Cylinder {
     /// Validates the parameters and builds the route about `home`.
     pub fn new(home: Vector6<f64>, params: CylinderParams) -> Result<Cylinder> {
         let p = params;
-        ensure_finite_pose("cylinder.home", &home)?;
+        home_pose("cylinder.home", &home)?;
         check_common("cylinder", p.radius, p.turns, p.period, p.ramp, p.approach)?;
-        ensure(p.height.is_finite() && p.height >= 0.0, "cylinder.height", p.height, ">= 0 (m)")?;
+        in_range("cylinder.height", p.height, 0.0, MAX_POSITION, "m")?;
         let axis = check_axis("cylinder.axis", p.axis)?;
         let (e1, e2, axis) = plane_basis(&axis);
         let curve = CylinderCurve { radius: p.radius, height: p.height, turns: p.turns, e1, e2, axis };

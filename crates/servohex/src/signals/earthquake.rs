@@ -44,10 +44,23 @@ use super::blend::window;
 use super::fft::{fft, signed_index};
 use super::jet::Jet;
 use super::tabulated::Tabulated;
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::at2::MAX_RECORD_STEP;
+use super::limits::{
+    home_pose, in_range, positive, show, time_span, MAX_ACCELERATION, MAX_DURATION, MAX_FREQUENCY, MAX_POSITION, MAX_SAMPLES, MIN_TIME,
+};
+use super::{ensure, Reference, Signal};
 use crate::error::{Error, Result};
 use nalgebra::{Complex, Vector6};
 use std::f64::consts::{PI, TAU};
+
+/// Largest FFT length of the processing (points; 2²³, 134 MB per transform buffer).
+pub const MAX_FFT: usize = 1 << 23;
+/// Largest `time_scale` (table time per record time).
+pub const MAX_TIME_SCALE: f64 = 1e3;
+/// Range of the damping ratios ζ_g, ζ_f of the synthetic record.
+pub const MIN_DAMPING: f64 = 1e-3;
+/// See [`MIN_DAMPING`].
+pub const MAX_DAMPING: f64 = 100.0;
 
 /// Parameters of the synthetic ground acceleration: a stationary Clough–Penzien process
 /// (Kanai–Tajimi ground filter followed by a second-order high-pass) by the spectral
@@ -127,31 +140,39 @@ impl SplitMix64 {
 
 /// One component (0 = x, 1 = y, 2 = z) of the synthetic ground acceleration.
 pub fn synthetic_ground_motion(p: &SyntheticParams, component: usize) -> Result<GroundMotion> {
-    let pos = |name: &str, v: f64| ensure(v.is_finite() && v > 0.0, &format!("earthquake.synthetic.{name}"), v, "> 0");
-    pos("length", p.length)?;
-    pos("dt", p.dt)?;
-    pos("ground_frequency", p.ground_frequency)?;
-    pos("ground_damping", p.ground_damping)?;
-    pos("filter_frequency", p.filter_frequency)?;
-    pos("filter_damping", p.filter_damping)?;
-    pos("rise", p.rise)?;
-    pos("decay", p.decay)?;
-    pos("peak_acceleration", p.peak_acceleration)?;
+    let name = |field: &str| format!("earthquake.synthetic.{field}");
+    time_span(&name("length"), p.length)?;
+    in_range(&name("dt"), p.dt, MIN_TIME, MAX_RECORD_STEP, "s")?;
+    let max_rate = TAU * MAX_FREQUENCY;
+    positive(&name("ground_frequency"), p.ground_frequency, max_rate, "rad/s")?;
+    positive(&name("filter_frequency"), p.filter_frequency, max_rate, "rad/s")?;
+    in_range(&name("ground_damping"), p.ground_damping, MIN_DAMPING, MAX_DAMPING, "")?;
+    in_range(&name("filter_damping"), p.filter_damping, MIN_DAMPING, MAX_DAMPING, "")?;
+    time_span(&name("rise"), p.rise)?;
+    positive(&name("decay"), p.decay, 1.0 / MIN_TIME, "1/s")?;
+    positive(&name("peak_acceleration"), p.peak_acceleration, MAX_ACCELERATION, "m/s²")?;
+    let nyquist = 0.5 / p.dt;
     ensure(
-        p.max_frequency.is_finite() && p.max_frequency > 0.0 && p.max_frequency < 0.5 / p.dt,
-        "earthquake.synthetic.max_frequency",
-        p.max_frequency,
-        &format!("0 < f_max < the Nyquist frequency 1/(2 dt) = {} (Hz)", 0.5 / p.dt),
+        p.max_frequency > 0.0 && p.max_frequency < nyquist && p.max_frequency <= MAX_FREQUENCY,
+        &name("max_frequency"),
+        show(p.max_frequency),
+        &format!("0 < f_max < the Nyquist frequency 1/(2 dt) = {} and <= {} (Hz)", show(nyquist), show(MAX_FREQUENCY)),
     )?;
     ensure(
-        p.strong_end.is_finite() && p.strong_end >= p.rise,
-        "earthquake.synthetic.strong_end",
-        p.strong_end,
-        &format!(">= rise = {} (s)", p.rise),
+        p.strong_end >= p.rise && p.strong_end <= MAX_DURATION,
+        &name("strong_end"),
+        show(p.strong_end),
+        &format!(">= rise = {} and <= {} (s)", show(p.rise), show(MAX_DURATION)),
     )?;
     ensure(component < 3, "earthquake.synthetic component", component, "0, 1 or 2 (x, y, z)")?;
-    let n = (p.length / p.dt).round() as usize;
-    ensure(n >= 16, "earthquake.synthetic.length", p.length, "at least 16 samples of dt")?;
+    let n = (p.length / p.dt).round();
+    ensure(
+        n >= 16.0 && n <= MAX_SAMPLES as f64,
+        &name("length"),
+        show(p.length),
+        &format!("16 ..= {MAX_SAMPLES} samples of dt = {} s (here {})", show(p.dt), show(n)),
+    )?;
+    let n = n as usize;
     let nfft = (2 * n).next_power_of_two();
     let dw = TAU / (nfft as f64 * p.dt);
     let (wg, zg, wf, zf) = (p.ground_frequency, p.ground_damping, p.filter_frequency, p.filter_damping);
@@ -182,9 +203,17 @@ pub fn synthetic_ground_motion(p: &SyntheticParams, component: usize) -> Result<
     };
     let mut acc: Vec<f64> = (0..n).map(|j| buf[j].re * envelope(j as f64 * p.dt)).collect();
     let peak = acc.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-    if peak > 0.0 {
-        acc.iter_mut().for_each(|a| *a *= p.peak_acceleration / peak);
+    if !(peak.is_finite() && peak > 0.0) {
+        return Err(Error::Argument(format!(
+            "earthquake.synthetic: the record has no motion (peak {}): no frequency of the spectrum with a weight \
+             lies below max_frequency = {} Hz (frequency step {} Hz); raise max_frequency or length, or check the \
+             spectrum parameters",
+            show(peak),
+            show(p.max_frequency),
+            show(dw / TAU)
+        )));
     }
+    acc.iter_mut().for_each(|a| *a *= p.peak_acceleration / peak);
     let name = format!("synthetic Clough-Penzien, seed {}, component {}", p.seed, ["x", "y", "z"][component]);
     GroundMotion::new(name, p.dt, acc)
 }
@@ -305,7 +334,7 @@ pub struct Earthquake {
 impl Earthquake {
     /// Processes the source (steps 1–7) into a table trajectory about `home`.
     pub fn new(home: Vector6<f64>, params: EarthquakeParams) -> Result<Earthquake> {
-        ensure_finite_pose("earthquake.home", &home)?;
+        home_pose("earthquake.home", &home)?;
         let records: [Option<GroundMotion>; 3] = match &params.source {
             EarthquakeSource::Synthetic(s) => [
                 Some(synthetic_ground_motion(s, 0)?),
@@ -339,29 +368,27 @@ impl Signal for Earthquake {
 }
 
 fn check_params(p: &EarthquakeParams) -> Result<()> {
-    let pos = |name: &str, v: f64, unit: &str| ensure(v.is_finite() && v > 0.0, &format!("earthquake.{name}"), v, &format!("> 0 ({unit})"));
-    pos("duration", p.duration, "s")?;
-    pos("time_scale", p.time_scale, "table time per record time")?;
-    pos("grid_step", p.grid_step, "s")?;
-    ensure(p.taper.is_finite() && p.taper >= 0.0, "earthquake.taper", p.taper, ">= 0 (s)")?;
+    time_span("earthquake.duration", p.duration)?;
+    positive("earthquake.time_scale", p.time_scale, MAX_TIME_SCALE, "table time per record time")?;
+    time_span("earthquake.grid_step", p.grid_step)?;
+    in_range("earthquake.taper", p.taper, 0.0, MAX_DURATION, "s")?;
     ensure(
-        p.ramp.is_finite() && p.ramp > 0.0 && 2.0 * p.ramp <= p.duration,
+        p.ramp >= MIN_TIME && 2.0 * p.ramp <= p.duration,
         "earthquake.ramp",
-        p.ramp,
-        &format!("0 < ramp <= duration / 2 = {} (s)", p.duration / 2.0),
+        show(p.ramp),
+        &format!("{} <= ramp <= duration / 2 = {} (s)", show(MIN_TIME), show(p.duration / 2.0)),
     )?;
     let [lo, hi] = p.band;
-    ensure(lo.is_finite() && lo > 0.0, "earthquake.band[0]", lo, "> 0 (Hz)")?;
-    ensure(hi.is_finite() && hi > lo, "earthquake.band[1]", hi, &format!("> band[0] = {lo} (Hz)"))?;
+    positive("earthquake.band[0]", lo, MAX_FREQUENCY, "Hz")?;
+    ensure(hi > lo && hi <= MAX_FREQUENCY, "earthquake.band[1]", show(hi), &format!("> band[0] = {} and <= {} (Hz)", show(lo), show(MAX_FREQUENCY)))?;
     ensure((1..=8).contains(&p.filter_order), "earthquake.filter_order", p.filter_order, "1..=8")?;
     ensure(p.baseline_order <= 3, "earthquake.baseline_order", p.baseline_order, "0..=3")?;
     for i in 0..3 {
-        let (d, a) = (p.displacement_limit[i], p.acceleration_limit[i]);
-        ensure(d.is_finite() && d >= 0.0, &format!("earthquake.displacement_limit[{i}]"), d, ">= 0 (m)")?;
-        ensure(a.is_finite() && a >= 0.0, &format!("earthquake.acceleration_limit[{i}]"), a, ">= 0 (m/s²)")?;
+        in_range(&format!("earthquake.displacement_limit[{i}]"), p.displacement_limit[i], 0.0, MAX_POSITION, "m")?;
+        in_range(&format!("earthquake.acceleration_limit[{i}]"), p.acceleration_limit[i], 0.0, MAX_ACCELERATION, "m/s²")?;
     }
     if let Some(s) = p.start {
-        ensure(s.is_finite() && s >= 0.0, "earthquake.start", s, ">= 0 (s, record time)")?;
+        in_range("earthquake.start", s, 0.0, MAX_DURATION, "s, record time")?;
     }
     Ok(())
 }
@@ -386,12 +413,18 @@ fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &Earthqua
     ensure(
         f_hi < 0.5 / dtp,
         "earthquake.band[1]",
-        f_hi,
-        &format!("< the record's Nyquist frequency 1/(2 dt time_scale) = {} (Hz)", 0.5 / dtp),
+        show(f_hi),
+        &format!("< the record's Nyquist frequency 1/(2 dt time_scale) = {} (Hz)", show(0.5 / dtp)),
     )?;
     // 2. window
-    let n_w = (p.duration / dtp).round() as usize;
-    ensure(n_w >= 16, "earthquake.duration", p.duration, &format!(">= 16 record steps ({} s)", 16.0 * dtp))?;
+    let n_w = (p.duration / dtp).round();
+    ensure(
+        n_w >= 16.0 && n_w <= MAX_SAMPLES as f64,
+        "earthquake.duration",
+        show(p.duration),
+        &format!("16 ..= {MAX_SAMPLES} record steps of dt time_scale = {} s ({} ..= {} s)", show(dtp), show(16.0 * dtp), show(MAX_SAMPLES as f64 * dtp)),
+    )?;
+    let n_w = n_w as usize;
     let n_r = present.iter().map(|g| g.acceleration.len()).max().unwrap_or(0);
     let i0 = match p.start {
         Some(s) => {
@@ -401,16 +434,38 @@ fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &Earthqua
         }
         None => strongest_window(&present, n_w),
     };
-    // buffer with quiet padding on both sides
-    let n_pad = (f64::max(2.0, 4.0 / f_lo) / dtp).ceil() as usize;
+    // sizes, computed in f64 and checked before anything is allocated: quiet padding on both
+    // sides, the FFT length n, the refinement m of the output grid
+    let n_pad = (f64::max(2.0, 4.0 / f_lo) / dtp).ceil();
+    let n = (n_w as f64 + 2.0 * n_pad).log2().ceil().exp2();
+    let ratio = dtp / (p.grid_step * (1.0 + 1e-12));
+    let m = if ratio <= 1.0 { 1.0 } else { ratio.log2().ceil().exp2() };
+    let points = n_w as f64 * m + 1.0;
+    ensure(
+        points <= MAX_SAMPLES as f64,
+        "earthquake.grid_step",
+        show(p.grid_step),
+        &format!(
+            "a grid of at most {MAX_SAMPLES} points over the duration {} s (this step gives {} points of {} s)",
+            show(p.duration),
+            show(points),
+            show(dtp / m)
+        ),
+    )?;
+    ensure(
+        n * m <= MAX_FFT as f64,
+        "earthquake.band[0]",
+        show(f_lo),
+        &format!(
+            "a transform of at most {MAX_FFT} points: the padding of max(2 s, 4 / band[0]) = {} s on each side of the window \
+             at the grid step {} s needs {} points; raise band[0] or grid_step",
+            show(n_pad * dtp),
+            show(dtp / m),
+            show(n * m)
+        ),
+    )?;
+    let (n_pad, m) = (n_pad as usize, m as usize);
     let n = (n_w + 2 * n_pad).next_power_of_two();
-    let m = {
-        let mut m = 1usize;
-        while dtp / m as f64 > p.grid_step * (1.0 + 1e-12) {
-            m *= 2;
-        }
-        m
-    };
     let h = dtp / m as f64;
     let n_out = n_w * m + 1;
     let length = n_w as f64 * dtp;
@@ -487,8 +542,24 @@ fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &Earthqua
     for i in 0..3 {
         let (dmax, amax) = (peaks[i][0], peaks[i][2]);
         let (dl, al) = (p.displacement_limit[i], p.acceleration_limit[i]);
-        if records[i].is_none() || !(dmax > 0.0 && amax > 0.0) || dl == 0.0 || al == 0.0 {
+        let Some(rec) = &records[i] else { continue };
+        if dl == 0.0 || al == 0.0 {
             continue;
+        }
+        if !(dmax > 0.0 && amax > 0.0 && dmax.is_finite() && amax.is_finite()) {
+            return Err(Error::Argument(format!(
+                "earthquake: the {} record '{}' has no motion left after processing (peak displacement {} m, peak \
+                 acceleration {} m/s²) in the window of {} s from {} s and the band {}–{} Hz; choose another start, \
+                 duration or band, or set its displacement_limit or acceleration_limit to 0 to switch it off",
+                ["x", "y", "z"][i],
+                rec.name,
+                show(dmax),
+                show(amax),
+                show(p.duration),
+                show(i0 as f64 * dt),
+                show(f_lo),
+                show(f_hi)
+            )));
         }
         let (kd, ka) = (dl / dmax, al / amax);
         (scale[i], binding[i]) = if kd <= ka { (kd, BindingLimit::Displacement) } else { (ka, BindingLimit::Acceleration) };

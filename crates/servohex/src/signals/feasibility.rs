@@ -13,6 +13,7 @@
 //! speed) and by how much the limit is exceeded. Poses that the kinematics rejects (Bryant
 //! singularity, degenerate legs) fail with the time prepended to that error.
 
+use super::limits::{show, MAX_DURATION, MAX_EVALUATIONS, MIN_TIME};
 use super::Signal;
 use crate::error::{Error, Result};
 use crate::geometry::velocity_from_pose_rate;
@@ -22,7 +23,8 @@ use crate::platform::Platform;
 /// Limits of [`check_feasibility`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeasibilityLimits {
-    /// Sampling step Δt (s). Default 0.001 (the controller rate of Hahn sec. 4).
+    /// Sampling step Δt (s, ≥ 1 µs; at most 10⁷ poses over the signal). Default 0.001 (the
+    /// controller rate of Hahn sec. 4).
     pub step: f64,
     /// Required clearance of every z_i from both end stops (m, ≥ 0). Default 0.
     pub stroke_margin: f64,
@@ -56,9 +58,9 @@ pub struct FeasibilityReport {
 /// Checks `signal` on `platform` at every `limits.step` over [0, duration]; see the module
 /// documentation.
 pub fn check_feasibility(platform: &Platform, signal: &dyn Signal, limits: &FeasibilityLimits) -> Result<FeasibilityReport> {
-    let bad = |name: &str, v: f64, expected: &str| Error::Argument(format!("feasibility.{name} = {v}: expected {expected}"));
-    if !(limits.step.is_finite() && limits.step > 0.0) {
-        return Err(bad("step", limits.step, "> 0 (s)"));
+    let bad = |name: &str, v: f64, expected: &str| Error::Argument(format!("feasibility.{name} = {}: expected {expected}", show(v)));
+    if !(limits.step >= MIN_TIME && limits.step <= MAX_DURATION) {
+        return Err(bad("step", limits.step, &format!("{} ..= {} (s)", show(MIN_TIME), show(MAX_DURATION))));
     }
     if !(limits.stroke_margin.is_finite() && limits.stroke_margin >= 0.0 && 2.0 * limits.stroke_margin < platform.stroke) {
         return Err(bad("stroke_margin", limits.stroke_margin, &format!("0 <= margin < stroke / 2 = {} (m)", platform.stroke / 2.0)));
@@ -67,22 +69,28 @@ pub fn check_feasibility(platform: &Platform, signal: &dyn Signal, limits: &Feas
         return Err(bad("min_singularity_margin", limits.min_singularity_margin, ">= 0"));
     }
     if !(limits.max_actuator_speed > 0.0) {
-        return Err(bad("max_actuator_speed", limits.max_actuator_speed, "> 0 (m/s)"));
+        return Err(bad("max_actuator_speed", limits.max_actuator_speed, "> 0 (m/s; inf for no limit)"));
     }
     let duration = signal.duration();
-    let count = (duration / limits.step).floor() as usize;
-    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 * limits.step).collect();
-    if duration - times[times.len() - 1] > 1e-12 {
-        times.push(duration);
+    let steps = (duration / limits.step).floor();
+    if !(steps < MAX_EVALUATIONS as f64) {
+        return Err(bad(
+            "step",
+            limits.step,
+            &format!("at most {MAX_EVALUATIONS} poses over the signal's {} s (here {}); use a larger step", show(duration), show(steps + 1.0)),
+        ));
     }
+    let count = steps as usize;
+    let tail = duration - count as f64 * limits.step > 1e-12;
+    let times = (0..=count).map(|k| k as f64 * limits.step).chain(tail.then_some(duration));
     let mut report = FeasibilityReport {
-        samples: times.len(),
+        samples: count + 1 + usize::from(tail),
         min_stroke_margin: (f64::INFINITY, 0.0, 0),
         min_singularity_margin: (f64::INFINITY, 0.0),
         max_actuator_speed: (0.0, 0.0, 0),
     };
     let (margin, stroke) = (limits.stroke_margin, platform.stroke);
-    for &t in &times {
+    for t in times {
         let r = signal.sample(t);
         let at = |e: Error| match e {
             Error::Pose(m) => Error::Pose(format!("infeasible reference at t = {t:.4} s: {m}")),

@@ -1,6 +1,5 @@
-//! Radix-2 complex FFT for the earthquake processing (lengths are powers of two; records are
-//! a few thousand samples, so this runs once per signal in well under a millisecond per
-//! thousand points).
+//! Radix-2 complex FFT for the earthquake processing (lengths are powers of two, at most
+//! [`super::earthquake::MAX_FFT`]; one sin/cos per twiddle of each stage, N in all).
 
 use nalgebra::Complex;
 use std::f64::consts::TAU;
@@ -22,15 +21,19 @@ pub(crate) fn fft(buf: &mut [Complex<f64>], inverse: bool) {
         }
     }
     let sign = if inverse { 1.0 } else { -1.0 };
+    let mut twiddles = Vec::with_capacity(n / 2);
     let mut len = 2;
     while len <= n {
         let half = len / 2;
         let step = sign * TAU / len as f64;
+        // twiddles of this stage, each computed directly (no error accumulation)
+        twiddles.clear();
+        twiddles.extend((0..half).map(|k| {
+            let (s, c) = (step * k as f64).sin_cos();
+            Complex::new(c, s)
+        }));
         for start in (0..n).step_by(len) {
-            for k in 0..half {
-                // twiddles computed directly, no error accumulation
-                let (s, c) = (step * k as f64).sin_cos();
-                let w = Complex::new(c, s);
+            for (k, w) in twiddles.iter().enumerate() {
                 let a = buf[start + k];
                 let b = buf[start + k + half] * w;
                 buf[start + k] = a + b;

@@ -21,6 +21,12 @@
 //! | [`Step`] of the table height (smoothed or ideal) | `step.rs` | one | 0.5 s |
 //! | [`Tabulated`] user trajectory (quintic or septic Hermite) | `tabulated.rs` | all six | the samples' |
 //!
+//! [`read_trajectory_csv`] reads a user trajectory file (columns by header name, units from
+//! the header) for a [`Tabulated`] signal.
+//!
+//! Every parameter has a documented range and every derived size a cap ([`limits`]); a value
+//! outside is a named error before anything is sized from it.
+//!
 //! [`check_feasibility`] samples a signal over its length against the stroke, the singularity
 //! margin and the actuator speed of a [`crate::Platform`] before a run.
 
@@ -34,10 +40,13 @@ pub mod earthquake;
 pub mod feasibility;
 mod fft;
 pub mod jet;
+pub mod limits;
 mod route;
 pub mod sine_sweep;
 pub mod step;
 pub mod tabulated;
+mod text_file;
+pub mod trajectory_csv;
 
 pub use at2::{parse_at2, read_at2, GroundMotion};
 pub use ball::{Ball, BallParams};
@@ -51,6 +60,7 @@ pub use feasibility::{check_feasibility, FeasibilityLimits, FeasibilityReport};
 pub use sine_sweep::{SineSweep, SineSweepParams};
 pub use step::{transition_for_rise_time, Step, StepParams};
 pub use tabulated::Tabulated;
+pub use trajectory_csv::{parse_trajectory_csv, read_trajectory_csv, Column, CsvOptions, TrajectorySamples};
 
 use crate::error::{Error, Result};
 use jet::Jet;
@@ -77,6 +87,13 @@ impl Reference {
         Reference { pose, velocity: Vector6::zeros(), acceleration: Vector6::zeros(), jerk: Vector6::zeros() }
     }
 
+    /// Every entry NaN: the reference at a NaN time.
+    #[inline]
+    pub fn undefined() -> Reference {
+        let nan = Vector6::repeat(f64::NAN);
+        Reference { pose: nan, velocity: nan, acceleration: nan, jerk: nan }
+    }
+
     /// `home` plus one jet per DOF.
     #[inline]
     pub fn from_jets(home: &Vector6<f64>, dof: &[Jet; 6]) -> Reference {
@@ -93,7 +110,8 @@ impl Reference {
 ///
 /// `sample` is called once per controller step: implementations allocate nothing, lock
 /// nothing and never fail (parameters are validated by the constructors). Outside
-/// [0, `duration()`] a signal rests at its start or end pose.
+/// [0, `duration()`] a signal rests at its start or end pose, also at t = ±∞; at t = NaN
+/// every entry of the reference is NaN ([`sample_all`] rejects NaN times).
 pub trait Signal: Send + Sync {
     /// Pose, ṗ0, p̈0 and p⃛0 at time `t` (s).
     fn sample(&self, t: f64) -> Reference;
@@ -130,6 +148,21 @@ pub struct Shifted<S> {
     pub shift: Vector6<f64>,
 }
 
+impl<S: Signal> Shifted<S> {
+    /// `inner` moved by `shift` (m, rad; each |shift_i| <= 2 [`limits::MAX_POSITION`]: the
+    /// difference of two home poses).
+    pub fn new(inner: S, shift: Vector6<f64>) -> Result<Shifted<S>> {
+        let bound = 2.0 * limits::MAX_POSITION;
+        ensure(
+            shift.iter().all(|x| x.abs() <= bound),
+            "shift",
+            format!("{:?}", shift.as_slice()),
+            &format!("six finite numbers, each |x| <= {bound} (m, rad)"),
+        )?;
+        Ok(Shifted { inner, shift })
+    }
+}
+
 impl<S: Signal> Signal for Shifted<S> {
     fn sample(&self, t: f64) -> Reference {
         let mut r = self.inner.sample(t);
@@ -141,9 +174,22 @@ impl<S: Signal> Signal for Shifted<S> {
     }
 }
 
-/// Samples a signal at the given times (for tests, plots and bindings).
-pub fn sample_all(signal: &dyn Signal, times: &[f64]) -> Vec<Reference> {
-    times.iter().map(|&t| signal.sample(t)).collect()
+/// Samples a signal at the given times (for tests, plots and bindings): at most
+/// [`limits::MAX_EVALUATIONS`] times, none NaN (±∞ are the rests at the ends).
+pub fn sample_all(signal: &dyn Signal, times: &[f64]) -> Result<Vec<Reference>> {
+    let cap = limits::MAX_EVALUATIONS;
+    ensure(times.len() <= cap, "times", format!("{} entries", times.len()), &format!("at most {cap} per call (sample in chunks)"))?;
+    if let Some(k) = times.iter().position(|t| t.is_nan()) {
+        return Err(Error::Argument(format!("times[{k}] = NaN: expected a time (s)")));
+    }
+    Ok(times.iter().map(|&t| signal.sample(t)).collect())
+}
+
+/// The time at which a signal of length `duration` is evaluated: `t` clamped to
+/// [0, duration] (a signal rests outside), `None` for NaN.
+#[inline]
+pub(crate) fn clamped_time(t: f64, duration: f64) -> Option<f64> {
+    (!t.is_nan()).then(|| t.clamp(0.0, duration))
 }
 
 // a parameter check: `name = value: expected ...`
@@ -153,8 +199,4 @@ pub(crate) fn ensure(ok: bool, name: &str, value: impl std::fmt::Display, expect
     } else {
         Err(Error::Argument(format!("{name} = {value}: expected {expected}")))
     }
-}
-
-pub(crate) fn ensure_finite_pose(name: &str, p: &Vector6<f64>) -> Result<()> {
-    ensure(p.iter().all(|x| x.is_finite()), name, format!("{:?}", p.as_slice()), "six finite numbers (m, rad)")
 }

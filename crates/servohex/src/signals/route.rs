@@ -6,7 +6,7 @@
 
 use super::blend::{rest_to_rest, Progress};
 use super::jet::Jet;
-use super::{Reference, Signal};
+use super::{clamped_time, Reference, Signal};
 use nalgebra::{Vector3, Vector6};
 
 /// A curve x(σ), σ ∈ [0, 1], as an offset from the home position (m, in R).
@@ -98,14 +98,16 @@ impl<C: Curve> Route<C> {
         self.end += length;
     }
 
+    // the last piece starting at or before t (the first for t before it); pieces are in time order
     fn piece_at(&self, t: f64) -> &Piece {
-        // few pieces: a linear scan from the back is cheapest
-        self.pieces.iter().rev().find(|p| p.t0 <= t).unwrap_or(&self.pieces[0])
+        let k = self.pieces.partition_point(|p| p.t0 <= t);
+        &self.pieces[k.saturating_sub(1)]
     }
 }
 
 impl<C: Curve> Signal for Route<C> {
     fn sample(&self, t: f64) -> Reference {
+        let Some(t) = clamped_time(t, self.end) else { return Reference::undefined() };
         let offset: [Jet; 3] = match self.pieces.is_empty() {
             true => [Jet::constant(0.0); 3],
             false => {

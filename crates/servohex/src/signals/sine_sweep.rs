@@ -19,10 +19,16 @@
 
 use super::blend::window;
 use super::jet::Jet;
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, in_range, positive, show, total_length, MAX_ACCELERATION, MAX_FREQUENCY, MAX_POSITION, MIN_TIME};
+use super::{clamped_time, ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::Vector6;
 use std::f64::consts::TAU;
+
+/// Smallest non-zero displacement amplitude (m, rad) and smallest acceleration amplitude
+/// (m/s², rad/s²) of a DOF that is on: keeps the crossover frequency and the amplitude law
+/// finite (a smaller amplitude is no motion a table can show).
+pub const MIN_AMPLITUDE: f64 = 1e-9;
 
 /// Parameters of [`SineSweep`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,11 +39,11 @@ pub struct SineSweepParams {
     pub f_end: f64,
     /// Sweep rate r (Hz/s, > 0). Default 1.
     pub rate: f64,
-    /// Displacement amplitude D_i below the crossover, per DOF (m, rad; ≥ 0, 0 switches the
-    /// DOF off). Default (20, 20, 20) mm and (0.04, 0.04, 0.04) rad.
+    /// Displacement amplitude D_i below the crossover, per DOF (m, rad; 0 switches the DOF
+    /// off, otherwise [`MIN_AMPLITUDE`] ..= 10). Default (20, 20, 20) mm and (0.04, 0.04, 0.04) rad.
     pub displacement: [f64; 6],
-    /// Acceleration amplitude A_i above the crossover, per DOF (m/s², rad/s²; > 0 where
-    /// D_i > 0). Default (6, 6, 6) m/s² and (20, 20, 20) rad/s² (Hahn Fig. 8b ranges, see
+    /// Acceleration amplitude A_i above the crossover, per DOF (m/s², rad/s²; ≥ 0, and
+    /// [`MIN_AMPLITUDE`] ..= 10⁶ where D_i > 0). Default (6, 6, 6) m/s² and (20, 20, 20) rad/s² (Hahn Fig. 8b ranges, see
     /// PARAMETERS.md); the crossovers are then 2.76 Hz and 3.56 Hz.
     pub acceleration: [f64; 6],
     /// Phase offset φ_i per DOF (rad). Default 0.
@@ -72,29 +78,41 @@ impl SineSweep {
     /// Validates the parameters and builds the sweep about `home`.
     pub fn new(home: Vector6<f64>, params: SineSweepParams) -> Result<SineSweep> {
         let p = params;
-        ensure_finite_pose("sine_sweep.home", &home)?;
-        ensure(p.f_start.is_finite() && p.f_start >= 0.0, "sine_sweep.f_start", p.f_start, ">= 0 (Hz)")?;
-        ensure(p.f_end.is_finite() && p.f_end > p.f_start, "sine_sweep.f_end", p.f_end, &format!("> f_start = {} (Hz)", p.f_start))?;
-        ensure(p.rate.is_finite() && p.rate > 0.0, "sine_sweep.rate", p.rate, "> 0 (Hz/s)")?;
-        let length = (p.f_end - p.f_start) / p.rate;
+        home_pose("sine_sweep.home", &home)?;
+        in_range("sine_sweep.f_start", p.f_start, 0.0, MAX_FREQUENCY, "Hz")?;
         ensure(
-            p.ramp.is_finite() && p.ramp > 0.0 && 2.0 * p.ramp <= length,
+            p.f_end > p.f_start && p.f_end <= MAX_FREQUENCY,
+            "sine_sweep.f_end",
+            show(p.f_end),
+            &format!("> f_start = {} and <= {} (Hz)", show(p.f_start), show(MAX_FREQUENCY)),
+        )?;
+        positive("sine_sweep.rate", p.rate, MAX_FREQUENCY / MIN_TIME, "Hz/s")?;
+        let length = (p.f_end - p.f_start) / p.rate;
+        total_length("sine_sweep length", length, "(f_end - f_start) / rate")?;
+        ensure(
+            p.ramp >= MIN_TIME && 2.0 * p.ramp <= length,
             "sine_sweep.ramp",
-            p.ramp,
-            &format!("0 < ramp <= (f_end - f_start) / rate / 2 = {} (s)", length / 2.0),
+            show(p.ramp),
+            &format!("{} <= ramp <= (f_end - f_start) / rate / 2 = {} (s)", show(MIN_TIME), show(length / 2.0)),
         )?;
         let mut crossover = [0.0; 6];
         for i in 0..6 {
             let (d, a) = (p.displacement[i], p.acceleration[i]);
-            ensure(d.is_finite() && d >= 0.0, &format!("sine_sweep.displacement[{i}]"), d, ">= 0 (m or rad)")?;
+            ensure(
+                d == 0.0 || (d >= MIN_AMPLITUDE && d <= MAX_POSITION),
+                &format!("sine_sweep.displacement[{i}]"),
+                show(d),
+                &format!("0 (DOF off) or {} ..= {} (m or rad)", show(MIN_AMPLITUDE), show(MAX_POSITION)),
+            )?;
             ensure(p.phase[i].is_finite(), &format!("sine_sweep.phase[{i}]"), p.phase[i], "a finite angle (rad)")?;
+            ensure(
+                a.is_finite() && a >= 0.0,
+                &format!("sine_sweep.acceleration[{i}]"),
+                show(a),
+                "a finite number >= 0 (m/s² or rad/s²)",
+            )?;
             if d > 0.0 {
-                ensure(
-                    a.is_finite() && a > 0.0,
-                    &format!("sine_sweep.acceleration[{i}]"),
-                    a,
-                    "> 0 (m/s² or rad/s²) where the displacement amplitude is > 0",
-                )?;
+                in_range(&format!("sine_sweep.acceleration[{i}]"), a, MIN_AMPLITUDE, MAX_ACCELERATION, "m/s² or rad/s², where the displacement amplitude is > 0")?;
                 crossover[i] = (a / d).sqrt() / TAU;
             }
         }
@@ -121,6 +139,7 @@ impl Signal for SineSweep {
     fn sample(&self, t: f64) -> Reference {
         let p = &self.params;
         let mut dof = [Jet::constant(0.0); 6];
+        let Some(t) = clamped_time(t, self.length) else { return Reference::undefined() };
         if t <= 0.0 || t >= self.length {
             return Reference::from_jets(&self.home, &dof);
         }

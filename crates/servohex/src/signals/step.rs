@@ -14,7 +14,8 @@
 
 use super::blend::{rest_to_rest, smoothstep};
 use super::jet::Jet;
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, in_range, show, time_span, MAX_DURATION, MAX_POSITION};
+use super::{clamped_time, ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::Vector6;
 
@@ -28,7 +29,8 @@ pub struct StepParams {
     pub dof: usize,
     /// Time of the step t_s (s, ≥ 0). Default 0.1 (Nanua).
     pub time: f64,
-    /// 10–90 % rise time of the smoothed step (s, > 0; unused when `ideal`). Default 0.02.
+    /// 10–90 % rise time of the smoothed step (s, ≥ 1 µs; unused when `ideal`, but checked).
+    /// Default 0.02.
     pub rise_time: f64,
     /// A jump instead of the smooth transition. Default false.
     pub ideal: bool,
@@ -72,21 +74,18 @@ impl Step {
     /// Validates the parameters and builds the step about `home`.
     pub fn new(home: Vector6<f64>, params: StepParams) -> Result<Step> {
         let p = params;
-        ensure_finite_pose("step.home", &home)?;
-        ensure(p.height.is_finite(), "step.height", p.height, "a finite number (m or rad)")?;
+        home_pose("step.home", &home)?;
+        in_range("step.height", p.height, -MAX_POSITION, MAX_POSITION, "m or rad")?;
         ensure(p.dof <= 5, "step.dof", p.dof, "0..=5 (x, y, z, phi, theta, psi)")?;
-        ensure(p.time.is_finite() && p.time >= 0.0, "step.time", p.time, ">= 0 (s)")?;
-        let transition = if p.ideal {
-            0.0
-        } else {
-            ensure(p.rise_time.is_finite() && p.rise_time > 0.0, "step.rise_time", p.rise_time, "> 0 (s)")?;
-            transition_for_rise_time(p.rise_time)
-        };
+        in_range("step.time", p.time, 0.0, MAX_DURATION, "s")?;
+        // checked also for the ideal step, which does not use it: a NaN is never a rise time
+        time_span("step.rise_time", p.rise_time)?;
+        let transition = if p.ideal { 0.0 } else { transition_for_rise_time(p.rise_time) };
         ensure(
-            p.duration.is_finite() && p.duration >= p.time + transition,
+            p.duration >= p.time + transition && p.duration <= MAX_DURATION,
             "step.duration",
-            p.duration,
-            &format!(">= time + transition = {} (s)", p.time + transition),
+            show(p.duration),
+            &format!(">= time + transition = {} and <= {} (s)", show(p.time + transition), show(MAX_DURATION)),
         )?;
         Ok(Step { home, params, transition })
     }
@@ -110,6 +109,7 @@ impl Step {
 impl Signal for Step {
     fn sample(&self, t: f64) -> Reference {
         let p = &self.params;
+        let Some(t) = clamped_time(t, p.duration) else { return Reference::undefined() };
         let q = if p.ideal {
             Jet::constant(if t >= p.time { p.height } else { 0.0 })
         } else {

@@ -24,7 +24,8 @@
 //! the signal rests at the first or last sample with zero derivatives (so a trajectory that
 //! does not start and end at rest has a jump there).
 
-use super::{ensure, ensure_finite_pose, Reference, Signal};
+use super::limits::{home_pose, in_range, show, MAX_ACCELERATION, MAX_DURATION, MAX_JERK, MAX_POSITION, MAX_SAMPLES, MAX_VELOCITY, MIN_TIME};
+use super::{clamped_time, ensure, Reference, Signal};
 use crate::error::{Error, Result};
 use nalgebra::Vector6;
 
@@ -51,6 +52,10 @@ impl Tabulated {
     /// Samples at `times` (s, strictly increasing, first ≥ 0, at least two) of the pose offset
     /// from `home` (m, rad), its velocity, acceleration and, optionally, jerk (septic
     /// interpolation when given, quintic when `None`). All arrays must have one entry per time.
+    ///
+    /// Ranges ([`super::limits`]): at most `MAX_SAMPLES` samples, times up to `MAX_DURATION`
+    /// and at least `MIN_TIME` apart, |pose| ≤ `MAX_POSITION`, |velocity| ≤ `MAX_VELOCITY`,
+    /// |acceleration| ≤ `MAX_ACCELERATION`, |jerk| ≤ `MAX_JERK`.
     pub fn new(
         home: Vector6<f64>,
         times: Vec<f64>,
@@ -59,23 +64,28 @@ impl Tabulated {
         acceleration: Vec<Vector6<f64>>,
         jerk: Option<Vec<Vector6<f64>>>,
     ) -> Result<Tabulated> {
-        ensure_finite_pose("tabulated.home", &home)?;
+        home_pose("tabulated.home", &home)?;
         let n = times.len();
         ensure(n >= 2, "tabulated.times", format!("{n} samples"), "at least 2 samples")?;
+        ensure(n <= MAX_SAMPLES, "tabulated.times", format!("{n} samples"), &format!("at most {MAX_SAMPLES} samples"))?;
         for (name, len) in [("pose", pose.len()), ("velocity", velocity.len()), ("acceleration", acceleration.len())]
             .into_iter()
             .chain(jerk.as_ref().map(|j| ("jerk", j.len())))
         {
             ensure(len == n, &format!("tabulated.{name}"), format!("{len} rows"), &format!("{n} rows, one per time"))?;
         }
-        ensure(times[0].is_finite() && times[0] >= 0.0, "tabulated.times[0]", times[0], ">= 0 (s)")?;
+        in_range("tabulated.times[0]", times[0], 0.0, MAX_DURATION, "s")?;
         for k in 1..n {
-            if !(times[k] > times[k - 1]) || !times[k].is_finite() {
+            let least = times[k - 1] + MIN_TIME * (1.0 - 1e-9);
+            if !(times[k] >= least && times[k] <= MAX_DURATION) {
                 return Err(Error::Argument(format!(
-                    "tabulated.times[{k}] = {}: expected finite and greater than times[{}] = {} (strictly increasing, s)",
-                    times[k],
+                    "tabulated.times[{k}] = {}: expected at least times[{}] + {} = {} and at most {} (strictly increasing by at least {} s)",
+                    show(times[k]),
                     k - 1,
-                    times[k - 1]
+                    show(MIN_TIME),
+                    show(times[k - 1] + MIN_TIME),
+                    show(MAX_DURATION),
+                    show(MIN_TIME),
                 )));
             }
         }
@@ -89,11 +99,19 @@ impl Tabulated {
                 a: acceleration[k],
                 j: jerk.as_ref().map_or(zero, |j| j[k]),
             };
-            for (name, x) in [("pose", &node.p), ("velocity", &node.v), ("acceleration", &node.a), ("jerk", &node.j)] {
-                if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            let bounds = [
+                ("pose", &node.p, MAX_POSITION, "m, rad"),
+                ("velocity", &node.v, MAX_VELOCITY, "m/s, rad/s"),
+                ("acceleration", &node.a, MAX_ACCELERATION, "m/s², rad/s²"),
+                ("jerk", &node.j, MAX_JERK, "m/s³, rad/s³"),
+            ];
+            for (name, x, bound, unit) in bounds {
+                if let Some(i) = x.iter().position(|v| !(v.abs() <= bound)) {
                     return Err(Error::Argument(format!(
-                        "tabulated.{name}[{k}][{i}] = {}: expected a finite number (t = {} s)",
-                        x[i], times[k]
+                        "tabulated.{name}[{k}][{i}] = {}: expected a finite number with |x| <= {} ({unit}) (t = {} s)",
+                        show(x[i]),
+                        show(bound),
+                        times[k]
                     )));
                 }
             }
@@ -232,7 +250,8 @@ impl Tabulated {
 impl Signal for Tabulated {
     fn sample(&self, t: f64) -> Reference {
         let n = self.times.len();
-        if !(t > self.times[0]) {
+        let Some(t) = clamped_time(t, self.duration()) else { return Reference::undefined() };
+        if t <= self.times[0] {
             return Reference::at_rest(self.home + self.nodes[0].p);
         }
         if t >= self.times[n - 1] {

@@ -85,6 +85,11 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
+/// Most steps of [`DormandPrince::integrate`] over one interval (one controller sample).
+pub const MAX_STEPS: usize = 1_000_000;
+/// Smallest relative tolerance of [`DormandPrince`]: a few units of f64 rounding.
+pub const MIN_RTOL: f64 = 1e-14;
+
 impl DormandPrince {
     /// Tolerances `rtol`, `atol`; step between `h_min` and `h_max`.
     pub fn new(rtol: f64, atol: f64, h_min: f64, h_max: f64) -> Result<DormandPrince> {
@@ -96,16 +101,25 @@ impl DormandPrince {
         if h_min > h_max {
             return Err(Error::Argument(format!("Dormand-Prince h_min = {h_min} s > h_max = {h_max} s")));
         }
+        if rtol < MIN_RTOL {
+            return Err(Error::Argument(format!("Dormand-Prince rtol = {rtol}: expected >= {MIN_RTOL} (below it f64 rounding cannot meet the tolerance)")));
+        }
         Ok(DormandPrince { rtol, atol, h_min, h_max, h: h_max })
     }
 
-    /// Advances `x` from `t0` to `t1` with error control; the last step lands on `t1`.
+    /// Advances `x` from `t0` to `t1` with error control; the last step lands on `t1`. More
+    /// than [`MAX_STEPS`] steps (accepted and rejected) are an error, not a hang.
     pub fn integrate<const N: usize>(&mut self, ode: &mut impl Ode<N>, t0: f64, t1: f64, x: &mut SVector<f64, N>, stats: &mut IntegratorStats) -> Result<()> {
         let mut t = t0;
         let mut k: [SVector<f64, N>; 7] = [SVector::zeros(); 7];
         ode.rhs(t, x, &mut k[0])?;
         stats.evaluations += 1;
+        let mut steps = 0usize;
         while t < t1 {
+            steps += 1;
+            if steps > MAX_STEPS {
+                return Err(Error::Argument(format!("Dormand-Prince took more than {MAX_STEPS} steps from t = {t0} s to {t1} s (step now {:.3e} s): the plant is too stiff for these tolerances", self.h)));
+            }
             let last = t + self.h >= t1 - 1e-14 * t1.abs().max(1.0);
             let h = if last { t1 - t } else { self.h.min(t1 - t) };
             if h < self.h_min && !last {

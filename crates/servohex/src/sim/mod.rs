@@ -3,7 +3,9 @@
 pub mod batch;
 pub mod integrator;
 pub mod run;
+pub mod spec;
 
 pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
-pub use run::{simulate, Event, Integrator, Recording, RunOptions, RunResult};
+pub use run::{simulate, simulate_until, Event, Integrator, Recording, RunOptions, RunResult};
+pub use spec::{IntegratorKind, Resolved, Run, RunSpec};

@@ -11,6 +11,7 @@
 //! plant's open-loop equilibrium.
 
 use super::integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
+use crate::actuator::CommandKind;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -18,7 +19,20 @@ use crate::plant::sensors::{require, SensorChain};
 use crate::plant::{Outputs, Plant, State, MAX_STATES};
 use crate::signals::{Reference, Signal};
 use nalgebra::Vector6;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
+
+/// Most samples of one run (settle phase and run each): 10⁸, e.g. 27.8 h at T_s = 1 ms.
+pub const MAX_SAMPLES: f64 = 1.0e8;
+/// Most recorded samples of one run: 4·10⁶ (about 3.4 GB of recording); beyond it a run needs
+/// a larger decimation.
+pub const MAX_RECORDED: f64 = 4.0e6;
+/// Shortest controller sample time (s): 1 µs.
+pub const MIN_SAMPLE_TIME: f64 = 1.0e-6;
+/// Most RK4 substeps per sample.
+pub const MAX_SUBSTEPS: usize = 10_000;
+/// The loop looks at the interrupt flag every this many samples.
+pub const INTERRUPT_INTERVAL: usize = 256;
 
 /// How the plant is integrated between samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,24 +60,53 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    fn validate(&self) -> Result<()> {
+    /// Ok when every option and the sizes derived from them are admissible.
+    pub fn check(&self) -> Result<()> {
+        self.validate().map(|_| ())
+    }
+
+    /// Checks every option and the sizes derived from them before anything is allocated:
+    /// returns (samples of the run, samples of the settle phase).
+    fn validate(&self) -> Result<(usize, usize)> {
         if !(self.t_end.is_finite() && self.t_end > 0.0) {
             return Err(Error::Argument(format!("t_end = {} s: expected a finite value > 0", self.t_end)));
         }
-        if !(self.sample_time.is_finite() && self.sample_time > 0.0 && self.sample_time <= self.t_end) {
-            return Err(Error::Argument(format!("sample time = {} s: expected 0 < T_s <= t_end = {} s", self.sample_time, self.t_end)));
+        if !(self.sample_time.is_finite() && self.sample_time >= MIN_SAMPLE_TIME && self.sample_time <= self.t_end.min(1.0)) {
+            return Err(Error::Argument(format!(
+                "sample time = {:e} s: expected {MIN_SAMPLE_TIME:e} s <= T_s <= min(1 s, t_end = {} s)",
+                self.sample_time, self.t_end
+            )));
         }
         if !(self.settle.is_finite() && self.settle >= 0.0) {
             return Err(Error::Argument(format!("settle = {} s: expected a finite value >= 0", self.settle)));
         }
+        let (steps, settle) = ((self.t_end / self.sample_time).round(), (self.settle / self.sample_time).round());
+        for (what, n) in [("t_end / T_s", steps), ("settle / T_s", settle)] {
+            if n > MAX_SAMPLES {
+                return Err(Error::Argument(format!("{what} = {n:.3e} samples: expected at most {MAX_SAMPLES:.0e} samples in one run")));
+            }
+        }
         if self.decimation == 0 {
             return Err(Error::Argument("decimation = 0: expected an integer >= 1".into()));
         }
-        match self.integrator {
-            Integrator::Rk4 { substeps: 0 } => Err(Error::Argument("RK4 substeps = 0: expected an integer >= 1".into())),
-            Integrator::DormandPrince { rtol, atol, h_min } => DormandPrince::new(rtol, atol, h_min, self.sample_time).map(|_| ()),
-            _ => Ok(()),
+        let recorded = (steps / self.decimation as f64).floor() + 1.0;
+        if recorded > MAX_RECORDED {
+            let least = (steps / (MAX_RECORDED - 1.0)).ceil();
+            return Err(Error::Argument(format!(
+                "decimation = {}: the run would record {recorded:.3e} samples, more than {MAX_RECORDED:.0e}; expected decimation >= {least}",
+                self.decimation
+            )));
         }
+        match self.integrator {
+            Integrator::Rk4 { substeps } if substeps == 0 || substeps > MAX_SUBSTEPS => {
+                return Err(Error::Argument(format!("RK4 substeps = {substeps}: expected an integer in 1..={MAX_SUBSTEPS}")))
+            }
+            Integrator::DormandPrince { rtol, atol, h_min } => {
+                DormandPrince::new(rtol, atol, h_min, self.sample_time)?;
+            }
+            _ => {}
+        }
+        Ok((steps as usize, settle as usize))
     }
 }
 
@@ -146,6 +189,8 @@ pub struct RunResult {
     pub plant: String,
     pub controller: String,
     pub n_legs: usize,
+    /// The valve command the plant read (quantity and unit of [`Recording::u`]).
+    pub command: CommandKind,
     pub recording: Recording,
     pub events: Vec<Event>,
     /// Integrator work of the whole run, settle phase included.
@@ -205,6 +250,7 @@ enum Phase {
 fn at(phase: Phase, time: f64, e: Error) -> Error {
     let (time, message) = match e {
         Error::Simulation { time, message } => (time, message),
+        Error::Interrupted { .. } => return e,
         other => (time, other.to_string()),
     };
     match phase {
@@ -220,6 +266,7 @@ struct Loop<'a> {
     controller: &'a mut dyn Controller,
     sensors: &'a mut SensorChain,
     options: &'a RunOptions,
+    stop: &'a AtomicBool,
     dp: Option<DormandPrince>,
     x: State,
     u: LegVector<f64>,
@@ -236,7 +283,11 @@ impl Loop<'_> {
         let (plant, ts) = (self.plant, self.options.sample_time);
         for k in 0..n {
             let t = t0 + k as f64 * ts;
+            if k % INTERRUPT_INTERVAL == 0 && self.stop.load(Ordering::Relaxed) {
+                return Err(Error::Interrupted { time: t });
+            }
             let outputs = plant.outputs(&self.x, &self.u).map_err(|e| at(phase, t, e))?;
+            plant.admissible(&outputs).map_err(|e| at(phase, t, e))?;
             let measured = self.sensors.measure(&outputs).map_err(|e| at(phase, t, e))?;
             let r = reference(t);
             let tick = Instant::now();
@@ -291,28 +342,40 @@ impl Loop<'_> {
 /// not recorded and its controller CPU time is not counted; its end-stop events are reported
 /// (with their negative times), and a failure in it is a [`Error::Simulation`] at its
 /// negative time whose message says it happened while settling.
+///
+/// Every sample the plant's outputs must be physically possible ([`Plant::admissible`]);
+/// otherwise the run stops with an [`Error::Simulation`] naming the leg and quantity.
 pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions) -> RunResult {
+    simulate_until(plant, controller, signal, sensors, options, &AtomicBool::new(false))
+}
+
+/// [`simulate`] that stops with [`Error::Interrupted`] (and everything recorded until then)
+/// once `stop` is set; the loop looks at it every [`INTERRUPT_INTERVAL`] samples.
+pub fn simulate_until(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions, stop: &AtomicBool) -> RunResult {
     let start = Instant::now();
-    let steps = (options.t_end / options.sample_time).round() as usize;
-    let settle_samples = (options.settle / options.sample_time).round() as usize;
     let mut result = RunResult {
         plant: plant.name(),
         controller: controller.name().to_string(),
         n_legs: plant.n_legs(),
+        command: plant.command(),
         recording: Recording::default(),
         events: Vec::new(),
         integrator: IntegratorStats::default(),
-        controller_time: Vec::with_capacity(steps + 1),
+        controller_time: Vec::new(),
         wall_time: 0.0,
         t_reached: 0.0,
         settle: 0.0,
         error: None,
     };
     let outcome = (|| -> Result<()> {
-        options.validate()?;
+        let (steps, settle_samples) = options.validate()?;
         require(&plant.name(), plant.sensors(), controller.sensors())?;
         result.recording.reserve(steps / options.decimation + 1);
+        result.controller_time.reserve(steps + 1);
         let start_pose = signal.sample(0.0).pose;
+        if let Some(k) = (0..6).find(|&k| !start_pose[k].is_finite()) {
+            return Err(Error::Argument(format!("the signal's start pose has a non-finite entry {k}: {}", start_pose[k])));
+        }
         let dp = match options.integrator {
             Integrator::DormandPrince { rtol, atol, h_min } => Some(DormandPrince::new(rtol, atol, h_min, options.sample_time)?),
             Integrator::Rk4 { .. } => None,
@@ -321,7 +384,7 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
         let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
         let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
         let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
-        let mut run = Loop { plant, controller, sensors, options, dp, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
+        let mut run = Loop { plant, controller, sensors, options, stop, dp, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
         result.settle = -t_settle;
         run.samples(Phase::Settle, t_settle, settle_samples, true, &|_| Reference::at_rest(start_pose), &mut result)?;
         run.samples(Phase::Run, 0.0, steps + 1, false, &|t| signal.sample(t), &mut result)

@@ -1,0 +1,178 @@
+//! A run described once: names and options, resolved against a config into the plant, the
+//! controller, the sensor chain and the run options, with every default filled in and every
+//! choice checked before anything runs.
+//!
+//! Defaults: the plant and the controller follow the config's actuator medium
+//! ([`plant::default_plant`], [`control::default_controller`]: PD for pneumatic, RATE for
+//! hydraulic actuators); the
+//! hydraulic valve follows the controller's command (Nanua's pairing: RATE drives the
+//! servovalve's current, FORCE and FORCE-FF the proportional valve's spool position); the
+//! sample time and RK4 substeps come from `[simulation]`; the end time is the signal's
+//! duration. A controller whose command is not what the plant reads is an error naming both
+//! quantities and units ([`crate::actuator::command::check`]).
+
+use super::run::{simulate_until, Integrator, RunOptions, RunResult};
+use crate::actuator::{command, CommandKind, HydraulicValveKind};
+use crate::config::Config;
+use crate::control::{self, Controller, ControllerInfo};
+use crate::error::{Error, Result};
+use crate::plant::sensors::{SensorChain, SensorSpec};
+use crate::plant::{self, Medium, Plant, PlantInfo, PlantOptions, ResolvedOptions, SensorKind};
+use crate::platform::Platform;
+use crate::signals::Signal;
+use std::sync::atomic::AtomicBool;
+
+/// How the plant is integrated between samples, by name: "rk4" or "dopri5".
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// Fixed-step RK4.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4).
+    DormandPrince,
+}
+
+impl IntegratorKind {
+    /// Both kinds, by name.
+    pub const ALL: [IntegratorKind; 2] = [IntegratorKind::Rk4, IntegratorKind::DormandPrince];
+
+    /// "rk4" or "dopri5".
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Rk4 => "rk4",
+            IntegratorKind::DormandPrince => "dopri5",
+        }
+    }
+
+    /// The kind named `name` (case-insensitive), or an error listing the names.
+    pub fn from_name(name: &str) -> Result<IntegratorKind> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(name))
+            .ok_or_else(|| Error::Argument(format!("integrator \"{name}\" is not supported; supported: rk4, dopri5")))
+    }
+}
+
+/// Names and options of one run; `None` takes the default described in the module doc.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    pub plant: Option<String>,
+    pub plant_options: PlantOptions,
+    pub hydraulic_valve: Option<HydraulicValveKind>,
+    pub controller: Option<String>,
+    /// End time (s).
+    pub t_end: Option<f64>,
+    /// Controller sample time (s).
+    pub sample_time: Option<f64>,
+    pub integrator: IntegratorKind,
+    /// RK4 steps per sample.
+    pub substeps: Option<usize>,
+    /// Dormand–Prince tolerances and smallest step (s).
+    pub rtol: f64,
+    pub atol: f64,
+    pub h_min: f64,
+    /// Record every `decimation`-th sample.
+    pub decimation: usize,
+    /// Settle time before t = 0 (s).
+    pub settle: f64,
+    /// Imperfect sensors; kinds not listed are ideal.
+    pub sensors: Vec<(SensorKind, SensorSpec)>,
+    pub sensor_seed: u64,
+    /// Table pose and velocity from the forward kinematics of the measured legs.
+    pub pose_from_fk: bool,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            plant: None,
+            plant_options: PlantOptions::default(),
+            hydraulic_valve: None,
+            controller: None,
+            t_end: None,
+            sample_time: None,
+            integrator: IntegratorKind::Rk4,
+            substeps: None,
+            rtol: 1e-8,
+            atol: 1e-8,
+            h_min: 1e-9,
+            decimation: 1,
+            settle: 0.0,
+            sensors: Vec::new(),
+            sensor_seed: 1,
+            pose_from_fk: false,
+        }
+    }
+}
+
+/// What a spec resolved to, every default filled in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolved {
+    pub plant: &'static PlantInfo,
+    pub plant_options: ResolvedOptions,
+    /// The valve of a hydraulic plant.
+    pub hydraulic_valve: Option<HydraulicValveKind>,
+    pub controller: &'static ControllerInfo,
+    /// The command the controller writes and the plant reads.
+    pub command: CommandKind,
+    pub options: RunOptions,
+}
+
+/// A run built from a spec and a config, ready to start.
+pub struct Run {
+    pub plant: Box<dyn Plant>,
+    pub controller: Box<dyn Controller>,
+    pub sensors: SensorChain,
+    pub resolved: Resolved,
+}
+
+impl RunSpec {
+    /// Resolves the spec against `config` (and `signal`, whose duration is the default end
+    /// time) and builds plant, controller and sensors; the first bad choice is the error.
+    pub fn build(&self, config: &Config, signal: &dyn Signal) -> Result<Run> {
+        let controller = match &self.controller {
+            Some(name) => control::info(name)?,
+            None => control::default_controller(config),
+        };
+        let plant_info = match &self.plant {
+            Some(name) => plant::registry::info(name)?,
+            None => plant::default_plant(config),
+        };
+        let hydraulic_valve = match (plant_info.medium, self.hydraulic_valve) {
+            (Medium::Pneumatic, Some(v)) => {
+                return Err(Error::Argument(format!("hydraulic_valve = \"{}\" applies to hydraulic plants; plant {} is pneumatic", v.name(), plant_info.name)))
+            }
+            (Medium::Pneumatic, None) => None,
+            (Medium::Hydraulic, chosen) => Some(chosen.or(controller.hydraulic_valve()).unwrap_or_default()),
+        };
+        let plant_options = plant_info.resolve(&self.plant_options)?;
+        let plant = plant::build_with(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
+        command::check(controller.name, controller.command, &plant.name(), plant.command())?;
+        let platform = Platform::new(config)?;
+        let built = control::build(config, &platform, controller.name)?;
+        let mut sensors = SensorChain::new(&self.sensors, self.sensor_seed)?;
+        if self.pose_from_fk {
+            sensors = sensors.with_pose_from_forward_kinematics(&platform);
+        }
+        let integrator = match self.integrator {
+            IntegratorKind::Rk4 => Integrator::Rk4 { substeps: self.substeps.unwrap_or(config.simulation.substeps) },
+            IntegratorKind::DormandPrince => Integrator::DormandPrince { rtol: self.rtol, atol: self.atol, h_min: self.h_min },
+        };
+        let options = RunOptions {
+            t_end: self.t_end.unwrap_or_else(|| signal.duration()),
+            sample_time: self.sample_time.unwrap_or(config.simulation.sample_time),
+            integrator,
+            decimation: self.decimation,
+            settle: self.settle,
+        };
+        options.check()?;
+        let resolved = Resolved { plant: plant_info, plant_options, hydraulic_valve, controller, command: plant.command(), options };
+        Ok(Run { plant, controller: built, sensors, resolved })
+    }
+}
+
+impl Run {
+    /// Runs to the end, or until `stop` is set ([`crate::Error::Interrupted`]).
+    pub fn run(&mut self, signal: &dyn Signal, stop: &AtomicBool) -> RunResult {
+        simulate_until(self.plant.as_ref(), self.controller.as_mut(), signal, &mut self.sensors, &self.resolved.options, stop)
+    }
+}
