@@ -119,7 +119,7 @@ class Manifest:
                 done = len(old["runs"])
                 raise _core.ArgumentError(
                     f"argument: {folder} holds an incomplete {old['study']} study ({done} of {old['planned']} runs saved); "
-                    "resume it, or remove the folder to start over"
+                    "resume it (--resume, resume=True), or remove the folder to start over"
                 )
             if old is not None:
                 for name in [r["file"] for r in old["runs"]] + list(old["files"]):

@@ -6,6 +6,8 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
+from . import _core
+
 __all__ = ["MODELS", "Model"]
 
 
@@ -37,7 +39,7 @@ class Model:
         return True
 
 
-MODELS: tuple[Model, ...] = (
+_PARTS: tuple[Model, ...] = (
     Model("IK/FK", "kinematics", "inverse and forward kinematics, J_t6, stroke and conditioning checks (Hahn 3a-3d)",
           "platform:Platform.forward_kinematics"),
     Model("NM", "mechanics", "13 rigid bodies (table, housings, pistons) projected onto the table's 6 DOF (Hahn 4a-4d)",
@@ -61,13 +63,10 @@ MODELS: tuple[Model, ...] = (
           "actuator:actuator_bench"),
     Model("hydraulic", "hydraulics", "cylinder chambers with oil compressibility and orifice flows (Nanua b1-b10)",
           "actuator:actuator_bench"),
-    Model("NMNPLV", "plant", "NM + NP + LV with friction and end stops: the simulation plant of Hahn (17a)",
-          "simulation:simulate"),
-    Model("NMNPTV", "plant", "NM + NP + TV with friction and end stops", "simulation:simulate"),
-    Model("RMNPLV", "plant", "RM + NP + LV with friction and end stops", "simulation:simulate"),
-    Model("RMNP", "plant", "RM + NP + TV with friction and end stops (Hahn 18)", "simulation:simulate"),
-    Model("LMLP", "plant", "LM + LP about the home pose, with the pressure-motion coupling (Hahn 19)",
-          "simulation:simulate"),
-    Model("NMHY", "plant", "NM + hydraulic cylinders + servovalve or proportional valve (Nanua)", "simulation:simulate"),
-    Model("RMHY", "plant", "RM + hydraulic cylinders + servovalve or proportional valve", "simulation:simulate"),
 )
+
+MODELS: tuple[Model, ...] = _PARTS + tuple(
+    Model(name, "plant", description, "simulation:simulate")
+    for name, description, *_ in _core.simulation_names()["plant_catalogue"]
+)
+"""The parts, then every plant as the core's registry describes it."""

@@ -13,7 +13,14 @@ mechanics models share one form, M(p0) v0_dot = -q_G(p0, v0) - q_W(p0) + J_t6(p0
 (Hahn 1b).
 
 Every method except :meth:`Platform.linearize` and :meth:`Platform.geometry` takes one pose,
-shape (6,), or a batch, shape (B, 6), and returns results with the same leading axis.
+shape (6,), or a batch, shape (B, 6), and returns results with the same leading axis; a
+batch has at most ``servohex._core.MAX_BATCH`` (2^20) rows.
+
+Inputs are checked where they enter, before anything is computed from them: a pose must be
+finite with |x|, |y|, |z| <= 1000 m and |phi|, |theta|, |psi| <= 2 pi (else
+:class:`servohex.PoseError` naming the coordinate), a velocity finite with components up to
+1000 m/s and 1000 rad/s, leg forces finite with |F_i| <= 1e8 N (else
+:class:`servohex.ArgumentError` naming the argument, the value and the range).
 
 >>> import servohex as sx
 >>> platform = sx.Platform(sx.load("hahn-map"))

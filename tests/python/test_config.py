@@ -194,7 +194,7 @@ def test_physically_absurd_values_are_refused_with_their_range():
     with pytest.raises(sx.ConfigError, match=r"hydraulic.supply_pressure = 1e12: a finite value from 1e6 to 1e8 Pa") as info:
         nanua.replace({"hydraulic.supply_pressure": 1e12})
     assert info.value.field == "hydraulic.supply_pressure"
-    with pytest.raises(sx.ConfigError, match=r"pneumatic.dead_volume_i = 0: a finite value from 1e-9 to 1e-2 m\^3"):
+    with pytest.raises(sx.ConfigError, match=r"pneumatic.dead_volume_i = 0: a finite value from 1e-9 to 0.01 m\^3"):
         sx.load("hahn-map").replace({"pneumatic.dead_volume_i": 0.0})
     with pytest.raises(sx.ConfigError, match=r"simulation.sample_time = 1e-12: a finite value from 1e-6 to 1 s"):
         sx.load("hahn-map").replace({"simulation.sample_time": 1e-12})

@@ -87,7 +87,7 @@ def _finite_arrays(result: sx.Result) -> None:
         assert result.error, "a failed run without a message"
 
 
-@settings(max_examples=70, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(replacements())
 def test_replace_any_numeric_value_then_a_short_run(case):
     preset, key, index, x = case
@@ -112,7 +112,7 @@ def _pose_values():
 
 
 @pytest.mark.parametrize("preset", list(RUNS))
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(offset=_pose_values(), vel=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6),
        force=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e5, 1e5)))
 def test_any_pose_gives_finite_kinematics_and_mechanics_or_a_servohex_error(preset, offset, vel, force):

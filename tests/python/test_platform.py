@@ -157,6 +157,8 @@ def test_angles_beyond_a_full_turn_are_refused(platform):
         ({"max_iterations": 10**30}, "max_iterations"),
         ({"max_iterations": -3}, "max_iterations"),
         ({"max_iterations": 5.5}, "max_iterations"),
+        ({"max_iterations": True}, "max_iterations"),
+        ({"max_iterations": np.int64(0)}, "max_iterations"),
         ({"stroke_tolerance": float("nan")}, "stroke_tolerance"),
         ({"stroke_tolerance": -1e-3}, "stroke_tolerance"),
     ],
@@ -169,6 +171,12 @@ def test_fk_options_are_checked_naming_the_option(platform, options, name):
     # with an empty batch too: the options are checked before anything is solved
     with pytest.raises(sx.ArgumentError, match=name):
         platform.forward_kinematics(np.zeros((0, platform.n_legs)), guess=guess, **options)
+
+
+def test_fk_takes_numpy_integers_and_floats_for_its_options(platform):
+    z = platform.inverse_kinematics(platform.home_pose)
+    pose = platform.forward_kinematics(z, guess=platform.home_pose, max_iterations=np.int64(20), tolerance=np.float32(1e-9))
+    np.testing.assert_allclose(pose, platform.home_pose, atol=1e-9)
 
 
 def test_fk_with_a_nan_guess_or_z_is_an_error(platform):

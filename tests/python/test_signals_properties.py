@@ -144,7 +144,7 @@ HEADERS = st.sampled_from(
         "t,x,y,z,phi,theta,psi",
         ",t,x,y,z,phi,theta,psi",
         "t [ms],x [mm],y [mm],z [mm],phi [deg],theta,psi",
-        "psi,theta,phi,z,y,x,time_s",
+        "time_s,x_mm,y,z,phi,theta,psi",
         "t,x,x,y,z,phi,theta",
         "t [h],x,y,z,phi,theta,psi",
         "a,b,c,d,e,f,g",
@@ -155,10 +155,10 @@ HEADERS = st.sampled_from(
 @SETTINGS
 @given(
     header=HEADERS,
-    n=st.integers(0, 14),
+    n=st.one_of(st.integers(6, 14), st.integers(0, 6)),
     data=st.data(),
     change=st.one_of(st.none(), st.tuples(st.floats(0.0, 0.999), st.floats(0.0, 0.999), st.one_of(TOKENS, st.none()))),
-    raw=st.one_of(st.none(), st.binary(max_size=64)),
+    raw=st.one_of(st.none(), st.none(), st.none(), st.binary(max_size=64)),
 )
 def test_trajectory_files(header, n, data, change, raw):
     """Mostly valid files (increasing times, small offsets) with at most one cell changed

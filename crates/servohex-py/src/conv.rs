@@ -31,13 +31,16 @@ pub fn rows<'a>(a: &'a PyReadonlyArray2<'_, f64>, cols: usize, what: &str) -> Py
 // the core function that takes it)
 pub fn count(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<usize> {
     let shown = || obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
-    if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
-        return Err(to_py(Error::Argument(format!("{what} = {}: expected an integer", shown()))));
+    let fail = |expected: &str| to_py(Error::Argument(format!("{what} = {}: expected {expected}", shown())));
+    if obj.is_instance_of::<PyBool>() {
+        return Err(fail("an integer"));
     }
+    // any integer type (int, numpy integers) through __index__; a float is not one
     match obj.extract::<i128>() {
-        Ok(v) if v < 0 => Err(to_py(Error::Argument(format!("{what} = {v}: expected an integer >= 0")))),
-        Ok(v) => usize::try_from(v).map_err(|_| to_py(Error::Argument(format!("{what} = {v}: expected an integer < 2^64")))),
-        Err(_) => Err(to_py(Error::Argument(format!("{what} = {}: expected an integer < 2^64", shown())))),
+        Ok(v) if v < 0 => Err(fail("an integer >= 0")),
+        Ok(v) => usize::try_from(v).map_err(|_| fail("an integer < 2^64")),
+        Err(_) if obj.is_instance_of::<PyInt>() => Err(fail("an integer < 2^64")),
+        Err(_) => Err(fail("an integer")),
     }
 }
 

@@ -103,7 +103,11 @@ impl PyPlatform {
         let z = conv::rows(&z, self.inner.n, "z")?;
         let mut guess = conv::pose(&guess, "guess")?;
         let (mut poses, mut iterations, mut residuals) = (Vec::new(), Vec::new(), Vec::new());
-        for row in z.rows() {
+        for (k, row) in z.rows().into_iter().enumerate() {
+            // a long batch (up to MAX_BATCH solves of up to MAX_ITERATIONS each) stays interruptible
+            if k % 256 == 255 {
+                py.check_signals()?;
+            }
             let zs: Vec<f64> = row.to_vec();
             let sol = kin::forward_kinematics(&self.inner, &zs, &guess, &options).map_err(to_py)?;
             guess = sol.pose;

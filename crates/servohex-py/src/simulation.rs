@@ -124,15 +124,20 @@ fn run_spec<'py>(
 }
 
 // `work` on a scoped thread while this thread, without the GIL, looks for a pending signal
-// (Ctrl-C) every 20 ms; when Python's handler raises, `stop` is set and the runs end at their
-// next interrupt check with their partial results
+// (Ctrl-C) every 20 ms (woken at once when the work ends); when Python's handler raises,
+// `stop` is set and the runs end at their next interrupt check with their partial results
 fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce() -> T + Send) -> T {
     py.detach(|| {
+        let waiter = std::thread::current();
         std::thread::scope(|s| {
-            let handle = s.spawn(work);
+            let handle = s.spawn(|| {
+                let t = work();
+                waiter.unpark();
+                t
+            });
             while !handle.is_finished() {
-                std::thread::sleep(Duration::from_millis(20));
-                if !stop.load(Ordering::Relaxed) && Python::attach(|py| py.check_signals()).is_err() {
+                std::thread::park_timeout(Duration::from_millis(20));
+                if !handle.is_finished() && !stop.load(Ordering::Relaxed) && Python::attach(|py| py.check_signals()).is_err() {
                     stop.store(true, Ordering::Relaxed);
                 }
             }

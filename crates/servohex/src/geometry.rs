@@ -49,7 +49,7 @@ pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Re
     for k in 0..6 {
         let v = to_f64(p0[k]);
         let (limit, unit, bound) = if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
-        if !(v.abs() <= limit) {
+        if v.is_nan() || v.abs() > limit {
             return Err(Error::Pose(format!(
                 "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {bound}",
                 POSE_NAMES[k], POSE_NAMES[k]
@@ -66,7 +66,7 @@ pub fn check_velocity_values<T: RealField + Copy>(what: &str, v0: &Vector6<T>) -
     for k in 0..6 {
         let v = to_f64(v0[k]);
         let (limit, unit) = if k < 3 { (MAX_LINEAR_VELOCITY, "m/s") } else { (MAX_ANGULAR_VELOCITY, "rad/s") };
-        if !(v.abs() <= limit) {
+        if v.is_nan() || v.abs() > limit {
             return Err(Error::Argument(format!(
                 "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {limit} {unit}",
                 VELOCITY_NAMES[k], VELOCITY_NAMES[k]

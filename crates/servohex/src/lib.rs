@@ -13,6 +13,7 @@ pub mod error;
 pub mod geometry;
 pub mod kinematics;
 pub mod mechanics;
+mod names;
 pub mod plant;
 pub mod platform;
 pub mod signals;

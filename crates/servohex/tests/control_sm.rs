@@ -10,7 +10,7 @@ use servohex::actuator::HydraulicValveKind;
 use servohex::control::sliding_mode::{layer_bandwidth, Surface};
 use servohex::control::{self, Controller, SlidingMode};
 use servohex::kinematics::LegVector;
-use servohex::plant::{self, Measurements, SensorKind};
+use servohex::plant::{self, Measurements, Plant, SensorKind};
 use servohex::plant::sensors::SensorChain;
 use servohex::signals::{Earthquake, Reference, Signal};
 use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
@@ -125,21 +125,19 @@ fn design_numbers_of_the_preset() {
     let want = 1.0 / (3.0 * (1.4 / 628.0 + 0.5e-3));
     assert!((sm.layer_bandwidth() - want).abs() < 1e-9 && (sm.layer_bandwidth() - 122.1).abs() < 0.1, "λ_Φ = {}", sm.layer_bandwidth());
     assert_eq!(sm.reaching_rate(), 60.0);
-    let e = sm.coupling();
-    let d = sm.friction_bound();
-    println!("|E| = {e:.3}D = {d:.3?}, eta = {:.1?}", sm.margin());
-    // a table + payload 20 % lighter than configured scales the jerk of the leg forces by
-    // 1/0.8: |E_jj| at least 0.25 less what the leg inertia (NM, not in RM) takes back, and
-    // RM's leg inertia alone (s = 0) is a few per cent
+    let (e, g) = (sm.coupling(), sm.gain_map());
+    // RM's leg inertia alone (δ = 0): the legs add a few per cent to the moved inertia
+    let rm_only = cfg.replace(&[("control.sm.mass_uncertainty", "0.0")]).unwrap();
+    let e0 = *SlidingMode::new(&rm_only, &Platform::new(&rm_only).unwrap()).unwrap().coupling();
+    println!("|E| = {e:.3}|E| at delta = 0: {e0:.3}G = {g:.3}");
     for j in 0..6 {
-        assert!(e[(j, j)] > 0.15 && e[(j, j)] < 0.3, "|E|[{j}][{j}] = {}", e[(j, j)]);
+        assert!(e0[(j, j)] > 0.005 && e0[(j, j)] < 0.1, "|E0|[{j}][{j}] = {}", e0[(j, j)]);
+        // a table + payload 20 % lighter than configured scales the leg-force jerk by up to
+        // 1/(1 − 0.2 m_RM/m_NM): |E_jj| between the plain 0.25 less what the legs take back and 0.25
+        assert!(e[(j, j)] > 0.2 && e[(j, j)] <= 0.25, "|E|[{j}][{j}] = {}", e[(j, j)]);
+        assert!(g[(j, j)] > e[(j, j)] / (1.0 - e[(j, j)]) - 1e-12, "G[{j}][{j}] = {}", g[(j, j)]);
     }
-    // the largest friction acceleration: 45 N on each of six legs through the 50 kg table,
-    // about 6 · 45 / 50 · cos 16° ≈ 5.2 m/s² in z, with the lighter table of the range more
-    assert!(d[2] > 45.0 * 6.0 / 50.0 * 0.9 && d[2] < 45.0 * 6.0 / 40.0, "D_z = {}", d[2]);
-    assert!(d[0] < d[2] && d[1] < d[2], "D = {d:?}: the legs stand closer to vertical than horizontal");
-    // η = 2 D |λ_slow| with the surface poles −30, −45
-    assert!((sm.margin() - d * 60.0).amax() < 1e-9, "eta = {:?}", sm.margin());
+    assert!(g.iter().all(|v| *v >= 0.0), "G = {g}");
 }
 
 #[test]
@@ -159,6 +157,58 @@ fn design_limits_are_named_errors() {
     assert!(err.contains("control.sm.mass_uncertainty") && err.contains("0.7") && err.contains("spectral radius"), "{err}");
 }
 
+/// A state of NMNPLV away from rest (pose offset, velocity, unequal pressures) and its
+/// measurements.
+fn moving_measurements(cfg: &Config) -> Measurements {
+    let plant = plant::build(cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
+    let mut x = plant.equilibrium(&(home(cfg) + Vector6::new(0.01, -0.008, 0.015, 0.02, -0.03, 0.04))).unwrap();
+    for (k, v) in [0.05, -0.04, 0.08, 0.3, -0.2, 0.25].into_iter().enumerate() {
+        x[6 + k] = v;
+    }
+    Measurements::ideal(&plant.outputs(&x, &LegVector::zeros()).unwrap())
+}
+
+#[test]
+fn law_is_fl_with_the_layer_pole_inside_and_a_held_correction_outside() {
+    // with the same measurement and reference: inside the layer (large reference jerk, small
+    // surface error) u equals FL-RMNP's with the poles λ1, λ2, −λ_Φ; outside it (no reference
+    // jerk) it equals FL-RMNP's with λ1, λ2, −ρ and the reference jerk raised by K sign σ
+    let cfg = hahn();
+    let m = moving_measurements(&cfg);
+    let mut sm = SlidingMode::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let mut fl_layer = fl(&fl_with_layer_pole(&cfg));
+    let mut fl_rho = {
+        let mut c = cfg.clone();
+        let surface = c.control.sm.as_ref().unwrap().surface_poles;
+        for (row, s) in c.control.fl.as_mut().unwrap().poles.iter_mut().zip(surface) {
+            *row = [s[0], s[1], -60.0];
+        }
+        fl(&c)
+    };
+    // the reference: the measured pose, rate and acceleration (σ = 0) moved slightly, with a jerk
+    let near = |jerk: f64| Reference {
+        pose: m.pose + Vector6::repeat(1e-5),
+        velocity: m.pose_rate + Vector6::repeat(1e-4),
+        acceleration: m.pose_acceleration + Vector6::repeat(-0.01),
+        jerk: Vector6::from_fn(|j, _| if j % 2 == 0 { jerk } else { -jerk }),
+    };
+    let (mut u_sm, mut u_fl) = (LegVector::zeros(), LegVector::zeros());
+    let inside = near(200.0);
+    sm.step(0.0, &m, &inside, &mut u_sm).unwrap();
+    assert!(!sm.surface().outside(), "σ {} Φ {}", sm.surface().sigma, sm.surface().layer);
+    fl_layer.step(0.0, &m, &inside, &mut u_fl).unwrap();
+    println!("inside: u_SM {:.4} V, |u_SM - u_FL(-122)| {:e} V", u_sm.fixed_rows::<6>(0), (u_sm - u_fl).amax());
+    assert!(u_sm.amax() > 0.1 && (u_sm - u_fl).amax() < 1e-12 * u_sm.amax().max(1.0), "{u_sm} vs {u_fl}");
+    let outside = Reference { jerk: Vector6::zeros(), acceleration: m.pose_acceleration + Vector6::repeat(-1.0), ..near(0.0) };
+    sm.step(0.0, &m, &outside, &mut u_sm).unwrap();
+    let surface = *sm.surface();
+    assert!((0..6).all(|j| surface.sigma[j].abs() > surface.layer[j]), "σ {} Φ {}", surface.sigma, surface.layer);
+    let raised = Reference { jerk: Vector6::from_fn(|j, _| surface.gain[j] * surface.sigma[j].signum()), ..outside };
+    fl_rho.step(0.0, &m, &raised, &mut u_fl).unwrap();
+    println!("outside: K {:.1}, |u_SM - u_FL(-60, K sign sigma)| {:e} V", surface.gain, (u_sm - u_fl).amax());
+    assert!(surface.gain.min() > 0.0 && (u_sm - u_fl).amax() < 1e-12 * u_sm.amax().max(1.0), "{u_sm} vs {u_fl}");
+}
+
 /// At `home` for t ≤ 0, at `home + offset` afterwards.
 struct Offset {
     home: Vector6<f64>,
@@ -174,100 +224,114 @@ impl Signal for Offset {
     }
 }
 
-#[test]
-fn reaching_law_and_layer_act_at_their_designed_rates_on_rmnp() {
-    // on its design model RMNP (Hahn eq. 18) the surface obeys σ̇ = −ρ σ − K sign σ outside the
-    // layer and σ̇ = −λ_Φ σ inside; sampled at 5 kHz so that the hold adds little
+/// At rest in `home` for t ≤ 0, then a constant jerk `jerk` from `home + offset`.
+struct ConstantJerk {
+    home: Vector6<f64>,
+    offset: Vector6<f64>,
+    jerk: Vector6<f64>,
+}
+
+impl Signal for ConstantJerk {
+    fn sample(&self, t: f64) -> Reference {
+        if t <= 0.0 {
+            return Reference::at_rest(self.home);
+        }
+        let j = self.jerk;
+        Reference { pose: self.home + self.offset + j * (t * t * t / 6.0), velocity: j * (t * t / 2.0), acceleration: j * t, jerk: j }
+    }
+    fn duration(&self) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// RMNP (Hahn eq. 18), the design model, under SM following `signal` at 5 kHz (the law is
+/// designed in continuous time; the hold then adds little) for `t_end` s. Returns the surface
+/// of every step after the first (the reference steps at t = 0).
+fn on_rmnp(signal: &dyn Signal, t_end: f64) -> (SlidingMode, Vec<Surface>) {
     let cfg = hahn();
     let mut sm = Logged::new(&cfg);
-    let (rho, lambda) = (sm.sm.reaching_rate(), sm.sm.layer_bandwidth());
-    let offset = Vector6::new(2e-3, -1.5e-3, 3e-3, 4e-3, -3e-3, 5e-3);
-    let dt = 2e-4;
-    let r = run(&cfg, "RMNP", &mut sm, &Offset { home: home(&cfg), offset }, 0.3, dt);
+    let r = run(&cfg, "RMNP", &mut sm, signal, t_end, 2e-4);
     let u_max = r.recording.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
     assert!(u_max < cfg.pneumatic.as_ref().unwrap().valve.command_max, "valve saturated: {u_max}");
-    // the step reaches the controller at the second sample: σ = C1 e0, far outside the layer
-    let log = &sm.log[1..];
-    assert!(log[0].outside(), "start: σ {} vs Φ {}", log[0].sigma, log[0].layer);
+    (sm.sm, sm.log[1..].to_vec())
+}
+
+#[test]
+fn outside_the_layer_the_reaching_law_drives_sigma_down() {
+    // a start 2–5 mm, mrad off the reference, at rest: |σ| = C1 |e0| is far outside the layer
+    // (K = G |w| ≈ 0.3 ρ |σ| gives Φ ≈ 0.3 |σ|), and σ follows σ̇ = −ρ σ − K sign σ
+    let cfg = hahn();
+    let offset = Vector6::new(2e-3, -1.5e-3, 3e-3, 4e-3, -3e-3, 5e-3);
+    let dt = 2e-4;
+    let (sm, log) = on_rmnp(&Offset { home: home(&cfg), offset }, 0.05);
+    let rho = sm.reaching_rate();
+    let a = (-rho * dt).exp();
     for dof in 0..6 {
-        let (mut outside, mut worst_out, mut entered) = (0, 0.0f64, None);
+        let (mut outside, mut worst) = (0, 0.0f64);
         for k in 0..log.len() - 1 {
-            let (s, s_next) = (log[k].sigma[dof], log[k + 1].sigma[dof]);
-            let (k_gain, phi) = (log[k].gain[dof], log[k].layer[dof]);
-            if s.abs() > phi {
+            let (s, s_next, k_gain) = (log[k].sigma[dof], log[k + 1].sigma[dof], log[k].gain[dof]);
+            if s.abs() > log[k].layer[dof] {
                 // the held switching term over one sample: σ(t + dt) = σ e^{−ρ dt} − K sign σ (1 − e^{−ρ dt})/ρ
-                let a = (-rho * dt).exp();
                 let want = s * a - k_gain * s.signum() * (1.0 - a) / rho;
-                worst_out = worst_out.max((s_next - want).abs() / (s - want).abs().max(1e-12));
+                worst = worst.max((s_next - want).abs() / (s - want).abs());
                 outside += 1;
-            } else if entered.is_none() {
-                entered = Some(k);
             }
         }
-        let entered = entered.unwrap_or_else(|| panic!("dof {dof} never enters its layer"));
-        // inside: |σ| decays as e^{−λ_Φ t}; fit over 20 ms after entering, while |σ| is well above
-        // the floor left by the other DOFs' couplings
+        let (s0, s_end) = (log[0].sigma[dof], log[log.len() - 1].sigma[dof]);
+        println!("dof {dof}: sigma {s0:.3} -> {s_end:.2e} in 50 ms, {outside} samples outside, step deviation up to {worst:.2e}");
+        assert!(log[0].sigma[dof].abs() > log[0].layer[dof], "dof {dof} starts inside its layer");
+        assert!(outside > 50, "dof {dof}: {outside} samples outside");
+        assert!(worst < 0.05, "dof {dof}: outside the layer σ follows the reaching law only to {worst:.3} of its step");
+        // faster than the proportional part alone would bring it down
+        assert!(s_end.abs() < s0.abs() * (-rho * 0.05f64).exp(), "dof {dof}: σ {s0} -> {s_end}");
+    }
+}
+
+#[test]
+fn inside_the_layer_sigma_decays_at_the_layer_pole() {
+    // a constant reference jerk of 200 m/s³, rad/s³ gives K ≈ 0.3 · 200 and a layer of about
+    // 1 m/s²; a start 0.1 mm, mrad off puts σ ≈ 0.14 inside, where σ̇ = −λ_Φ σ
+    let cfg = hahn();
+    let dt = 2e-4;
+    let signal = ConstantJerk { home: home(&cfg), offset: Vector6::repeat(1e-4), jerk: Vector6::new(200.0, -200.0, 200.0, 200.0, -200.0, 200.0) };
+    let (sm, log) = on_rmnp(&signal, 0.04);
+    let lambda = sm.layer_bandwidth();
+    for dof in 0..6 {
+        assert!(log.iter().all(|s| s.sigma[dof].abs() <= s.layer[dof]), "dof {dof} leaves its layer");
+        // σ(t) = σ0 e^{−λ_Φ t} over 20 ms
         let n = (0.02 / dt) as usize;
-        let s0 = log[entered + 5].sigma[dof];
-        let s1 = log[entered + 5 + n].sigma[dof];
+        let (s0, s1) = (log[0].sigma[dof], log[n].sigma[dof]);
         let rate = -(s1 / s0).ln() / (n as f64 * dt);
-        println!("dof {dof}: {outside} samples outside (step error {worst_out:.2e} of the reaching step), layer entered at {:.1} ms, decay {rate:.1} 1/s (lambda_Phi {lambda:.1})", entered as f64 * dt * 1e3);
-        assert!(outside > 5, "dof {dof}: only {outside} samples outside the layer");
-        assert!(worst_out < 0.05, "dof {dof}: outside the layer σ follows the reaching law to {worst_out:.3} of its step");
-        assert!((rate / lambda - 1.0).abs() < 0.05, "dof {dof}: decay {rate} inside the layer vs λ_Φ {lambda}");
+        println!("dof {dof}: sigma {s0:.3} -> {s1:.2e}, layer {:.2}, decay {rate:.1} 1/s (lambda_Phi {lambda:.1})", log[0].layer[dof]);
+        assert!(s1 / s0 > 0.0 && (rate / lambda - 1.0).abs() < 0.05, "dof {dof}: decay {rate} vs λ_Φ {lambda}");
     }
 }
 
 #[test]
 fn sm_differs_from_fl_rmnp_on_the_earthquake() {
+    // the same earthquake on NMNPLV: SM against FL-RMNP and against FL-RMNP with SM's layer
+    // pole (the linear law SM has inside its layer)
     let cfg = hahn();
     let (t_end, dt) = (3.0, cfg.simulation.sample_time);
     let quake = earthquake(&cfg);
     let mut sm = Logged::new(&cfg);
     let r_sm = run(&cfg, "NMNPLV", &mut sm, &quake, t_end, dt);
     let r_fl = run(&cfg, "NMNPLV", fl(&cfg).as_mut(), &quake, t_end, dt);
-    let du = max_command_difference(&r_sm, &r_fl);
-    let ((qx_sm, qa_sm), (qx_fl, qa_fl)) = (quality(&r_sm, dt), quality(&r_fl, dt));
-    println!("earthquake {t_end} s: SM q_x {qx_sm:.1} q_xdd {qa_sm:.4}, FL-RMNP q_x {qx_fl:.1} q_xdd {qa_fl:.4}; max |u_SM - u_FL| {du:.3} V; {} samples outside the layer", sm.outside());
-    // far above rounding noise: the commands differ by volts, the quality by tens of per cent
-    assert!(du > 0.1, "max |u_SM − u_FL| = {du} V");
-    assert!(qx_sm > 1.3 * qx_fl, "q_x: SM {qx_sm} vs FL-RMNP {qx_fl}");
-    // the switching term is not idle: at its largest it is a good part of its gain
-    let used = sm.log.iter().map(|s| (0..6).map(|j| s.sigma[j].abs() / s.layer[j]).fold(0.0, f64::max)).fold(0.0, f64::max);
-    assert!(used > 0.3, "largest |σ|/Φ {used}");
-}
-
-#[test]
-fn inside_its_layer_sm_is_fl_rmnp_with_the_layer_pole() {
-    // on the earthquake the state stays in the layer (the bounds cover NMNPLV's mass and
-    // friction), and there SM's law is the linear one with the poles λ1, λ2, −λ_Φ: the same
-    // commands as FL-RMNP with those poles, up to rounding
-    let cfg = hahn();
-    let (t_end, dt) = (3.0, cfg.simulation.sample_time);
-    let quake = earthquake(&cfg);
-    let mut sm = Logged::new(&cfg);
-    let r_sm = run(&cfg, "NMNPLV", &mut sm, &quake, t_end, dt);
     let linear = fl_with_layer_pole(&cfg);
-    let r_fl = run(&linear, "NMNPLV", fl(&linear).as_mut(), &quake, t_end, dt);
-    let du = max_command_difference(&r_sm, &r_fl);
-    println!("SM vs FL-RMNP with the layer pole: max |du| {du:e} V, {} samples outside", sm.outside());
-    assert_eq!(sm.outside(), 0);
-    assert!(du < 1e-9, "max |u_SM − u_FL(λ1, λ2, −λ_Φ)| = {du} V");
-}
-
-#[test]
-fn the_layer_is_left_when_the_plant_is_beyond_the_bounds() {
-    // the bounds cover ±20 % of the table + payload; at +100 % the switching term saturates
-    let cfg = hahn();
-    let (t_end, dt) = (3.0, cfg.simulation.sample_time);
-    let quake = earthquake(&cfg);
-    let mut within = Logged::new(&cfg);
-    run(&heavier(&cfg, 1.2), "NMNPLV", &mut within, &quake, t_end, dt);
-    let mut beyond = Logged::new(&cfg);
-    run(&heavier(&cfg, 2.0), "NMNPLV", &mut beyond, &quake, t_end, dt);
-    println!("samples outside the layer: table + payload x1.2 {}, x2 {}", within.outside(), beyond.outside());
-    assert_eq!(within.outside(), 0);
-    assert!(beyond.outside() > 0);
+    let r_lin = run(&linear, "NMNPLV", fl(&linear).as_mut(), &quake, t_end, dt);
+    let (du, du_lin) = (max_command_difference(&r_sm, &r_fl), max_command_difference(&r_sm, &r_lin));
+    let [(qx_sm, qa_sm), (qx_fl, qa_fl), (qx_lin, _)] = [&r_sm, &r_fl, &r_lin].map(|r| quality(r, dt));
+    let share = sm.outside() as f64 / sm.log.len() as f64;
+    println!(
+        "earthquake {t_end} s: SM q_x {qx_sm:.1} q_xdd {qa_sm:.4}, FL-RMNP q_x {qx_fl:.1} q_xdd {qa_fl:.4}, FL-RMNP -30 -45 -122 q_x {qx_lin:.1}; max |u_SM - u_FL| {du:.3} V, {du_lin:.3} V; {:.1} % of the samples outside the layer",
+        share * 100.0
+    );
+    // far above rounding noise: the commands differ by volts, the quality by tens of per cent
+    assert!(du > 0.1 && du_lin > 0.1, "max |u_SM − u_FL| = {du} V, {du_lin} V");
+    assert!(qx_sm > 1.3 * qx_fl, "q_x: SM {qx_sm} vs FL-RMNP {qx_fl}");
+    assert!((qx_sm / qx_lin - 1.0).abs() > 0.05, "q_x: SM {qx_sm} vs FL-RMNP with the layer pole {qx_lin}");
+    // the switching term acts: the state is outside the layer on a good part of the samples
+    assert!(share > 0.3, "outside the layer on {share:.3} of the samples");
 }
 
 /// Error integral Σ_i ∫ |x_d,i − x_i| dt = 6 / q_x (m s).
@@ -286,7 +350,7 @@ fn a_heavier_table_costs_sm_less_tracking_than_fl_rmnp() {
     let heavy = heavier(&cfg, 1.2);
     let mut cost = Vec::new();
     for name in ["SM", "FL-RMNP"] {
-        let mut c = || control::build(&cfg, &Platform::new(&cfg).unwrap(), name).unwrap();
+        let c = || control::build(&cfg, &Platform::new(&cfg).unwrap(), name).unwrap();
         let nominal = error_integral(&run(&cfg, "NMNPLV", c().as_mut(), &quake, t_end, dt), dt);
         let off = error_integral(&run(&heavy, "NMNPLV", c().as_mut(), &quake, t_end, dt), dt);
         println!("{name}: error integral {nominal:.3e} m s nominal, {off:.3e} with the table + payload x1.2 (+{:.1} %)", (off / nominal - 1.0) * 100.0);
@@ -341,3 +405,4 @@ fn robustness_table() {
     let added = |q: &Vec<(f64, f64)>| 6.0 / q[1].0 - 6.0 / q[0].0;
     assert!(added(sm_q) < 0.6 * added(fl_q), "added error SM {} vs FL {}", added(sm_q), added(fl_q));
 }
+

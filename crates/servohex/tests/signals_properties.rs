@@ -33,7 +33,12 @@ fn wild() -> impl Strategy<Value = f64> {
 // near a default (a factor 1/4 .. 4), wild in about one case of 30 per value: with some twenty
 // values per signal about half the cases have one wild value and half build a signal
 fn around(default: f64) -> impl Strategy<Value = f64> {
-    prop_oneof![30 => (0.25..4.0f64).prop_map(move |k| default * k), 1 => wild()]
+    near(default, 4.0)
+}
+
+// near a default within a factor `spread`, wild in about one case of 30
+fn near(default: f64, spread: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![30 => (1.0 / spread..spread).prop_map(move |k| default * k), 1 => wild()]
 }
 
 // zero (the default) or wild
@@ -42,7 +47,11 @@ fn zero_or_wild() -> impl Strategy<Value = f64> {
 }
 
 fn triple(d: [f64; 3]) -> impl Strategy<Value = [f64; 3]> {
-    (around(d[0]), around(d[1]), around(d[2])).prop_map(|(a, b, c)| [a, b, c])
+    triple_near(d, 4.0)
+}
+
+fn triple_near(d: [f64; 3], spread: f64) -> impl Strategy<Value = [f64; 3]> {
+    (near(d[0], spread), near(d[1], spread), near(d[2], spread)).prop_map(|(a, b, c)| [a, b, c])
 }
 
 fn six(d: [f64; 6]) -> impl Strategy<Value = [f64; 6]> {
@@ -153,21 +162,32 @@ fn tabulated() {
     });
 }
 
+// the processing has many coupled ranges (ramp and duration, band and Nyquist frequency): values
+// within a factor 1.5 of the defaults
 #[test]
 fn earthquake() {
-    let synthetic = (around(16.0), around(0.005), triple([15.6, 0.6, 1.56]), around(0.6), around(25.0), triple([1.5, 6.5, 0.35]), around(2.94), any::<u64>());
+    let synthetic = (
+        near(16.0, 1.5),
+        near(0.005, 1.5),
+        triple_near([15.6, 0.6, 1.56], 1.5),
+        near(0.6, 1.5),
+        near(25.0, 1.5),
+        triple_near([1.5, 6.5, 0.35], 1.5),
+        near(2.94, 1.5),
+        any::<u64>(),
+    );
     let processing = (
-        around(16.0),
+        near(16.0, 1.5),
         prop_oneof![30 => Just(None), 1 => wild().prop_map(Some)],
-        around(1.0),
+        near(1.0, 1.5),
         prop_oneof![30 => 0..4usize, 1 => 4..usize::MAX],
-        around(1.0),
-        (around(0.5), around(16.0)),
+        near(1.0, 1.5),
+        (near(0.5, 1.5), near(16.0, 1.5)),
         prop_oneof![30 => 1..9u32, 1 => any::<u32>()],
-        around(1.0),
-        triple([0.06; 3]),
-        triple([6.0, 6.0, 20.0]),
-        around(0.0025),
+        near(1.0, 1.5),
+        triple_near([0.06, 0.06, 0.06], 1.5),
+        triple_near([6.0, 6.0, 20.0], 1.5),
+        near(0.0025, 1.5),
     );
     check(32, (home(), synthetic, processing), |(home, syn, pro)| {
         let (length, dt, ground, filter_damping, max_frequency, envelope, peak, seed) = syn;

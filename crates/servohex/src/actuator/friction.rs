@@ -42,27 +42,7 @@ pub enum FrictionLaw {
     Off,
 }
 
-impl FrictionLaw {
-    /// Every law, by [`FrictionLaw::name`].
-    pub const ALL: [FrictionLaw; 3] = [FrictionLaw::Stribeck, FrictionLaw::Viscous, FrictionLaw::Off];
-
-    /// The name used in options: "stribeck", "viscous" or "off".
-    pub fn name(self) -> &'static str {
-        match self {
-            FrictionLaw::Stribeck => "stribeck",
-            FrictionLaw::Viscous => "viscous",
-            FrictionLaw::Off => "off",
-        }
-    }
-
-    /// The law named `name` (case-insensitive), or an error listing the names.
-    pub fn from_name(name: &str) -> crate::Result<FrictionLaw> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| crate::Error::Argument(format!("friction \"{name}\" is not supported; supported: stribeck, viscous, off")))
-    }
-}
+crate::names::named_options!(FrictionLaw, "friction", { FrictionLaw::Stribeck => "stribeck", FrictionLaw::Viscous => "viscous", FrictionLaw::Off => "off" });
 
 impl FrictionModel {
     /// The model with only the parts of `law`: the Stribeck level (F_C, F_S) zero for

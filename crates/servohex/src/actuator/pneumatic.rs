@@ -65,26 +65,7 @@ pub enum ChamberFormulation {
     Hahn,
 }
 
-impl ChamberFormulation {
-    /// Both forms, by [`ChamberFormulation::name`].
-    pub const ALL: [ChamberFormulation; 2] = [ChamberFormulation::Thermal, ChamberFormulation::Hahn];
-
-    /// The name used in options: "thermal" or "hahn".
-    pub fn name(self) -> &'static str {
-        match self {
-            ChamberFormulation::Thermal => "thermal",
-            ChamberFormulation::Hahn => "hahn",
-        }
-    }
-
-    /// The form named `name` (case-insensitive), or an error listing the names.
-    pub fn from_name(name: &str) -> Result<ChamberFormulation> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| Error::Argument(format!("chambers \"{name}\" is not supported; supported: thermal, hahn")))
-    }
-}
+crate::names::named_options!(ChamberFormulation, "chambers", { ChamberFormulation::Thermal => "thermal", ChamberFormulation::Hahn => "hahn" });
 
 /// One servopneumatic actuator: gas, cylinder and valve parameters (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]

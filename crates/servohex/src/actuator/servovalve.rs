@@ -37,31 +37,18 @@ pub enum HydraulicValveKind {
     Proportional,
 }
 
+crate::names::named_options!(HydraulicValveKind, "hydraulic valve", {
+    HydraulicValveKind::Servovalve => "servovalve",
+    HydraulicValveKind::Proportional => "proportional",
+});
+
 impl HydraulicValveKind {
-    /// Both kinds, by [`HydraulicValveKind::name`].
-    pub const ALL: [HydraulicValveKind; 2] = [HydraulicValveKind::Servovalve, HydraulicValveKind::Proportional];
-
-    /// The name used in options and files: "servovalve" or "proportional".
-    pub fn name(self) -> &'static str {
-        match self {
-            HydraulicValveKind::Servovalve => "servovalve",
-            HydraulicValveKind::Proportional => "proportional",
-        }
-    }
-
     /// One line on the valve.
     pub fn description(self) -> &'static str {
         match self {
             HydraulicValveKind::Servovalve => "two-stage servovalve",
             HydraulicValveKind::Proportional => "proportional valve",
         }
-    }
-
-    /// The kind named `name` (case-insensitive), or an error listing the names.
-    pub fn from_name(name: &str) -> crate::Result<HydraulicValveKind> {
-        Self::ALL.into_iter().find(|k| k.name().eq_ignore_ascii_case(name)).ok_or_else(|| {
-            crate::Error::Argument(format!("hydraulic valve \"{name}\" is not supported; supported: servovalve, proportional"))
-        })
     }
 
     /// The command this valve reads.

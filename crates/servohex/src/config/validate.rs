@@ -273,7 +273,7 @@ fn distinct_points(field: &str, points: &[Vec3]) -> Result<()> {
 
 /// A pole of a design rule: finite, real and in the open left half-plane, −1e5 ≤ p < 0 rad/s.
 fn pole(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v < 0.0 && v >= -MAX_POLE {
+    if (-MAX_POLE..0.0).contains(&v) {
         Ok(())
     } else {
         Err(Error::config(field, v, format!("a finite real pole from -{} to < 0 rad/s", num(MAX_POLE))))
@@ -404,7 +404,10 @@ impl Config {
     fn validate_home_pose(&self) -> Result<()> {
         let p = self.geometry.home_pose;
         let pose = nalgebra::Vector6::from_column_slice(&p);
-        check_pose_values("geometry.home_pose", &pose).map_err(|e| Error::config("geometry.home_pose", format!("{p:?}"), e.to_string()))?;
+        check_pose_values("geometry.home_pose", &pose).map_err(|e| match e {
+            Error::Pose(message) => Error::config("geometry.home_pose", format!("{p:?}"), message),
+            other => other,
+        })?;
         if p[4].cos().abs() < BRYANT_SINGULARITY_COS {
             return Err(Error::config("geometry.home_pose", format!("{p:?}"), "theta away from ±pi/2"));
         }

@@ -4,7 +4,7 @@
 //! classic one for a model with bounded parametric uncertainty (Slotine and Li, *Applied
 //! Nonlinear Control*, 1991, sec. 7.1–7.3), worked out for RMNP.
 //!
-//! # Plant form
+//! # Surface and law
 //!
 //! The output y = p0 has relative degree 3 per DOF on RMNP, y⃛ = α(x) + β(x) u (Hahn 23b, 23c;
 //! see [`super::feedback_linearization`] for α, β, Φ2, Φ3 and the edge branches). With
@@ -26,20 +26,21 @@
 //! the leg inertia that RM leaves out, s M̂ a table and payload heavier or lighter by the fraction
 //! s. |E| is the entrywise largest |E| over 11 values of s from −δ to δ, at rest in the home pose.
 //!
-//! **Friction.** RM keeps the viscous leg damping; the Coulomb and static friction of the plant
-//! (at most F_f = `friction.static_force` per leg) acts on ÿ through T0 M⁻¹ J_t6ᵀ, at most
-//! D_j = max_s Σ_i |(T0 M⁻¹ J_t6ᵀ)_ji| F_f in DOF j. It is constant between leg reversals and
-//! steps at a reversal, which no finite K can dominate at the level of y⃛: σ jumps by up to
-//! 2 D_j. The reaching margin η_j = 2 D_j |λ_slow,j| (λ_slow the slower surface pole) undoes the
-//! largest such jump within 1/|λ_slow,j|, the time constant of the motion on the surface.
+//! **Friction.** RM keeps the viscous leg damping; the Coulomb and static friction of the
+//! plant is constant between leg reversals and steps at a reversal. A step of the force is a
+//! step of ÿ and of σ, an impulse at the level of y⃛ that no finite K dominates; the switching
+//! gain does not try to. Each step throws σ out of the layer, and the reaching law below brings
+//! it back at least at the rate ρ.
 //!
-//! With the true σ̇ = −ρ σ − (I + E) r − E w outside the layer, σ_j σ̇_j ≤ −(ρ |σ_j| + η_j) |σ_j|
-//! holds for every E within the bound if (I − |E|) K ≥ |E| |w| + η, i.e. per sample
+//! With the true σ̇ = −ρ σ − (I + E) r − E w outside the layer, σ_j σ̇_j ≤ −ρ σ_j² holds for
+//! every E within the bound if (I − |E|) K ≥ |E| |w|, i.e. per sample
 //!
-//! K = (I − |E|)⁻¹ (|E| |w| + η),
+//! K = (I − |E|)⁻¹ |E| |w|,
 //!
 //! which needs (I − |E|)⁻¹ ≥ 0 entrywise (spectral radius of |E| below 1; checked when the
-//! controller is built). K grows with the jerk that the mass error would scale.
+//! controller is built). K is the part of the commanded jerk that a mass error within the bound
+//! can take away: it grows with the demand and vanishes at rest, where a mass error has no
+//! effect on y⃛.
 //!
 //! # Boundary layer Φ (from the unmodelled bandwidth)
 //!
@@ -51,12 +52,12 @@
 //!
 //! λ_Φ = 1 / (3 (2 ζ/ω_v + T_s/2))    ([`layer_bandwidth`]; 122 rad/s for the preset).
 //!
-//! Outside the layer the correction is held at K, the bound of what the model errors can take
-//! away; the state leaves the layer where the uncertainty exceeds the bounds (a start off the
-//! reference, friction or mass beyond them, the valve lag at high frequency). So SM differs
-//! from FL-RMNP, whose third pole is placed below the valve mode with no uncertainty in view,
-//! by a layer pole at the limit the unmodelled dynamics allow and by the saturation at K; with
-//! K → 0 it is FL-RMNP with the poles λ1, λ2, −ρ.
+//! Outside the layer the correction is held at K, the bound of what the mass error can take
+//! away; the state leaves the layer where the error is not of that kind: friction steps, the
+//! valve lag, a start off the reference. So SM differs from FL-RMNP in two ways: inside the
+//! layer by the pole −λ_Φ at the limit the unmodelled dynamics allow (FL-RMNP's third pole is
+//! placed below the valve mode with no uncertainty in view), outside it by the correction held
+//! at K. With K = 0 (at rest) it is FL-RMNP with the poles λ1, λ2, −ρ.
 //!
 //! ë uses Φ3 from the model or from the table acceleration sensor (`measured_acceleration`,
 //! see FL-RMNP for why the preset measures it).
@@ -71,7 +72,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::kinematics::LegVector;
-use crate::mechanics::{mass_matrix, rm_dynamics, Model};
+use crate::mechanics::{mass_matrix, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
@@ -116,34 +117,29 @@ pub struct SlidingMode {
     layer_bandwidth: f64,
     /// |E|.
     coupling: Matrix6<f64>,
-    /// (I − |E|)⁻¹.
+    /// (I − |E|)⁻¹ |E|: K = G |w|.
     gain_map: Matrix6<f64>,
-    /// η (m/s³, rad/s³).
-    margin: Vector6<f64>,
-    /// D: the largest friction acceleration per DOF (m/s², rad/s²).
-    friction: Vector6<f64>,
     command_max: f64,
     measured_acceleration: bool,
     last: Surface,
 }
 
 impl SlidingMode {
-    /// SM from `[control.sm]` of a pneumatic configuration, with the gain bounds of the
-    /// configured masses, friction and valve.
+    /// SM from `[control.sm]` of a pneumatic configuration, with the gain bound of the
+    /// configured masses and the layer of the configured valve and sample time.
     pub fn new(config: &Config, platform: &Platform) -> Result<SlidingMode> {
         let design = config.control.sm.as_ref().ok_or_else(|| Error::config("control.sm", "absent", "a [control.sm] table with the SM design"))?;
         let pn = config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section: SM is designed on RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
-        let (mut c1, mut c2, mut slow) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+        let (mut c1, mut c2) = (Vector6::zeros(), Vector6::zeros());
         for (dof, p) in design.surface_poles.iter().enumerate() {
             let [a, b] = place_chain(p);
             c1[dof] = a;
             c2[dof] = b;
-            slow[dof] = p[0].abs().min(p[1].abs());
         }
-        let (coupling, friction) = uncertainty_bounds(config, platform, design.mass_uncertainty)?;
+        let coupling = mass_error_bound(platform, &Vector6::from_column_slice(&config.geometry.home_pose), design.mass_uncertainty)?;
         // (I − |E|) is a Z-matrix: its inverse is ≥ 0 exactly when the gain condition can be met
-        let gain_map = (Matrix6::identity() - coupling)
+        let inverse = (Matrix6::identity() - coupling)
             .try_inverse()
             .filter(|g| g.iter().all(|v| *v >= 0.0))
             .ok_or_else(|| {
@@ -164,9 +160,7 @@ impl SlidingMode {
             rate: -design.reaching_pole,
             layer_bandwidth: layer_bandwidth(pn.valve.natural_frequency, pn.valve.damping, config.simulation.sample_time),
             coupling,
-            gain_map,
-            margin: (friction * 2.0).component_mul(&slow),
-            friction,
+            gain_map: inverse * coupling,
             measured_acceleration: design.measured_acceleration,
             last: Surface::default(),
         })
@@ -187,14 +181,9 @@ impl SlidingMode {
         &self.coupling
     }
 
-    /// D, the largest acceleration per DOF of the friction RM leaves out (m/s², rad/s²).
-    pub fn friction_bound(&self) -> &Vector6<f64> {
-        &self.friction
-    }
-
-    /// η, the reaching margin per DOF (m/s³, rad/s³).
-    pub fn margin(&self) -> &Vector6<f64> {
-        &self.margin
+    /// G = (I − |E|)⁻¹ |E|: the switching gain is K = G |w|.
+    pub fn gain_map(&self) -> &Matrix6<f64> {
+        &self.gain_map
     }
 
     /// σ, K and Φ of the last step.
@@ -203,28 +192,20 @@ impl SlidingMode {
     }
 }
 
-/// |E| and D (see the module doc) at rest in the home pose.
-fn uncertainty_bounds(config: &Config, platform: &Platform, delta: f64) -> Result<(Matrix6<f64>, Vector6<f64>)> {
-    let home = Vector6::from_column_slice(&config.geometry.home_pose);
-    let m_rm = mass_matrix(platform, Model::Rm, &home)?;
-    let m_nm = mass_matrix(platform, Model::Nm, &home)?;
-    let t = t0(&home)?;
+/// |E| (see the module doc) at rest in `home`, for table + payload fractions s in [−δ, δ].
+fn mass_error_bound(platform: &Platform, home: &Vector6<f64>, delta: f64) -> Result<Matrix6<f64>> {
+    let m_rm = mass_matrix(platform, Model::Rm, home)?;
+    let m_nm = mass_matrix(platform, Model::Nm, home)?;
+    let t = t0(home)?;
     let t_inv = t.try_inverse().ok_or_else(|| Error::Pose("T0 is singular in the home pose".into()))?;
-    let jacobian = rm_dynamics(platform, &home, &Vector6::zeros())?.jacobian;
-    let f_max = config.friction.static_force.max(config.friction.coulomb);
-    let (mut coupling, mut friction) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
+    let mut coupling = Matrix6::<f64>::zeros();
     for k in 0..MASS_SAMPLES {
         let s = delta * (2.0 * k as f64 / (MASS_SAMPLES - 1) as f64 - 1.0);
         let m_inv = (m_nm + m_rm * s).cholesky().ok_or_else(|| Error::Mechanics("NM mass matrix with the payload range is not positive definite".into()))?.inverse();
         let e = t * m_inv * m_rm * t_inv - Matrix6::identity();
         coupling = coupling.zip_map(&e, |a, b| a.max(b.abs()));
-        let to_output = t * m_inv * jacobian.transpose();
-        for j in 0..6 {
-            let d: f64 = (0..platform.n).map(|i| to_output[(j, i)].abs()).sum::<f64>() * f_max;
-            friction[j] = friction[j].max(d);
-        }
     }
-    Ok((coupling, friction))
+    Ok(coupling)
 }
 
 impl Controller for SlidingMode {
@@ -243,7 +224,7 @@ impl Controller for SlidingMode {
         let e_ddot = r.acceleration - if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
         let sigma = e_ddot + self.c2.component_mul(&e_dot) + self.c1.component_mul(&e);
         let w = r.jerk + self.c2.component_mul(&e_ddot) + self.c1.component_mul(&e_dot) + sigma * self.rate;
-        let gain = self.gain_map * (self.coupling * w.abs() + self.margin);
+        let gain = self.gain_map * w.abs();
         let slope = self.layer_bandwidth - self.rate;
         // K sat(σ/Φ) with Φ = K/slope, written so that K = 0 needs no division
         let switching = Vector6::from_fn(|j, _| (slope * sigma[j]).clamp(-gain[j], gain[j]));

@@ -44,7 +44,7 @@ impl GroundMotion {
     /// `dt` (s, [`MIN_TIME`]..=[`MAX_RECORD_STEP`]); 2..=[`MAX_SAMPLES`] samples.
     pub fn new(name: impl Into<String>, dt: f64, acceleration: Vec<f64>) -> Result<GroundMotion> {
         let name = name.into();
-        if !(dt >= MIN_TIME && dt <= MAX_RECORD_STEP) {
+        if !(MIN_TIME..=MAX_RECORD_STEP).contains(&dt) {
             return Err(Error::Argument(format!(
                 "ground motion {name}: dt = {}: expected {} ..= {} (s)",
                 show(dt),
@@ -96,10 +96,10 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
     let (npts, dt) = parse_npts_dt(lines[3]).ok_or_else(|| {
         err(4, format!("cannot read NPTS and DT from '{}' (expected 'NPTS= 3700, DT= .0100 SEC' or '3700 0.0100 NPTS, DT')", lines[3].trim()))
     })?;
-    if !(npts >= 2.0 && npts <= MAX_SAMPLES as f64 && npts.fract() == 0.0) {
+    if !((2.0..=MAX_SAMPLES as f64).contains(&npts) && npts.fract() == 0.0) {
         return Err(err(4, format!("NPTS = {}: expected a whole number 2 ..= {MAX_SAMPLES}", show(npts))));
     }
-    if !(dt >= MIN_TIME && dt <= MAX_RECORD_STEP) {
+    if !(MIN_TIME..=MAX_RECORD_STEP).contains(&dt) {
         return Err(err(4, format!("DT = {}: expected {} ..= {} (s)", show(dt), show(MIN_TIME), show(MAX_RECORD_STEP))));
     }
     let npts = npts as usize;

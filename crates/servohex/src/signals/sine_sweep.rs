@@ -99,7 +99,7 @@ impl SineSweep {
         for i in 0..6 {
             let (d, a) = (p.displacement[i], p.acceleration[i]);
             ensure(
-                d == 0.0 || (d >= MIN_AMPLITUDE && d <= MAX_POSITION),
+                d == 0.0 || (MIN_AMPLITUDE..=MAX_POSITION).contains(&d),
                 &format!("sine_sweep.displacement[{i}]"),
                 show(d),
                 &format!("0 (DOF off) or {} ..= {} (m or rad)", show(MIN_AMPLITUDE), show(MAX_POSITION)),

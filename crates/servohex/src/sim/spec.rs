@@ -22,7 +22,8 @@ use crate::platform::Platform;
 use crate::signals::Signal;
 use std::sync::atomic::AtomicBool;
 
-/// How the plant is integrated between samples, by name: "rk4" or "dopri5".
+/// How the plant is integrated between samples, by name: "rk4" (fixed-step RK4) or
+/// "dopri5" (adaptive Dormand–Prince 5(4)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntegratorKind {
     /// Fixed-step RK4.
@@ -31,26 +32,7 @@ pub enum IntegratorKind {
     DormandPrince,
 }
 
-impl IntegratorKind {
-    /// Both kinds, by name.
-    pub const ALL: [IntegratorKind; 2] = [IntegratorKind::Rk4, IntegratorKind::DormandPrince];
-
-    /// "rk4" or "dopri5".
-    pub fn name(self) -> &'static str {
-        match self {
-            IntegratorKind::Rk4 => "rk4",
-            IntegratorKind::DormandPrince => "dopri5",
-        }
-    }
-
-    /// The kind named `name` (case-insensitive), or an error listing the names.
-    pub fn from_name(name: &str) -> Result<IntegratorKind> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name().eq_ignore_ascii_case(name))
-            .ok_or_else(|| Error::Argument(format!("integrator \"{name}\" is not supported; supported: rk4, dopri5")))
-    }
-}
+crate::names::named_options!(IntegratorKind, "integrator", { IntegratorKind::Rk4 => "rk4", IntegratorKind::DormandPrince => "dopri5" });
 
 /// Names and options of one run; `None` takes the default described in the module doc.
 #[derive(Debug, Clone, PartialEq)]
