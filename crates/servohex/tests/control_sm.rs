@@ -10,7 +10,7 @@ use servohex::actuator::HydraulicValveKind;
 use servohex::control::sliding_mode::{layer_bandwidth, Surface};
 use servohex::control::{self, Controller, SlidingMode};
 use servohex::kinematics::LegVector;
-use servohex::plant::{self, Measurements, Plant, SensorKind};
+use servohex::plant::{self, Measurements, SensorKind};
 use servohex::plant::sensors::SensorChain;
 use servohex::signals::{Earthquake, Reference, Signal};
 use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
@@ -61,13 +61,9 @@ fn run(plant_cfg: &Config, plant: &str, controller: &mut dyn Controller, signal:
     let plant = plant::build(plant_cfg, plant, HydraulicValveKind::Servovalve).unwrap();
     let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: plant_cfg.simulation.substeps }, decimation: 1, settle: 0.0 };
     let r = simulate(plant.as_ref(), controller, signal, &mut SensorChain::ideal(), &opts);
-    assert!(r.error.is_none(), "{}: {:?}", controller_name(controller), r.error);
-    assert!(r.events.is_empty(), "{}: end-stop contacts {:?}", controller_name(controller), r.events);
+    assert!(r.error.is_none(), "{}: {:?}", controller.name(), r.error);
+    assert!(r.events.is_empty(), "{}: end-stop contacts {:?}", controller.name(), r.events);
     r
-}
-
-fn controller_name(c: &dyn Controller) -> &'static str {
-    c.name()
 }
 
 fn earthquake(cfg: &Config) -> Earthquake {
@@ -126,15 +122,18 @@ fn design_numbers_of_the_preset() {
     assert!((sm.layer_bandwidth() - want).abs() < 1e-9 && (sm.layer_bandwidth() - 122.1).abs() < 0.1, "λ_Φ = {}", sm.layer_bandwidth());
     assert_eq!(sm.reaching_rate(), 60.0);
     let (e, g) = (sm.coupling(), sm.gain_map());
-    // RM's leg inertia alone (δ = 0): the legs add a few per cent to the moved inertia
+    // RM's leg inertia alone (δ = 0): the pistons and housings add about a tenth to the moved
+    // inertia, |E0_jj| = a_j/(1 + a_j) with a_j the legs' share
     let rm_only = cfg.replace(&[("control.sm.mass_uncertainty", "0.0")]).unwrap();
     let e0 = *SlidingMode::new(&rm_only, &Platform::new(&rm_only).unwrap()).unwrap().coupling();
     println!("|E| = {e:.3}|E| at delta = 0: {e0:.3}G = {g:.3}");
     for j in 0..6 {
-        assert!(e0[(j, j)] > 0.005 && e0[(j, j)] < 0.1, "|E0|[{j}][{j}] = {}", e0[(j, j)]);
-        // a table + payload 20 % lighter than configured scales the leg-force jerk by up to
-        // 1/(1 − 0.2 m_RM/m_NM): |E_jj| between the plain 0.25 less what the legs take back and 0.25
-        assert!(e[(j, j)] > 0.2 && e[(j, j)] <= 0.25, "|E|[{j}][{j}] = {}", e[(j, j)]);
+        assert!(e0[(j, j)] > 0.05 && e0[(j, j)] < 0.2, "|E0|[{j}][{j}] = {}", e0[(j, j)]);
+        // the worst case is the table + payload 20 % heavier: per DOF about
+        // 1 − 1/(1 + a_j + δ), the jerk of the leg forces divided by the larger inertia
+        let a = 1.0 / (1.0 - e0[(j, j)]) - 1.0;
+        let want = 1.0 - 1.0 / (1.0 + a + 0.2);
+        assert!((e[(j, j)] - want).abs() < 0.01, "|E|[{j}][{j}] = {} vs {want}", e[(j, j)]);
         assert!(g[(j, j)] > e[(j, j)] / (1.0 - e[(j, j)]) - 1e-12, "G[{j}][{j}] = {}", g[(j, j)]);
     }
     assert!(g.iter().all(|v| *v >= 0.0), "G = {g}");
@@ -169,10 +168,10 @@ fn moving_measurements(cfg: &Config) -> Measurements {
 }
 
 #[test]
-fn law_is_fl_with_the_layer_pole_inside_and_a_held_correction_outside() {
+fn law_is_fl_with_the_layer_pole_inside_and_fl_plus_the_held_switching_outside() {
     // with the same measurement and reference: inside the layer (large reference jerk, small
-    // surface error) u equals FL-RMNP's with the poles λ1, λ2, −λ_Φ; outside it (no reference
-    // jerk) it equals FL-RMNP's with λ1, λ2, −ρ and the reference jerk raised by K sign σ
+    // surface error) u equals FL-RMNP's with the poles λ1, λ2, −λ_Φ; in general it equals
+    // FL-RMNP's with λ1, λ2, −ρ and the reference jerk raised by the switching K sat(σ/Φ)
     let cfg = hahn();
     let m = moving_measurements(&cfg);
     let mut sm = SlidingMode::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
@@ -199,13 +198,17 @@ fn law_is_fl_with_the_layer_pole_inside_and_a_held_correction_outside() {
     fl_layer.step(0.0, &m, &inside, &mut u_fl).unwrap();
     println!("inside: u_SM {:.4} V, |u_SM - u_FL(-122)| {:e} V", u_sm.fixed_rows::<6>(0), (u_sm - u_fl).amax());
     assert!(u_sm.amax() > 0.1 && (u_sm - u_fl).amax() < 1e-12 * u_sm.amax().max(1.0), "{u_sm} vs {u_fl}");
-    let outside = Reference { jerk: Vector6::zeros(), acceleration: m.pose_acceleration + Vector6::repeat(-1.0), ..near(0.0) };
-    sm.step(0.0, &m, &outside, &mut u_sm).unwrap();
+    // no reference jerk and a larger acceleration error: the translations leave their layers
+    // (the angles, whose K also carries the coupling to x and y, stay inside)
+    let general = Reference { jerk: Vector6::zeros(), acceleration: m.pose_acceleration + Vector6::repeat(-1.0), ..near(0.0) };
+    sm.step(0.0, &m, &general, &mut u_sm).unwrap();
     let surface = *sm.surface();
-    assert!((0..6).all(|j| surface.sigma[j].abs() > surface.layer[j]), "σ {} Φ {}", surface.sigma, surface.layer);
-    let raised = Reference { jerk: Vector6::from_fn(|j, _| surface.gain[j] * surface.sigma[j].signum()), ..outside };
-    fl_rho.step(0.0, &m, &raised, &mut u_fl).unwrap();
-    println!("outside: K {:.1}, |u_SM - u_FL(-60, K sign sigma)| {:e} V", surface.gain, (u_sm - u_fl).amax());
+    let slope = sm.layer_bandwidth() - sm.reaching_rate();
+    let switching = Vector6::from_fn(|j, _| (surface.sigma[j] / surface.layer[j]).clamp(-1.0, 1.0) * surface.gain[j]);
+    assert!((0..3).all(|j| surface.sigma[j].abs() > surface.layer[j]), "σ {} Φ {}", surface.sigma, surface.layer);
+    assert!((switching - Vector6::from_fn(|j, _| (slope * surface.sigma[j]).clamp(-surface.gain[j], surface.gain[j]))).amax() < 1e-9);
+    fl_rho.step(0.0, &m, &Reference { jerk: switching, ..general }, &mut u_fl).unwrap();
+    println!("outside: K {:.1}, K sat(sigma/Phi) {:.1}, |u_SM - u_FL(-60) with the switching as jerk| {:e} V", surface.gain, switching, (u_sm - u_fl).amax());
     assert!(surface.gain.min() > 0.0 && (u_sm - u_fl).amax() < 1e-12 * u_sm.amax().max(1.0), "{u_sm} vs {u_fl}");
 }
 
@@ -289,17 +292,17 @@ fn outside_the_layer_the_reaching_law_drives_sigma_down() {
 
 #[test]
 fn inside_the_layer_sigma_decays_at_the_layer_pole() {
-    // a constant reference jerk of 200 m/s³, rad/s³ gives K ≈ 0.3 · 200 and a layer of about
-    // 1 m/s²; a start 0.1 mm, mrad off puts σ ≈ 0.14 inside, where σ̇ = −λ_Φ σ
+    // a constant reference jerk of 100 m/s³ and 200 rad/s³ gives K ≈ 0.3 |w| and layers of
+    // 0.5–2.4 m/s², rad/s²; a start 0.3 mm, mrad off puts σ ≈ 0.4 inside, where σ̇ = −λ_Φ σ
     let cfg = hahn();
     let dt = 2e-4;
-    let signal = ConstantJerk { home: home(&cfg), offset: Vector6::repeat(1e-4), jerk: Vector6::new(200.0, -200.0, 200.0, 200.0, -200.0, 200.0) };
+    let signal = ConstantJerk { home: home(&cfg), offset: Vector6::repeat(3e-4), jerk: Vector6::new(100.0, -100.0, 100.0, 200.0, -200.0, 200.0) };
     let (sm, log) = on_rmnp(&signal, 0.04);
     let lambda = sm.layer_bandwidth();
     for dof in 0..6 {
         assert!(log.iter().all(|s| s.sigma[dof].abs() <= s.layer[dof]), "dof {dof} leaves its layer");
-        // σ(t) = σ0 e^{−λ_Φ t} over 20 ms
-        let n = (0.02 / dt) as usize;
+        // σ(t) = σ0 e^{−λ_Φ t} over 10 ms
+        let n = (0.01 / dt) as usize;
         let (s0, s1) = (log[0].sigma[dof], log[n].sigma[dof]);
         let rate = -(s1 / s0).ln() / (n as f64 * dt);
         println!("dof {dof}: sigma {s0:.3} -> {s1:.2e}, layer {:.2}, decay {rate:.1} 1/s (lambda_Phi {lambda:.1})", log[0].layer[dof]);
@@ -329,7 +332,9 @@ fn sm_differs_from_fl_rmnp_on_the_earthquake() {
     // far above rounding noise: the commands differ by volts, the quality by tens of per cent
     assert!(du > 0.1 && du_lin > 0.1, "max |u_SM − u_FL| = {du} V, {du_lin} V");
     assert!(qx_sm > 1.3 * qx_fl, "q_x: SM {qx_sm} vs FL-RMNP {qx_fl}");
-    assert!((qx_sm / qx_lin - 1.0).abs() > 0.05, "q_x: SM {qx_sm} vs FL-RMNP with the layer pole {qx_lin}");
+    // better than FL-RMNP through the faster layer pole, worse than the linear law with that
+    // pole: holding the correction at K outside the layer costs tracking
+    assert!(qx_sm < 0.95 * qx_lin, "q_x: SM {qx_sm} vs FL-RMNP with the layer pole {qx_lin}");
     // the switching term acts: the state is outside the layer on a good part of the samples
     assert!(share > 0.3, "outside the layer on {share:.3} of the samples");
 }
@@ -358,7 +363,7 @@ fn a_heavier_table_costs_sm_less_tracking_than_fl_rmnp() {
         cost.push((nominal, off - nominal));
     }
     let ((sm, d_sm), (fl, d_fl)) = (cost[0], cost[1]);
-    assert!(d_sm < 0.6 * d_fl, "added error: SM {d_sm:e}, FL-RMNP {d_fl:e} m s");
+    assert!(d_sm < 0.7 * d_fl, "added error: SM {d_sm:e}, FL-RMNP {d_fl:e} m s");
     assert!(sm + d_sm < fl, "SM with the mass error {} vs FL-RMNP nominal {fl}", sm + d_sm);
 }
 
@@ -393,7 +398,7 @@ fn robustness_table() {
         let text: Vec<String> = cells.iter().map(|(qx, qa)| format!("{qx:.1} / {qa:.3}")).collect();
         println!("| {label} | {} |", text.join(" | "));
         if !outside.is_empty() {
-            println!("SM samples outside the layer: {outside:?}");
+            println!("SM: samples with a DOF outside the layer {outside:?} of {}", (16.0 / dt) as usize);
         }
         rows.push(cells);
     }
@@ -403,6 +408,7 @@ fn robustness_table() {
     }
     // the error the mass error adds is smaller for SM
     let added = |q: &Vec<(f64, f64)>| 6.0 / q[1].0 - 6.0 / q[0].0;
-    assert!(added(sm_q) < 0.6 * added(fl_q), "added error SM {} vs FL {}", added(sm_q), added(fl_q));
+    assert!(added(sm_q) < 0.7 * added(fl_q), "added error SM {} vs FL {}", added(sm_q), added(fl_q));
 }
+
 

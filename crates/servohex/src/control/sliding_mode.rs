@@ -227,7 +227,14 @@ impl Controller for SlidingMode {
         let gain = self.gain_map * w.abs();
         let slope = self.layer_bandwidth - self.rate;
         // K sat(σ/Φ) with Φ = K/slope, written so that K = 0 needs no division
-        let switching = Vector6::from_fn(|j, _| (slope * sigma[j]).clamp(-gain[j], gain[j]));
+        let switching = Vector6::from_fn(|j, _| {
+            let linear = slope * sigma[j];
+            if linear.abs() <= gain[j] {
+                linear
+            } else {
+                gain[j].copysign(linear)
+            }
+        });
         self.last = Surface { sigma, gain, layer: gain / slope };
         self.model.invert(&terms, &(w + switching - terms.alpha), u)?;
         for i in 0..self.model.platform.n {
