@@ -13,6 +13,7 @@ pub mod error;
 pub mod geometry;
 pub mod kinematics;
 pub mod mechanics;
+pub mod metrics;
 mod names;
 pub mod plant;
 pub mod platform;

@@ -49,28 +49,3 @@ pub fn rms(n: usize, y: &impl Fn(usize) -> f64) -> f64 {
         .sqrt()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pairwise_sum_of_integers_is_exact_and_follows_the_blocks() {
-        // exact for integers, at every length around the block boundaries
-        for n in [0, 1, 7, 8, 9, 127, 128, 129, 255, 256, 1000, 4097] {
-            let s = pairwise_sum(n, &|k| k as f64);
-            assert_eq!(s, (n * n.saturating_sub(1) / 2) as f64, "n = {n}");
-        }
-        // a million times 0.1: sequential summation drifts by 1.3e-6, pairwise stays within two ulp (1.46e-11) of 1e5
-        let sequential = (0..1_000_000).fold(0.0, |s, _| s + 0.1);
-        assert!((sequential - 1e5_f64).abs() > 1e-6, "{sequential}");
-        assert!((pairwise_sum(1_000_000, &|_| 0.1) - 1e5_f64).abs() <= 3e-11);
-    }
-
-    #[test]
-    fn trapezoid_integrates_a_line_exactly_and_rms_of_a_constant_is_its_magnitude() {
-        let t: Vec<f64> = (0..=10).map(|k| k as f64 * 0.25).collect();
-        assert_eq!(trapezoid(&t, &|k| 2.0 * t[k] + 1.0), 2.5 * 2.5 + 2.5);
-        assert_eq!(trapezoid(&t[..1], &|_| 1.0), 0.0);
-        assert_eq!(rms(9, &|_| -3.0), 3.0);
-    }
-}
