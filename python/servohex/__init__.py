@@ -14,6 +14,7 @@ All numerics run in the Rust core (``servohex._core``); this package adds the Py
 the ``servohex`` command line, figures and result files. SI units throughout.
 """
 
+from . import signals
 from ._core import (
     ArgumentError,
     ConfigError,
@@ -25,7 +26,6 @@ from ._core import (
     SimulationError,
     __version__,
 )
-from . import signals
 from .config import Config, load, presets
 from .platform import Linearization, Platform
 from .quality import Quality, quality

@@ -1,11 +1,11 @@
 """The single-actuator bench: one leg's actuator (pneumatic or hydraulic, whichever the
-config has) moving a mass along its axis, driven by a valve command, integrated by
-fixed-step RK4 in the Rust core.
+config has) moving a mass along its axis, driven by a valve command: a one-leg plant run
+open-loop by the simulation loop of the Rust core (fixed-step RK4, one step per sample).
 
 >>> import servohex as sx
 >>> from servohex.actuator import actuator_bench, plot_actuator_bench
 >>> result = actuator_bench(sx.load("hahn-map"), command=0.5, t_end=0.5)
->>> plot_actuator_bench(result, "bench.png")
+>>> path = plot_actuator_bench(result, "bench.png")
 
 The bench equation is m z'' = F_p - F_f(z') + F_stop(z, z') - m g sin(inclination), with the
 moving mass m = load mass + the piston mass of the leg, the pressure force F_p, the friction
@@ -43,7 +43,8 @@ class ContactEvent:
     """The piston entering or leaving an end stop."""
 
     t: float
-    """Time of the crossing, interpolated within the step (s)."""
+    """Time of the first step end at which the piston is in the stop (entering) or out of it
+    (leaving) (s); the crossing lies within the step ``dt`` before it."""
     stop: str
     """``"lower"`` (z = 0) or ``"upper"`` (z = stroke)."""
     entering: bool
@@ -141,15 +142,16 @@ def actuator_bench(
         command: a number: a step from 0 to this fraction of the full command at
             ``t_step``; or a 1-D array of fractions, one per ``command_dt`` seconds from
             t = 0 (zero-order hold, the last value held).
-        t_end: end time (s); the run takes ceil(t_end/dt) steps.
+        t_end: end time (s); the run takes ceil(t_end/dt) steps, rounded up to a whole
+            number of ``record_every``, so the last recorded time is >= t_end.
         mass: load mass (kg), >= 0.
         inclination: angle of the actuator axis above the horizontal (rad); pi/2 lifts the
             load against gravity.
         t_step: time of the step (s) when ``command`` is a number.
         command_dt: sample spacing (s) when ``command`` is an array.
-        dt: RK4 step (s); None takes the config's sample_time/substeps, divided further
-            where the stiffest mode of the bench needs it.
-        record_every: keep every k-th step.
+        dt: RK4 step (s), 1e-6 <= dt <= min(t_end, 1); None takes the config's
+            sample_time/substeps, divided further where the fastest mode of the bench needs it.
+        record_every: keep every k-th step, 1 <= k <= ceil(t_end/dt).
         z0: initial piston position (m), default mid-stroke; zdot0: initial velocity (m/s).
         initial_pressures: (p_I, p_II) in Pa; None balances the gravity load with p_II at
             the mean of the line pressures.
@@ -202,10 +204,6 @@ def actuator_bench(
         hydraulic_valve=hydraulic_valve,
     )
     pneumatic = raw["kind"] == "pneumatic"
-    series = {name: raw[name] for name in _SERIES}
-    if not pneumatic:
-        series["temp_i"] = None
-        series["temp_ii"] = None
     return ActuatorBenchResult(
         kind=raw["kind"],
         status=raw["status"],
@@ -213,9 +211,20 @@ def actuator_bench(
         failure_time=raw["failure_time"],
         moving_mass=raw["moving_mass"],
         dt=raw["dt"],
-        command_unit="V" if pneumatic else ("A" if hydraulic_valve == "servovalve" else "m"),
+        command_unit=raw["command_unit"],
         events=[ContactEvent(t, stop, entering) for (t, stop, entering) in raw["events"]],
-        **series,
+        t=raw["t"],
+        z=raw["z"],
+        zdot=raw["zdot"],
+        p_i=raw["p_i"],
+        p_ii=raw["p_ii"],
+        temp_i=raw["temp_i"] if pneumatic else None,
+        temp_ii=raw["temp_ii"] if pneumatic else None,
+        spool=raw["spool"],
+        command=raw["command"],
+        force=raw["force"],
+        friction=raw["friction"],
+        end_stop=raw["end_stop"],
     )
 
 

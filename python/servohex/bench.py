@@ -9,7 +9,10 @@ installed, here? It times
 - whole closed-loop runs (wall-clock milliseconds per simulated second, and the real-time
   factor), and
 - every controller's step inside the loop (median and 99th percentile of the CPU time the
-  loop records per step).
+  loop records per step),
+
+and checks on the figures: :func:`cost_order` says whether the controller steps are as
+costly in the order of Hahn Figs. 6-8, row 13 (PD < MS < CF-RM < FL-RMNP).
 
 Each figure is the median over ``repeat`` repetitions; the spread (min–max) is reported
 beside it because shared machines are noisy. The targets are those of the issues, for the
@@ -18,10 +21,13 @@ core's criterion figures; a batched or in-loop figure is expected a little above
 
 from __future__ import annotations
 
+import functools
+import math
 import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -29,10 +35,9 @@ from . import signals
 from ._core import ServohexError
 from .config import load
 from .platform import Platform
-from .simulation import controllers as registered_controllers
-from .simulation import simulate
+from .simulation import controllers as registered_controllers, simulate
 
-__all__ = ["BenchRow", "bench"]
+__all__ = ["HAHN_COST_ORDER", "BenchRow", "OrderCheck", "bench", "cost_order", "shown"]
 
 # targets (s) of the issues for the criterion figure of the same kernel
 _TARGETS = {
@@ -72,6 +77,59 @@ class BenchRow:
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
+
+
+HAHN_COST_ORDER = ("PD", "MS", "CF-RM", "FL-RMNP")
+"""Hahn Figs. 6-8, row 13: the CPU time of a controller step grows with the controller's model
+content (PD's step uses the prefilter's z_d and z_d' only, MS's z_d'' as well, CF-RM and
+FL-RMNP a model of the mechanics)."""
+
+
+@dataclass(frozen=True)
+class OrderCheck:
+    """Whether measured figures stand in a claimed order."""
+
+    claim: str
+    """What is claimed, e.g. ``"PD < MS < CF-RM < FL-RMNP"`` and where it comes from."""
+    holds: bool | None
+    """Whether the measured figures are strictly increasing in the claimed order; None when
+    one of them was not measured."""
+    measured: str
+    """The figures in the claimed order, each pair joined by ``<`` or ``>=``, or what was not
+    measured."""
+
+    def line(self) -> str:
+        """One line for a report: the claim, the verdict and the figures."""
+        verdict = "not measured" if self.holds is None else ("holds" if self.holds else "does not hold")
+        return f"{self.claim}: {verdict} ({self.measured})"
+
+    def to_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def shown(seconds: float) -> str:
+    """A time in s as ns, µs or ms with three significant digits; ``-`` for NaN."""
+    if not math.isfinite(seconds):
+        return "-"
+    for scale, unit in ((1e-6, "ns"), (1e-3, "µs"), (1.0, "ms")):
+        if seconds < scale:
+            return f"{seconds / scale * 1e3:.3g} {unit}"
+    return f"{seconds * 1e3:.4g} ms"
+
+
+def cost_order(rows: Sequence[BenchRow], order: Sequence[str] = HAHN_COST_ORDER) -> OrderCheck | None:
+    """Whether the median step times of the controllers in ``order`` (rows of group
+    ``"controller step"``) increase in that order; None when ``rows`` time none of them."""
+    steps = {r.name: r.median for r in rows if r.group == "controller step" and math.isfinite(r.median)}
+    claim = f"controller cost {' < '.join(order)} (Hahn Figs. 6-8, row 13; median CPU time per step)"
+    missing = [name for name in order if name not in steps]
+    if len(missing) == len(order):
+        return None
+    if missing:
+        return OrderCheck(claim, None, f"{', '.join(missing)} not timed")
+    pairs = [f"{'<' if steps[a] < steps[b] else '>='} {b} {shown(steps[b])}" for a, b in pairwise(order)]
+    measured = " ".join([f"{order[0]} {shown(steps[order[0]])}", *pairs])
+    return OrderCheck(claim, all(steps[a] < steps[b] for a, b in pairwise(order)), measured)
 
 
 def _row(group: str, name: str, samples: Sequence[float], note: str, high: float | None = None) -> BenchRow:
@@ -157,7 +215,7 @@ def bench(
     rows.append(_row("kinematics", "FK (previous sample as guess)", fk, f"batched trajectory of {batch} samples"))
     for model in ("NM", "RM"):
         say(f"{model} forward dynamics")
-        t = _per_item(lambda m=model: platform.forward_dynamics(poses, vels, forces, model=m), batch, repeat)
+        t = _per_item(functools.partial(platform.forward_dynamics, poses, vels, forces, model=model), batch, repeat)
         rows.append(_row("mechanics", f"{model} forward dynamics", t, per_pose.replace("poses", "states")))
 
     hydraulic = cfg.actuator == "hydraulic"
@@ -167,8 +225,7 @@ def bench(
         say(f"{plant} + {loop_controller}")
         signal = _circle(home, sim_seconds)
         runs = [
-            simulate(cfg, signal=signal, plant=plant, controller=loop_controller, t_end=sim_seconds, hydraulic_valve=hydraulic_valve)
-            for _ in range(repeat)
+            simulate(cfg, signal=signal, plant=plant, controller=loop_controller, t_end=sim_seconds, hydraulic_valve=hydraulic_valve) for _ in range(repeat)
         ]
         per_second = [r.wall_time / r.t_reached for r in runs]
         rows.append(
@@ -176,8 +233,7 @@ def bench(
                 "simulation",
                 f"{plant} + {loop_controller}, one simulated second",
                 per_second,
-                f"{preset}, circle, {sim_seconds:g} s, {runs[0].options['substeps']} RK4 substeps; "
-                f"real-time factor {1 / statistics.median(per_second):.0f}",
+                f"{preset}, circle, {sim_seconds:g} s, {runs[0].options['substeps']} RK4 substeps; real-time factor {1 / statistics.median(per_second):.0f}",
             )
         )
 
@@ -186,10 +242,7 @@ def bench(
     for name in controllers if controllers is not None else registered_controllers():
         say(f"step {name}")
         try:
-            runs = [
-                simulate(cfg, signal=circle, plant=plant, controller=name, t_end=sim_seconds, hydraulic_valve=hydraulic_valve)
-                for _ in range(repeat)
-            ]
+            runs = [simulate(cfg, signal=circle, plant=plant, controller=name, t_end=sim_seconds, hydraulic_valve=hydraulic_valve) for _ in range(repeat)]
         except ServohexError as exc:
             if controllers is not None:
                 raise

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -71,7 +72,8 @@ def build_signal(name: str, config: Config) -> Signal:
     key = name.strip().replace("-", "_")
     if key not in SIGNALS:
         raise _core.ArgumentError(f"argument: signal {name!r} is not one of {', '.join(SIGNALS)}")
-    return getattr(_signals, key)(home=config)
+    build: Callable[..., Signal] = getattr(_signals, key)
+    return build(home=config)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,10 +123,10 @@ def run_cases(
         except KeyboardInterrupt as exc:
             # the core stopped the batch: keep the runs that had finished (complete or failed)
             done = getattr(exc, "results", None) or []
-            _keep([(c, r) for c, r in zip(chunk, done) if r.status != "interrupted"], results, manifest)
+            _keep([(c, r) for c, r in zip(chunk, done, strict=False) if r.status != "interrupted"], results, manifest)
             raise
         try:
-            _keep(list(zip(chunk, batch_results)), results, manifest)
+            _keep(list(zip(chunk, batch_results, strict=True)), results, manifest)
         finally:
             if progress is not None:
                 progress(len(results), len(cases), "runs")
@@ -249,14 +251,12 @@ class Comparison:
         with ``out`` saves the results as they finish instead.)"""
         out = Path(out)
         (out / RESULTS).mkdir(parents=True, exist_ok=True)
-        saves = [
-            Write((p,), lambda r=result, p=p: r.save(p))
-            for (sig, label), result in self.results.items()
-            for p in [out / result_file(sig, label)]
-        ]
+        saves = [Write((p,), functools.partial(result.save, p)) for (sig, label), result in self.results.items() for p in [out / result_file(sig, label)]]
         return write_all(saves + self.writes(out, figure_labels=figure_labels, stem=stem), progress=progress)
 
-    def writes(self, out: str | os.PathLike[str], *, figure_labels: Sequence[str] | None = None, stem: str = "quality", notes: Sequence[str] = ()) -> list[Write]:
+    def writes(
+        self, out: str | os.PathLike[str], *, figure_labels: Sequence[str] | None = None, stem: str = "quality", notes: Sequence[str] = ()
+    ) -> list[Write]:
         """The figures and tables under ``out`` as :class:`Write` steps: per signal
         ``<signal>_tracking.png`` (Hahn Figs. 6a/7a/8b), ``<signal>_errors.png`` (Figs.
         6b/7b/8a) and ``<signal>_spatial.png`` (Fig. 10) for ``figure_labels`` (default: all
@@ -271,12 +271,12 @@ class Comparison:
                 continue
             base = out / file_name(sig)
             for suffix, draw in (
-                ("tracking", lambda p, runs=runs: figures.tracking(runs, path=p)),
-                ("errors", lambda p, runs=runs: figures.tracking(runs, errors=True, path=p)),
-                ("spatial", lambda p, runs=runs: figures.spatial(runs, path=p)),
+                ("tracking", functools.partial(figures.tracking, runs)),
+                ("errors", functools.partial(figures.tracking, runs, errors=True)),
+                ("spatial", functools.partial(figures.spatial, runs)),
             ):
                 path = Path(f"{base}_{suffix}.png")
-                steps.append(Write((path,), lambda draw=draw, path=path: draw(path)))
+                steps.append(Write((path,), functools.partial(draw, path=path)))
         rows = self.rows()
         title = f"{self.config}, {self.plant}: quality indices (Hahn 25a, 25b)"
         steps.append(Write((out / f"{stem}.png",), lambda: figures.quality_bars(rows, title=title, path=out / f"{stem}.png")))
@@ -299,9 +299,7 @@ def cases(
     the controller name; ``signals`` are names of :data:`SIGNALS` or built signals."""
     built = [(s.replace("-", "_"), build_signal(s, config)) if isinstance(s, str) else (s.kind, s) for s in signals]
     return [
-        Case(name, c, {"config": config, "signal": sig, "plant": plant, "controller": c, "t_end": t_end, **options})
-        for name, sig in built
-        for c in controllers
+        Case(name, c, {"config": config, "signal": sig, "plant": plant, "controller": c, "t_end": t_end, **options}) for name, sig in built for c in controllers
     ]
 
 
@@ -411,8 +409,8 @@ def write_table(
     (``columns``: (key, header with unit, format)); returns both paths."""
     csv_path, md_path = table_paths(stem)
     keys = [k for k, _, _ in columns]
-    with files.atomic(csv_path, "w", newline="", encoding="utf-8") as f:
-        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+    with files.atomic(csv_path, "w", newline="", encoding="utf-8") as out:
+        w = csv.DictWriter(out, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for row in rows:
             w.writerow({k: row.get(k, "") for k in keys})

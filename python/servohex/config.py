@@ -12,7 +12,7 @@ import numbers
 import os
 import re
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -47,9 +47,7 @@ def load(name_or_path: str | os.PathLike[str]) -> Config:
             than a parameter file can be (``err.path`` is the path).
     """
     if not isinstance(name_or_path, (str, os.PathLike)):
-        raise _core.ArgumentError(
-            f"argument: load() takes a preset name or a path, not {type(name_or_path).__name__}"
-        )
+        raise _core.ArgumentError(f"argument: load() takes a preset name or a path, not {type(name_or_path).__name__}")
     text = os.fsdecode(os.fspath(name_or_path))
     is_path = isinstance(name_or_path, os.PathLike) or _looks_like_path(text)
     if not is_path and text not in _core.preset_names() and Path(text).exists():
@@ -147,9 +145,7 @@ class Config:
                 or a value outside its range.
         """
         if overrides is not None and not isinstance(overrides, Mapping):
-            raise _core.ArgumentError(
-                f"argument: overrides must be a mapping of dotted keys to values, not {type(overrides).__name__}"
-            )
+            raise _core.ArgumentError(f"argument: overrides must be a mapping of dotted keys to values, not {type(overrides).__name__}")
         items = list(_flatten(overrides or {}, ""))
         items += list(_flatten(tables, ""))
         current = self.to_dict()
@@ -175,7 +171,7 @@ class Config:
 _MAX_DEPTH = 8
 
 
-def _flatten(mapping: Mapping[str, Any], prefix: str, depth: int = 0):
+def _flatten(mapping: Mapping[str, Any], prefix: str, depth: int = 0) -> Iterator[tuple[str, Any]]:
     if depth > _MAX_DEPTH:
         raise _config_error(prefix.rstrip("."), "...", f"at most {_MAX_DEPTH} levels of nested tables")
     for key, value in mapping.items():
@@ -236,15 +232,13 @@ def _toml_value(key: str, value: Any, current: Any, depth: int = 0) -> str:
         return _string(key, value)
     if isinstance(value, (list, tuple)):
         inner = current if isinstance(current, list) else []
-        return "[" + ", ".join(
-            _toml_value(f"{key}[{i}]", v, inner[i] if i < len(inner) else _MISSING, depth + 1) for i, v in enumerate(value)
-        ) + "]"
+        return "[" + ", ".join(_toml_value(f"{key}[{i}]", v, inner[i] if i < len(inner) else _MISSING, depth + 1) for i, v in enumerate(value)) + "]"
     if isinstance(value, Mapping):
-        inner = current if isinstance(current, dict) else {}
+        table = current if isinstance(current, dict) else {}
         parts = []
         for k, v in value.items():
             bare = str(k) if _BARE_KEY.match(str(k)) else _string(f"{key}.{k}", str(k))
-            parts.append(f"{bare} = {_toml_value(f'{key}.{k}', v, inner.get(k, _MISSING), depth + 1)}")
+            parts.append(f"{bare} = {_toml_value(f'{key}.{k}', v, table.get(k, _MISSING), depth + 1)}")
         return "{ " + ", ".join(parts) + " }"
     raise _config_error(key, value, f"a number, string, bool, sequence or mapping, not {type(value).__name__}")
 

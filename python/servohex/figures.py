@@ -176,9 +176,12 @@ def quality_bars(
         for j, label in enumerate(labels):
             heights = []
             for sig in signals:
-                v = value.get((sig, label), {}).get(key)
-                ok = isinstance(v, (int, float)) and math.isfinite(v) and v > 0 and value[(sig, label)].get("status") == "completed"
-                heights.append(float(v) if ok else np.nan)
+                row = value.get((sig, label), {})
+                v = row.get(key)
+                if isinstance(v, (int, float)) and math.isfinite(v) and v > 0 and row.get("status") == "completed":
+                    heights.append(float(v))
+                else:
+                    heights.append(np.nan)
             ax.bar(x - 0.4 + width * (j + 0.5), heights, width, label=label, color=f"C{j % 10}")
         ax.set_yscale("log")
         ax.set_ylabel(name)

@@ -9,11 +9,12 @@ truncated file under the final name; the next successful write of the same name 
 temporaries left by writers that no longer run.
 
 >>> from servohex import files
->>> path = files.write_text("out/notes.md", "# notes\\n")
+>>> path = files.write_text("notes.md", "# notes\\n")
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import os
@@ -73,10 +74,8 @@ def atomic(path: str | os.PathLike[str], mode: str = "wb", *, encoding: str | No
             os.fsync(f.fileno())
         os.replace(temp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(temp)
-        except FileNotFoundError:
-            pass
         raise
     _sync_directory(path.parent)
     _remove_abandoned(path)
@@ -128,13 +127,11 @@ def _remove_abandoned(path: Path) -> None:
     for entry in entries:
         if not entry.name.startswith(prefix):
             continue
-        pid_text = entry.name[len(prefix):].split("-", 1)[0]
+        pid_text = entry.name[len(prefix) :].split("-", 1)[0]
         if not pid_text.isdigit() or int(pid_text) == os.getpid() or _running(int(pid_text)):
             continue
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(entry.path)
-        except OSError:
-            pass
 
 
 def _running(pid: int) -> bool:

@@ -44,7 +44,7 @@ RESULTS = "results"
 
 
 def _now() -> str:
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
 
 def config_digest(config: Config) -> str:
@@ -68,7 +68,8 @@ def result_file(signal: str, label: str) -> str:
 def signal_spec(signal: Signal) -> dict[str, Any]:
     """What decides a command input, as JSON types: ``kind``, ``duration`` (s), ``params``
     (as a :class:`~servohex.Result` records them)."""
-    return _plain({"kind": signal.kind, "duration": signal.duration, "params": signal.params})
+    spec: dict[str, Any] = _plain({"kind": signal.kind, "duration": signal.duration, "params": signal.params})
+    return spec
 
 
 class Manifest:
@@ -124,8 +125,17 @@ class Manifest:
             if old is not None:
                 for name in [r["file"] for r in old["runs"]] + list(old["files"]):
                     (folder / name).unlink(missing_ok=True)
-            data = {"format": FORMAT, **wanted, "state": "incomplete", "planned": planned, "runs": [], "files": [],
-                    "versions": {"servohex": _core.__version__}, "started": _now(), "updated": _now()}
+            data = {
+                "format": FORMAT,
+                **wanted,
+                "state": "incomplete",
+                "planned": planned,
+                "runs": [],
+                "files": [],
+                "versions": {"servohex": _core.__version__},
+                "started": _now(),
+                "updated": _now(),
+            }
             manifest = cls(folder, data, [])
         (folder / RESULTS).mkdir(parents=True, exist_ok=True)
         manifest._data["state"] = "incomplete"
@@ -176,7 +186,7 @@ class Manifest:
     @property
     def complete(self) -> bool:
         """Whether the study is complete (every run saved, every file written)."""
-        return self._data["state"] == "complete"
+        return bool(self._data["state"] == "complete")
 
     def finished(self, cases: Sequence[Case]) -> dict[tuple[str, str], Result]:
         """The saved results of ``cases``, loaded from the folder, keyed by (signal, label).
@@ -233,7 +243,8 @@ class Manifest:
         """
         for run in self._data["runs"]:
             if (run["signal"], run["label"]) == key:
-                return self.folder / run["file"]
+                path: Path = self.folder / run["file"]
+                return path
         raise KeyError(key)
 
     # --- the rest of the study ------------------------------------------------------------
@@ -270,12 +281,12 @@ def _differences(old: Mapping[str, Any], wanted: Mapping[str, Any]) -> list[str]
     if old["study"] != wanted["study"]:
         out.append(f"study {old['study']!r} there, {wanted['study']!r} now")
     if old["config"].get("sha256") != wanted["config"]["sha256"]:
-        out.append(f"configuration {old['config'].get('name')!r} (SHA-256 {str(old['config'].get('sha256'))[:12]}...) there, "
-                   f"{wanted['config']['name']!r} ({wanted['config']['sha256'][:12]}...) now")
+        out.append(
+            f"configuration {old['config'].get('name')!r} (SHA-256 {str(old['config'].get('sha256'))[:12]}...) there, "
+            f"{wanted['config']['name']!r} ({wanted['config']['sha256'][:12]}...) now"
+        )
     a, b = old["arguments"], wanted["arguments"]
-    for key in list(dict.fromkeys([*a, *b])):
-        if a.get(key) != b.get(key):
-            out.append(f"{key} {a.get(key)!r} there, {b.get(key)!r} now")
+    out.extend(f"{key} {a.get(key)!r} there, {b.get(key)!r} now" for key in dict.fromkeys([*a, *b]) if a.get(key) != b.get(key))
     return out
 
 

@@ -183,10 +183,12 @@ class Platform:
             ArgumentError: an option outside its range (the message names it).
         """
         zz, batched = _batch(z, self.n_legs, "z")
-        if guess is None:
-            start = self._last_pose if self._last_pose is not None else self.home_pose
-        else:
+        if guess is not None:
             start = _vector(guess, 6, "guess")
+        elif self._last_pose is not None:
+            start = self._last_pose
+        else:
+            start = self.home_pose
         poses, _, _ = self._inner.forward_kinematics(
             zz,
             start,
@@ -225,16 +227,13 @@ class Platform:
         """
         p, batched = _batch(pose, 6, "pose")
         raw = self._inner.check_pose(p)
-        report = {
+        report: dict[str, Any] = {
             "z": raw["z"],
             "stroke_margin": raw["stroke_margin"],
             "min_margin": np.asarray(raw["min_margin"]),
             "condition": np.asarray(raw["condition"]),
             "singularity_margin": np.asarray(raw["singularity_margin"]),
-            "violations": [
-                [{"leg": leg, "z": z, "amount": amount, "limit": limit} for leg, z, amount, limit in row]
-                for row in raw["violations"]
-            ],
+            "violations": [[{"leg": leg, "z": z, "amount": amount, "limit": limit} for leg, z, amount, limit in row] for row in raw["violations"]],
         }
         if batched:
             return report
@@ -349,14 +348,18 @@ class Platform:
         v, _ = _batch(vel, 6, "vel")
         f, _ = _batch(leg_forces, self.n_legs, "leg_forces")
         raw = _core.joint_forces(self._inner, p, v, f)
-        out: dict[str, Any] = {
-            joint: {kind: _unbatch(raw[f"{joint}_{kind}"], batched) for kind in ("force", "moment")}
-            for joint in ("base", "middle", "top")
-        }
-        out["v0_dot"] = _unbatch(raw["v0_dot"], batched)
+
+        def load(force: Array, moment: Array) -> dict[str, Array]:
+            return {"force": _unbatch(force, batched), "moment": _unbatch(moment, batched)}
+
         residual = np.asarray(raw["acceleration_residual"])
-        out["acceleration_residual"] = residual if batched else float(residual[0])
-        return out
+        return {
+            "base": load(raw["base_force"], raw["base_moment"]),
+            "middle": load(raw["middle_force"], raw["middle_moment"]),
+            "top": load(raw["top_force"], raw["top_moment"]),
+            "v0_dot": _unbatch(raw["v0_dot"], batched),
+            "acceleration_residual": residual if batched else float(residual[0]),
+        }
 
     def static_leg_forces(self, pose: ArrayLike, model: str = "NM") -> Array:
         """The leg forces that hold a pose at rest against gravity: J_t6^T F = q_W(p0).
@@ -416,10 +419,7 @@ class Platform:
             raw = _core.linearize_at_rest(self._inner, p, model=name, gain=gain, damping=damp)
         else:
             v = np.zeros(6) if vel is None else _vector(vel, 6, "vel")
-            if input is None:
-                u = _core.equilibrium_input(self._inner, p, model=name, gain=gain, damping=damp)
-            else:
-                u = _vector(input, n, "input")
+            u = _core.equilibrium_input(self._inner, p, model=name, gain=gain, damping=damp) if input is None else _vector(input, n, "input")
             raw = _core.linearize(self._inner, p, v, u, model=name, gain=gain, damping=damp)
         return Linearization(
             model=raw["model"],
@@ -468,13 +468,15 @@ class Platform:
         """
         p = self.home_pose if pose is None else _vector(pose, 6, "pose")
         raw = _core.geometry(self._inner, p)
-        raw["table"]["frame"] = "L0 (table with payload): origin P0"
-        for i, body in enumerate(raw["housings"]):
-            body["frame"] = f"housing {i}: origin B_{i}, z along the leg, x along the base joint's second axis"
-        for i, body in enumerate(raw["pistons"]):
-            second = "the housing's axes" if raw["leg_type"] == "UPS" else "x along the table joint's second axis"
-            body["frame"] = f"piston {i}: origin at table joint S_{i}, {second}"
-        return raw
+        second = "the housing's axes" if raw["leg_type"] == "UPS" else "x along the table joint's second axis"
+        return {
+            **raw,
+            "table": {**raw["table"], "frame": "L0 (table with payload): origin P0"},
+            "housings": [
+                {**body, "frame": f"housing {i}: origin B_{i}, z along the leg, x along the base joint's second axis"} for i, body in enumerate(raw["housings"])
+            ],
+            "pistons": [{**body, "frame": f"piston {i}: origin at table joint S_{i}, {second}"} for i, body in enumerate(raw["pistons"])],
+        }
 
     def __repr__(self) -> str:
         return f"<Platform {self._config.name!r}: {self.n_legs} {self._config.leg_type} legs, stroke {self.stroke:g} m>"
@@ -488,9 +490,7 @@ def _as_float_array(x: ArrayLike, what: str) -> Array:
         if np.iscomplexobj(a):
             raise TypeError("complex values")
         if a.ndim >= 1 and a.shape[0] > _core.MAX_BATCH:
-            raise _core.ArgumentError(
-                f"argument: {what} has {a.shape[0]} rows: expected at most {_core.MAX_BATCH} per call (split the batch)"
-            )
+            raise _core.ArgumentError(f"argument: {what} has {a.shape[0]} rows: expected at most {_core.MAX_BATCH} per call (split the batch)")
         return np.ascontiguousarray(a, dtype=np.float64)
     except (TypeError, ValueError, OverflowError) as exc:
         raise _core.ArgumentError(f"argument: {what} is not an array of numbers ({exc})") from None

@@ -9,8 +9,8 @@ and what the actuators drew from their supply.
 True
 >>> row = q.to_dict()
 
-Hahn (25a, 25b) judge a run by the inverse mean integral absolute error of the six pose
-coordinates x = (x, y, z, phi, theta, psi) (25c) and of their second time derivatives
+Hahn eq. 25a and Hahn eq. 25b judge a run by the inverse mean integral absolute error of the six pose
+coordinates x = (x, y, z, phi, theta, psi) (Hahn eq. 25c) and of their second time derivatives
 (x_ddot, ..., psi_ddot) — the pose-coordinate accelerations that :class:`servohex.Result`
 records as ``acceleration`` and ``acceleration_ref`` (p0_ddot, not the angular
 acceleration omega_dot):
@@ -21,13 +21,16 @@ acceleration omega_dot):
 As in the paper, metres and radians (and m/s² and rad/s²) are summed as plain numbers. The
 integrals use the trapezoidal rule on the recorded samples inside the window; a larger index
 is better, and a run without error gives ``inf``.
+
+Every number here is computed once, by the core (``servohex::metrics``); its sums are
+pairwise with numpy's blocking, so they equal the numpy formulas written above bit for bit.
+Step responses are characterised as python-control's ``step_info`` does (:func:`step_info`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,11 +38,14 @@ from numpy.typing import NDArray
 from . import _core
 from .result import DOF, Result
 
-__all__ = ["Decoupling", "DofErrors", "Quality", "StepMetrics", "quality", "step_metrics"]
+if TYPE_CHECKING:
+    from ._core import _Decoupling, _DofErrors
+
+__all__ = ["Decoupling", "DofErrors", "Quality", "StepInfo", "StepMetrics", "quality", "step_info", "step_metrics"]
 
 Array = NDArray[np.float64]
 
-UNCOMMANDED_TOLERANCE = 1e-12
+UNCOMMANDED_TOLERANCE: float = _core.UNCOMMANDED_TOLERANCE
 """A reference coordinate that never leaves its initial value by more than this (m, rad,
 relative to max(1, |initial value|)) counts as not commanded."""
 
@@ -69,7 +75,7 @@ class Decoupling:
 
     Each uncommanded DOF's response (its deviation from its initial reference value) is
     divided by the largest commanded amplitude (max |x_d,i - x_d,i(t_start)| over the
-    commanded DOFs); pose and acceleration separately. As in Hahn (25a), m and rad are
+    commanded DOFs); pose and acceleration separately. As in Hahn eq. 25a, m and rad are
     compared as plain numbers, so the ratios are dimensionless in that convention.
     """
 
@@ -116,9 +122,9 @@ class Quality:
     t_end: float
     """End of the window: the last recorded sample inside it (s)."""
     q_x: float
-    """Hahn (25a): 6 / sum_i int |x_d,i - x_i| dt, in 1/(m s) with rad counted as m."""
+    """Hahn eq. 25a: 6 / sum_i int |x_d,i - x_i| dt, in 1/(m s) with rad counted as m."""
     q_xdd: float
-    """Hahn (25b): 6 / sum_i int |x_ddot_d,i - x_ddot_i| dt, in 1/(m/s) with rad counted
+    """Hahn eq. 25b: 6 / sum_i int |x_ddot_d,i - x_ddot_i| dt, in 1/(m/s) with rad counted
     as m."""
     pose: DofErrors
     """Pose errors x_d - x per DOF."""
@@ -158,103 +164,151 @@ class Quality:
 
 
 def quality(result: Result, *, t_start: float | None = None, t_end: float | None = None) -> Quality:
-    """Hahn's quality indices (25a, 25b) and the other measures of :class:`Quality` for
+    """Hahn's quality indices (Hahn eq. 25a, Hahn eq. 25b) and the other measures of :class:`Quality` for
     ``result`` over the recorded samples with t_start <= t <= t_end (s; default the whole
     recording).
 
     Raises:
         ArgumentError: a window that holds fewer than two recorded samples, naming the
-            window and the recorded span.
+            window and the recorded span; recorded series that are not finite, of unequal
+            length or with sample times that do not increase.
     """
-    t = result.t
-    lo = -math.inf if t_start is None else float(t_start)
-    hi = math.inf if t_end is None else float(t_end)
-    inside = (t >= lo) & (t <= hi)
-    if np.count_nonzero(inside) < 2:
-        span = f"{t[0]:g} .. {t[-1]:g} s" if len(t) else "nothing"
-        raise _core.ArgumentError(
-            f"argument: window t_start = {t_start}, t_end = {t_end} s holds {np.count_nonzero(inside)} recorded samples; "
-            f"expected at least 2 (recorded: {span})"
-        )
-    tw = t[inside]
-    pose_err = result.pose_ref[inside] - result.pose[inside]
-    acc_err = result.acceleration_ref[inside] - result.acceleration[inside]
-    pose = _errors(tw, pose_err)
-    acceleration = _errors(tw, acc_err)
-    flow = result.supply_flow[inside].sum(axis=1)
-    consumption = _trapezoid(flow, tw) if np.all(np.isfinite(flow)) else None
+    q = _core.quality(
+        result.t,
+        result.pose,
+        result.pose_ref,
+        result.acceleration,
+        result.acceleration_ref,
+        result.supply_flow,
+        t_start=None if t_start is None else float(t_start),
+        t_end=None if t_end is None else float(t_end),
+    )
     return Quality(
         plant=result.plant,
         controller=result.controller,
         signal=str(result.signal.get("kind")),
         status=result.status,
-        t_start=float(tw[0]),
-        t_end=float(tw[-1]),
-        q_x=_index(pose),
-        q_xdd=_index(acceleration),
-        pose=pose,
-        acceleration=acceleration,
-        decoupling=_decoupling(result.pose_ref[inside], result.pose[inside], result.acceleration[inside], result.acceleration_ref[inside]),
+        t_start=q["t_start"],
+        t_end=q["t_end"],
+        q_x=q["q_x"],
+        q_xdd=q["q_xdd"],
+        pose=_errors(q["pose"]),
+        acceleration=_errors(q["acceleration"]),
+        decoupling=None if q["decoupling"] is None else _decoupling(q["decoupling"]),
         controller_time_median=result.controller_time_median,
         controller_time_p99=result.controller_time_p99,
-        consumption=consumption,
+        consumption=q["consumption"],
         consumption_unit="kg" if result.supply_unit == "kg/s" else "m^3",
     )
 
 
-def _errors(t: Array, err: Array) -> DofErrors:
-    absolute = np.abs(err)
+def _errors(e: _DofErrors) -> DofErrors:
     return DofErrors(
-        integral={d: _trapezoid(absolute[:, k], t) for k, d in enumerate(DOF)},
-        rms={d: float(np.sqrt(np.mean(err[:, k] ** 2))) for k, d in enumerate(DOF)},
-        max={d: float(absolute[:, k].max()) for k, d in enumerate(DOF)},
+        integral=dict(zip(DOF, e["integral"], strict=True)),
+        rms=dict(zip(DOF, e["rms"], strict=True)),
+        max=dict(zip(DOF, e["max"], strict=True)),
     )
 
 
-def _trapezoid(y: Array, t: Array) -> float:
-    # the trapezoidal rule on the samples (numpy >= 1.26 has no np.trapezoid yet)
-    return float(0.5 * np.sum((y[1:] + y[:-1]) * np.diff(t)))
-
-
-def _index(errors: DofErrors) -> float:
-    # Hahn (25a, 25b): six over the summed integral absolute errors
-    total = sum(errors.integral.values())
-    return math.inf if total == 0.0 else 6.0 / total
-
-
-def _decoupling(pose_ref: Array, pose: Array, acc: Array, acc_ref: Array) -> Decoupling | None:
-    start = pose_ref[0]
-    excursion = np.abs(pose_ref - start).max(axis=0)
-    still = excursion <= UNCOMMANDED_TOLERANCE * np.maximum(1.0, np.abs(start))
-    if not still.any() or still.all():
-        return None
-    pose_amp = float(excursion[~still].max())
-    acc_amp = float(np.abs(acc_ref[:, ~still] - acc_ref[0, ~still]).max())
-    names = tuple(d for d, s in zip(DOF, still) if s)
-    idx = [k for k, s in enumerate(still) if s]
-    response = pose[:, idx] - start[idx]
-    acc_response = acc[:, idx]
-
-    def ratio(x: float, amp: float) -> float:
-        return x / amp if amp > 0 else math.inf if x > 0 else 0.0
-
+def _decoupling(d: _Decoupling) -> Decoupling:
+    names = tuple(DOF[k] for k in d["dofs"])
     return Decoupling(
         dofs=names,
-        pose_amplitude=pose_amp,
-        acceleration_amplitude=acc_amp,
-        pose_rms={d: ratio(float(np.sqrt(np.mean(response[:, j] ** 2))), pose_amp) for j, d in enumerate(names)},
-        pose_max={d: ratio(float(np.abs(response[:, j]).max()), pose_amp) for j, d in enumerate(names)},
-        acceleration_rms={d: ratio(float(np.sqrt(np.mean(acc_response[:, j] ** 2))), acc_amp) for j, d in enumerate(names)},
-        acceleration_max={d: ratio(float(np.abs(acc_response[:, j]).max()), acc_amp) for j, d in enumerate(names)},
+        pose_amplitude=d["pose_amplitude"],
+        acceleration_amplitude=d["acceleration_amplitude"],
+        pose_rms=dict(zip(names, d["pose_rms"], strict=True)),
+        pose_max=dict(zip(names, d["pose_max"], strict=True)),
+        acceleration_rms=dict(zip(names, d["acceleration_rms"], strict=True)),
+        acceleration_max=dict(zip(names, d["acceleration_max"], strict=True)),
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class StepInfo:
+    """Characteristics of a sampled step response y(t), named and defined as python-control's
+    ``step_info`` (``RiseTime`` -> ``rise_time`` ...) for time-series data, with y_inf the
+    steady-state value and s = sign(y_inf). Where ``step_info`` reports NaN or fails (a
+    given ``final_value`` never reached, a last sample outside the settling band) the
+    value here is None."""
+
+    rise_time: float | None
+    """Time from the first sample with s (y - r_lo y_inf) >= 0 to the first with
+    s (y - r_hi y_inf) >= 0 (s); (r_lo, r_hi) = ``rise_limits``."""
+    settling_time: float | None
+    """Time of the sample after the last one with |y / y_inf - 1| >= ``settling_threshold``
+    (a band relative to y_inf), the first sample's time if none is outside (s)."""
+    settling_min: float | None
+    """min of y from the upper rise sample on, y_inf included."""
+    settling_max: float | None
+    """max of y from the upper rise sample on, y_inf included."""
+    overshoot: float
+    """100 (max(s y) - |y_inf|) / |y_inf| when positive, else 0 (%)."""
+    undershoot: float
+    """-100 y_u / y_inf with y_u the sample of least s y, when s y_u < 0, else 0 (%)."""
+    peak: float
+    """max |y|."""
+    peak_time: float
+    """Time of the first sample with |y| = ``peak`` (s)."""
+    steady_state_value: float
+    """y_inf: ``final_value``, or the last sample."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def step_info(
+    t: Any,
+    y: Any,
+    *,
+    settling_threshold: float = 0.02,
+    rise_limits: tuple[float, float] = (0.1, 0.9),
+    final_value: float | None = None,
+) -> StepInfo:
+    """:class:`StepInfo` of the samples (t, y) (1-D, equal length, t strictly increasing),
+    as ``control.step_info(y, t, SettlingTimeThreshold=settling_threshold,
+    RiseTimeLimits=rise_limits, final_output=final_value)``; times are the given ones (pass
+    t - t_step to measure from a step).
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> s = step_info(t, 1.0 - np.exp(-t / 0.1), final_value=1.0)
+    >>> round(s.rise_time, 3), round(s.settling_time, 3), s.overshoot  # 0.1 ln 9 = 0.2197, 0.1 ln 50 = 0.3912
+    (0.22, 0.392, 0.0)
+
+    Raises:
+        ArgumentError: no samples, unequal lengths, non-finite values, times that do not
+            increase, thresholds outside their ranges, a zero steady-state value.
+    """
+    info = _core.step_info(
+        _samples(t, "t"),
+        _samples(y, "y"),
+        settling_threshold=float(settling_threshold),
+        rise_limits=(float(rise_limits[0]), float(rise_limits[1])),
+        final_value=None if final_value is None else float(final_value),
+    )
+    return StepInfo(**info)
+
+
+def _samples(x: Any, what: str) -> Array:
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim != 1:
+        raise _core.ArgumentError(f"argument: {what} has shape {a.shape}: expected one value per sample (1-D)")
+    return a
 
 
 @dataclasses.dataclass(frozen=True)
 class StepMetrics:
     """The response of one DOF q to a step command of height h at t_s (Nanua's experiment),
     with the cross-coupling into x and y. Times are measured from t_s; the response is
-    Δq(t) = q(t) − q(t_s), the motion from where the table was when the step was commanded
-    (with a settled start, the closed loop's rest, standing error included)."""
+    Δq(t) = q(t) − q(t_s) on the samples with t >= t_s, the motion from where the table was
+    when the step was commanded (with a settled start, the closed loop's rest, standing
+    error included).
+
+    ``rise_time`` ... ``steady_state_value`` are python-control's ``step_info`` of
+    (t − t_s, Δq) with ``SettlingTimeThreshold = band`` and, as ``step_info`` takes for time
+    series, the last sample Δq(end) as the steady-state value (:func:`step_info`). The
+    commanded end value is known as well: ``reach_command_time`` and
+    ``steady_state_error`` measure the response against it."""
 
     dof: str
     """Name of the stepped DOF."""
@@ -270,9 +324,28 @@ class StepMetrics:
     reach_command_time: float | None
     """First time after t_s with |Δq − h| <= ``band`` · |h| (s); None if never (a final
     change off by more than the band)."""
+    rise_time: float | None
+    """``step_info``: from 10 % to 90 % of ``final_change`` (s)."""
+    settling_time: float | None
+    """``step_info``: from t_s until Δq stays within ``band`` · |final_change| of
+    ``final_change`` (s; a band relative to the final change, where ``reach_final_time``
+    takes one relative to the step and the first entry)."""
+    settling_min: float | None
+    """``step_info``: min of Δq after the 90 % rise, ``final_change`` included (m or rad)."""
+    settling_max: float | None
+    """``step_info``: max of Δq after the 90 % rise, ``final_change`` included (m or rad)."""
     overshoot: float
-    """Peak of Δq after t_s beyond the final change, relative to it (%), as
-    python-control's ``step_info``; 0 without overshoot."""
+    """``step_info``: peak of Δq beyond the final change, relative to it (%); 0 without
+    overshoot."""
+    undershoot: float
+    """``step_info``: the largest excursion of Δq against the direction of the final
+    change, relative to it (%); 0 without."""
+    peak: float
+    """``step_info``: max |Δq| (m or rad)."""
+    peak_time: float
+    """``step_info``: first time of ``peak`` after t_s (s)."""
+    steady_state_value: float
+    """``step_info``: the steady-state value, here ``final_change`` (m or rad)."""
     steady_state_error: float
     """q_ref(end) − q(end), the commanded end value minus the final value (m or rad);
     positive: short of the command (a sag under the weight). Absolute, so it includes
@@ -282,51 +355,33 @@ class StepMetrics:
     coupling_y: float
     """max |y - y(0)| over the run (m)."""
     band: float
-    """Tolerance of the reach times, as a fraction of |step| (0.02: 2 %)."""
+    """Tolerance of the reach times, as a fraction of |step| (0.02: 2 %), and the settling
+    threshold, as a fraction of the final change."""
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
 
 def step_metrics(result: Result, *, band: float = 0.02) -> StepMetrics:
-    """Reach times, overshoot, steady-state error and cross-coupling of a run that followed
-    :func:`servohex.signals.step` (its ``height``, ``dof`` and ``time`` are read from
-    ``result.signal``).
+    """Reach times, ``step_info`` characteristics, steady-state error and cross-coupling of
+    a run that followed :func:`servohex.signals.step` (its ``height``, ``dof`` and ``time``
+    are read from ``result.signal``).
 
     Raises:
-        ArgumentError: the run did not follow a step signal, or ``band`` is not in (0, 1).
+        ArgumentError: the run did not follow a step signal, ``band`` is not in (0, 1), the
+            run ends before the step, or the stepped coordinate ends where it was at the
+            step (no final change to measure against).
     """
     if result.signal.get("kind") != "step":
         raise _core.ArgumentError(f"argument: result follows a {result.signal.get('kind')!r} signal; step_metrics needs a 'step' signal")
-    if not 0.0 < band < 1.0:
-        raise _core.ArgumentError(f"argument: band = {band}: expected a fraction in (0, 1), e.g. 0.02 for 2 %")
     params = result.signal["params"]
-    k, height, t_step = int(params["dof"]), float(params["height"]), float(params["time"])
-    after = result.t >= t_step
-    if not after.any():
-        raise _core.ArgumentError(f"argument: result ends at t = {result.t_reached:g} s, before the step at t = {t_step:g} s")
-    k_step = int(np.argmax(after))
-    start = result.pose_ref[0]
-    y = result.pose[:, k] - result.pose[k_step, k]
-    final = float(y[-1])
-    tol = band * abs(height)
-
-    def first_within(target: float) -> float | None:
-        hits = np.flatnonzero(after & (np.abs(y - target) <= tol))
-        return None if hits.size == 0 else float(result.t[hits[0]] - t_step)
-
-    peak = float(y[after].max() if final >= 0 else -y[after].min())
-    overshoot = 100.0 * max(0.0, peak - abs(final)) / abs(final) if final != 0 else 0.0
-    return StepMetrics(
-        dof=DOF[k],
-        step=height,
-        pre_step_offset=float(result.pose[k_step, k] - result.pose_ref[k_step, k]),
-        final_change=final,
-        reach_final_time=first_within(final),
-        reach_command_time=first_within(height),
-        overshoot=overshoot,
-        steady_state_error=float(result.pose_ref[-1, k] - result.pose[-1, k]),
-        coupling_x=float(np.abs(result.pose[:, 0] - start[0]).max()),
-        coupling_y=float(np.abs(result.pose[:, 1] - start[1]).max()),
-        band=band,
+    m = _core.step_metrics(
+        result.t,
+        result.pose,
+        result.pose_ref,
+        dof=params["dof"],
+        height=float(params["height"]),
+        time=float(params["time"]),
+        band=float(band),
     )
+    return StepMetrics(dof=DOF[int(params["dof"])], step=float(params["height"]), band=float(band), **m)

@@ -178,18 +178,20 @@ def _sweep_tuning(
     """The tuned sine sweep (Hahn Fig. 9): the scan table, the chosen scale appended to
     ``rows`` and described in ``notes``, and the steps that write its figure and table."""
     steps = []
-    scan_rows = []
+    scan_rows: list[dict[str, Any]] = []
     for label, scale in scan.items():
         r = results[("sine_sweep", label)]
         q = quality(r) if len(r.t) >= 2 else None
-        scan_rows.append({
-            "scale": scale,
-            "poles": " ".join(f"{p:g}" for p in poles[0] * scale),
-            "status": r.status,
-            "q_x": math.nan if q is None else q.q_x,
-            "q_xdd": math.nan if q is None else q.q_xdd,
-            "error": r.error or "",
-        })
+        scan_rows.append(
+            {
+                "scale": scale,
+                "poles": " ".join(f"{p:g}" for p in poles[0] * scale),
+                "status": r.status,
+                "q_x": math.nan if q is None else q.q_x,
+                "q_xdd": math.nan if q is None else q.q_xdd,
+                "error": r.error or "",
+            }
+        )
     completed = [row for row in scan_rows if row["status"] == "completed" and math.isfinite(row["q_xdd"])]
     if completed:
         best = max(completed, key=lambda row: math.sqrt(row["q_x"] * row["q_xdd"]))
@@ -212,14 +214,25 @@ def _sweep_tuning(
         notes.append("tuned sine sweep (Fig. 9): no scanned pole scale completed the sweep")
     stem = out / "sweep_tuning"
     note = notes[-1:]
-    steps.append(Write(table_paths(stem), lambda: write_table(
-        scan_rows,
-        stem,
-        title=f"{config}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled",
-        columns=(("scale", "pole scale", "{:g}"), ("poles", "poles per DOF (rad/s)", "{}"), ("status", "status", "{}"),
-                 ("q_x", "q_x (1/(m s))", "{:.4g}"), ("q_xdd", "q_ẍ (1/(m/s))", "{:.4g}"), ("error", "error", "{}")),
-        notes=note,
-    )))
+    steps.append(
+        Write(
+            table_paths(stem),
+            lambda: write_table(
+                scan_rows,
+                stem,
+                title=f"{config}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled",
+                columns=(
+                    ("scale", "pole scale", "{:g}"),
+                    ("poles", "poles per DOF (rad/s)", "{}"),
+                    ("status", "status", "{}"),
+                    ("q_x", "q_x (1/(m s))", "{:.4g}"),
+                    ("q_xdd", "q_ẍ (1/(m/s))", "{:.4g}"),
+                    ("error", "error", "{}"),
+                ),
+                notes=note,
+            ),
+        )
+    )
     return steps
 
 
@@ -264,8 +277,7 @@ def nanua(
     step = _signals.step(home=cfg)
     options = {"t_end": t_end, "substeps": substeps, "settle": settle}
     planned = [
-        Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve, **options})
-        for name, valve in wanted
+        Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve, **options}) for name, valve in wanted
     ]
     arguments = {"controllers": wanted, "plant": plant, **options}
     manifest = Manifest.open(out, study="nanua", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
@@ -292,15 +304,22 @@ def nanua(
             ("coupling_y", "max |y − y0| (m)", "{:.3g}"),
             ("error", "error", "{}"),
         )
-        notes = [*manifest.notes,
-                 f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s, after settling {settle:g} s at the home pose; "
-                 "times and changes from the step command", f"{len(results)} runs, complete"]
+        notes = [
+            *manifest.notes,
+            f"step of {step.params['height']:g} m in z at t = {step.params['time']:g} s, after settling {settle:g} s at the home pose; "
+            "times and changes from the step command",
+            f"{len(results)} runs, complete",
+        ]
         table = out / "step"
         title = f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control"
-        paths = write_all([
-            Write((figure,), lambda: figures.step_responses(runs, step_time=float(step.params["time"]), path=figure)),
-            Write(table_paths(table), lambda: write_table(rows, table, title=title, columns=columns, notes=notes)),
-        ], progress=progress, manifest=manifest)
+        paths = write_all(
+            [
+                Write((figure,), lambda: figures.step_responses(runs, step_time=float(step.params["time"]), path=figure)),
+                Write(table_paths(table), lambda: write_table(rows, table, title=title, columns=columns, notes=notes)),
+            ],
+            progress=progress,
+            manifest=manifest,
+        )
         manifest.finish()
     except KeyboardInterrupt as exc:
         raise manifest.interrupted(exc) from None

@@ -32,6 +32,7 @@ import hashlib
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -216,7 +217,7 @@ class Result:
             "samples": len(self.t),
             "max_error": max_error,
             "rms_error": rms_error,
-            "units": dict(zip(DOF, DOF_UNITS)),
+            "units": dict(zip(DOF, DOF_UNITS, strict=True)),
             "end_stop_events": [e._asdict() for e in self.events],
             "end_stop_entries": sum(1 for e in self.events if e.contact != 0),
             "wall_time": self.wall_time,
@@ -254,9 +255,7 @@ class Result:
         try:
             import pandas as pd
         except ImportError as exc:
-            raise ImportError(
-                "Result.to_dataframe needs pandas: pip install pandas (Result.columns() gives a dict of numpy arrays without it)"
-            ) from exc
+            raise ImportError("Result.to_dataframe needs pandas: pip install pandas (Result.columns() gives a dict of numpy arrays without it)") from exc
         cols = self.columns()
         t = cols.pop("t")
         return pd.DataFrame(cols, index=pd.Index(t, name="t"))
@@ -370,17 +369,14 @@ class Result:
 
     def __repr__(self) -> str:
         state = self.status if self.error is None else f"{self.status} at t = {self.error_time:g} s"
-        return (
-            f"<Result {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}: {len(self.t)} samples "
-            f"to t = {self.t_reached:g} s, {state}>"
-        )
+        return f"<Result {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}: {len(self.t)} samples to t = {self.t_reached:g} s, {state}>"
 
 
 def _unit(column: str, command_unit: str) -> str:
     if column == "t":
         return "s"
     for name, suffix in _POSE_SERIES.items():
-        for d, base in zip(DOF, DOF_UNITS):
+        for d, base in zip(DOF, DOF_UNITS, strict=True):
             if column == f"{name}_{d}":
                 return base + suffix
     name = column.rsplit("_", 1)[0]
@@ -416,7 +412,7 @@ def _count(x: Any) -> bool:
 
 
 # servohex.result entries: key -> (check, what is expected)
-_INFO = {
+_INFO: dict[str, tuple[Callable[[Any], bool], str]] = {
     "plant": (lambda v: isinstance(v, str) and v != "", "a plant name"),
     "controller": (lambda v: isinstance(v, str) and v != "", "a controller name"),
     "n_legs": (lambda v: _count(v) and v >= 1, "an integer >= 1"),
@@ -463,7 +459,9 @@ class _Reader:
             if not ok(info[key]):
                 raise self.error(f"metadata servohex.result {key} = {info[key]!r}: expected {expected}")
         if (info["status"] == "completed") != (info["error"] is None):
-            raise self.error(f"metadata servohex.result: status {info['status']!r} with error {info['error']!r} (a completed run has no error, others have one)")
+            raise self.error(
+                f"metadata servohex.result: status {info['status']!r} with error {info['error']!r} (a completed run has no error, others have one)"
+            )
         try:
             config = Config.from_toml(config_toml)
         except _core.ServohexError as exc:
@@ -474,8 +472,9 @@ class _Reader:
         columns = self.columns(table, n, info["command_unit"])
         events = []
         for e in info["events"]:
-            if not (isinstance(e, list) and len(e) == 3 and _number(e[0]) and math.isfinite(e[0]) and isinstance(e[1], int)
-                    and 0 <= e[1] < n and e[2] in (-1, 0, 1)):
+            if not (
+                isinstance(e, list) and len(e) == 3 and _number(e[0]) and math.isfinite(e[0]) and isinstance(e[1], int) and 0 <= e[1] < n and e[2] in (-1, 0, 1)
+            ):
                 raise self.error(f"metadata servohex.result: end-stop event {e!r}: expected [time (s), leg 0..{n - 1}, contact -1/0/1]")
             events.append(EndStopEvent(float(e[0]), int(e[1]), int(e[2])))
         t = columns["t"]
@@ -518,7 +517,7 @@ class _Reader:
             text = " ".join(str(exc).split()) or type(exc).__name__
             raise self.error(f"not a readable Parquet file, or damaged ({text})") from None
         try:
-            table.column_names
+            table.column_names  # noqa: B018 - reading the names decodes them, which is the check
         except UnicodeDecodeError as exc:
             raise self.error(f"a column name is not UTF-8 text ({exc.object!r}): damaged") from None
         return table
@@ -569,8 +568,14 @@ class _Reader:
         if missing or extra:
             legs = sorted({int(c[2:]) for c in names if c.startswith("u_") and c[2:].isdigit()})
             found = f"leg columns u_0 ... u_{legs[-1]} ({len(legs)} legs)" if legs else "no leg columns"
-            what = ", ".join(p for p in (f"missing {missing[:6]}{' ...' if len(missing) > 6 else ''}" if missing else "",
-                                         f"unexpected {extra[:6]}{' ...' if len(extra) > 6 else ''}" if extra else "") if p)
+            what = ", ".join(
+                p
+                for p in (
+                    f"missing {missing[:6]}{' ...' if len(missing) > 6 else ''}" if missing else "",
+                    f"unexpected {extra[:6]}{' ...' if len(extra) > 6 else ''}" if extra else "",
+                )
+                if p
+            )
             raise self.error(f"columns do not match the metadata n_legs = {n} ({what}; the file has {found})")
         out: dict[str, Array] = {}
         for name in expected:

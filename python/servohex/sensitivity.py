@@ -54,9 +54,9 @@ from .result import Result
 __all__ = [
     "CONCLUSIONS",
     "DOCUMENTED",
+    "HAHN",
     "HAHN_ORDER",
     "MARKERS",
-    "HAHN",
     "MAX_LEVELS",
     "NANUA",
     "NANUA_TAIL",
@@ -148,8 +148,11 @@ def preset_values(preset: str | os.PathLike[str]) -> list[PresetValue]:
             marker = next((m.rstrip(":") for m in MARKERS if comment.startswith(m)), None)
             note = comment[len(marker) + 1 :].strip() if marker else comment
             match = _RANGE.search(note)
-            out.append(PresetValue(key=line_key, line=number, marker=marker, note=note,
-                                   range=None if match is None else (float(match[1]), float(match[2])), value=value))
+            out.append(
+                PresetValue(
+                    key=line_key, line=number, marker=marker, note=note, range=None if match is None else (float(match[1]), float(match[2])), value=value
+                )
+            )
     return out
 
 
@@ -221,8 +224,7 @@ def _nanua_runs(config: Config) -> dict[str, dict[str, Any]]:
     step = _signals.step(home=config)
     valves = dict(reproduce.NANUA_CONTROLLERS)
     settings = {k: _NANUA[k] for k in ("plant", "t_end", "substeps", "settle")}
-    return {name: {"config": config, "signal": step, "controller": name, "hydraulic_valve": valves[name], **settings}
-            for name in ("RATE", "FORCE")}
+    return {name: {"config": config, "signal": step, "controller": name, "hydraulic_valve": valves[name], **settings} for name in ("RATE", "FORCE")}
 
 
 def _nanua_judge(results: Mapping[str, Result]) -> dict[str, Any]:
@@ -251,8 +253,10 @@ def _nanua_judge(results: Mapping[str, Result]) -> dict[str, Any]:
 
 NANUA = Conclusion(
     name="nanua",
-    claim=("Nanua's step (+2 mm in z): FORCE on the proportional valve reaches its own final height (±2 % of the step) "
-           "sooner than RATE on the two-stage servovalve (Nanua: 0.058 s against 0.122 s)"),
+    claim=(
+        "Nanua's step (+2 mm in z): FORCE on the proportional valve reaches its own final height (±2 % of the step) "
+        "sooner than RATE on the two-stage servovalve (Nanua: 0.058 s against 0.122 s)"
+    ),
     preset="nanua-hydraulic",
     columns=(
         ("rate_reach", "RATE reach (s)", "{:.3f}"),
@@ -290,7 +294,7 @@ HAHN = Conclusion(
     name="hahn",
     claim="Hahn's earthquake (16 s, x, y, z) on NMNPLV: q_x orders PD < CF-RM < MS < FL-RMNP, as in Hahn Fig. 6b",
     preset="hahn-map",
-    columns=tuple((f"q_x_{n}", f"q_x {n}", "{:.1f}") for n in HAHN_ORDER) + (("order", "order of q_x", "{}"),),
+    columns=(*((f"q_x_{n}", f"q_x {n}", "{:.1f}") for n in HAHN_ORDER), ("order", "order of q_x", "{}")),
     runs=_hahn_runs,
     judge=_hahn_judge,
 )
@@ -397,13 +401,14 @@ def sweep(
             raise _core.ArgumentError(f"argument: {key} = 0 in the config: scaled keys {list(scaled)} cannot move in proportion to it")
         factors[other] = np.asarray(current, dtype=np.float64)
     configs = [cfg.replace({key: v, **{k: (f * (v / base)).tolist() for k, f in factors.items()}}) for v in levels]
-    planned = [Case(f"{key}={v!r}", label, arguments) for v, c in zip(levels, configs) for label, arguments in conclusion.runs(c).items()]
+    planned = [Case(f"{key}={v!r}", label, arguments) for v, c in zip(levels, configs, strict=True) for label, arguments in conclusion.runs(c).items()]
     results = run_cases(planned, progress=progress)
     per_level = [{label: r for (tag, label), r in results.items() if tag == f"{key}={v!r}"} for v in levels]
-    rows = [{"value": v, **conclusion.judge(runs)} for v, runs in zip(levels, per_level)]
+    rows = [{"value": v, **conclusion.judge(runs)} for v, runs in zip(levels, per_level, strict=True)]
     marked = next((p for p in preset_values(conclusion.preset) if p.key == key), None)
-    return Sweep(conclusion=conclusion, key=key, scaled=tuple(scaled), base=base, estimate=marked, rows=rows, results=per_level,
-                 wall_time=time.perf_counter() - begin)
+    return Sweep(
+        conclusion=conclusion, key=key, scaled=tuple(scaled), base=base, estimate=marked, rows=rows, results=per_level, wall_time=time.perf_counter() - begin
+    )
 
 
 def _value_at(tree: Mapping[str, Any], key: str, what: str) -> Any:
@@ -465,10 +470,13 @@ class SweepSpec:
 DOCUMENTED = (
     SweepSpec("nanua", "hydraulic.proportional_valve.natural_frequency", (628.0, 942.0, 1257.0, 1400.0, 1571.0, 3142.0, 6283.0)),
     SweepSpec("nanua", "hydraulic.proportional_valve.damping", (0.5, 0.7, 0.85, 1.0)),
-    SweepSpec("nanua", "control.force.force_bandwidth", (1000.0, 2000.0, 3000.0, 4000.0),
-              base={"hydraulic.proportional_valve.natural_frequency": 942.0}),
-    SweepSpec("nanua", "control.force.force_bandwidth", (500.0, 800.0, 1000.0, 1200.0),
-              base={"hydraulic.proportional_valve.natural_frequency": 942.0, "control.force.natural_frequency": 300.0}),
+    SweepSpec("nanua", "control.force.force_bandwidth", (1000.0, 2000.0, 3000.0, 4000.0), base={"hydraulic.proportional_valve.natural_frequency": 942.0}),
+    SweepSpec(
+        "nanua",
+        "control.force.force_bandwidth",
+        (500.0, 800.0, 1000.0, 1200.0),
+        base={"hydraulic.proportional_valve.natural_frequency": 942.0, "control.force.natural_frequency": 300.0},
+    ),
     SweepSpec("nanua", "hydraulic.servovalve.natural_frequency", (628.0, 942.0, 1257.0)),
     SweepSpec("nanua", "hydraulic.leakage", (1e-12, 2e-12, 5e-12, 1e-11)),
     SweepSpec("hahn", "pneumatic.valve.natural_frequency", (377.0, 503.0, 628.0, 785.0)),
@@ -492,7 +500,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     del argv
     begin = time.perf_counter()
     for spec in DOCUMENTED:
-        s = spec.run(progress=lambda done, total, *_: print(f"  {spec.key}: {done}/{total} runs", file=sys.stderr, flush=True))
+        s = spec.run(progress=lambda done, total, *_, key=spec.key: print(f"  {key}: {done}/{total} runs", file=sys.stderr, flush=True))
         base = ", ".join(f"{k} = {v:g}" for k, v in spec.base.items())
         scaled = f", moving {', '.join(spec.scaled)} in proportion" if spec.scaled else ""
         print(f"### {spec.conclusion}: {spec.key}{scaled}" + (f" (at {base})" if base else ""))

@@ -46,7 +46,7 @@ import os
 import platform as _python
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -54,6 +54,9 @@ from . import _core
 from .config import Config, load
 from .result import EndStopEvent, Result
 from .signals import Signal
+
+if TYPE_CHECKING:
+    from ._core import _RunResult
 
 __all__ = [
     "ControllerInfo",
@@ -237,11 +240,28 @@ def simulate(
             read, or an option out of range.
         ConfigError: the config cannot host the plant or the controller.
     """
-    spec, context = _describe(config, signal=signal, plant=plant, controller=controller, t_end=t_end, ts=ts,
-                              integrator=integrator, substeps=substeps, rtol=rtol, atol=atol, h_min=h_min,
-                              decimation=decimation, settle=settle, hydraulic_valve=hydraulic_valve, chambers=chambers,
-                              friction=friction, end_stops=end_stops, sensors=sensors, sensor_seed=sensor_seed,
-                              pose_from_fk=pose_from_fk)
+    spec, context = _describe(
+        config,
+        signal=signal,
+        plant=plant,
+        controller=controller,
+        t_end=t_end,
+        ts=ts,
+        integrator=integrator,
+        substeps=substeps,
+        rtol=rtol,
+        atol=atol,
+        h_min=h_min,
+        decimation=decimation,
+        settle=settle,
+        hydraulic_valve=hydraulic_valve,
+        chambers=chambers,
+        friction=friction,
+        end_stops=end_stops,
+        sensors=sensors,
+        sensor_seed=sensor_seed,
+        pose_from_fk=pose_from_fk,
+    )
     result, error = _result(_core.simulate(spec), context)
     if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
         raise error
@@ -297,15 +317,15 @@ def simulate_many(
             raise
         specs.append(spec)
         contexts.append(context)
-    pairs = [_result(raw, ctx) for raw, ctx in zip(_core.simulate_many(specs), contexts)]
+    pairs = [_result(raw, ctx) for raw, ctx in zip(_core.simulate_many(specs), contexts, strict=True)]
     results = [r for r, _ in pairs]
     interrupted = next((e for _, e in pairs if isinstance(e, KeyboardInterrupt)), None)
     if interrupted is not None:
-        interrupted.results = results
+        _attach(interrupted, "results", results)
         raise interrupted
     for k, (_, error) in enumerate(pairs):
         if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
-            error.results = results
+            _attach(error, "results", results)
             error.add_note(f"in run {k} of simulate_many")
             raise error
     return results
@@ -397,7 +417,7 @@ def _describe(
     return spec, context
 
 
-def _result(raw: dict[str, Any], context: dict[str, Any]) -> tuple[Result, BaseException | None]:
+def _result(raw: _RunResult, context: dict[str, Any]) -> tuple[Result, BaseException | None]:
     """The core's result dict -> Result, and the exception to raise if the run failed (with
     the Result attached as ``.result``)."""
     error = raw["error"]
@@ -441,8 +461,13 @@ def _result(raw: dict[str, Any], context: dict[str, Any]) -> tuple[Result, BaseE
         versions=_versions(),
     )
     if error is not None:
-        error.result = result
+        _attach(error, "result", result)
     return result, error
+
+
+def _attach(error: BaseException, name: str, value: Result | list[Result]) -> None:
+    """Attaches the partial ``result`` (or all ``results``) to the exception a run raises."""
+    setattr(error, name, value)
 
 
 def _time_of(error: BaseException) -> float:

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import servohex as sx
+from servohex import compare, sensitivity
 
 # per preset: half-widths of the random pose box around the home pose (m, rad)
 POSE_BOX = {
@@ -29,3 +30,17 @@ def random_poses(platform, count, seed=0):
     inside = poses[(report["min_margin"] > 1e-3) & (report["singularity_margin"] > 1e-2)]
     assert len(inside) >= count, "the pose box is too large for the workspace"
     return inside[:count]
+
+
+@pytest.fixture(scope="session")
+def hahn_runs():
+    """Hahn sec. 4 on hahn-map, run once per session and shared by the tests that judge it: the
+    modified earthquake (16 s) and the motion on the surface of a ball (18 s) on NMNPLV with
+    the preset gains, under one controller of each class of Hahn's figures (PD, CF-RM, MS,
+    FL-RMNP), as {(signal, controller): Result}. The earthquake runs are those that
+    ``sensitivity.sweep("hahn", ...)`` runs at the preset's values."""
+    cfg = sx.load("hahn-map")
+    quake = sensitivity.HAHN.runs(cfg)
+    ball = {c.label: dict(c.arguments) for c in compare.cases(cfg, signals=["ball"], controllers=list(quake), plant="NMNPLV")}
+    keys = [("earthquake", c) for c in quake] + [("ball", c) for c in ball]
+    return dict(zip(keys, sx.simulate_many([*quake.values(), *ball.values()]), strict=True))

@@ -1,12 +1,13 @@
-"""sx.bench and `servohex bench`: every figure measured, finite and in its unit."""
+"""sx.bench and `servohex bench`: every figure measured, finite and in its unit, and the
+check of the controllers' cost order (a reported measurement, never a pass/fail of a test)."""
 
+import dataclasses
 import json
 import math
 
 import pytest
 
-import servohex as sx
-from servohex.bench import bench
+from servohex.bench import BenchRow, bench, cost_order
 from servohex.cli import main
 
 
@@ -35,9 +36,32 @@ def test_bench_rejects_bad_arguments():
         bench(sim_seconds=-1.0)
 
 
-def test_bench_command_writes_markdown_and_json(tmp_path):
-    code = main(["bench", "--repeat", "1", "--batch", "200", "--sim-seconds", "0.2", "--controllers", "PD", "--out", str(tmp_path)])
+def _step(name, median):
+    return BenchRow("controller step", name, median, median, median, None, "in the loop")
+
+
+def test_cost_order_says_whether_the_steps_grow_with_the_model_content():
+    rows = [_step(name, t) for name, t in (("PD", 1e-7), ("MS", 1.5e-7), ("CF-RM", 6e-7), ("FL-RMNP", 1.2e-6))]
+    ordered = cost_order(rows)
+    assert ordered.holds is True and ordered.measured == "PD 100 ns < MS 150 ns < CF-RM 600 ns < FL-RMNP 1.2 µs"
+    assert ordered.line().startswith("controller cost PD < MS < CF-RM < FL-RMNP (Hahn Figs. 6-8, row 13; median CPU time per step): holds (")
+    swapped = cost_order([rows[0], _step("MS", 9e-7), *rows[2:]])
+    assert swapped.holds is False and swapped.measured == "PD 100 ns < MS 900 ns >= CF-RM 600 ns < FL-RMNP 1.2 µs"
+    assert ": does not hold (" in swapped.line()
+    # a controller skipped (NaN) or not timed: no verdict; none of them timed: no check
+    partial = cost_order([*rows[:2], dataclasses.replace(rows[2], median=math.nan)])
+    assert partial.holds is None and partial.measured == "CF-RM, FL-RMNP not timed" and ": not measured (" in partial.line()
+    assert cost_order([_step("RATE", 1e-7), BenchRow("kinematics", "PD", 1e-7, 1e-7, 1e-7, None, "")]) is None
+
+
+def test_bench_command_writes_markdown_and_json_with_the_cost_order(tmp_path):
+    four = "PD,MS,CF-RM,FL-RMNP"
+    code = main(["bench", "--repeat", "1", "--batch", "200", "--sim-seconds", "0.2", "--controllers", four, "--out", str(tmp_path)])
     assert code == 0
     record = json.loads((tmp_path / "bench.json").read_text())
-    assert [r["name"] for r in record["rows"]][-1] == "PD"
-    assert "| controller step | PD |" in (tmp_path / "bench.md").read_text()
+    assert [r["name"] for r in record["rows"]][-4:] == four.split(",")
+    (check,) = record["checks"]
+    assert check["claim"].startswith("controller cost PD < MS < CF-RM < FL-RMNP") and isinstance(check["holds"], bool)
+    report = (tmp_path / "bench.md").read_text()
+    assert "| controller step | PD |" in report
+    assert cost_order([BenchRow(**r) for r in record["rows"]]).line() in report

@@ -1,7 +1,9 @@
-import shutil
+import os
 import subprocess
 import sys
+import sysconfig
 from importlib.metadata import entry_points
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,18 +12,20 @@ import servohex as sx
 
 
 def servohex(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, timeout=120
-    )
+    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, check=False, timeout=120)
 
 
 def test_console_script_is_installed():
     scripts = {ep.name: ep.value for ep in entry_points(group="console_scripts")}
     assert scripts.get("servohex") == "servohex.cli:main"
-    exe = shutil.which("servohex")
-    if exe is not None:
-        out = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=60)
-        assert out.returncode == 0 and sx.__version__ in out.stdout
+    # the script the installer wrote for this interpreter (into its scripts folder, or the
+    # user's for a --user install), run directly
+    name = "servohex.exe" if os.name == "nt" else "servohex"
+    folders = [Path(sysconfig.get_path("scripts")), Path(sysconfig.get_path("scripts", f"{os.name}_user"))]
+    exe = next((f / name for f in folders if (f / name).is_file()), None)
+    assert exe is not None, f"no {name} in {[str(f) for f in folders]}"
+    out = subprocess.run([str(exe), "--version"], capture_output=True, text=True, check=False, timeout=60)
+    assert out.returncode == 0 and sx.__version__ in out.stdout
 
 
 def test_info_lists_presets_models_and_version():
@@ -55,7 +59,7 @@ def test_kinematics_degrees_and_default_pose():
 
 
 @pytest.mark.parametrize(
-    "args, message, code",
+    ("args", "message", "code"),
     [
         (("kinematics", "--preset", "no-such-preset"), "config: preset = no-such-preset", 1),
         (("kinematics", "--pose", "0", "0", "0.9", "0", "0", "0"), "outside its stroke", 1),
@@ -97,7 +101,11 @@ def test_actuator_bench_writes_figure_and_table(tmp_path, preset):
 def test_actuator_without_out_writes_nothing(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "servohex.cli", "actuator", "--t-end", "0.05"],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+        cwd=tmp_path,
     )
     assert out.returncode == 0, out.stderr
     assert list(tmp_path.iterdir()) == []

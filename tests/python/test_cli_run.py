@@ -11,15 +11,12 @@ import servohex as sx
 
 
 def servohex(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, timeout=180, cwd=cwd
-    )
+    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, check=False, timeout=180, cwd=cwd)
 
 
 def test_run_writes_result_summary_and_figure(tmp_path):
     out = tmp_path / "out"
-    done = servohex("run", "--preset", "hahn-map", "--plant", "NMNPLV", "--controller", "PD", "--signal", "earthquake",
-                    "--t-end", "0.5", "--out", str(out))
+    done = servohex("run", "--preset", "hahn-map", "--plant", "NMNPLV", "--controller", "PD", "--signal", "earthquake", "--t-end", "0.5", "--out", str(out))
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
     assert sorted(p.name for p in out.iterdir()) == ["pose.png", "result.parquet", "summary.json", "summary.md"]
@@ -28,8 +25,7 @@ def test_run_writes_result_summary_and_figure(tmp_path):
     assert (result.plant, result.controller, result.signal["kind"]) == ("NMNPLV", "PD", "earthquake")
     assert len(result.t) == 501 and result.status == "completed"
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("max_error", "rms_error", "units", "end_stop_events", "wall_time", "real_time_factor",
-                "controller_time_median", "controller_time_p99"):
+    for key in ("max_error", "rms_error", "units", "end_stop_events", "wall_time", "real_time_factor", "controller_time_median", "controller_time_p99"):
         assert key in summary
     assert summary["max_error"]["x"] == pytest.approx(np.abs(result.pose_error[:, 0]).max())
     report = (out / "summary.md").read_text()
@@ -38,8 +34,7 @@ def test_run_writes_result_summary_and_figure(tmp_path):
 
 
 def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
-    done = servohex("run", "--preset", "nanua-hydraulic", "--signal", "step", "--signal-param", "height=0.001",
-                    "--t-end", "0.2", cwd=tmp_path)
+    done = servohex("run", "--preset", "nanua-hydraulic", "--signal", "step", "--signal-param", "height=0.001", "--t-end", "0.2", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert "NMHY + RATE" in done.stdout  # the hydraulic preset's default plant and controller
     assert list(tmp_path.iterdir()) == []
@@ -48,9 +43,31 @@ def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
 def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
     out = tmp_path / "failed"
     # a 10 mm jump in z needs steps below the h_min of this Dormand-Prince run
-    done = servohex("run", "--signal", "step", "--signal-param", "dof=2", "--signal-param", "height=0.01",
-                    "--signal-param", "ideal=True", "--signal-param", "time=0.05", "--t-end", "0.2",
-                    "--integrator", "dopri5", "--h-min", "5e-4", "--rtol", "1e-10", "--atol", "1e-10", "--out", str(out))
+    done = servohex(
+        "run",
+        "--signal",
+        "step",
+        "--signal-param",
+        "dof=2",
+        "--signal-param",
+        "height=0.01",
+        "--signal-param",
+        "ideal=True",
+        "--signal-param",
+        "time=0.05",
+        "--t-end",
+        "0.2",
+        "--integrator",
+        "dopri5",
+        "--h-min",
+        "5e-4",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-10",
+        "--out",
+        str(out),
+    )
     assert done.returncode == 1
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("servohex: error: simulation stopped at t = 0.05 s")
@@ -60,7 +77,7 @@ def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "args, message",
+    ("args", "message"),
     [
         (("--controller", "NOPE"), 'controller "NOPE" is not available; available controllers: PD'),
         (("--plant", "XXNP"), "supported plants: NMNPLV"),

@@ -13,17 +13,15 @@ from servohex import compare
 
 
 def servohex(*args):
-    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, check=False, timeout=300)
 
 
 def test_compare_writes_figures_table_and_results(tmp_path):
     out = tmp_path / "cmp"
-    done = servohex("compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "pd,FL-rmnp",
-                    "--t-end", "1", "--out", str(out))
+    done = servohex("compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "pd,FL-rmnp", "--t-end", "1", "--out", str(out))
     assert done.returncode == 0, done.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json", "quality.csv", "quality.md",
-                     "quality.png", "results"]
+    assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json", "quality.csv", "quality.md", "quality.png", "results"]
     for name in names:
         if name.endswith(".png"):
             assert (out / name).stat().st_size > 20_000
@@ -68,8 +66,10 @@ def test_one_controller_name_rule_for_run_and_compare(tmp_path):
     assert ran.returncode == 0, ran.stderr
     c = compare.compare("hahn-map", signals=["circle"], controllers=["fl-rmnp", "Pd", "PD"], t_end=0.05)
     assert c.labels == ("FL-RMNP", "PD") and c.results[("circle", "FL-RMNP")].controller == "FL-RMNP"
-    for command in (["run", "--controller", "fl-rmpn", "--signal", "circle", "--t-end", "0.05"],
-                    ["compare", "--signal", "circle", "--controllers", "PD,fl-rmpn", "--t-end", "0.05", "--out", str(tmp_path / "c")]):
+    for command in (
+        ["run", "--controller", "fl-rmpn", "--signal", "circle", "--t-end", "0.05"],
+        ["compare", "--signal", "circle", "--controllers", "PD,fl-rmpn", "--t-end", "0.05", "--out", str(tmp_path / "c")],
+    ):
         done = servohex(*command)
         assert done.returncode == 1, command
         assert done.stderr.startswith("servohex: error: argument: controller ") and "fl-rmpn" in done.stderr

@@ -85,7 +85,7 @@ def test_replace_value_types():
 
 
 @pytest.mark.parametrize(
-    "overrides, field",
+    ("overrides", "field"),
     [
         ({"table.mass": -1.0}, "table.mass"),
         ({"table.mass": "heavy"}, "table.mass"),
@@ -152,7 +152,7 @@ def test_parsing_is_as_strict_as_replace(tmp_path):
     seven = text.replace("home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]", "home_pose = [0, 0, 0.5, 0, 0, 0, 99]")
     with pytest.raises(sx.ConfigError, match=r"geometry.home_pose = 7 entries: an array of 6 entries"):
         sx.Config.from_toml(seven)
-    with pytest.raises(sx.ConfigError, match="geometry.home_pose"):
+    with pytest.raises(sx.ConfigError, match=r"geometry\.home_pose"):
         sx.load("hahn-map").replace({"geometry.home_pose": [0, 0, 0.5, 0, 0, 0, 99]})
     path = tmp_path / "overflow.toml"
     path.write_text(text.replace("substeps = 4", "substeps = 99999999999999999999"))
@@ -166,7 +166,7 @@ def test_parsing_is_as_strict_as_replace(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "key, value",
+    ("key", "value"),
     [
         ("simulation.substeps", 99999999999999999999),
         ("simulation.substeps", 10**400),

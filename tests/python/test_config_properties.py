@@ -17,8 +17,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 import servohex as sx
 
@@ -32,7 +31,7 @@ def _leaves(tree: Any, key: str, index: tuple[int, ...], out: list) -> None:
             _leaves(v, f"{key}.{k}" if key else k, (), out)
     elif isinstance(tree, list):
         for i, v in enumerate(tree):
-            _leaves(v, key, index + (i,), out)
+            _leaves(v, key, (*index, i), out)
     elif isinstance(tree, (int, float)) and not isinstance(tree, bool):
         out.append((key, index, float(tree), isinstance(tree, int)))
 
@@ -94,7 +93,8 @@ def test_replace_any_numeric_value_then_a_short_run(case):
     try:
         cfg = sx.load(preset).replace({key: _replacement(preset, key, index, x)})
     except sx.ConfigError as exc:
-        assert exc.field.startswith(key) or key in exc.expected, f"{key}{list(index)} = {x}: {exc}"
+        # either outcome holds the property: a refused value names its field
+        assert exc.field.startswith(key) or key in exc.expected, f"{key}{list(index)} = {x}: {exc}"  # noqa: PT017
         return
     plant, controller = RUNS[preset]
     signal = sx.signals.step(time=0.005, rise_time=0.005, height=0.001)
@@ -113,8 +113,11 @@ def _pose_values():
 
 @pytest.mark.parametrize("preset", list(RUNS))
 @settings(max_examples=20, deadline=None)
-@given(offset=_pose_values(), vel=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6),
-       force=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e5, 1e5)))
+@given(
+    offset=_pose_values(),
+    vel=st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=6, max_size=6),
+    force=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-1e5, 1e5)),
+)
 def test_any_pose_gives_finite_kinematics_and_mechanics_or_a_servohex_error(preset, offset, vel, force):
     platform = _platform(preset)
     pose = platform.home_pose + np.asarray(offset)

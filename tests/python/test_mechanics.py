@@ -1,5 +1,8 @@
-"""Platform mechanics from Python: mass matrix, forward dynamics NM vs NM-DAE, static leg
-forces, joint loads, LM and the exported geometry."""
+"""Platform mechanics from Python: every batch row equal to the bit to the single-state call,
+the linearisation's operating point equal to the static leg forces, the exported geometry,
+and errors for bad input. The mechanics themselves (NM against the full-coordinate DAE, the
+statics, the joint loads, the mass matrices, LM against finite differences) are tested in the
+core (crates/servohex/tests/mechanics_*.rs)."""
 
 import numpy as np
 import pytest
@@ -18,69 +21,33 @@ def random_states(platform, count, seed):
     return poses, vel, forces
 
 
-def test_mass_matrix_is_symmetric_positive_definite_and_rm_differs(platform):
-    poses = random_poses(platform, 20, seed=4)
+def same_bits(a, b):
+    return np.asarray(a).shape == np.asarray(b).shape and np.asarray(a).tobytes() == np.asarray(b).tobytes()
+
+
+def test_a_batch_row_is_the_single_state_result(platform):
+    n = platform.n_legs
+    poses, vel, forces = random_states(platform, 8, seed=5)
+    k = 2
     for model in ("NM", "RM"):
         m = platform.mass_matrix(poses, model=model)
-        assert m.shape == (20, 6, 6)
-        np.testing.assert_allclose(m, np.transpose(m, (0, 2, 1)), rtol=0, atol=1e-12 * np.abs(m).max())
-        assert np.linalg.eigvalsh(m).min() > 0
-        np.testing.assert_array_equal(platform.mass_matrix(poses[5], model=model), m[5])
-    nm, rm = platform.mass_matrix(poses), platform.mass_matrix(poses, "RM")
-    # the legs add mass: NM - RM is positive semi-definite and not zero
-    assert np.abs(nm - rm).max() > 1e-3 * np.abs(rm).max()
-    assert np.linalg.eigvalsh(nm - rm).min() > -1e-9
-    # RM's translational block is the table's mass (with payload) times the identity
-    cfg = platform.config.to_dict()
-    m0 = cfg["table"]["mass"] + cfg.get("payload", {}).get("mass", 0.0)
-    np.testing.assert_allclose(rm[:, :3, :3], np.broadcast_to(np.eye(3) * m0, (20, 3, 3)), atol=1e-12)
-
-
-def test_nm_forward_dynamics_equals_nm_dae(platform):
-    poses, vel, forces = random_states(platform, 8, seed=5)
-    nm = platform.forward_dynamics(poses, vel, forces)
-    dae = platform.forward_dynamics(poses, vel, forces, model="NM-DAE")
-    assert nm.shape == dae.shape == (8, 6)
-    scale = np.abs(dae).max(axis=1, keepdims=True)
-    assert np.abs(nm - dae).max() / scale.min() < 1e-9
-    np.testing.assert_array_equal(platform.forward_dynamics(poses[2], vel[2], forces[2]), nm[2])
-
-
-def test_static_leg_forces_hold_the_pose(platform):
-    poses = random_poses(platform, 6, seed=6)
-    zero = np.zeros_like(poses)
-    for model in ("NM", "RM"):
+        assert m.shape == (8, 6, 6)
+        assert same_bits(m[k], platform.mass_matrix(poses[k], model=model)), model
+    for model in ("NM", "RM", "NM-DAE"):
+        acc = platform.forward_dynamics(poses, vel, forces, model=model)
+        assert acc.shape == (8, 6)
+        assert same_bits(acc[k], platform.forward_dynamics(poses[k], vel[k], forces[k], model=model)), model
         f = platform.static_leg_forces(poses, model=model)
-        assert f.shape == (6, platform.n_legs)
-        acc = platform.forward_dynamics(poses, zero, f, model=model)
-        assert np.abs(acc).max() < 1e-9
-    # the full-coordinate statics agree with NM's, and hold the pose in NM-DAE too
-    f_nm = platform.static_leg_forces(poses)
-    f_dae = platform.static_leg_forces(poses, model="NM-DAE")
-    np.testing.assert_allclose(f_dae, f_nm, rtol=1e-9, atol=1e-9 * np.abs(f_nm).max())
-    assert np.abs(platform.forward_dynamics(poses, zero, f_nm, model="NM-DAE")).max() < 1e-8
-
-
-def test_joint_forces_balance_the_weights_at_rest(platform):
-    pose = random_poses(platform, 1, seed=7)[0]
-    f = platform.static_leg_forces(pose)
-    loads = platform.joint_forces(pose, np.zeros(6), f)
-    n = platform.n_legs
+        assert f.shape == (8, n)
+        assert same_bits(f[k], platform.static_leg_forces(poses[k], model=model)), model
+    loads = platform.joint_forces(poses, vel, forces)
+    one = platform.joint_forces(poses[k], vel[k], forces[k])
     for joint in ("base", "middle", "top"):
-        assert loads[joint]["force"].shape == loads[joint]["moment"].shape == (n, 3)
-    assert np.abs(loads["v0_dot"]).max() < 1e-8 and loads["acceleration_residual"] < 1e-9
-    g = platform.geometry(pose)
-    gravity = g["gravity"]
-    total = g["table"]["mass"] + sum(b["mass"] for b in g["housings"] + g["pistons"])
-    # the table rests on the top joints; the ground carries everything through the base joints
-    np.testing.assert_allclose(loads["top"]["force"].sum(axis=0), [0, 0, g["table"]["mass"] * gravity], atol=1e-6)
-    np.testing.assert_allclose(loads["base"]["force"].sum(axis=0), [0, 0, total * gravity], atol=1e-6)
-    # a spherical joint transmits no moment
-    if platform.config.leg_type == "UPS":
-        assert np.abs(loads["top"]["moment"]).max() < 1e-6
-    # batch form
-    batch = platform.joint_forces(np.array([pose, pose]), np.zeros((2, 6)), np.array([f, f]))
-    assert batch["top"]["force"].shape == (2, n, 3) and batch["acceleration_residual"].shape == (2,)
+        for what in ("force", "moment"):
+            assert loads[joint][what].shape == (8, n, 3) and one[joint][what].shape == (n, 3)
+            assert same_bits(loads[joint][what][k], one[joint][what]), (joint, what)
+    assert loads["v0_dot"].shape == (8, 6) and loads["acceleration_residual"].shape == (8,)
+    assert same_bits(loads["v0_dot"][k], one["v0_dot"]) and loads["acceleration_residual"][k] == one["acceleration_residual"]
 
 
 def test_linearize_shapes_and_equilibrium(platform):
@@ -90,20 +57,18 @@ def test_linearize_shapes_and_equilibrium(platform):
     assert isinstance(lin, sx.Linearization) and lin.model == "NM" and lin.input_unit == "N"
     assert lin.A.shape == (12, 12) and lin.B.shape == (12, n)
     assert lin.x_c.shape == lin.f_c.shape == (12,) and lin.u_c.shape == (n,)
-    np.testing.assert_allclose(lin.u_c, platform.static_leg_forces(home), rtol=1e-12)
-    assert np.abs(lin.f_c).max() < 1e-9
-    # kinematic rows: p0_dot = T0 v0 (identity at a level pose), no direct input
-    np.testing.assert_allclose(lin.A[:6, 6:], np.eye(6), atol=1e-12)
-    assert np.abs(lin.B[:6]).max() == 0.0
+    # at rest the operating point's input is the static leg forces, to the bit
+    assert same_bits(lin.u_c, platform.static_leg_forces(home))
+    assert same_bits(lin.x_c[:6], home) and not lin.x_c[6:].any()
     # pressure input: u_c = F / A_k
     area = 1.5e-3
     lp = platform.linearize(home, "RM", area=area, damping=50.0)
     assert lp.input_unit == "Pa" and lp.model == "RM"
     np.testing.assert_allclose(lp.u_c * area, platform.static_leg_forces(home, "RM"), rtol=1e-12)
     np.testing.assert_allclose(lp.B, platform.linearize(home, "RM").B * area, rtol=1e-9, atol=1e-12)
-    # about a moving state
+    # about a moving state: the velocity reaches the core
     moving = platform.linearize(home, vel=[0.1, 0, 0, 0, 0.2, 0])
-    assert moving.A.shape == (12, 12) and np.abs(moving.f_c[:6]).max() > 0
+    assert moving.A.shape == (12, 12) and same_bits(moving.x_c[6:], [0.1, 0, 0, 0, 0.2, 0]) and not np.array_equal(moving.A, lin.A)
     with pytest.raises(sx.ArgumentError, match='"NM", "RM"'):
         platform.linearize(home, "LM")
 
@@ -112,17 +77,28 @@ def test_geometry_for_export(platform):
     cfg = platform.config.to_dict()
     n = platform.n_legs
     g = platform.geometry()
-    for key in ("n_legs", "leg_type", "base_joints", "table_joints", "base_joint_axes", "table_joint_axes",
-                "length_at_zero", "stroke", "gravity", "pose", "table", "housings", "pistons"):
+    for key in (
+        "n_legs",
+        "leg_type",
+        "base_joints",
+        "table_joints",
+        "base_joint_axes",
+        "table_joint_axes",
+        "length_at_zero",
+        "stroke",
+        "gravity",
+        "pose",
+        "table",
+        "housings",
+        "pistons",
+    ):
         assert key in g
     np.testing.assert_allclose(g["base_joints"], cfg["geometry"]["base_joints"])
     np.testing.assert_allclose(g["table_joints"], cfg["geometry"]["table_joints"])
     np.testing.assert_allclose(np.linalg.norm(g["base_joint_axes"], axis=1), 1.0)
     assert len(g["housings"]) == len(g["pistons"]) == n
     masses = g["table"]["mass"] + sum(b["mass"] for b in g["housings"] + g["pistons"])
-    expected = cfg["table"]["mass"] + cfg.get("payload", {}).get("mass", 0.0) + n * (
-        cfg["leg"]["housing"]["mass"] + cfg["leg"]["piston"]["mass"]
-    )
+    expected = cfg["table"]["mass"] + cfg.get("payload", {}).get("mass", 0.0) + n * (cfg["leg"]["housing"]["mass"] + cfg["leg"]["piston"]["mass"])
     assert masses == pytest.approx(expected, rel=1e-12)
     for body in [g["table"], *g["housings"], *g["pistons"]]:
         assert set(body) == {"mass", "com", "inertia", "frame", "origin", "rotation"}

@@ -1,25 +1,20 @@
-from servohex.models import MODELS
+"""servohex.models: the catalogue of model names and which of them this version runs."""
+
+from servohex.models import MODELS, Model
 
 
-def test_catalogue_names_are_unique_and_kinematics_is_available():
+def test_catalogue_names_are_unique_and_cover_both_papers():
     names = [m.name for m in MODELS]
     assert len(names) == len(set(names))
-    assert {"NM", "RM", "LM", "NM-DAE", "TV", "LV", "NP", "LP"} <= set(names)
-    assert next(m for m in MODELS if m.name == "IK/FK").available
+    assert {"IK/FK", "NM", "RM", "LM", "NM-DAE", "TV", "LV", "NP", "LP"} <= set(names)
 
 
-def test_availability_follows_the_api():
-    import servohex
+def test_every_model_is_run_by_the_entry_point_it_names():
+    # a renamed or removed function makes its model unavailable: every catalogued model has one
+    assert [m.name for m in MODELS if not m.available] == []
 
-    for model in MODELS:
-        if model.entry_point is None:
-            assert not model.available
-            continue
-        module, _, attrs = model.entry_point.partition(":")
-        assert module and attrs, model
-        if model.available:
-            obj = __import__(f"servohex.{module}", fromlist=["_"])
-            for attr in attrs.split("."):
-                obj = getattr(obj, attr)
-            assert callable(obj)
-    assert servohex.Platform.forward_kinematics
+
+def test_a_missing_entry_point_is_not_available():
+    assert Model("IK/FK", "kinematics", "", "platform:Platform.forward_kinematics").available
+    for entry_point in (None, "platform:Platform.no_such_method", "no_such_module:simulate", "platform:NoSuchClass.method"):
+        assert not Model("X", "kinematics", "", entry_point).available, entry_point

@@ -1,3 +1,8 @@
+"""sx.Platform: shapes, every batch row equal to the bit to the single-pose call, FK's guesses,
+the stroke report, and errors for bad input. The kinematics themselves (FK inverting IK,
+J_t6 and its derivative against finite differences) are tested in the core
+(crates/servohex/tests/kinematics.rs)."""
+
 import numpy as np
 import pytest
 
@@ -24,51 +29,50 @@ def test_shapes_single_and_batch(platform):
     assert report["z"].shape == report["stroke_margin"].shape == (7, n)
     assert report["condition"].shape == report["min_margin"].shape == (7,)
     assert len(report["violations"]) == 7
-    # a batch row equals the single-pose result
-    np.testing.assert_array_equal(z[3], platform.inverse_kinematics(poses[3]))
-    np.testing.assert_array_equal(platform.jacobian(poses)[3], platform.jacobian(poses[3]))
+    # a batch row is the single-pose result, to the bit
+    v = np.linspace(-0.2, 0.3, 6)
+    single = platform.check_pose(poses[3])
+    pairs = [
+        (z[3], platform.inverse_kinematics(poses[3])),
+        (platform.jacobian(poses)[3], platform.jacobian(poses[3])),
+        (platform.jacobian_dot_v(poses, np.tile(v, (7, 1)))[3], platform.jacobian_dot_v(poses[3], v)),
+        (frames["housing"][3], platform.leg_frames(poses[3])["housing"]),
+        (frames["piston"][3], platform.leg_frames(poses[3])["piston"]),
+        (report["z"][3], single["z"]),
+        (report["condition"][3], single["condition"]),
+        (report["singularity_margin"][3], single["singularity_margin"]),
+    ]
+    for k, (batch, one) in enumerate(pairs):
+        assert np.asarray(batch).tobytes() == np.asarray(one).tobytes(), k
 
 
-def test_fk_inverts_ik_on_random_poses(platform):
-    poses = random_poses(platform, 500, seed=1)
+def test_fk_of_a_batch_chains_single_solves(platform):
+    # each row of a batch starts from the previous row's solution: the same as solving one
+    # row at a time from there, to the bit
+    poses = random_poses(platform, 50, seed=1)
     z = platform.inverse_kinematics(poses)
-    # one pose at a time, from the home pose
-    for pose, zi in zip(poses[:100], z[:100]):
-        solved = platform.forward_kinematics(zi, guess=platform.home_pose)
-        assert np.linalg.norm(solved - pose) < 1e-10
-    # a batch, each row from the previous solution
-    solved = platform.forward_kinematics(z)
-    assert np.abs(solved - poses).max() < 1e-10
+    solved = platform.forward_kinematics(z, guess=platform.home_pose)
+    guess = platform.home_pose
+    for k, zk in enumerate(z):
+        one = platform.forward_kinematics(zk, guess=guess)
+        assert one.tobytes() == solved[k].tobytes(), k
+        guess = one
 
 
 def test_fk_defaults_to_the_last_solution(platform):
-    poses = random_poses(platform, 2, seed=2)
-    platform.forward_kinematics(platform.inverse_kinematics(poses[0]))
-    np.testing.assert_allclose(platform.forward_kinematics(platform.inverse_kinematics(poses[1])), poses[1], atol=1e-10)
-
-
-def test_jacobian_maps_velocity_to_leg_rates(platform):
-    pose = random_poses(platform, 1, seed=3)[0]
-    # pose rate from v0 = (r_dot, omega in L0): p_dot = T0 v0 with K(theta, psi) (Hahn 2b)
-    v0 = np.array([0.1, -0.2, 0.05, 0.3, -0.1, 0.2])
-    theta, psi = pose[4], pose[5]
-    k = np.array(
-        [
-            [np.cos(psi) / np.cos(theta), -np.sin(psi) / np.cos(theta), 0.0],
-            [np.sin(psi), np.cos(psi), 0.0],
-            [-np.cos(psi) * np.tan(theta), np.sin(psi) * np.tan(theta), 1.0],
-        ]
-    )
-    p_dot = np.concatenate([v0[:3], k @ v0[3:]])
-    h = 1e-6
-    z_dot = (platform.inverse_kinematics(pose + h * p_dot) - platform.inverse_kinematics(pose - h * p_dot)) / (2 * h)
-    np.testing.assert_allclose(platform.jacobian(pose) @ v0, z_dot, rtol=1e-7, atol=1e-9)
+    z = platform.inverse_kinematics(random_poses(platform, 2, seed=2))
+    first = platform.forward_kinematics(z[0])
+    assert platform.forward_kinematics(z[1]).tobytes() == platform.forward_kinematics(z[1], guess=first).tobytes()
 
 
 def test_home_pose_is_inside_the_stroke(platform):
     report = platform.check_pose(platform.home_pose)
     assert report["violations"] == []
-    assert 0 < report["min_margin"] <= platform.stroke / 2
+    # the margins are min(z, stroke - z) of the inverse kinematics' z, to the bit
+    z = platform.inverse_kinematics(platform.home_pose)
+    margin = np.minimum(z, platform.stroke - z)
+    assert report["z"].tobytes() == z.tobytes() and report["stroke_margin"].tobytes() == margin.tobytes()
+    assert report["min_margin"] == margin.min() > 0
     assert report["condition"] >= 1.0
     assert report["singularity_margin"] > 0.0
     assert isinstance(report["condition"], float)
@@ -93,7 +97,7 @@ def test_bryant_singularity_is_a_pose_error():
 
 
 def test_fk_of_an_impossible_z_raises(platform):
-    with pytest.raises(sx.ForwardKinematicsError, match="leg 0: z = .* outside the stroke"):
+    with pytest.raises(sx.ForwardKinematicsError, match=r"leg 0: z = .* outside the stroke"):
         platform.forward_kinematics(np.full(platform.n_legs, platform.stroke * 1.5))
     # alternate legs at the two end stops: the solver reports failure instead of a pose
     z = np.tile([platform.stroke, 0.0], platform.n_legs // 2)
@@ -145,7 +149,7 @@ def test_angles_beyond_a_full_turn_are_refused(platform):
 
 
 @pytest.mark.parametrize(
-    "options, name",
+    ("options", "name"),
     [
         ({"tolerance": float("nan")}, "tolerance"),
         ({"tolerance": 0.0}, "tolerance"),
@@ -165,7 +169,7 @@ def test_angles_beyond_a_full_turn_are_refused(platform):
 )
 def test_fk_options_are_checked_naming_the_option(platform, options, name):
     z = platform.inverse_kinematics(platform.home_pose)
-    guess = platform.home_pose + [0.05, 0, 0, 0, 0, 0]
+    guess = platform.home_pose + np.array([0.05, 0, 0, 0, 0, 0])
     with pytest.raises(sx.ArgumentError, match=name):
         platform.forward_kinematics(z, guess=guess, **options)
     # with an empty batch too: the options are checked before anything is solved

@@ -57,8 +57,9 @@ def test_ranges_hold_their_values(preset):
         assert p.marker == "estimate", f"{p.key}: a sourced value with a range is an estimate"
 
 
-@pytest.mark.parametrize(("key", "wanted"), [("hydraulic.proportional_valve.natural_frequency", (628.0, 1571.0)),
-                                             ("hydraulic.servovalve.natural_frequency", (628.0, 1257.0))])
+@pytest.mark.parametrize(
+    ("key", "wanted"), [("hydraulic.proportional_valve.natural_frequency", (628.0, 1571.0)), ("hydraulic.servovalve.natural_frequency", (628.0, 1257.0))]
+)
 def test_valve_frequencies_are_marked_estimates_with_ranges(key, wanted):
     (p,) = [p for p in preset_values("nanua-hydraulic") if p.key == key]
     assert p.marker == "estimate"
@@ -66,8 +67,8 @@ def test_valve_frequencies_are_marked_estimates_with_ranges(key, wanted):
 
 
 def test_unknown_presets_and_unreadable_files_are_named(tmp_path):
-    with pytest.raises(sx.ArgumentError, match="'hahn-mapp'.*hahn-map"):
+    with pytest.raises(sx.ArgumentError, match=r"'hahn-mapp'.*hahn-map"):
         preset_values("hahn-mapp")
     missing = tmp_path / "missing.toml"
-    with pytest.raises(sx.FileError, match="missing.toml"):
+    with pytest.raises(sx.FileError, match=r"missing\.toml"):
         preset_values(missing)

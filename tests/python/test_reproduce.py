@@ -12,14 +12,27 @@ import pytest
 import servohex as sx
 from servohex import reproduce
 
-STEP_COLUMNS = ["controller", "valve", "status", "pre_step_offset", "reach_final_time", "reach_command_time", "overshoot",
-                "steady_state_error", "final_change", "coupling_x", "coupling_y", "error"]
+STEP_COLUMNS = [
+    "controller",
+    "valve",
+    "status",
+    "pre_step_offset",
+    "reach_final_time",
+    "reach_command_time",
+    "overshoot",
+    "steady_state_error",
+    "final_change",
+    "coupling_x",
+    "coupling_y",
+    "error",
+]
 
 
 def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
     out = tmp_path / "nanua"
-    done = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--out", str(out)],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--out", str(out)], capture_output=True, text=True, check=False, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in out.iterdir()) == ["manifest.json", "results", "step.csv", "step.md", "step_responses.png"]
     with (out / "step.csv").open() as f:
@@ -28,7 +41,10 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
     assert reader.fieldnames == STEP_COLUMNS
     rate = "RATE"
     assert [(r["controller"], r["valve"], r["status"]) for r in rows] == [
-        (rate, "servovalve", "completed"), ("FORCE", "proportional", "completed"), ("FORCE-FF", "proportional", "completed")]
+        (rate, "servovalve", "completed"),
+        ("FORCE", "proportional", "completed"),
+        ("FORCE-FF", "proportional", "completed"),
+    ]
     by = {r["controller"]: r for r in rows}
     # every scheme settled at the home pose first: the step starts from the loop's rest,
     # RATE above home (the standing error that opens the servovalves against the leakage),
@@ -54,11 +70,26 @@ def test_reproduce_nanua_writes_the_step_table_and_figure(tmp_path):
 def test_hahn2005_short_run_writes_all_parts(tmp_path):
     study = reproduce.hahn2005(tmp_path, signals=["sine_sweep"], controllers=["PD", "fl-rmnp"], sweep_scales=(1.5,), t_end=0.6)
     names = {p.name for p in tmp_path.iterdir()}
-    assert names == {"summary.csv", "summary.md", "quality.png", "quality.csv", "quality.md", "sweep_tuning.csv", "sweep_tuning.md",
-                     "sine_sweep_tracking.png", "sine_sweep_errors.png", "sine_sweep_spatial.png",
-                     "sine_sweep_tuned_tracking.png", "results", "manifest.json"}
+    assert names == {
+        "summary.csv",
+        "summary.md",
+        "quality.png",
+        "quality.csv",
+        "quality.md",
+        "sweep_tuning.csv",
+        "sweep_tuning.md",
+        "sine_sweep_tracking.png",
+        "sine_sweep_errors.png",
+        "sine_sweep_spatial.png",
+        "sine_sweep_tuned_tracking.png",
+        "results",
+        "manifest.json",
+    }
     assert sorted(p.name for p in (tmp_path / "results").iterdir()) == [
-        "sine_sweep__FL-RMNP.parquet", "sine_sweep__FL-RMNP_poles_x1.5.parquet", "sine_sweep__PD.parquet"]
+        "sine_sweep__FL-RMNP.parquet",
+        "sine_sweep__FL-RMNP_poles_x1.5.parquet",
+        "sine_sweep__PD.parquet",
+    ]
     assert [r["controller"] for r in study.rows][:2] == ["PD", "FL-RMNP"]
     assert study.rows[-1]["controller"].startswith("FL-RMNP tuned (poles x")
     with (tmp_path / "sweep_tuning.csv").open() as f:
@@ -69,20 +100,29 @@ def test_hahn2005_short_run_writes_all_parts(tmp_path):
     assert study.wall_time > 0
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     assert manifest["state"] == "complete" and manifest["planned"] == 3 and len(manifest["runs"]) == 3
-    assert manifest["arguments"] == {"signals": ["sine_sweep"], "controllers": ["PD", "FL-RMNP"], "plant": "NMNPLV", "t_end": 0.6,
-                                     "sweep_scales": [1.0, 1.5]}
+    assert manifest["arguments"] == {"signals": ["sine_sweep"], "controllers": ["PD", "FL-RMNP"], "plant": "NMNPLV", "t_end": 0.6, "sweep_scales": [1.0, 1.5]}
     assert {tmp_path / f for f in manifest["files"]} | {tmp_path / r["file"] for r in manifest["runs"]} == set(study.paths)
 
 
 def test_a_controller_hahn2005_does_not_know_is_an_error_before_anything_is_written(tmp_path):
     with pytest.raises(sx.ArgumentError, match="controller 'NOT-YET' is not registered; known controllers"):
         reproduce.hahn2005(tmp_path / "h", signals=["circle"], controllers=["PD", "NOT-YET"], t_end=0.1)
-    done = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "hahn2005", "--signals", "circle", "--controllers", "PD,NOT-YET",
-                           "--out", str(tmp_path / "c")], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "reproduce", "hahn2005", "--signals", "circle", "--controllers", "PD,NOT-YET", "--out", str(tmp_path / "c")],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
     assert done.returncode == 1 and "'NOT-YET' is not registered" in done.stderr
     assert not (tmp_path / "h").exists() and not (tmp_path / "c").exists()
     # every controller the study names by default is registered
     assert [sx.simulation.controller_name(c) for c in reproduce.HAHN_CONTROLLERS] == list(reproduce.HAHN_CONTROLLERS)
-    nanua = subprocess.run([sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--controllers", "RATE", "--out", str(tmp_path / "n")],
-                           capture_output=True, text=True, timeout=120)
+    nanua = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "reproduce", "nanua", "--controllers", "RATE", "--out", str(tmp_path / "n")],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
     assert nanua.returncode == 1 and "--signals and --controllers apply to hahn2005 only" in nanua.stderr

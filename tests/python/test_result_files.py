@@ -104,7 +104,7 @@ def test_a_writer_killed_mid_file_leaves_no_file_under_the_final_name(tmp_path, 
     writer = subprocess.Popen([sys.executable, "-c", WRITER, str(target)], stdout=subprocess.PIPE, text=True)
     try:
         assert writer.stdout.readline().strip() == "mid-file"
-        partial = [p for p in tmp_path.iterdir()]
+        partial = list(tmp_path.iterdir())
         assert [p.name for p in partial] == [f".big.parquet.tmp-{writer.pid}-0"]
         assert partial[0].stat().st_size > 1 << 20
         writer.send_signal(signal.SIGKILL)
@@ -123,8 +123,9 @@ def test_a_failure_mid_file_keeps_the_old_file_and_leaves_no_temporary(tmp_path,
     target = tmp_path / "run.parquet"
     run.save(target)
     before = target.read_bytes()
-    short = dataclasses.replace(run, **{f.name: getattr(run, f.name)[:5] for f in dataclasses.fields(sx.Result)
-                                        if isinstance(getattr(run, f.name), np.ndarray)})
+    short = dataclasses.replace(
+        run, **{f.name: getattr(run, f.name)[:5] for f in dataclasses.fields(sx.Result) if isinstance(getattr(run, f.name), np.ndarray)}
+    )
     write = pq.write_table
 
     def fails_halfway(table, where, **kw):
@@ -164,6 +165,7 @@ def test_every_writer_goes_through_the_atomic_helper(tmp_path, run, monkeypatch)
 
 
 # --- integrity ------------------------------------------------------------------------------
+
 
 def test_files_carry_page_checksums_and_a_metadata_checksum(saved):
     path, _ = saved
@@ -220,14 +222,14 @@ def test_any_changed_byte_is_a_file_error_or_changes_nothing(saved, tmp_path, wh
     try:
         loaded = sx.Result.load(bad)
     except sx.FileError as err:
-        assert err.path == str(bad)
+        assert err.path == str(bad)  # noqa: PT017 (either outcome holds the property: a damaged file names itself)
         return
     assert identical(loaded, sx.Result.load(path)), f"byte {k} set to {value} changed the result silently"
 
 
 @pytest.mark.parametrize("keep", [0, 3, 4, 100, 0.5, 0.9, -8, -1])
 def test_truncated_files_are_file_errors(saved, tmp_path, keep):
-    path, data = saved
+    _, data = saved
     n = int(keep * len(data)) if isinstance(keep, float) else (keep if keep >= 0 else len(data) + keep)
     bad = tmp_path / "cut.parquet"
     bad.write_bytes(data[:n])
@@ -248,12 +250,14 @@ def test_files_that_are_not_results_are_file_errors(tmp_path):
         sx.Result.load(tmp_path / "missing.parquet")
     # what pandas writes: an index column and its own metadata, no servohex metadata
     foreign = pa.table({"t": [0.0, 0.001], "x": [0.0, 1.0], "__index_level_0__": [0, 1]}).replace_schema_metadata(
-        {b"pandas": json.dumps({"index_columns": ["__index_level_0__"], "columns": []}).encode()})
+        {b"pandas": json.dumps({"index_columns": ["__index_level_0__"], "columns": []}).encode()}
+    )
     pq.write_table(foreign, tmp_path / "pandas.parquet")
     file_error(tmp_path / "pandas.parquet", "not a servohex result file", "no servohex.format")
 
 
 # --- data and metadata that disagree -----------------------------------------------------------
+
 
 def rewrite(source, target, *, info=None, meta=None, table=None):
     """``source`` rewritten to ``target`` with edits and a fresh metadata checksum, so that
@@ -271,7 +275,10 @@ def rewrite(source, target, *, info=None, meta=None, table=None):
     return target
 
 
-def replace_column(table, name, values, type=pa.float64()):
+FLOAT64 = pa.float64()
+
+
+def replace_column(table, name, values, type=FLOAT64):
     k = table.column_names.index(name)
     field = table.schema.field(name).with_type(type).with_nullable(True)
     return table.set_column(k, field, pa.array(values, type=type))
@@ -284,6 +291,7 @@ def drop_leg(table, leg):
 def set_key(key, value):
     def edit(info):
         info[key] = value
+
     return edit
 
 
@@ -326,7 +334,9 @@ def test_wrong_types_and_non_finite_values_are_file_errors(saved, tmp_path, run)
     single = replace_column(table, "z_2", run.z[:, 2].astype(np.float32), pa.float32())
     file_error(rewrite(path, out, table=single), "column 'z_2' is float", "expected double")
     file_error(rewrite(path, out, table=replace_column(table, "t", np.arange(n), pa.int64())), "column 't' is int64")
-    file_error(rewrite(path, out, table=replace_column(table, "pose_x", [*run.pose[:-1, 0], np.nan])), f"'pose_x' holds the non-finite value nan at row {n - 1}")
+    file_error(
+        rewrite(path, out, table=replace_column(table, "pose_x", [*run.pose[:-1, 0], np.nan])), f"'pose_x' holds the non-finite value nan at row {n - 1}"
+    )
     file_error(rewrite(path, out, table=replace_column(table, "p_i_0", [np.inf, *run.p_i[1:, 0]])), "'p_i_0' holds the non-finite value inf at row 0")
     file_error(rewrite(path, out, table=replace_column(table, "u_1", [None, *run.u[1:, 1]])), "'u_1' has 1 missing values")
     backwards = run.t.copy()
@@ -352,16 +362,26 @@ def test_save_refuses_series_of_the_wrong_shape(run, tmp_path):
 def test_a_bad_file_is_one_line_on_the_command_line(tmp_path):
     # servohex compare --resume reads saved results: a damaged one names the file and the remedy
     out = tmp_path / "cmp"
-    done = subprocess.run([sys.executable, "-m", "servohex.cli", "compare", "--signal", "circle", "--controllers", "PD",
-                           "--t-end", "0.05", "--out", str(out)], capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "compare", "--signal", "circle", "--controllers", "PD", "--t-end", "0.05", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     manifest["state"] = "incomplete"
     (out / "manifest.json").write_text(json.dumps(manifest))
     result = out / "results" / "circle__PD.parquet"
     result.write_bytes(result.read_bytes()[:-100])
-    again = subprocess.run([sys.executable, "-m", "servohex.cli", "compare", "--signal", "circle", "--controllers", "PD",
-                            "--t-end", "0.05", "--out", str(out), "--resume"], capture_output=True, text=True, timeout=120)
+    again = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "compare", "--signal", "circle", "--controllers", "PD", "--t-end", "0.05", "--out", str(out), "--resume"],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
     assert again.returncode == 1
     assert again.stderr.startswith(f"servohex: error: file {result}: not a readable Parquet file")
     assert "remove it and resume to run it again" in again.stderr

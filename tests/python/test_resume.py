@@ -62,8 +62,7 @@ def test_sigint_to_reproduce_then_resume_gives_the_summary_of_an_uninterrupted_r
     reference = tmp_path / "reference"
     reproduce.hahn2005(reference, signals=["circle"], controllers=CONTROLLERS)
     out = tmp_path / "study"
-    command = [sys.executable, "-m", "servohex.cli", "reproduce", "hahn2005", "--signals", "circle", "--controllers", ",".join(CONTROLLERS),
-               "--out", str(out)]
+    command = [sys.executable, "-m", "servohex.cli", "reproduce", "hahn2005", "--signals", "circle", "--controllers", ",".join(CONTROLLERS), "--out", str(out)]
     study = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
@@ -88,7 +87,7 @@ def test_sigint_to_reproduce_then_resume_gives_the_summary_of_an_uninterrupted_r
     assert line.endswith(f"--signals circle --controllers {','.join(CONTROLLERS)} --resume")
     assert "Traceback" not in stderr
     # the command of that line finishes the study, running only what is missing
-    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=300)
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, check=False, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     assert f"note: resumed: {len(saved)} of {len(CONTROLLERS)} runs loaded" in resumed.stdout
     assert manifest(out)["state"] == "complete"
@@ -173,7 +172,7 @@ def test_resume_refuses_a_folder_of_another_study_and_a_new_study_an_incomplete_
         compare.compare(sx.load("hahn-map").replace({"control.pd.kp": 1.5}), out=tmp_path, resume=True, **args)
     with pytest.raises(sx.ArgumentError, match="study 'compare' there, 'hahn2005' now"):
         reproduce.hahn2005(tmp_path, resume=True, signals=["circle"], controllers=["PD", "MS", "SM"], t_end=0.05)
-    with pytest.raises(sx.ArgumentError, match="has no manifest.json, so there is no study to resume"):
+    with pytest.raises(sx.ArgumentError, match=r"has no manifest\.json, so there is no study to resume"):
         compare.compare("hahn-map", out=tmp_path / "empty", resume=True, **args)
     assert manifest(tmp_path)["state"] == "incomplete"
 
@@ -188,7 +187,7 @@ def test_resume_reruns_a_missing_file_and_refuses_a_damaged_manifest(tmp_path, m
     assert "results/circle__MS.parquet was listed as finished but is missing: it runs again" in again.notes
     assert sound(tmp_path) == ["circle__MS.parquet", "circle__PD.parquet"]
     (tmp_path / "manifest.json").write_bytes(b"\xff{")
-    with pytest.raises(sx.FileError, match="manifest.json: not a study manifest: not JSON text") as info:
+    with pytest.raises(sx.FileError, match=r"manifest\.json: not a study manifest: not JSON text") as info:
         compare.compare("hahn-map", out=tmp_path, resume=True, **args)
     assert info.value.path == str(tmp_path / "manifest.json")
     (tmp_path / "manifest.json").write_text(json.dumps({"format": "servohex.study/1", "study": "compare", "state": "done"}))
@@ -201,8 +200,17 @@ def test_a_new_study_over_a_complete_one_removes_what_the_old_one_wrote(tmp_path
     assert (tmp_path / "ball_tracking.png").exists() and (tmp_path / "results" / "ball__PD.parquet").exists()
     (tmp_path / "mine.txt").write_text("not the study's")
     c = compare.compare("hahn-map", out=tmp_path, signals=["circle"], controllers=["PD"], t_end=0.05)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json",
-                                                          "mine.txt", "quality.csv", "quality.md", "quality.png", "results"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "circle_errors.png",
+        "circle_spatial.png",
+        "circle_tracking.png",
+        "manifest.json",
+        "mine.txt",
+        "quality.csv",
+        "quality.md",
+        "quality.png",
+        "results",
+    ]
     assert sound(tmp_path) == ["circle__PD.parquet"]
     assert set(c.paths) == {tmp_path / f for f in manifest(tmp_path)["files"]} | {tmp_path / "results" / "circle__PD.parquet"}
 
@@ -217,5 +225,5 @@ def test_nanua_resumes_too(tmp_path, monkeypatch):
     study = reproduce.nanua(tmp_path, t_end=0.2, settle=0.2, resume=True)
     assert counted.runs == 3 - saved and [r["controller"] for r in study.rows] == ["RATE", "FORCE", "FORCE-FF"]
     assert manifest(tmp_path)["state"] == "complete" and sound(tmp_path) == ["step__FORCE-FF.parquet", "step__FORCE.parquet", "step__RATE.parquet"]
-    with pytest.raises(sx.ArgumentError, match="settle 0.2 there, 3.0 now"):
+    with pytest.raises(sx.ArgumentError, match=r"settle 0\.2 there, 3\.0 now"):
         reproduce.nanua(tmp_path, t_end=0.2, resume=True)

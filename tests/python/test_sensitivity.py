@@ -1,7 +1,8 @@
 """servohex.sensitivity: a conclusion rerun with one estimated preset value moved.
 
-The sweeps here are tiny (two levels); each level of "nanua" is two step runs of 3.5 s
-simulated, each level of "hahn" four 16 s earthquake runs."""
+The sweeps here are tiny (one or two levels); each level of "nanua" is two step runs of 3.5 s
+simulated, each level of "hahn" four 16 s earthquake runs (its preset level is the session's
+``hahn_runs``, not run again)."""
 
 import math
 
@@ -24,7 +25,7 @@ def test_nanua_sweep_has_one_row_per_value(nanua_valve):
     s = nanua_valve
     assert s.key == PROPORTIONAL and s.base == 1571.0
     assert [row["value"] for row in s.rows] == [942.0, 1571.0]
-    for row, runs in zip(s.rows, s.results):
+    for row, runs in zip(s.rows, s.results, strict=True):
         assert set(runs) == {"RATE", "FORCE"}
         assert runs["RATE"].options["hydraulic_valve"] == "servovalve"
         assert runs["FORCE"].options["hydraulic_valve"] == "proportional"
@@ -68,17 +69,25 @@ def test_an_ideal_proportional_valve_leaves_force_unchanged():
     assert faster["force_swing"] == pytest.approx(fast["force_swing"], rel=0.05)
 
 
-def test_hahn_coulomb_friction_lowers_the_model_based_q_x():
-    s = sweep("hahn", "friction.coulomb", [20.0, 60.0], scaled=("friction.static_force",))
-    low, high = s.rows
-    for row, runs in zip(s.rows, s.results):
-        assert set(runs) == set(HAHN_ORDER)
-        assert row["holds"] and row["order"] == " < ".join(HAHN_ORDER)
-        static = sx.Config.from_toml(runs["PD"].config_toml).to_dict()["friction"]["static_force"]
-        assert static == pytest.approx(1.5 * row["value"])  # scaled with the Coulomb force
-    # FL-RMNP's and CF-RM's model (RM) leaves the Coulomb force out: more of it, larger errors
-    assert high["q_x_FL-RMNP"] < 0.6 * low["q_x_FL-RMNP"]
-    assert high["q_x_CF-RM"] < 0.6 * low["q_x_CF-RM"]
+def test_hahn_coulomb_friction_lowers_the_model_based_q_x(hahn_runs):
+    # the preset's 30 N: the session's earthquake runs, judged as sweep() judges a level
+    preset = sensitivity.HAHN.judge({c: hahn_runs[("earthquake", c)] for c in HAHN_ORDER})
+    s = sweep("hahn", "friction.coulomb", [60.0], scaled=("friction.static_force",))
+    assert s.base == 30.0
+    (high,) = s.rows
+    (runs,) = s.results
+    assert set(runs) == set(HAHN_ORDER)
+    static = sx.Config.from_toml(runs["PD"].config_toml).to_dict()["friction"]["static_force"]
+    assert static == pytest.approx(1.5 * 60.0)  # scaled with the Coulomb force
+    for row in (preset, high):
+        assert row["holds"] and row["order"] == " < ".join(HAHN_ORDER), row
+    # FL-RMNP's and CF-RM's model (RM) leaves the Coulomb force out, so their error is
+    # a + b F_c and q_x (Hahn eq. 25a) falls by (a + 30 b) / (a + 60 b) from 30 N to 60 N:
+    # above 1/2, below 0.6 while the friction carries more than 2/3 of the error at the
+    # preset (measured 0.517 for FL-RMNP, 0.558 for CF-RM)
+    for name in ("FL-RMNP", "CF-RM"):
+        ratio = high[f"q_x_{name}"] / preset[f"q_x_{name}"]
+        assert 0.5 < ratio < 0.6, f"{name}: q_x {preset[f'q_x_{name}']:.1f} at 30 N, {high[f'q_x_{name}']:.1f} at 60 N"
 
 
 @pytest.mark.parametrize(
@@ -105,7 +114,7 @@ def test_bad_sweep_arguments_are_named_before_any_run(kwargs, words):
 
 
 def test_a_value_the_config_rejects_is_a_config_error():
-    with pytest.raises(sx.ConfigError, match="hydraulic.proportional_valve.damping"):
+    with pytest.raises(sx.ConfigError, match=r"hydraulic\.proportional_valve\.damping"):
         sweep("nanua", "hydraulic.proportional_valve.damping", [0.7, -1.0])
 
 

@@ -11,9 +11,7 @@ import servohex as sx
 
 
 def servohex(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, timeout=180, cwd=cwd
-    )
+    return subprocess.run([sys.executable, "-m", "servohex.cli", *args], capture_output=True, text=True, check=False, timeout=180, cwd=cwd)
 
 
 def offsets(t):
@@ -37,8 +35,7 @@ def test_run_follows_a_trajectory_file(tmp_path):
     traj = tmp_path / "traj.csv"
     write_trajectory(traj)
     out = tmp_path / "out"
-    done = servohex("run", "--preset", "hahn-map", "--signal-file", str(traj), "--signal-param", "tolerance=0",
-                    "--t-end", "0.6", "--out", str(out))
+    done = servohex("run", "--preset", "hahn-map", "--signal-file", str(traj), "--signal-param", "tolerance=0", "--t-end", "0.6", "--out", str(out))
     assert done.returncode == 0, done.stderr
     assert str(traj) in done.stdout
     result = sx.Result.load(out / "result.parquet")

@@ -1,5 +1,7 @@
-"""servohex.signals: shapes, consistency of the derivatives, the documented laws of each
-signal, the user trajectory from CSV, the AT2 reader and the feasibility check."""
+"""servohex.signals: shapes, the keywords reaching the core, samples equal to the bit whichever
+way they are asked for, the user trajectory from CSV, the AT2 reader and the feasibility
+check. The laws of each signal and its derivatives are tested in the core
+(crates/servohex/tests/signals_*.rs)."""
 
 import inspect
 import sys
@@ -29,32 +31,29 @@ def test_sample_shapes_for_scalar_and_array_times():
 
 
 @pytest.mark.parametrize(
-    "make",
+    ("make", "changed"),
     [
-        lambda: signals.earthquake(home=HOME),
-        lambda: signals.sine_sweep(home=HOME, phase=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6]),
-        lambda: signals.circle(home=HOME, axis=[0.3, 0.0, 1.0]),
-        lambda: signals.ball(home=HOME),
-        lambda: signals.cylinder(home=HOME),
-        lambda: signals.cube_corners(home=HOME),
-        lambda: signals.step(home=HOME),
+        (signals.earthquake, {"displacement_limit": [0.05, 0.05, 0.03], "acceleration_limit": [5.0, 5.0, 10.0]}),
+        (signals.sine_sweep, {"phase": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]}),
+        (signals.circle, {"axis": [0.3, 0.0, 1.0]}),
+        (signals.ball, {"radius": 0.03}),
+        (signals.cylinder, {"height": 0.02}),
+        (signals.cube_corners, {"edge": 0.04}),
+        (signals.step, {"rise_time": 0.01}),
     ],
 )
-def test_derivatives_equal_finite_differences(make):
-    s = make()
-    rng = np.random.default_rng(3)
-    h = 1e-5
-    t = rng.uniform(3 * h, s.duration - 3 * h, size=300)
-    if s.kind == "step":
-        t = rng.uniform(0.1, 0.1 + s.details["transition"], size=300)
-    m, c, p = s.sample(t - h), s.sample(t), s.sample(t + h)
-    scale = [np.abs(s.sample(s.times(1e-3)).__dict__[k]).max() for k in ("velocity", "acceleration", "jerk")]
-    np.testing.assert_allclose(c.velocity, (p.pose - m.pose) / (2 * h), atol=1e-5 * scale[0])
-    np.testing.assert_allclose(c.acceleration, (p.velocity - m.velocity) / (2 * h), atol=1e-5 * scale[1])
-    np.testing.assert_allclose(c.jerk, (p.acceleration - m.acceleration) / (2 * h), atol=1e-5 * scale[2])
-    # rest at both ends
-    for end in (s.sample(0.0), s.sample(s.duration)):
-        assert np.abs(end.velocity).max() < 1e-9 and np.abs(end.jerk).max() < 1e-6
+def test_keywords_reach_the_core_and_a_batch_of_times_is_the_single_samples(make, changed):
+    # what each signal is (its derivatives, its laws) is tested in the core
+    # (crates/servohex/tests/signals_*.rs); here: the keywords change the core's signal, and
+    # sampling an array of times gives the scalar samples to the bit
+    base, other = make(home=HOME), make(home=HOME, **changed)
+    t = np.linspace(0.0, min(base.duration, other.duration), 101)
+    assert not np.array_equal(base.sample(t).pose, other.sample(t).pose), changed
+    batch = other.sample(t)
+    for k in (0, 37, 100):
+        one = other.sample(t[k])
+        for name in ("pose", "velocity", "acceleration", "jerk"):
+            assert getattr(one, name).tobytes() == getattr(batch, name)[k].tobytes(), (k, name)
 
 
 def test_python_defaults_are_the_rust_defaults():
@@ -82,59 +81,6 @@ def test_python_defaults_are_the_rust_defaults():
     synthetic = inspect.signature(signals.synthetic_ground_motion).parameters
     for name in ("seed", "record_length", "ground_frequency", "peak_ground_acceleration"):
         assert synthetic[name].default == pytest.approx(rust["earthquake"][name])
-
-
-def test_sine_sweep_frequency_rises_at_one_hertz_per_second():
-    s = signals.sine_sweep(home=HOME)
-    t = np.arange(0.5, 15.9, 1e-4)
-    x = s.sample(t).pose[:, 0] - HOME[0]
-    idx = np.nonzero(np.sign(x[1:]) != np.sign(x[:-1]))[0]
-    # linear interpolation of the crossings, then the phase advances by pi between two
-    zeros = t[idx] - x[idx] * (t[idx + 1] - t[idx]) / (x[idx + 1] - x[idx])
-    mid, freq = 0.5 * (zeros[1:] + zeros[:-1]), 0.5 / np.diff(zeros)
-    slope, intercept = np.polyfit(mid, freq, 1)
-    assert slope == pytest.approx(1.0, abs=1e-3) and abs(intercept) < 1e-2
-    assert len(zeros) > 200
-    fc = s.details["crossover"]
-    assert fc[0] == pytest.approx(np.sqrt(6.0 / 0.02) / (2 * np.pi))
-
-
-def test_cube_corners_rest_at_each_corner():
-    s = signals.cube_corners(home=HOME, edge=0.04)
-    corners = s.details["corners"]
-    assert len(corners) == 8
-    offsets = set()
-    for t, pose in corners:
-        r = s.sample(t)
-        np.testing.assert_allclose(r.pose, pose, atol=1e-12)
-        assert max(np.abs(r.velocity).max(), np.abs(r.acceleration).max(), np.abs(r.jerk).max()) < 1e-12
-        offsets.add(tuple(np.round((np.asarray(pose) - HOME)[:3] / 0.02).astype(int)))
-    assert offsets == {(a, b, c) for a in (-1, 1) for b in (-1, 1) for c in (-1, 1)}
-
-
-def test_step_smoothed_and_ideal():
-    smooth = signals.step(home=HOME, rise_time=0.01)
-    z = smooth.sample(np.array([0.0, 0.1, 0.5])).pose[:, 2]
-    np.testing.assert_allclose(z, [0.5, 0.5, 0.502], atol=1e-15)
-    assert smooth.details["transition"] == pytest.approx(0.02258, abs=1e-4)
-    ideal = signals.step(home=HOME, ideal=True)
-    assert ideal.sample(0.0999).pose[2] == 0.5 and ideal.sample(0.1).pose[2] == pytest.approx(0.502)
-    assert not np.any(ideal.sample(np.linspace(0, 0.5, 51)).velocity)
-
-
-def test_earthquake_respects_its_limits():
-    s = signals.earthquake(home=HOME, displacement_limit=[0.05, 0.05, 0.03], acceleration_limit=[5.0, 5.0, 10.0])
-    r = s.sample(np.arange(0.0, s.duration, 2.5e-4))
-    peak_d = np.abs(r.pose[:, :3] - HOME[:3]).max(axis=0)
-    peak_a = np.abs(r.acceleration[:, :3]).max(axis=0)
-    assert np.all(peak_d <= np.array([0.05, 0.05, 0.03]) * 1.001)
-    assert np.all(peak_a <= np.array([5.0, 5.0, 10.0]) * 1.001)
-    for i, binding in enumerate(s.details["binding"]):
-        reached = peak_d[i] / [0.05, 0.05, 0.03][i] if binding == "displacement" else peak_a[i] / [5.0, 5.0, 10.0][i]
-        assert reached > 0.98
-    assert np.all(r.pose[:, 3:] == 0.0)
-    end = s.sample(s.duration)
-    np.testing.assert_allclose(end.pose, HOME, atol=1e-12)
 
 
 AT2 = """PEER NGA STRONG MOTION DATABASE RECORD
@@ -249,7 +195,7 @@ def test_at_home_moves_the_pose_only():
     s = signals.ball()
     placed = s.at_home(HOME)
     a, b = s.sample(3.3), placed.sample(3.3)
-    np.testing.assert_allclose(b.pose, a.pose + HOME)
+    assert b.pose.tobytes() == (a.pose + HOME).tobytes()
     np.testing.assert_array_equal(b.velocity, a.velocity)
     np.testing.assert_array_equal(placed.home, HOME)
     again = placed.at_home(sx.load("nanua-hydraulic"))

@@ -29,8 +29,7 @@ def write_like_pandas(path, columns):
         rows = len(columns[names[0]])
         with open(path, "w", newline="") as f:
             f.write("," + ",".join(names) + "\n")
-            for k in range(rows):
-                f.write(f"{k}," + ",".join(repr(float(columns[c][k])) for c in names) + "\n")
+            f.writelines(f"{k}," + ",".join(repr(float(columns[c][k])) for c in names) + "\n" for k in range(rows))
     else:
         pd.DataFrame(columns).to_csv(path)
 
@@ -94,7 +93,7 @@ def test_ambiguous_files_are_refused_naming_what_was_found(tmp_path, text, found
 
 def test_unreadable_files_and_bad_options(tmp_path):
     latin1 = tmp_path / "latin1.csv"
-    latin1.write_bytes("t,x,y,z,φ,theta,psi\n".encode("utf-8").replace("φ".encode(), b"\xe6"))
+    latin1.write_bytes("t,x,y,z,φ,theta,psi\n".encode().replace("φ".encode(), b"\xe6"))
     with pytest.raises(sx.FileError, match=r"not UTF-8 text: byte 0xE6 on line 1"):
         signals.from_csv(latin1)
     with pytest.raises(sx.FileError, match="cannot be read"):

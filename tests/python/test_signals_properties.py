@@ -10,8 +10,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 import servohex as sx
 import servohex.signals as signals
@@ -43,7 +42,7 @@ def wild_for(default):
         return st.lists(st.one_of(st.integers(0, 7), WILD_INTEGERS, WILD_FLOATS), max_size=12)
     scalar = st.one_of(st.floats(0.25, 4.0), WILD_FLOATS)
     return st.one_of(
-        st.lists(st.floats(0.25, 4.0), min_size=n, max_size=n).map(lambda k: [a * b for a, b in zip(k, default)]),
+        st.lists(st.floats(0.25, 4.0), min_size=n, max_size=n).map(lambda k: [a * b for a, b in zip(k, default, strict=True)]),
         st.lists(scalar, min_size=n, max_size=n),
         st.lists(scalar, min_size=0, max_size=n + 2),
         scalar,

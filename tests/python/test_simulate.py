@@ -1,5 +1,8 @@
-"""sx.simulate and sx.simulate_many: tracking on the pneumatic and hydraulic plants, the
-Result (shapes, exact Parquet round trip), failures with partial results, name errors."""
+"""sx.simulate and sx.simulate_many: what a run on the pneumatic and the hydraulic plant
+returns, equal to the bit to what the core's other paths give (the signal's samples, the
+platform's inverse kinematics, single runs, Parquet files), failures with partial results,
+name errors. The physics of the loop (tracking, the settle phase, integrator accuracy) is
+tested in the core (crates/servohex/tests/sim_loop.rs)."""
 
 import dataclasses
 
@@ -19,7 +22,7 @@ def circle_run(hahn):
     return sx.simulate(hahn, plant="NMNPLV", controller="PD", signal=sx.signals.circle(turns=1.0), t_end=3.0)
 
 
-def test_pd_tracks_a_circle_on_nmnplv(circle_run, hahn):
+def test_a_run_on_nmnplv_records_what_the_core_computes(circle_run, hahn):
     r = circle_run
     assert r.status == "completed" and r.error is None and r.error_time is None
     assert (r.plant, r.controller, r.n_legs) == ("NMNPLV", "PD", 6)
@@ -29,10 +32,12 @@ def test_pd_tracks_a_circle_on_nmnplv(circle_run, hahn):
         assert getattr(r, name).shape == (n, 6), name
     for name in ("u", "z", "p_i", "p_ii", "spool", "force"):
         assert getattr(r, name).shape == (n, 6), name
-    # placed at the config's home pose; the 50 mm circle is followed, not perfectly (PD lags)
-    np.testing.assert_allclose(r.pose_ref[0], hahn.to_dict()["geometry"]["home_pose"])
-    error = np.abs(r.pose_error[:, :3]).max()
-    assert 1e-3 < error < 0.03
+    # the reference is the signal placed at the config's home pose, sampled at the recorded
+    # times, and the recorded z is the platform's inverse kinematics of the recorded pose
+    reference = sx.signals.circle(turns=1.0).at_home(hahn).sample(r.t)
+    for name in ("pose", "velocity", "acceleration", "jerk"):
+        assert getattr(r, f"{name}_ref").tobytes() == getattr(reference, name).tobytes(), name
+    assert r.z.tobytes() == sx.Platform(hahn).inverse_kinematics(r.pose).tobytes()
     assert r.events == []
     assert r.command_unit == "V"
     assert 0 < r.controller_time_median <= r.controller_time_p99
@@ -44,14 +49,12 @@ def test_pd_tracks_a_circle_on_nmnplv(circle_run, hahn):
     assert s["units"]["phi"] == "rad" and s["end_stop_entries"] == 0
 
 
-def test_rate_holds_the_hydraulic_step_on_nmhy():
+def test_a_hydraulic_run_names_its_controller_valve_and_command_unit():
     cfg = sx.load("nanua-hydraulic")
     step = sx.signals.step()
     r = sx.simulate(cfg, plant="NMHY", signal=step)  # RATE by default; t_end: the signal's 0.5 s
-    assert r.status == "completed" and r.t[-1] == pytest.approx(step.duration)
-    heave = r.pose[-1, 2] - cfg.to_dict()["geometry"]["home_pose"][2]
-    assert abs(heave - 0.002) < 5e-4
-    assert r.command_unit == "A"
+    assert r.status == "completed" and r.t[-1] == pytest.approx(step.duration) and len(r.t) == 501
+    assert (r.controller, r.options["hydraulic_valve"], r.command_unit) == ("RATE", "servovalve", "A")
     proportional = sx.simulate(cfg, plant="NMHY", controller="FORCE", signal=step, t_end=0.05)
     assert proportional.command_unit == "m" and proportional.options["hydraulic_valve"] == "proportional"
 
@@ -63,9 +66,9 @@ def test_settle_starts_from_the_closed_loops_rest_and_is_kept_in_the_result(tmp_
     warm = sx.simulate(cfg, plant="NMHY", signal=hold, t_end=0.1, settle=2.0)
     assert cold.options["settle"] == 0.0 and warm.options["settle"] == 2.0
     assert warm.t[0] == 0.0 and len(warm.t) == 101
-    # the cold start creeps while the loop opens the valves against the piston leakage
-    creep = lambda r: r.pose[-1, 2] - r.pose[0, 2]
-    assert abs(creep(cold)) > 5e-5 and abs(creep(warm)) < 1e-7
+
+    # the option reaches the core (what settling does is tested there: sim_loop.rs)
+    assert not np.array_equal(warm.pose, cold.pose)
     # simulate_many passes it through
     [many] = sx.simulate_many([{"config": cfg, "signal": hold, "settle": 2.0}], plant="NMHY", t_end=0.1)
     assert many.pose.tobytes() == warm.pose.tobytes() and many.options["settle"] == 2.0
@@ -87,12 +90,15 @@ def test_settle_starts_from_the_closed_loops_rest_and_is_kept_in_the_result(tmp_
     assert sx.Result.load(tmp_path / "old.parquet").options["settle"] == 0.0
 
 
-def test_dopri5_agrees_with_rk4(hahn):
+def test_the_integrator_and_its_options_reach_the_core(hahn):
+    # which integrator ran and with what: its options and statistics (the accuracy of both
+    # integrators is tested in the core: sim_loop.rs)
     signal = sx.signals.circle(turns=0.5, ramp=0.5)
     rk = sx.simulate(hahn, signal=signal, t_end=0.5, substeps=8)
     dp = sx.simulate(hahn, signal=signal, t_end=0.5, integrator="dopri5", rtol=1e-10, atol=1e-10)
-    assert np.abs(rk.pose - dp.pose).max() < 1e-6
-    assert dp.integrator_stats["accepted_steps"] > 0
+    assert (rk.options["integrator"], rk.options["substeps"]) == ("rk4", 8) and rk.integrator_stats["evaluations"] == 4 * 8 * 500
+    assert (dp.options["integrator"], dp.options["rtol"], dp.options["atol"]) == ("dopri5", 1e-10, 1e-10)
+    assert dp.integrator_stats["accepted_steps"] > 0 and not np.array_equal(rk.pose, dp.pose)
 
 
 def test_save_load_round_trip_is_exact(circle_run, tmp_path):
@@ -147,8 +153,7 @@ def test_to_dataframe_or_a_clear_error(circle_run):
 def _failing():
     # a 10 mm jump in z at t = 0.05 s excites dynamics that need steps below the h_min of a
     # Dormand-Prince run: it stops in the sample that starts at 0.05 s
-    return {"signal": sx.signals.step(dof=2, height=0.01, time=0.05, ideal=True), "integrator": "dopri5",
-            "h_min": 5e-4, "rtol": 1e-10, "atol": 1e-10}
+    return {"signal": sx.signals.step(dof=2, height=0.01, time=0.05, ideal=True), "integrator": "dopri5", "h_min": 5e-4, "rtol": 1e-10, "atol": 1e-10}
 
 
 def test_a_failure_raises_with_the_partial_result(hahn):
@@ -167,7 +172,7 @@ def test_a_failure_raises_with_the_partial_result(hahn):
 
 
 @pytest.mark.parametrize(
-    "kwargs, words",
+    ("kwargs", "words"),
     [
         ({"plant": "XXNP"}, ["XXNP", "NMNPLV", "RMNP", "LMLP", "NMHY"]),
         ({"controller": "NOPE"}, ["NOPE", "PD"]),
@@ -189,7 +194,9 @@ def test_bad_names_and_options_list_what_is_supported(hahn, kwargs, words):
 
 
 def test_sensor_noise_is_seeded(hahn):
-    run = lambda seed: sx.simulate(hahn, signal=sx.signals.step(), t_end=0.1, sensors={"z": {"noise": 1e-4}}, sensor_seed=seed)
+    def run(seed):
+        return sx.simulate(hahn, signal=sx.signals.step(), t_end=0.1, sensors={"z": {"noise": 1e-4}}, sensor_seed=seed)
+
     a, b, c = run(3), run(3), run(4)
     ideal = sx.simulate(hahn, signal=sx.signals.step(), t_end=0.1)
     assert a.u.tobytes() == b.u.tobytes()
@@ -204,7 +211,7 @@ def test_simulate_many_runs_in_order_and_equals_single_runs(hahn):
     results = sx.simulate_many(runs, signal=circle, t_end=0.4)
     assert [len(r.t) for r in results] == [401, 401, 301]
     assert results[2].signal["kind"] == "step"
-    for run, r in zip(runs, results):
+    for run, r in zip(runs, results, strict=True):
         kwargs = {"signal": circle, "t_end": 0.4, **run}
         single = sx.simulate(kwargs.pop("config"), **kwargs)
         assert single.pose.tobytes() == r.pose.tobytes() and single.u.tobytes() == r.u.tobytes()
@@ -223,16 +230,29 @@ def test_simulate_many_runs_in_order_and_equals_single_runs(hahn):
         sx.simulate_many([{"config": hahn, "signal": circle, "tend": 1.0}])
 
 
-@pytest.mark.parametrize("controller", ["MS", "CF-RM", "FL-RMNP"])
+# largest translational error (m) on the first 1.5 s of the circle (approach and ramp-in),
+# measured: MS and FL-RMNP, which model the actuators, stay within 0.22 mm, CF-RM (the
+# mechanics only) ten times more; ±1 % of each
+CIRCLE_ERROR = {"MS": 0.13997e-3, "CF-RM": 2.1655e-3, "FL-RMNP": 0.21326e-3}
+
+
+@pytest.mark.parametrize("controller", list(CIRCLE_ERROR))
 def test_model_based_controllers_run_by_paper_name(hahn, controller):
-    r = sx.simulate(hahn, signal=sx.signals.circle(turns=1.0), controller=controller, t_end=1.5)
+    signal = sx.signals.circle(turns=1.0)
+    r = sx.simulate(hahn, signal=signal, controller=controller, t_end=1.5)
     assert r.controller == controller and r.status == "completed"
-    assert np.abs(r.pose_error).max() < 0.02
+    error = np.abs(r.pose_error[:, :3]).max()
+    assert error == pytest.approx(CIRCLE_ERROR[controller], rel=0.01)
+    # the name in any case is the same controller: the same run to the bit
+    again = sx.simulate(hahn, signal=signal, controller=controller.lower(), t_end=1.5)
+    assert again.controller == controller and again.pose.tobytes() == r.pose.tobytes()
 
 
 def test_pose_from_forward_kinematics_matches_the_direct_measurement(hahn):
     circle = sx.signals.circle(turns=1.0)
     direct = sx.simulate(hahn, signal=circle, controller="CF-RM", t_end=1.0)
     from_fk = sx.simulate(hahn, signal=circle, controller="CF-RM", t_end=1.0, pose_from_fk=True)
-    # FK of ideal leg sensors reproduces the pose to its 1e-12 m tolerance: the runs agree
-    assert np.abs(direct.pose - from_fk.pose).max() < 1e-8
+    # FK of ideal leg sensors reproduces the pose to its 1e-12 m tolerance, and so the runs
+    # agree within it (measured 6e-14 m)
+    assert not np.array_equal(direct.pose, from_fk.pose)
+    assert np.abs(direct.pose - from_fk.pose).max() < 1e-12

@@ -7,8 +7,9 @@ use crate::errors::to_py;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use servohex::actuator::bench::{self, ActuatorKind, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::{ChamberFormulation, Contact, HydraulicValveKind, ValveDynamics};
+use servohex::plant::actuator_bench::BenchSetup;
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 
 // name => enum, or ArgumentError listing the names
 fn choice<T: Copy>(what: &str, name: &str, options: &[(&str, T)]) -> PyResult<T> {
@@ -47,14 +48,10 @@ fn actuator_bench<'py>(
         Some(s) => CommandSignal::Samples { dt: samples_dt, values: s.as_array().to_vec() },
         None => CommandSignal::step(step_time, step_value),
     };
-    let spec = BenchSpec {
+    let bench = BenchSetup {
         leg,
         mass,
         inclination,
-        command,
-        t_end,
-        dt,
-        record_every,
         z0,
         zdot0,
         initial_pressures: initial_pressures.map(|(a, b)| [a, b]),
@@ -67,14 +64,13 @@ fn actuator_bench<'py>(
             &[("servovalve", HydraulicValveKind::Servovalve), ("proportional", HydraulicValveKind::Proportional)],
         )?,
     };
+    let spec = BenchSpec { bench, command, t_end, dt, record_every };
     let cfg = &config.get().inner;
     let r = py.detach(|| bench::run(cfg, &spec)).map_err(to_py)?;
 
     let d = PyDict::new(py);
-    d.set_item("kind", match r.kind {
-        ActuatorKind::Pneumatic => "pneumatic",
-        ActuatorKind::Hydraulic => "hydraulic",
-    })?;
+    d.set_item("kind", r.kind.name())?;
+    d.set_item("command_unit", r.command_kind.unit())?;
     match &r.status {
         BenchStatus::Completed => {
             d.set_item("status", "completed")?;

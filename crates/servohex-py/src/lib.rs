@@ -14,6 +14,7 @@ mod config;
 mod conv;
 mod errors;
 mod mechanics;
+mod metrics;
 mod platform;
 mod signals;
 mod simulation;
@@ -28,5 +29,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     signals::register(m)?;
     mechanics::register(m)?;
     simulation::register(m)?;
+    metrics::register(m)?;
     Ok(())
 }

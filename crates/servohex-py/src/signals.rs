@@ -114,6 +114,9 @@ fn synthetic(
     }
 }
 
+/// Per DOF x, y, z: none, or (name, dt in s, acceleration samples) of a recorded ground motion.
+type GroundRecords<'py> = Option<Vec<Option<(String, f64, PyReadonlyArray1<'py, f64>)>>>;
+
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (home, *, records, seed, record_length, record_dt, ground_frequency, ground_damping,
@@ -123,7 +126,7 @@ fn synthetic(
 fn signal_earthquake(
     py: Python<'_>,
     home: PyReadonlyArray1<'_, f64>,
-    records: Option<Vec<Option<(String, f64, PyReadonlyArray1<'_, f64>)>>>,
+    records: GroundRecords<'_>,
     seed: u64,
     record_length: f64,
     record_dt: f64,

@@ -1,17 +1,24 @@
 //! Actuator right-hand sides: one and six actuators, pneumatic (LV valve, two chambers,
 //! friction, pressure force) and hydraulic (servovalve, two chambers, friction, force); the
-//! six-actuator cases run through the `Actuator` trait on the plant's contiguous layout, and
-//! NP's flat layout (Hahn 14b) separately; LP of one actuator by AD.
+//! six-actuator cases are the per-leg stage of the plant's right-hand side (`ActuatedPlant`):
+//! `Actuator::rates` on the plant's contiguous layout, then pressure force − friction + end
+//! stop; LP of one actuator by AD; the actuator bench: its one-leg plant's right-hand side and
+//! whole bench runs through the simulation loop.
 //! Run: cargo bench -p servohex --bench actuator -- --measurement-time 3 --warm-up-time 1
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use servohex::actuator::end_stop::{self, EndStopModel};
 use servohex::actuator::friction::{self, FrictionModel};
 use servohex::actuator::hydraulic::{self, HydraulicModel, HydraulicState};
 use servohex::actuator::linear_pneumatics::{lp_actuator, LpOperatingPoint};
-use servohex::actuator::pneumatic::{self, ChamberFormulation, Np, PneumaticModel, PneumaticState};
+use servohex::actuator::pneumatic::{self, ChamberFormulation, PneumaticModel, PneumaticState};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::actuator::valve::{SpoolSide, ValveDynamics};
 use servohex::actuator::Actuator;
+use servohex::kinematics::LegVector;
+use servohex::plant::actuator_bench::{ActuatorBench, BenchSetup};
+use servohex::plant::{Plant, State};
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, CommandSignal};
 use servohex::Config;
 use std::hint::black_box;
 
@@ -45,10 +52,10 @@ fn pneumatic_benches(c: &mut Criterion) {
     c.bench_function("pneumatic_rhs_1_thermal_slow", |b| {
         b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.002), black_box(1.5)))
     });
-    let np = Np::new(&cfg, ValveDynamics::Lv, ChamberFormulation::Thermal).unwrap();
-    let n = np.n;
-    let mut x = vec![0.0; np.state_len()];
-    for k in 0..n {
+    // six legs in the plant's layout: each actuator's six states contiguous
+    let stops = EndStopModel::new(&cfg.end_stops, cfg.leg.stroke);
+    let mut flat = [0.0; 36];
+    for k in 0..6 {
         let s = PneumaticState {
             p_i: 3.0e5 + 2e4 * k as f64,
             p_ii: 4.6e5 - 1e4 * k as f64,
@@ -57,49 +64,33 @@ fn pneumatic_benches(c: &mut Criterion) {
             x_v: -4e-4 + 1.6e-4 * k as f64,
             v_v: 0.01,
         };
-        np.pack(&s, &mut x, k);
+        flat[6 * k..6 * k + 6].copy_from_slice(&s.to_array());
     }
     let z = [0.05, 0.08, 0.1, 0.12, 0.15, 0.18];
     let zdot = [0.1, -0.1, 0.05, -0.05, 0.2, -0.2];
     let u = [-2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
-    let mut dx = vec![0.0; np.state_len()];
-    let mut forces = [0.0; 6];
-    c.bench_function("pneumatic_np_6_thermal", |b| {
-        b.iter(|| {
-            np.derivatives(black_box(&z), black_box(&zdot), black_box(&u), black_box(&x), &mut dx).unwrap();
-            np.pressure_forces(&x, &mut forces).unwrap();
-            for k in 0..n {
-                forces[k] -= friction::force(&fr, zdot[k]);
-            }
-            black_box((&dx, &forces));
-        })
-    });
-    // the plant's layout: each actuator's six states contiguous, through the Actuator trait
-    let mut flat = [0.0; 36];
-    for k in 0..6 {
-        flat[6 * k..6 * k + 6].copy_from_slice(&np.unpack(&x, k).to_array());
-    }
     let mut dflat = [0.0; 36];
-    let leg = np.legs[0];
+    let mut forces = [0.0; 6];
     c.bench_function("pneumatic_rhs_6_thermal", |b| {
         b.iter(|| {
             let xs = black_box(&flat);
             for k in 0..6 {
                 let xa = &xs[6 * k..6 * k + 6];
                 let (zk, vk, uk) = (black_box(z[k]), black_box(zdot[k]), black_box(u[k]));
-                leg.rates(xa, zk, vk, uk, &mut dflat[6 * k..6 * k + 6]);
-                forces[k] = leg.pressure_force(xa) - friction::force(&fr, vk);
+                m.rates(xa, zk, vk, uk, &mut dflat[6 * k..6 * k + 6]);
+                forces[k] = m.pressure_force(xa) - friction::force(&fr, vk) + end_stop::force(&stops, zk, vk);
             }
             black_box((&dflat, &forces));
         })
     });
     let op = LpOperatingPoint { p_i: 4.2e5, p_ii: 3.1e5, z: 0.08, zdot: 0.05, u: 1.2 };
-    c.bench_function("lp_1_ad", |b| b.iter(|| lp_actuator(&np.legs[0], black_box(&op), SpoolSide::Extend).unwrap()));
+    c.bench_function("lp_1_ad", |b| b.iter(|| lp_actuator(&m, black_box(&op), SpoolSide::Extend).unwrap()));
 }
 
 fn hydraulic_benches(c: &mut Criterion) {
     let cfg = Config::preset("nanua-hydraulic").unwrap();
     let fr = FrictionModel::new(&cfg.friction);
+    let stops = EndStopModel::new(&cfg.end_stops, cfg.leg.stroke);
     let m = HydraulicModel::new(&cfg, HydraulicValveKind::Servovalve).unwrap();
     let s = HydraulicState { p_i: 9.0e6, p_ii: 6.0e6, x_s: 2e-4, v_s: 0.01 };
     c.bench_function("hydraulic_rhs_1", |b| {
@@ -130,12 +121,31 @@ fn hydraulic_benches(c: &mut Criterion) {
                 let xa = &xs[4 * k..4 * k + 4];
                 let (zk, vk, ik) = (black_box(z[k]), black_box(zdot[k]), black_box(i[k]));
                 m.rates(xa, zk, vk, ik, &mut dflat[4 * k..4 * k + 4]);
-                forces[k] = m.pressure_force(xa) - friction::force(&fr, vk);
+                forces[k] = m.pressure_force(xa) - friction::force(&fr, vk) + end_stop::force(&stops, zk, vk);
             }
             black_box((&dflat, &forces));
         })
     });
 }
 
-criterion_group!(benches, pneumatic_benches, hydraulic_benches);
+fn bench_run_benches(c: &mut Criterion) {
+    let hahn = Config::preset("hahn-map").unwrap();
+    // the bench plant's right-hand side, as RK4 calls it: one pneumatic leg moving a mass
+    let plant = ActuatorBench::pneumatic(&hahn, &BenchSetup::default()).unwrap();
+    let mut x = State::zeros();
+    x[0] = 0.08;
+    x[1] = 0.12;
+    x.as_mut_slice()[2..8].copy_from_slice(&[5.0e5, 1.6e5, 301.0, 287.0, 3e-4, 0.05]);
+    let mut u = LegVector::zeros();
+    u[0] = 1.5;
+    let mut dx = State::zeros();
+    c.bench_function("bench_plant_rhs_pneumatic", |b| b.iter(|| plant.rhs(black_box(&x), black_box(&u), &mut dx).unwrap()));
+    let spec = BenchSpec::new(CommandSignal::step(0.01, 0.5), 0.5);
+    c.bench_function("bench_run_pneumatic_step", |b| b.iter(|| bench::run(&hahn, black_box(&spec)).unwrap()));
+    let nanua = Config::preset("nanua-hydraulic").unwrap();
+    let spec = BenchSpec::new(CommandSignal::step(0.01, 0.5), 0.05);
+    c.bench_function("bench_run_hydraulic_step", |b| b.iter(|| bench::run(&nanua, black_box(&spec)).unwrap()));
+}
+
+criterion_group!(benches, pneumatic_benches, hydraulic_benches, bench_run_benches);
 criterion_main!(benches);

@@ -32,7 +32,7 @@ fn benches(c: &mut Criterion) {
         let platform = Platform::new(&cfg).unwrap();
         let mut group = c.benchmark_group("plant");
         group.sample_size(10);
-        group.bench_function(&format!("one_second_pd_{name}"), |b| {
+        group.bench_function(format!("one_second_pd_{name}"), |b| {
             b.iter(|| {
                 let mut pd = Pd::new(&platform, &cfg.control.pd).unwrap();
                 let r = simulate(p.as_ref(), &mut pd, &circle, &mut SensorChain::ideal(), &opts);

@@ -10,6 +10,10 @@
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, RealField, Vector3, Vector6};
 
+/// Largest number of legs a platform may have (6 non-redundant, 7 and 8 redundant): the
+/// capacity of every per-leg array, so that n = 6, 7 and 8 share one allocation-free code path.
+pub const MAX_LEGS: usize = 8;
+
 /// |cos θ| below this is treated as the Bryant-angle singularity θ = ±90°.
 pub const BRYANT_SINGULARITY_COS: f64 = 1e-6;
 

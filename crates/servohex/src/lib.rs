@@ -22,7 +22,5 @@ pub mod sim;
 
 pub use config::Config;
 pub use error::{Error, Result};
+pub use geometry::MAX_LEGS;
 pub use platform::Platform;
-
-/// Largest number of legs a platform may have (6 non-redundant, 7 and 8 redundant).
-pub const MAX_LEGS: usize = 8;

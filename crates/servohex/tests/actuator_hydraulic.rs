@@ -5,7 +5,7 @@
 mod actuator_common;
 use actuator_common::measured_omega;
 use proptest::prelude::*;
-use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::hydraulic::{chamber_pressure, derivatives, HydraulicModel, HydraulicState};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::Config;
@@ -40,9 +40,9 @@ fn oil_column_frequency_matches_the_hydraulic_stiffness() {
     let m = model(&cfg);
     for &(z0, mass) in &[(0.25, 10.0), (0.08, 40.0), (0.4, 5.0)] {
         let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.0), 0.06);
-        spec.mass = mass;
-        spec.z0 = Some(z0);
-        spec.zdot0 = 1e-3;
+        spec.bench.mass = mass;
+        spec.bench.z0 = Some(z0);
+        spec.bench.zdot0 = 1e-3;
         spec.dt = Some(1e-6);
         let r = bench::run(&cfg, &spec).unwrap();
         assert_eq!(r.status, BenchStatus::Completed);
@@ -57,9 +57,9 @@ fn oil_column_frequency_matches_the_hydraulic_stiffness() {
 /// Final pressures of a blocked cylinder after a full-opening step of the given sign.
 fn blocked_final(cfg: &Config, valve: HydraulicValveKind, command: f64, z0: f64) -> (f64, f64) {
     let mut spec = BenchSpec::new(CommandSignal::step(0.0, command), 0.3);
-    spec.blocked = true;
-    spec.z0 = Some(z0);
-    spec.hydraulic_valve = valve;
+    spec.bench.blocked = true;
+    spec.bench.z0 = Some(z0);
+    spec.bench.hydraulic_valve = valve;
     spec.dt = Some(stable_dt(cfg));
     spec.record_every = 100;
     let r = bench::run(cfg, &spec).unwrap();
@@ -166,10 +166,10 @@ proptest! {
         let cfg = nanua();
         let n = values.len();
         let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.01, values }, 0.01 * n as f64);
-        spec.blocked = true;
-        spec.z0 = Some(z0);
-        spec.initial_pressures = Some([p0.0, p0.1]);
-        spec.hydraulic_valve = if proportional { HydraulicValveKind::Proportional } else { HydraulicValveKind::Servovalve };
+        spec.bench.blocked = true;
+        spec.bench.z0 = Some(z0);
+        spec.bench.initial_pressures = Some([p0.0, p0.1]);
+        spec.bench.hydraulic_valve = if proportional { HydraulicValveKind::Proportional } else { HydraulicValveKind::Servovalve };
         let r = bench::run(&cfg, &spec).unwrap();
         prop_assert_eq!(&r.status, &BenchStatus::Completed);
         let (p_r, p_s) = (3.0e5, 21.0e6);
@@ -190,9 +190,9 @@ proptest! {
         let cfg = nanua();
         let n = values.len();
         let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.02, values }, 0.02 * n as f64);
-        spec.mass = mass;
-        spec.inclination = inclination;
-        spec.zdot0 = zdot0;
+        spec.bench.mass = mass;
+        spec.bench.inclination = inclination;
+        spec.bench.zdot0 = zdot0;
         let r = bench::run(&cfg, &spec).unwrap();
         prop_assert_eq!(&r.status, &BenchStatus::Completed);
         for k in 0..r.t.len() {
@@ -210,8 +210,8 @@ fn proportional_valve_opens_faster_than_the_servovalve() {
     let cfg = nanua();
     let rise = |valve: HydraulicValveKind| {
         let mut spec = BenchSpec::new(CommandSignal::step(0.0, 1.0), 0.02);
-        spec.hydraulic_valve = valve;
-        spec.blocked = true;
+        spec.bench.hydraulic_valve = valve;
+        spec.bench.blocked = true;
         let r = bench::run(&cfg, &spec).unwrap();
         let x_max = cfg.hydraulic.as_ref().unwrap().spool_max;
         let k = r.spool.iter().position(|&x| x >= 0.9 * x_max).unwrap();

@@ -4,7 +4,7 @@
 mod actuator_common;
 use actuator_common::measured_omega;
 use proptest::prelude::*;
-use servohex::actuator::bench::{self, BenchSpec, BenchStatus, CommandSignal};
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::pneumatic::{
     self, air_mass, chamber_flows, derivatives, internal_energy, orifice_mass_flow, psi, spool, ChamberFormulation,
     PneumaticModel, PneumaticState,
@@ -224,10 +224,10 @@ fn hahn_form_conserves_mass_only_when_isothermal() {
 /// step to −0.6 (p_I − p_R, p_II − p_S), piston held.
 fn blocked_deviation(cfg: &Config, formulation: ChamberFormulation, dynamics: ValveDynamics, dt: f64) -> [f64; 4] {
     let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.4, values: vec![1.0, -0.6] }, 0.8);
-    spec.blocked = true;
-    spec.z0 = Some(0.07);
-    spec.formulation = formulation;
-    spec.valve_dynamics = dynamics;
+    spec.bench.blocked = true;
+    spec.bench.z0 = Some(0.07);
+    spec.bench.formulation = formulation;
+    spec.bench.valve_dynamics = dynamics;
     spec.dt = Some(dt);
     let r = bench::run(cfg, &spec).unwrap();
     assert_eq!(r.status, BenchStatus::Completed);
@@ -268,8 +268,8 @@ fn underlapped_valve_centred_settles_between_supply_and_exhaust() {
     // where supply inflow equals exhaust outflow
     let cfg = hahn().replace(&[("pneumatic.valve.underlap", "5e-5")]).unwrap();
     let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.0), 40.0);
-    spec.blocked = true;
-    spec.initial_pressures = Some([1.5e5, 6.5e5]);
+    spec.bench.blocked = true;
+    spec.bench.initial_pressures = Some([1.5e5, 6.5e5]);
     spec.dt = Some(5e-4);
     spec.record_every = 1000;
     let r = bench::run(&cfg, &spec).unwrap();
@@ -294,11 +294,11 @@ fn free_oscillation_has_the_isentropic_spring_frequency() {
     for formulation in [ChamberFormulation::Thermal, ChamberFormulation::Hahn] {
         for &(z0, p0) in &[(0.1, 4.0e5), (0.05, 2.5e5)] {
             let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.0), 1.5);
-            spec.mass = 20.0;
-            spec.z0 = Some(z0);
-            spec.zdot0 = 1e-3;
-            spec.initial_pressures = Some([p0, p0]);
-            spec.formulation = formulation;
+            spec.bench.mass = 20.0;
+            spec.bench.z0 = Some(z0);
+            spec.bench.zdot0 = 1e-3;
+            spec.bench.initial_pressures = Some([p0, p0]);
+            spec.bench.formulation = formulation;
             spec.dt = Some(2e-5);
             let r = bench::run(&cfg, &spec).unwrap();
             let m = model(&cfg, formulation);
@@ -327,11 +327,11 @@ proptest! {
         let cfg = hahn().replace(&[("pneumatic.valve.underlap", &format!("{underlap:e}"))]).unwrap();
         let n = values.len();
         let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.02, values }, 0.02 * n as f64);
-        spec.blocked = true;
-        spec.z0 = Some(z0);
-        spec.initial_pressures = Some([p0.0, p0.1]);
-        spec.formulation = if hahn_form { ChamberFormulation::Hahn } else { ChamberFormulation::Thermal };
-        spec.valve_dynamics = if tv { ValveDynamics::Tv } else { ValveDynamics::Lv };
+        spec.bench.blocked = true;
+        spec.bench.z0 = Some(z0);
+        spec.bench.initial_pressures = Some([p0.0, p0.1]);
+        spec.bench.formulation = if hahn_form { ChamberFormulation::Hahn } else { ChamberFormulation::Thermal };
+        spec.bench.valve_dynamics = if tv { ValveDynamics::Tv } else { ValveDynamics::Lv };
         let r = bench::run(&cfg, &spec).unwrap();
         prop_assert_eq!(&r.status, &BenchStatus::Completed);
         let (p_r, p_s) = (1.013e5, 7.0e5);
@@ -356,10 +356,10 @@ proptest! {
         let cfg = hahn();
         let n = values.len();
         let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.05, values }, 0.05 * n as f64);
-        spec.mass = mass;
-        spec.inclination = inclination;
-        spec.zdot0 = zdot0;
-        spec.formulation = if hahn_form { ChamberFormulation::Hahn } else { ChamberFormulation::Thermal };
+        spec.bench.mass = mass;
+        spec.bench.inclination = inclination;
+        spec.bench.zdot0 = zdot0;
+        spec.bench.formulation = if hahn_form { ChamberFormulation::Hahn } else { ChamberFormulation::Thermal };
         let Ok(r) = bench::run(&cfg, &spec) else {
             // a load the balanced start cannot hold is an argument error, not a failure
             prop_assume!(false);

@@ -51,7 +51,7 @@ fn leaves() -> &'static [Leaf] {
     LEAVES.get_or_init(|| {
         let mut out = Vec::new();
         for name in servohex::config::preset_names() {
-            let table = toml::Table::try_from(&preset(name)).unwrap();
+            let table = toml::Table::try_from(preset(name)).unwrap();
             leaves_of(name, &toml::Value::Table(table), "", &mut Vec::new(), &mut out);
         }
         out
@@ -61,7 +61,7 @@ fn leaves() -> &'static [Leaf] {
 /// The TOML text that replaces `leaf.key` with `x` at its index (the whole array for an element).
 fn replacement(leaf: &Leaf, x: f64) -> String {
     let number = if leaf.integer && x.is_finite() && x.abs() < 9.2e18 { toml::Value::Integer(x as i64) } else { toml::Value::Float(x) };
-    let mut root = toml::Value::Table(toml::Table::try_from(&preset(leaf.preset)).unwrap());
+    let mut root = toml::Value::Table(toml::Table::try_from(preset(leaf.preset)).unwrap());
     let mut node = &mut root;
     for part in leaf.key.split('.') {
         node = node.get_mut(part).unwrap();

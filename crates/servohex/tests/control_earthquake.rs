@@ -1,10 +1,11 @@
 //! Every controller on NMNPLV with the earthquake input: the table stays inside the
 //! workspace (no end-stop contact, a finite run), the error ends bounded, and FL-RMNP's
-//! quality index q_x (Hahn 25a) exceeds PD's; MS and PVG track without ringing.
+//! quality index q_x (Hahn eq. 25a) exceeds PD's; MS and PVG track without ringing. Each
+//! controller's 16 s ride is run once and shared by the tests ([`control_common::earthquake`]).
 
 mod control_common;
 
-use control_common::{ride_earthquake, run_earthquake, run_earthquake_with};
+use control_common::{earthquake, ride_earthquake, run_earthquake_with};
 use servohex::control;
 use servohex::sim::RunResult;
 use servohex::Config;
@@ -59,14 +60,15 @@ fn ms_and_pvg_track_the_earthquake_without_ringing() {
     // (97 % of the acceleration error above 40 Hz, q_xdd 0.009): control/multi_sensor.rs
     let cfg = Config::preset("hahn-map").unwrap();
     let dt = cfg.simulation.sample_time;
-    let (_, qx_pd, qa_pd, _, _) = run_earthquake("PD", 16.0);
+    let pd = earthquake("PD");
+    let (qx_pd, qa_pd) = (pd.q_x, pd.q_xdd);
     // without Coulomb and static friction the loops alone: almost nothing above 40 Hz
     let smooth = cfg.replace(&[("friction.coulomb", "0.0"), ("friction.static_force", "0.0")]).unwrap();
     for name in ["MS", "PVG"] {
-        let (r, qx, qa, _, _) = run_earthquake(name, 16.0);
-        let share = high_frequency_share(&r, dt, 40.0);
-        let (r_smooth, ..) = run_earthquake_with(&smooth, name, 16.0);
-        let share_smooth = high_frequency_share(&r_smooth, dt, 40.0);
+        let ride = earthquake(name);
+        let (qx, qa) = (ride.q_x, ride.q_xdd);
+        let share = high_frequency_share(&ride.run, dt, 40.0);
+        let share_smooth = high_frequency_share(&run_earthquake_with(&smooth, name, 16.0).run, dt, 40.0);
         println!("{name}: q_x {qx:.2} (PD {qx_pd:.2}), q_xdd {qa:.4} (PD {qa_pd:.4}); above 40 Hz {share:.3}, without stiction {share_smooth:.3}");
         assert!(share_smooth < 0.10, "{name}: {share_smooth:.3} of the acceleration error above 40 Hz without stiction");
         // the stick-slip jolts at the leg reversals are broadband; a ring would carry nearly all

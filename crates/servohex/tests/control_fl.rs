@@ -3,7 +3,7 @@
 
 mod control_common;
 
-use control_common::third_order_response;
+use control_common::{Offset, third_order_response};
 use nalgebra::Vector6;
 use servohex::control::{Controller, FlRmnp};
 use servohex::kinematics::LegVector;
@@ -73,20 +73,6 @@ fn alpha_and_beta_match_finite_differences_of_phi3() {
     }
 }
 
-/// At `home` for t ≤ 0, at `home + offset` afterwards.
-struct Offset {
-    home: Vector6<f64>,
-    offset: Vector6<f64>,
-}
-
-impl Signal for Offset {
-    fn sample(&self, t: f64) -> Reference {
-        Reference::at_rest(if t <= 0.0 { self.home } else { self.home + self.offset })
-    }
-    fn duration(&self) -> f64 {
-        0.0
-    }
-}
 
 /// Decay rates of a sum of three real exponentials sampled every `dt`: least-squares fit of
 /// e_{k+3} = a_2 e_{k+2} + a_1 e_{k+1} + a_0 e_k on every `stride`-th sample over the first

@@ -4,8 +4,8 @@
 //! MS and PVG, where every mode must get the poles.
 
 use nalgebra::{Complex, SMatrix};
-use servohex::control::pole_placement::{closed_loop_matrix, place, place_chain};
-use servohex::control::{self, FlRmnp, MultiSensor, Pvg};
+use servohex::control::pole_placement::{chain_gains, closed_loop_matrix, place, place_chain};
+use servohex::control::{self, FlLmlp, FlRmnp, MultiSensor, Pvg};
 use servohex::plant::Medium;
 use servohex::{Config, Platform};
 
@@ -88,11 +88,33 @@ fn cf_and_fl_gains_place_the_preset_poles_on_their_chains() {
         let k = place_chain(p);
         assert_poles(&eigenvalues(closed_loop_matrix(&[0.0; 2], 1.0, &k)), p, "CF");
     }
+    // the per-DOF diagonals of chain_gains are place_chain of each DOF's poles
+    let [k1, k2] = chain_gains(&cf.poles);
+    for (dof, p) in cf.poles.iter().enumerate() {
+        assert_eq!([k1[dof], k2[dof]], place_chain(p), "CF dof {dof}");
+    }
     let fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
     let (k1, k2, k3) = fl.gains();
-    for (dof, p) in cfg.control.fl.as_ref().unwrap().poles.iter().enumerate() {
+    let fl_poles = &cfg.control.fl.as_ref().unwrap().poles;
+    for (dof, p) in fl_poles.iter().enumerate() {
         let k = [k1[dof], k2[dof], k3[dof]];
         assert_poles(&eigenvalues(closed_loop_matrix(&[0.0; 3], 1.0, &k)), p, "FL-RMNP");
+    }
+    // FL-RMNP and FL-LMLP share one error dynamics: the same chain gains
+    assert_eq!([k1, k2, k3], chain_gains(fl_poles));
+    let lmlp = FlLmlp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    assert_eq!(lmlp.law().gains(), (k1, k2, k3));
+}
+
+#[test]
+fn chain_gains_place_different_poles_on_each_dof() {
+    let poles = [[-1.0, -2.0, -3.0], [-4.0, -5.0, -6.0], [-0.5, -7.0, -9.0], [-10.0, -20.0, -30.0], [-2.5, -3.5, -4.5], [-1.0, -10.0, -100.0]];
+    let k = chain_gains(&poles);
+    // (s + 1)(s + 2)(s + 3) = s³ + 6 s² + 11 s + 6: K1 = 6, K2 = 11, K3 = 6
+    assert_eq!([k[0][0], k[1][0], k[2][0]], [6.0, 11.0, 6.0]);
+    for (dof, p) in poles.iter().enumerate() {
+        let kd = [k[0][dof], k[1][dof], k[2][dof]];
+        assert_poles(&eigenvalues(closed_loop_matrix(&[0.0; 3], 1.0, &kd)), p, "chain");
     }
 }
 

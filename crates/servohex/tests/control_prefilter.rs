@@ -64,7 +64,8 @@ fn check_against_jacobian(name: &str, d: [f64; 6], v: [f64; 6], a: [f64; 6]) -> 
     let rates = kinematic_prefilter_rates(&p, &r).unwrap();
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * (1.0 + y.abs());
     for i in 0..p.n {
-        prop_assert!(close(new.z[i], old.z[i]), "{name} leg {i}: z {} vs {}", new.z[i], old.z[i]);
+        // z_d is the inverse kinematics' z (one home of the leg vectors), to the bit
+        prop_assert_eq!(new.z[i], old.z[i], "{} leg {}: z", name, i);
         prop_assert!(close(new.z_dot[i], old.z_dot[i]), "{name} leg {i}: ż {} vs {}", new.z_dot[i], old.z_dot[i]);
         prop_assert!(close(new.z_ddot[i], old.z_ddot[i]), "{name} leg {i}: z̈ {} vs {}", new.z_ddot[i], old.z_ddot[i]);
         // the PD core is the same computation as the first two outputs

@@ -4,7 +4,7 @@
 
 mod control_common;
 
-use control_common::quality;
+use control_common::{Offset, quality};
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
 use servohex::control::sliding_mode::{layer_bandwidth, Surface};
@@ -212,21 +212,6 @@ fn law_is_fl_with_the_layer_pole_inside_and_fl_plus_the_held_switching_outside()
     assert!(surface.gain.min() > 0.0 && (u_sm - u_fl).amax() < 1e-12 * u_sm.amax().max(1.0), "{u_sm} vs {u_fl}");
 }
 
-/// At `home` for t ≤ 0, at `home + offset` afterwards.
-struct Offset {
-    home: Vector6<f64>,
-    offset: Vector6<f64>,
-}
-
-impl Signal for Offset {
-    fn sample(&self, t: f64) -> Reference {
-        Reference::at_rest(if t <= 0.0 { self.home } else { self.home + self.offset })
-    }
-    fn duration(&self) -> f64 {
-        0.0
-    }
-}
-
 /// At rest in `home` for t ≤ 0, then a constant jerk `jerk` from `home + offset`.
 struct ConstantJerk {
     home: Vector6<f64>,
@@ -323,7 +308,7 @@ fn sm_differs_from_fl_rmnp_on_the_earthquake() {
     let linear = fl_with_layer_pole(&cfg);
     let r_lin = run(&linear, "NMNPLV", fl(&linear).as_mut(), &quake, t_end, dt);
     let (du, du_lin) = (max_command_difference(&r_sm, &r_fl), max_command_difference(&r_sm, &r_lin));
-    let [(qx_sm, qa_sm), (qx_fl, qa_fl), (qx_lin, _)] = [&r_sm, &r_fl, &r_lin].map(|r| quality(r, dt));
+    let [(qx_sm, qa_sm), (qx_fl, qa_fl), (qx_lin, _)] = [&r_sm, &r_fl, &r_lin].map(quality);
     let share = sm.outside() as f64 / sm.log.len() as f64;
     println!(
         "earthquake {t_end} s: SM q_x {qx_sm:.1} q_xdd {qa_sm:.4}, FL-RMNP q_x {qx_fl:.1} q_xdd {qa_fl:.4}, FL-RMNP -30 -45 -122 q_x {qx_lin:.1}; max |u_SM - u_FL| {du:.3} V, {du_lin:.3} V; {:.1} % of the samples outside the layer",
@@ -340,8 +325,8 @@ fn sm_differs_from_fl_rmnp_on_the_earthquake() {
 }
 
 /// Error integral Σ_i ∫ |x_d,i − x_i| dt = 6 / q_x (m s).
-fn error_integral(r: &RunResult, dt: f64) -> f64 {
-    6.0 / quality(r, dt).0
+fn error_integral(r: &RunResult) -> f64 {
+    6.0 / quality(r).0
 }
 
 #[test]
@@ -356,8 +341,8 @@ fn a_heavier_table_costs_sm_less_tracking_than_fl_rmnp() {
     let mut cost = Vec::new();
     for name in ["SM", "FL-RMNP"] {
         let c = || control::build(&cfg, &Platform::new(&cfg).unwrap(), name).unwrap();
-        let nominal = error_integral(&run(&cfg, "NMNPLV", c().as_mut(), &quake, t_end, dt), dt);
-        let off = error_integral(&run(&heavy, "NMNPLV", c().as_mut(), &quake, t_end, dt), dt);
+        let nominal = error_integral(&run(&cfg, "NMNPLV", c().as_mut(), &quake, t_end, dt));
+        let off = error_integral(&run(&heavy, "NMNPLV", c().as_mut(), &quake, t_end, dt));
         println!("{name}: error integral {nominal:.3e} m s nominal, {off:.3e} with the table + payload x1.2 (+{:.1} %)", (off / nominal - 1.0) * 100.0);
         assert!(off > nominal, "{name}: the mass error does not cost tracking");
         cost.push((nominal, off - nominal));
@@ -393,7 +378,7 @@ fn robustness_table() {
             } else {
                 run(plant_cfg, "NMNPLV", fl(design).as_mut(), &quake, 16.0, dt)
             };
-            cells.push(quality(&r, dt));
+            cells.push(quality(&r));
         }
         let text: Vec<String> = cells.iter().map(|(qx, qa)| format!("{qx:.1} / {qa:.3}")).collect();
         println!("| {label} | {} |", text.join(" | "));

@@ -8,6 +8,7 @@ use servohex::kinematics::{
     check_pose, check_trajectory, forward_kinematics, inverse_kinematics, jacobian, jacobian_dot_v, leg_frames,
     leg_jacobians, FkOptions,
 };
+use servohex::mechanics::{dynamics, dynamics_at, Model};
 use servohex::{Config, Platform};
 
 fn platform(name: &str) -> Platform {
@@ -91,6 +92,31 @@ proptest! {
                 let fd2 = (jvp[i] - jvm[i]) / (2.0 * h);
                 prop_assert!(rel_err(zdot[i], fd1, zdot.amax()) < 1e-7, "{name} leg {i}: J v {} vs fd {}", zdot[i], fd1);
                 prop_assert!(rel_err(zddot[i], fd2, zddot.amax()) < 1e-7, "{name} leg {i}: Jdot v {} vs fd {}", zddot[i], fd2);
+            }
+        }
+    }
+
+    /// One home of the leg vectors: RM and NM take J_t6, z and ż = J_t6 v0 from the inverse
+    /// kinematics to the bit, computed from the pose or handed an IK (as a plant does, to reuse
+    /// it for its outputs). The unit vectors are unit and along the leg to round-off.
+    #[test]
+    fn mechanics_take_their_leg_vectors_from_the_inverse_kinematics(d in pose_strategy(), v in prop::array::uniform6(-1.0..1.0f64)) {
+        for name in ["hahn-map", "nanua-hydraulic"] {
+            let p = platform(name);
+            let pose = around_home(&p, d);
+            let v0 = Vector6::from_column_slice(&v);
+            let ik = inverse_kinematics(&p, &pose).unwrap();
+            let j = jacobian(&ik);
+            for model in [Model::Rm, Model::Nm] {
+                let dm = dynamics_at(&p, model, &ik, &v0).unwrap();
+                prop_assert_eq!(dm.jacobian, j, "{} {}: J_t6", name, model);
+                prop_assert_eq!(dm.z, ik.z, "{} {}: z", name, model);
+                prop_assert_eq!(dm.z_dot, j * v0, "{} {}: ż", name, model);
+                prop_assert_eq!(dm, dynamics(&p, model, &pose, &v0).unwrap());
+            }
+            for (leg, base) in ik.legs.iter().zip(&p.base_joints).take(p.n) {
+                prop_assert!((leg.unit.norm() - 1.0).abs() < 1e-15, "{name}: |u| - 1 = {:e}", leg.unit.norm() - 1.0);
+                prop_assert!((leg.unit * leg.length - (leg.top - base)).amax() < 1e-15 * leg.length, "{name}: u L vs S - B");
             }
         }
     }
@@ -219,7 +245,12 @@ fn pose_and_trajectory_checks_name_leg_time_and_amount() {
     let p = platform("hahn-map");
     let ok = check_pose(&p, &p.home_pose).unwrap();
     assert!(ok.violations.is_empty());
-    assert!(ok.min_margin > 0.09 && ok.min_margin < 0.11, "{}", ok.min_margin);
+    // the margins are those of the inverse kinematics' z, min(z, stroke − z), to the bit; the
+    // preset puts home near mid-stroke: every piston 1.07 mm beyond it (measured)
+    let z = inverse_kinematics(&p, &p.home_pose).unwrap().z;
+    assert_eq!(ok.z, z);
+    assert_eq!(ok.min_margin, (0..p.n).map(|i| z[i].min(p.stroke - z[i])).fold(f64::INFINITY, f64::min));
+    assert!((0..p.n).all(|i| (z[i] - p.stroke / 2.0 - 1.07e-3).abs() < 5e-6), "z at home {z:?}");
     assert!(ok.condition > 1.0 && ok.condition.is_finite());
     let high = p.home_pose + Vector6::new(0.0, 0.0, 0.2, 0.0, 0.0, 0.0);
     let report = check_pose(&p, &high).unwrap();

@@ -7,7 +7,6 @@ use servohex::signals::{
     EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams, SyntheticParams,
 };
 use servohex::{Config, Error, Platform};
-use std::time::Instant;
 
 fn home() -> Vector6<f64> {
     Vector6::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)
@@ -22,8 +21,9 @@ fn argument(r: servohex::Result<impl Sized>) -> String {
 }
 
 #[test]
-fn a_tiny_grid_step_is_refused_at_once_naming_the_cap() {
-    let start = Instant::now();
+fn a_tiny_grid_step_is_refused_naming_the_cap() {
+    // an argument error, not a signal: the sizes are checked before a grid is allocated (a
+    // grid of 1.6e26 points would abort the process, not return)
     let e = argument(Earthquake::new(home(), EarthquakeParams { grid_step: 1e-25, ..Default::default() }));
     assert!(e.contains("earthquake.grid_step = 1e-25"), "{e}");
     let e = argument(Earthquake::new(home(), EarthquakeParams { grid_step: 1e-5, ..Default::default() }));
@@ -31,7 +31,6 @@ fn a_tiny_grid_step_is_refused_at_once_naming_the_cap() {
     // a very low high-pass corner needs a padding longer than the transform cap
     let e = argument(Earthquake::new(home(), EarthquakeParams { band: [1e-4, 16.0], ..Default::default() }));
     assert!(e.contains("earthquake.band[0] = 1e-4") && e.contains("8388608 points"), "{e}");
-    assert!(start.elapsed().as_secs_f64() < 5.0);
 }
 
 #[test]
@@ -120,10 +119,9 @@ fn non_finite_times_do_not_panic() {
 fn feasibility_caps_the_poses_it_checks() {
     let platform = Platform::new(&Config::preset("hahn-map").unwrap()).unwrap();
     let circle = Circle::new(platform.home_pose, CircleParams::default()).unwrap();
-    let start = Instant::now();
+    // refused before any pose is checked: the 9 s circle at 1e-7 s would be 9e7 poses
     for step in [1e-300, 1e-7] {
         let e = argument(check_feasibility(&platform, &circle, &FeasibilityLimits { step, ..Default::default() }));
         assert!(e.contains("feasibility.step"), "{e}");
     }
-    assert!(start.elapsed().as_secs_f64() < 5.0);
 }

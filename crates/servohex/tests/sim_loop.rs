@@ -38,9 +38,11 @@ fn pd_follows_a_circle_on_nmnplv() {
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!(r.recording.t.len(), 3001);
     let e = max_error(&r);
-    // a 50 mm circle followed within its radius, and not perfectly: PD behind the kinematic
-    // prefilter lags and rings on the pneumatic plant (Hahn: PD is poor for every input)
-    assert!(e < 0.03 && e > 1e-3, "max translational error {e}");
+    // the 50 mm circle at 0.21 m/s is followed with a lag: PD behind the kinematic prefilter
+    // trails by about 0.11 s on the pneumatic plant (Hahn: PD is poor for every input).
+    // Measured 23.7235 mm (in y, at t = 2.43 s). The bound, ±0.02 mm, fails for k_p 1 % higher
+    // (−0.11 mm), 1 % more table mass (+2.8 mm) or Coulomb friction (+2.5 mm).
+    assert!((e - 23.7235e-3).abs() < 0.02e-3, "max translational error {e}");
     assert!(r.events.is_empty(), "end-stop events {:?}", r.events);
     let (median, p99) = r.controller_time_stats();
     assert!(median > 0.0 && p99 >= median);
@@ -73,7 +75,11 @@ fn pd_holds_the_hydraulic_step() {
     let r = run_pd("nanua-hydraulic", "NMHY", &step, 0.5, Integrator::Rk4 { substeps: 8 });
     assert!(r.error.is_none(), "{:?}", r.error);
     let end = r.recording.pose.last().unwrap()[2] - home("nanua-hydraulic")[2];
-    assert!((end - 0.002).abs() < 5e-4, "final heave {end}");
+    // the 2 mm step plus PD's standing error, the height error that opens the servovalves
+    // against the piston leakage (the run starts cold: it builds up during the run). Measured
+    // 2.24139 mm. The bound, ±0.5 µm, fails for k_p 1 % higher (−2.2 µm), 1 % more leakage
+    // (+2.4 µm) or supply pressure (+1.9 µm).
+    assert!((end - 2.24139e-3).abs() < 0.5e-6, "final heave {end}");
 }
 
 /// z of the table minus its home value (m), per recorded sample.

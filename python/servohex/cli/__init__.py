@@ -27,8 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The parser of ``servohex`` and all its subcommands."""
     parser = _Parser(
         prog=PROG,
-        description="Simulation and control of parallel robots driven by servopneumatic and "
-        "servohydraulic actuators.",
+        description="Simulation and control of parallel robots driven by servopneumatic and servohydraulic actuators.",
         epilog="examples:\n  servohex info\n  servohex kinematics --preset hahn-map --pose 0 0 0.52 0 0.05 0\n"
         "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench\n"
         "  servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/\n"
@@ -68,7 +67,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def fail(exc: BaseException | str) -> None:
     """Prints one line ``servohex: error: ...`` on stderr."""
-    text = str(exc) if str(exc) else type(exc).__name__
+    text = str(exc) or type(exc).__name__
     if isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
         text = f"{exc.filename}: {exc.strerror}"
     print(f"{PROG}: error: {' '.join(text.split())}", file=sys.stderr)

@@ -21,6 +21,5 @@ def add_hydraulic_valve(parser: argparse.ArgumentParser, what: str) -> None:
     parser.add_argument(
         "--hydraulic-valve",
         choices=("servovalve", "proportional"),
-        help=f"{what} (default: the one that reads the controller's command: servovalve current for RATE, "
-        "proportional spool position for FORCE and FORCE-FF)",
+        help=f"{what} (default: the one that reads the controller's command: servovalve current for RATE, proportional spool position for FORCE and FORCE-FF)",
     )

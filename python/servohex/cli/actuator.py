@@ -36,13 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="axis angle above the horizontal in rad, |angle| <= pi/2; 1.570796 lifts the load (default: %(default)s)",
     )
     parser.add_argument("--valve", choices=("LV", "TV"), default="LV", help="pneumatic valve model (default: %(default)s)")
-    parser.add_argument(
-        "--chambers", choices=("thermal", "hahn"), default="thermal", help="pneumatic chamber model (default: %(default)s)"
-    )
+    parser.add_argument("--chambers", choices=("thermal", "hahn"), default="thermal", help="pneumatic chamber model (default: %(default)s)")
     add_hydraulic_valve(parser, "hydraulic valve model")
-    parser.add_argument(
-        "--out", type=Path, metavar="DIR", help="write actuator.png and actuator.csv into DIR (default: write nothing)"
-    )
+    parser.add_argument("--out", type=Path, metavar="DIR", help="write actuator.png and actuator.csv into DIR (default: write nothing)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,8 +62,7 @@ def run(args: argparse.Namespace) -> int:
             hydraulic_valve=args.hydraulic_valve or "servovalve",
         )
     console.print(
-        f"{cfg.name}: {result.kind} actuator of leg {args.leg}, moving mass {result.moving_mass:g} kg, "
-        f"RK4 step {result.dt:.3g} s, {len(result.t)} samples",
+        f"{cfg.name}: {result.kind} actuator of leg {args.leg}, moving mass {result.moving_mass:g} kg, RK4 step {result.dt:.3g} s, {len(result.t)} samples",
         soft_wrap=True,
     )
     if len(result.t):

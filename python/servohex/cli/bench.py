@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import platform as host
 import subprocess
 from datetime import date
@@ -18,7 +17,7 @@ from .. import files
 from ._arguments import add_hydraulic_valve, add_preset
 
 NAME = "bench"
-HELP = "time kinematics, mechanics, closed-loop runs and every controller step of the installed build"
+HELP = "time kinematics, mechanics, closed-loop runs and every controller step of the installed build; check the controllers' cost order"
 EXAMPLE = "servohex bench --repeat 5 --out out/bench"
 
 
@@ -32,15 +31,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, metavar="DIR", help="also write bench.md and bench.json here")
 
 
-def _shown(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "-"
-    for scale, unit in ((1e-6, "ns"), (1e-3, "µs"), (1.0, "ms")):
-        if seconds < scale:
-            return f"{seconds / scale * 1e3:.3g} {unit}"
-    return f"{seconds * 1e3:.4g} ms"
-
-
 def _cpu_model() -> str:
     try:
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
@@ -50,7 +40,7 @@ def _cpu_model() -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..bench import bench
+    from ..bench import bench, cost_order, shown
 
     console = Console(highlight=False, stderr=True)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()] if args.controllers else None
@@ -70,14 +60,24 @@ def run(args: argparse.Namespace) -> int:
         table.add_column(column)
     lines = [f"# servohex bench\n\n{header}\n", "| group | what | median | min | max / p99 | target | how |", "|---|---|---|---|---|---|---|"]
     for r in rows:
-        cells = (r.group, r.name, _shown(r.median), _shown(r.low), _shown(r.high), _shown(r.target) if r.target else "", r.note)
+        cells = (r.group, r.name, shown(r.median), shown(r.low), shown(r.high), shown(r.target) if r.target else "", r.note)
         table.add_row(*cells[:-1])
         lines.append("| " + " | ".join(cells) + " |")
     Console(highlight=False).print(table)
+    check = cost_order(rows)
+    if check is not None:
+        Console(highlight=False).print(check.line())
+        lines.append(f"\n{check.line()}")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         files.write_text(args.out / "bench.md", "\n".join(lines) + "\n")
-        record = {"date": date.today().isoformat(), "cpu": _cpu_model(), "repeat": args.repeat, "rows": [r.to_dict() for r in rows]}
+        record = {
+            "date": date.today().isoformat(),
+            "cpu": _cpu_model(),
+            "repeat": args.repeat,
+            "rows": [r.to_dict() for r in rows],
+            "checks": [] if check is None else [check.to_dict()],
+        }
         files.write_text(args.out / "bench.json", json.dumps(record, indent=2, allow_nan=True) + "\n")
         console.print(f"wrote {args.out / 'bench.md'} and {args.out / 'bench.json'}")
     return 0

@@ -29,9 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..compare import HAHN_REPRESENTATIVES, SIGNALS
 
     add_preset(parser)
-    parser.add_argument(
-        "--plant", metavar="NAME", help="plant (default: the preset's, NMNPLV for a pneumatic preset, NMHY for a hydraulic one)"
-    )
+    parser.add_argument("--plant", metavar="NAME", help="plant (default: the preset's, NMNPLV for a pneumatic preset, NMHY for a hydraulic one)")
     parser.add_argument(
         "--signal",
         "--signals",
@@ -46,8 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_names,
         default=list(HAHN_REPRESENTATIVES),
         metavar="C[,C...]",
-        help=f"controllers, comma-separated, case-insensitive; an unknown name is an error "
-        f"(default: {','.join(HAHN_REPRESENTATIVES)})",
+        help=f"controllers, comma-separated, case-insensitive; an unknown name is an error (default: {','.join(HAHN_REPRESENTATIVES)})",
     )
     parser.add_argument("--t-end", type=float, metavar="S", help="end time of every run in s (default: each signal's duration)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the results, figures, table and manifest.json")
@@ -68,13 +65,27 @@ def run(args: argparse.Namespace) -> int:
     plant = args.plant or plants(cfg)[0]
     signals = [build_signal(s, cfg) for s in args.signal]  # unknown names fail before any run
     controllers = [controller_name(c) for c in args.controllers]
-    command = ["servohex", "compare", "--preset", args.preset, "--plant", plant, "--signal", ",".join(args.signal),
-               "--controllers", ",".join(controllers), *(["--t-end", f"{args.t_end!r}"] if args.t_end is not None else []), "--out", args.out]
+    command = [
+        "servohex",
+        "compare",
+        "--preset",
+        args.preset,
+        "--plant",
+        plant,
+        "--signal",
+        ",".join(args.signal),
+        "--controllers",
+        ",".join(controllers),
+        *(["--t-end", f"{args.t_end!r}"] if args.t_end is not None else []),
+        "--out",
+        args.out,
+    ]
     console = Console(highlight=False)
     try:
         with run_progress(console, f"{cfg.name}: {plant}") as progress:
-            comparison = compare(cfg, signals=signals, controllers=controllers, plant=plant, t_end=args.t_end, progress=progress,
-                                 out=args.out, resume=args.resume)
+            comparison = compare(
+                cfg, signals=signals, controllers=controllers, plant=plant, t_end=args.t_end, progress=progress, out=args.out, resume=args.resume
+            )
     except KeyboardInterrupt as exc:
         return interrupted(exc, command)
     for note in comparison.notes:
@@ -82,8 +93,7 @@ def run(args: argparse.Namespace) -> int:
     for row in comparison.rows():
         state = row["status"] + ("" if not row["error"] else f" ({row['error']})")
         console.print(
-            f"{row['signal']:<13} {row['controller']:<10} q_x {row['q_x']:9.4g}  q_xdd {row['q_xdd']:9.4g}  "
-            f"CPU median {row['cpu_median_us']:.3g} us  {state}",
+            f"{row['signal']:<13} {row['controller']:<10} q_x {row['q_x']:9.4g}  q_xdd {row['q_xdd']:9.4g}  CPU median {row['cpu_median_us']:.3g} us  {state}",
             soft_wrap=True,
         )
     console.print(f"{len(comparison.results)} runs in {comparison.wall_time:.1f} s; wrote {len(comparison.paths)} files under {args.out}", soft_wrap=True)

@@ -36,8 +36,8 @@ def run(args: argparse.Namespace) -> int:
     for column in ("name", "legs", "actuator", "description"):
         table.add_column(column)
     for name in presets():
-        cfg = load(name)
-        table.add_row(name, f"{cfg.n_legs} {cfg.leg_type}", cfg.actuator, cfg.description)
+        preset = load(name)
+        table.add_row(name, f"{preset.n_legs} {preset.leg_type}", preset.actuator, preset.description)
     console.print(table)
 
     table = Table(title="models", title_justify="left")

@@ -4,6 +4,7 @@ kinematics round trip at one pose."""
 from __future__ import annotations
 
 import argparse
+
 import numpy as np
 from rich.console import Console
 from rich.table import Table
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     for column in ("leg", "z (m)", "stroke margin (m)", "nearest end", "status"):
         table.add_column(column, justify="right")
     outside = {v["leg"]: v for v in report["violations"]}
-    for i, (z, margin) in enumerate(zip(report["z"], report["stroke_margin"])):
+    for i, (z, margin) in enumerate(zip(report["z"], report["stroke_margin"], strict=True)):
         end = "z = 0" if z < platform.stroke - z else "z = stroke"
         status = f"outside by {outside[i]['amount']:.6f} m" if i in outside else "ok"
         table.add_row(str(i), f"{z:.6f}", f"{margin:.6f}", end, status)

@@ -47,9 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="C[,C...]",
         help=f"hahn2005 only: controllers, comma-separated, case-insensitive (default: {','.join(HAHN_CONTROLLERS)})",
     )
-    parser.add_argument(
-        "--t-end", type=float, metavar="S", help="end time of every run in s (default: hahn2005 each signal's duration, nanua 0.5)"
-    )
+    parser.add_argument("--t-end", type=float, metavar="S", help="end time of every run in s (default: hahn2005 each signal's duration, nanua 0.5)")
     parser.add_argument(
         "--resume",
         action="store_true",

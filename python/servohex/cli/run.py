@@ -56,11 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "pneumatic preset, RATE for a hydraulic one)",
     )
     source = parser.add_mutually_exclusive_group()
+    source.add_argument("--signal", choices=SIGNALS, default="earthquake", help="command input, with its defaults (default: %(default)s)")
     source.add_argument(
-        "--signal", choices=SIGNALS, default="earthquake", help="command input, with its defaults (default: %(default)s)"
-    )
-    source.add_argument(
-        "--signal-file", type=Path, metavar="PATH",
+        "--signal-file",
+        type=Path,
+        metavar="PATH",
         help="command input from a trajectory CSV file instead: columns t, x, y, z, phi, theta, psi picked by header name, "
         "units from the header such as 'x [mm]', offsets from the home pose (see help(servohex.signals.from_csv); "
         "--signal-param sets its options, e.g. tolerance=1e-4 or relative=False)",
@@ -70,20 +70,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="a parameter of the signal as a Python literal, e.g. radius=0.03 or axis=[0,0,1]; repeatable "
-        "(see help(servohex.signals.<name>))",
+        help="a parameter of the signal as a Python literal, e.g. radius=0.03 or axis=[0,0,1]; repeatable (see help(servohex.signals.<name>))",
     )
     parser.add_argument("--t-end", type=float, metavar="S", help="end time in s (default: the signal's duration)")
     parser.add_argument("--ts", type=float, metavar="S", help="controller sample time in s (default: the preset's)")
-    parser.add_argument(
-        "--integrator", choices=("rk4", "dopri5"), default="rk4", help="plant integrator between samples (default: %(default)s)"
-    )
+    parser.add_argument("--integrator", choices=("rk4", "dopri5"), default="rk4", help="plant integrator between samples (default: %(default)s)")
     parser.add_argument("--substeps", type=int, metavar="N", help="RK4 steps per sample (default: the preset's)")
     parser.add_argument("--rtol", type=float, default=1e-8, metavar="R", help="dopri5 relative tolerance (default: %(default)g)")
     parser.add_argument("--atol", type=float, default=1e-8, metavar="A", help="dopri5 absolute tolerance (default: %(default)g)")
     parser.add_argument("--h-min", type=float, default=1e-9, metavar="S", help="dopri5 smallest step in s; a smaller one stops the run (default: %(default)g)")
     parser.add_argument(
-        "--settle", type=float, default=0.0, metavar="S",
+        "--settle",
+        type=float,
+        default=0.0,
+        metavar="S",
         help="settle time in s run before t = 0 with the reference held at its start pose, unrecorded, so the "
         "run starts from the closed loop's rest (default: %(default)g: from the plant's equilibrium)",
     )
@@ -91,12 +91,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_hydraulic_valve(parser, "valve of the hydraulic plants")
     parser.add_argument("--chambers", choices=("thermal", "hahn"), help="chamber equations of a pneumatic plant (default: the plant's)")
     parser.add_argument("--friction", choices=("stribeck", "viscous", "off"), help="friction law (default: the plant's)")
-    parser.add_argument(
-        "--end-stops", choices=("on", "off"), help="whether the end stops act (default: the plant's)"
-    )
-    parser.add_argument(
-        "--force", action="store_true", help="run even if the reference fails the feasibility check (stroke, singularity, speed)"
-    )
+    parser.add_argument("--end-stops", choices=("on", "off"), help="whether the end stops act (default: the plant's)")
+    parser.add_argument("--force", action="store_true", help="run even if the reference fails the feasibility check (stroke, singularity, speed)")
     parser.add_argument(
         "--out",
         type=Path,
@@ -121,9 +117,7 @@ def run(args: argparse.Namespace) -> int:
         signals.feasibility(cfg, signal)
     t_end = signal.duration if args.t_end is None else args.t_end
     console = Console(highlight=False)
-    console.print(
-        f"{cfg.name}: {plant} + {controller}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True
-    )
+    console.print(f"{cfg.name}: {plant} + {controller}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True)
 
     done = threading.Event()
     error: BaseException | None = None
@@ -169,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         written = write_outputs(result, summary, args.out)
         console.print("wrote " + ", ".join(str(p) for p in written), soft_wrap=True)
     if isinstance(error, KeyboardInterrupt):
-        console.print(f"interrupted at t = {result.t_reached:g} s; the partial result is marked status \"interrupted\"")
+        console.print(f'interrupted at t = {result.t_reached:g} s; the partial result is marked status "interrupted"')
         return 130
     if error is not None:
         fail(error)
@@ -196,9 +190,7 @@ def _signal(signals: Any, name: str, params: list[str], cfg: Any, **given: Any) 
 
 
 def _console_lines(s: dict[str, Any]) -> list[str]:
-    errors = ", ".join(
-        f"{dof} {s['max_error'][dof] * scale:.3g} {unit}" for dof, (scale, unit) in zip(s["max_error"], _SHOWN)
-    )
+    errors = ", ".join(f"{dof} {s['max_error'][dof] * scale:.3g} {unit}" for dof, (scale, unit) in zip(s["max_error"], _SHOWN, strict=True))
     return [
         f"status             {s['status']}" + ("" if s["error"] is None else f" at t = {s['error_time']:g} s"),
         f"max error          {errors}",
@@ -241,10 +233,7 @@ def summary_markdown(s: dict[str, Any]) -> str:
         f"- status: {s['status']}" + ("" if s["error"] is None else f" — {s['error']}"),
         f"- simulated: {s['t_reached']:g} s of {s['t_end']:g} s, {s['samples']} samples",
         f"- wall time: {s['wall_time']:.3f} s, real-time factor {s['real_time_factor']:.3g}",
-        (
-            f"- controller CPU time per step: median {s['controller_time_median'] * 1e6:.3g} µs, "
-            f"p99 {s['controller_time_p99'] * 1e6:.3g} µs"
-        ),
+        f"- controller CPU time per step: median {s['controller_time_median'] * 1e6:.3g} µs, p99 {s['controller_time_p99'] * 1e6:.3g} µs",
         f"- plant right-hand-side evaluations: {s['integrator_stats']['evaluations']}",
         "",
         "## Tracking error (pose − reference)",
@@ -252,7 +241,7 @@ def summary_markdown(s: dict[str, Any]) -> str:
         "| DOF | max abs | RMS | unit |",
         "|---|---:|---:|---|",
     ]
-    for dof, unit in zip(s["max_error"], _UNITS):
+    for dof, unit in zip(s["max_error"], _UNITS, strict=True):
         lines.append(f"| {dof} | {s['max_error'][dof]:.4g} | {s['rms_error'][dof]:.4g} | {unit} |")
     lines += ["", "## End-stop events", ""]
     if s["end_stop_events"]:

@@ -243,6 +243,23 @@ pub fn pressure_force<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T) 
     (p_i - p_a) * c(m.area_i) - (p_ii - p_a) * c(m.area_ii)
 }
 
+/// The chamber pressures (p_I, p_II) at rest that give the cylinder force `force` (N) with
+/// p_I + p_II = `sum` (Pa): [`pressure_force`] (Nanua eq. b10) solved on the line of constant
+/// sum, p_I = (F + A_II (Σ − p_a) + A_I p_a) / (A_I + A_II). Fails where a pressure would not be
+/// above the cavitation pressure (there the chamber pressure floors, [`chamber_pressure`], and
+/// the force differs): actuator `leg` cannot hold F at rest.
+pub fn rest_pressures(m: &HydraulicModel, leg: usize, force: f64, sum: f64) -> Result<(f64, f64)> {
+    let p_i = (force + m.area_ii * (sum - m.ambient_pressure) + m.area_i * m.ambient_pressure) / (m.area_i + m.area_ii);
+    let p_ii = sum - p_i;
+    let floor = m.cavitation_pressure;
+    if !(p_i > floor && p_ii > floor) {
+        return Err(Error::Pose(format!(
+            "leg {leg}: holding {force:.1} N at rest with p_I + p_II = {sum:.0} Pa needs p_I = {p_i:.0} Pa, p_II = {p_ii:.0} Pa: beyond what the cylinder can hold (both must be above the cavitation pressure {floor:.0} Pa)"
+        )));
+    }
+    Ok((p_i, p_ii))
+}
+
 /// [`pressure_force`] from the state (applies the cavitation floor).
 #[inline(always)]
 pub fn state_force<T: RealField + Copy>(m: &HydraulicModel, s: &HydraulicState<T>) -> T {

@@ -21,7 +21,7 @@
 //! At a centred zero-overlap spool (u_c = 0) the flow has a kink (the edges switch); the
 //! derivative is one-sided and the side is an argument ([`SpoolSide`]).
 
-use super::pneumatic::{derivatives_on_side, ChamberFormulation, Np, PneumaticModel, PneumaticState};
+use super::pneumatic::{derivatives_on_side, ChamberFormulation, PneumaticModel, PneumaticState};
 use super::valve::{SpoolSide, ValveDynamics};
 use crate::error::{Error, Result};
 use crate::MAX_LEGS;
@@ -156,15 +156,16 @@ impl Lp {
     }
 }
 
-/// LP for the n actuators of NP at the operating points `ops` (length n).
-pub fn lp(np: &Np, ops: &[LpOperatingPoint], side_at_zero: SpoolSide) -> Result<Lp> {
-    if ops.len() != np.n {
-        return Err(Error::Argument(format!("LP: {} operating points, expected n = {}", ops.len(), np.n)));
+/// LP for n alike actuators `m` at the operating points `ops`, one per actuator (1 ≤ n ≤ 8).
+pub fn lp(m: &PneumaticModel, ops: &[LpOperatingPoint], side_at_zero: SpoolSide) -> Result<Lp> {
+    let n = ops.len();
+    if !(1..=MAX_LEGS).contains(&n) {
+        return Err(Error::Argument(format!("LP: {n} operating points, expected one per actuator, 1 to {MAX_LEGS}")));
     }
     let zero = LpActuator { f0: 0.0, a: 0.0, b: 0.0, e_z: 0.0, e_zdot: 0.0, pressure_sum: 0.0 };
     let mut actuators = [zero; MAX_LEGS];
     for (k, op) in ops.iter().enumerate() {
-        actuators[k] = lp_actuator(&np.legs[k], op, side_at_zero)?;
+        actuators[k] = lp_actuator(m, op, side_at_zero)?;
     }
-    Ok(Lp { n: np.n, actuators })
+    Ok(Lp { n, actuators })
 }

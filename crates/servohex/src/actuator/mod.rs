@@ -2,15 +2,16 @@
 //!
 //! One concern per file:
 //! - [`valve`]: the pneumatic 5/3 valve, TV and LV (Hahn 10a, 10b), orifice areas (12c, 12d);
-//! - [`pneumatic`]: mass flows (12a, 12b, 12e), chambers (11, 13), bilinear form (13), force,
-//!   NP for n actuators (14);
+//! - [`pneumatic`]: mass flows (12a, 12b, 12e), chambers (11, 13), bilinear form (13), force;
 //! - [`linear_pneumatics`]: LP (15) by forward-mode AD;
 //! - [`hydraulic`]: orifice flows, chambers, cavitation floor, cylinder force (Nanua b1–b10);
 //! - [`servovalve`]: two-stage servovalve and proportional valve (Nanua app. B);
 //! - [`friction`]: viscous plus smoothed Stribeck friction;
 //! - [`end_stop`]: stiff one-sided stops at z = 0 and z = stroke;
-//! - [`command`]: the quantity and unit of a valve command, checked between controller and plant;
-//! - [`mod@bench`]: a single actuator pushing a mass, integrated by fixed-step RK4.
+//! - [`command`]: the quantity and unit of a valve command, checked between controller and plant.
+//!
+//! A single actuator pushing a mass is a plant of its own (`plant::actuator_bench`), run by the
+//! simulation loop (`sim::actuator_bench`).
 //!
 //! Conventions: SI, pressures absolute. z is the piston position from the chamber-I stop;
 //! chamber I extends the leg; the force along the leg is positive extending. Models are
@@ -23,7 +24,6 @@
 //! ([`friction::force`], which contains the viscous d_k ż), plus the end-stop force
 //! ([`end_stop::force`]).
 
-pub mod bench;
 pub mod command;
 pub mod end_stop;
 pub mod friction;
@@ -38,7 +38,7 @@ pub use end_stop::{Contact, EndStopModel};
 pub use friction::{FrictionLaw, FrictionModel};
 pub use hydraulic::{HydraulicModel, HydraulicState};
 pub use linear_pneumatics::{Lp, LpActuator, LpOperatingPoint};
-pub use pneumatic::{ChamberFormulation, Np, PneumaticModel, PneumaticState};
+pub use pneumatic::{ChamberFormulation, PneumaticModel, PneumaticState};
 pub use servovalve::{HydraulicValveKind, SpoolValveModel};
 pub use valve::{PneumaticValveModel, SpoolSide, ValveDynamics};
 

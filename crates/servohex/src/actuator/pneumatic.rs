@@ -1,7 +1,8 @@
 //! Servopneumatic actuator (Hahn sec. 2.2): mass flows through the control edges (Hahn eqs.
 //! 12a, 12b, 12e), the chamber pressure and temperature evolution (Hahn eqs. 11a–11d), the
-//! bilinear form used by the controllers (Hahn eq. 13), the actuator force, and NP for n ≤ 8
-//! actuators (Hahn eq. 14).
+//! bilinear form used by the controllers (Hahn eq. 13) and the actuator force. NP, the n
+//! actuators of a plant (Hahn eq. 14), is [`derivatives`] applied to each leg by the plant
+//! (`plant::ActuatedPlant`, every actuator's states contiguous in the plant state).
 //!
 //! # Chambers
 //!
@@ -51,7 +52,6 @@ use super::valve::{lv_acceleration, orifice_areas, tv_spool, PneumaticValveModel
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::c;
-use crate::MAX_LEGS;
 use nalgebra::RealField;
 use std::f64::consts::PI;
 
@@ -423,6 +423,22 @@ pub fn pressure_force<T: RealField + Copy>(m: &PneumaticModel, p_i: T, p_ii: T) 
     (p_i - p_a) * c(m.area_i) - (p_ii - p_a) * c(m.area_ii)
 }
 
+/// The chamber pressures (p_I, p_II) at rest that give the pressure force `force` (N) with
+/// p_I + p_II = `sum` (Pa): [`pressure_force`] solved on the line of constant sum,
+/// A_I (p_I − p_a) − A_II (Σ − p_I − p_a) = F, so p_I = (F + A_II (Σ − p_a) + A_I p_a) / (A_I + A_II)
+/// (F = A_k p_L of Hahn eq. 2f for the through-rod cylinder). Fails where a pressure would
+/// not be positive: actuator `leg` cannot hold F at rest.
+pub fn rest_pressures(m: &PneumaticModel, leg: usize, force: f64, sum: f64) -> Result<(f64, f64)> {
+    let p_i = (force + m.area_ii * (sum - m.ambient_pressure) + m.area_i * m.ambient_pressure) / (m.area_i + m.area_ii);
+    let p_ii = sum - p_i;
+    if !(p_i > 0.0 && p_ii > 0.0) {
+        return Err(Error::Pose(format!(
+            "leg {leg}: holding {force:.1} N at rest with p_I + p_II = {sum:.0} Pa needs p_I = {p_i:.0} Pa, p_II = {p_ii:.0} Pa: beyond what the actuator can hold (both must be > 0 Pa)"
+        )));
+    }
+    Ok((p_i, p_ii))
+}
+
 /// Air mass m = p V / (R T) of a chamber (kg).
 #[inline(always)]
 pub fn air_mass<T: RealField + Copy>(m: &PneumaticModel, p: T, temp: T, volume: T) -> T {
@@ -498,104 +514,6 @@ pub fn b_ai<T: RealField + Copy>(m: &PneumaticModel, z: T, p_i: T, side: SpoolSi
 #[inline(always)]
 pub fn b_aii<T: RealField + Copy>(m: &PneumaticModel, z: T, p_ii: T, side: SpoolSide) -> T {
     mdot_prime_ii(m, p_ii, side) * c(m.polytropic_exponent * m.gas_constant * m.supply_temperature) / m.volume_ii(z)
-}
-
-// ---- NP: n actuators (Hahn eq. 14) ---------------------------------------------------------
-
-/// NP: the actuator models of all n legs (Hahn eq. 14).
-///
-/// Flat state x_A ∈ R^{6n}, blocks of n in the order of Hahn 14b, extended by the chamber
-/// temperatures: (p_I, p_II, x_v, ẋ_v, T_I, T_II). With TV the x_v, ẋ_v blocks are unused
-/// (rates zero); with Hahn's formulation the temperature rates are zero.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Np {
-    /// Number of actuators n (1 ≤ n ≤ 8).
-    pub n: usize,
-    /// Model of actuator k; entries beyond n repeat the first.
-    pub legs: [PneumaticModel; MAX_LEGS],
-}
-
-impl Np {
-    /// One actuator model per leg of the config.
-    pub fn new(cfg: &Config, dynamics: ValveDynamics, formulation: ChamberFormulation) -> Result<Np> {
-        let m = PneumaticModel::new(cfg, dynamics, formulation)?;
-        Ok(Np { n: cfg.n_legs(), legs: [m; MAX_LEGS] })
-    }
-
-    /// Length of the flat state, 6n.
-    pub fn state_len(&self) -> usize {
-        PNEUMATIC_STATES * self.n
-    }
-
-    /// Actuator k's state from the flat x_A (k < n; panics if x_A is shorter than 6n — a
-    /// programming error, the checked entry point is [`Np::derivatives`]).
-    #[inline(always)]
-    pub fn unpack<T: Copy>(&self, x_a: &[T], k: usize) -> PneumaticState<T> {
-        let n = self.n;
-        PneumaticState {
-            p_i: x_a[k],
-            p_ii: x_a[n + k],
-            x_v: x_a[2 * n + k],
-            v_v: x_a[3 * n + k],
-            temp_i: x_a[4 * n + k],
-            temp_ii: x_a[5 * n + k],
-        }
-    }
-
-    /// Writes actuator k's state into the flat x_A (k < n; panics if x_A is shorter than 6n).
-    #[inline(always)]
-    pub fn pack<T: Copy>(&self, s: &PneumaticState<T>, x_a: &mut [T], k: usize) {
-        let n = self.n;
-        x_a[k] = s.p_i;
-        x_a[n + k] = s.p_ii;
-        x_a[2 * n + k] = s.x_v;
-        x_a[3 * n + k] = s.v_v;
-        x_a[4 * n + k] = s.temp_i;
-        x_a[5 * n + k] = s.temp_ii;
-    }
-
-    fn check(&self, what: &str, len: usize, expected: usize) -> Result<()> {
-        if len != expected {
-            return Err(Error::Argument(format!("NP: {what} has length {len}, expected {expected} (n = {})", self.n)));
-        }
-        Ok(())
-    }
-
-    /// ẋ_A = a_A(x) + b_A(x) u_A (Hahn eq. 14a) evaluated as the sum of the actuators' rates:
-    /// `(z, ż, u, x_A) => ẋ_A`. z, ż, u have length n, x_A and ẋ_A length 6n.
-    pub fn derivatives<T: RealField + Copy>(&self, z: &[T], zdot: &[T], u: &[T], x_a: &[T], dx_a: &mut [T]) -> Result<()> {
-        self.check("z", z.len(), self.n)?;
-        self.check("zdot", zdot.len(), self.n)?;
-        self.check("u", u.len(), self.n)?;
-        self.check("x_a", x_a.len(), self.state_len())?;
-        self.check("dx_a", dx_a.len(), self.state_len())?;
-        let n = self.n;
-        let (x_p, x_rest) = x_a.split_at(2 * n);
-        let (x_v, x_t) = x_rest.split_at(2 * n);
-        let (d_p, d_rest) = dx_a.split_at_mut(2 * n);
-        let (d_v, d_t) = d_rest.split_at_mut(2 * n);
-        for k in 0..n {
-            let s = PneumaticState { p_i: x_p[k], p_ii: x_p[n + k], x_v: x_v[k], v_v: x_v[n + k], temp_i: x_t[k], temp_ii: x_t[n + k] };
-            let d = derivatives(&self.legs[k], &s, z[k], zdot[k], u[k]);
-            d_p[k] = d.p_i;
-            d_p[n + k] = d.p_ii;
-            d_v[k] = d.x_v;
-            d_v[n + k] = d.v_v;
-            d_t[k] = d.temp_i;
-            d_t[n + k] = d.temp_ii;
-        }
-        Ok(())
-    }
-
-    /// Pressure forces F_p of all actuators (N) into `forces` (length n).
-    pub fn pressure_forces<T: RealField + Copy>(&self, x_a: &[T], forces: &mut [T]) -> Result<()> {
-        self.check("x_a", x_a.len(), self.state_len())?;
-        self.check("forces", forces.len(), self.n)?;
-        for k in 0..self.n {
-            forces[k] = pressure_force(&self.legs[k], x_a[k], x_a[self.n + k]);
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]

@@ -26,8 +26,9 @@
 //!
 //! Sensors: table pose and velocity, chamber pressures.
 
-use super::feedback_linearization::{leg_gain, rest_pressures, RMNP_SENSORS};
-use super::pole_placement::place_chain;
+use super::feedback_linearization::RMNP_SENSORS;
+use super::leg_space::{leg_gain, rest_pressures};
+use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
@@ -61,12 +62,7 @@ impl ComputedForce {
     pub fn new(config: &Config, platform: &Platform, model: Model) -> Result<ComputedForce> {
         let design = config.control.cf.as_ref().ok_or_else(|| Error::config("control.cf", "absent", "a [control.cf] table with the poles of CF"))?;
         let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
-        let (mut k1, mut k2) = (Vector6::zeros(), Vector6::zeros());
-        for (dof, p) in design.poles.iter().enumerate() {
-            let [a, b] = place_chain(p);
-            k1[dof] = a;
-            k2[dof] = b;
-        }
+        let [k1, k2] = chain_gains(&design.poles);
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &actuator, model, &home)?;
         let mut g = 0.0;

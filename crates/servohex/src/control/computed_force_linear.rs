@@ -23,7 +23,7 @@
 
 use super::computed_force::ComputedForce;
 use super::feedback_linearization::RMNP_SENSORS;
-use super::pole_placement::place_chain;
+use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, ValveDynamics};
@@ -35,7 +35,7 @@ use crate::mechanics::{linearize_at_rest, Actuation, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix6, SMatrix, Vector6};
 
 /// The CF-LM controller.
@@ -76,12 +76,7 @@ impl ComputedForceLinear {
         let b2_pinv = b2.transpose() * inv;
         let t0c = t0(&p0c)?;
         let t0c_inv = t0c.try_inverse().ok_or_else(|| Error::Pose("T0 is singular at the home pose".into()))?;
-        let (mut k1, mut k2) = (Vector6::zeros(), Vector6::zeros());
-        for (dof, p) in design.poles.iter().enumerate() {
-            let [a, b] = place_chain(p);
-            k1[dof] = a;
-            k2[dof] = b;
-        }
+        let [k1, k2] = chain_gains(&design.poles);
         let kp = ComputedForce::new(config, platform, Model::Rm)?.force_gain();
         Ok(ComputedForceLinear { n: platform.n, command_max: actuator.valve.command_max, actuator, p0c, t0c, t0c_inv, a21, a22, b2_pinv, f_c: lin.u_c, k1, k2, kp })
     }

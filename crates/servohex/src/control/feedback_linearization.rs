@@ -37,7 +37,7 @@
 //!
 //! i.e. 23d with the prefilter u'' = y⃛_d + K3 ÿ_d + K2 ẏ_d + K1 y_d. Then every DOF's error
 //! obeys e⃛ + K3 ë + K2 ė + K1 e = 0; K1, K2, K3 are diagonal, placed from three poles per DOF
-//! ([`super::pole_placement::place_chain`], `[control.fl] poles`). Hahn's 23e has no y⃛_d:
+//! ([`super::pole_placement::chain_gains`], `[control.fl] poles`). Hahn's 23e has no y⃛_d:
 //! with it alone the error equation is driven by −y⃛_d, so the output lags every reference
 //! whose jerk is not zero — relative degree 3 tracking needs the jerk term.
 //!
@@ -66,15 +66,16 @@
 //! Sensors: table pose and velocity, chamber pressures (Hahn: positions, velocities and
 //! pressures), and the table acceleration when Φ3 is measured.
 
-use super::pole_placement::place_chain;
+use super::leg_space::{leg_gain, rest_pressures};
+use super::pole_placement::chain_gains;
 use super::Controller;
-use crate::actuator::pneumatic::{a_ai, a_aii, b_ai, b_aii, pressure_force};
+use crate::actuator::pneumatic::{a_ai, a_aii, pressure_force};
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::{Config, FlDesign};
 use crate::error::{Error, Result};
 use crate::geometry::{c, t0, velocity_from_pose_rate};
 use crate::kinematics::{LegMatrix, LegVector};
-use crate::mechanics::{rm_dynamics, static_leg_forces, Model};
+use crate::mechanics::{rm_dynamics, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
@@ -93,7 +94,7 @@ pub struct RmnpModel {
     /// D_k: viscous damping of every leg (N s/m) (`friction.viscous`).
     pub damping: f64,
     /// g at rest in the home pose, per leg and side (N/(s m)): the floor reference.
-    rest_gain: [[f64; 2]; crate::MAX_LEGS],
+    rest_gain: [[f64; 2]; crate::geometry::MAX_LEGS],
 }
 
 /// What the controllers need of RMNP at one state.
@@ -114,14 +115,14 @@ pub struct RmnpTerms {
     /// J_t6(p0).
     pub jacobian: LegMatrix<f64>,
     /// g_i = A_I b_AI − A_II b_AII for the extend (0) and retract (1) branch (N/(s m)).
-    pub gain: [[f64; 2]; crate::MAX_LEGS],
+    pub gain: [[f64; 2]; crate::geometry::MAX_LEGS],
 }
 
 impl RmnpModel {
     /// The design model for a pneumatic configuration.
     pub fn new(config: &Config, platform: &Platform) -> Result<RmnpModel> {
         let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
-        let mut m = RmnpModel { platform: platform.clone(), actuator, damping: config.friction.viscous, rest_gain: [[0.0; 2]; crate::MAX_LEGS] };
+        let mut m = RmnpModel { platform: platform.clone(), actuator, damping: config.friction.viscous, rest_gain: [[0.0; 2]; crate::geometry::MAX_LEGS] };
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &m.actuator, Model::Rm, &home)?;
         for i in 0..platform.n {
@@ -152,7 +153,7 @@ impl RmnpModel {
         let t2 = t0(&Vector6::from_fn(|k, _| Dual2_64::new(p0[k], phi2[k], phi3[k])))?;
         let (t_dot, t_ddot) = (t2.map(|x| x.v1), t2.map(|x| x.v2));
         // drift of the pressure forces: Ḟ_p at u = 0
-        let mut gain = [[0.0; 2]; crate::MAX_LEGS];
+        let mut gain = [[0.0; 2]; crate::geometry::MAX_LEGS];
         let mut force_dual = LegVector::<Dual64>::zeros();
         for i in 0..n {
             let rate = a.area_i * a_ai(a, d.z_dot[i], d.z[i], p_i[i]) - a.area_ii * a_aii(a, d.z_dot[i], d.z[i], p_ii[i]);
@@ -204,40 +205,6 @@ fn side_index(v: f64) -> usize {
     }
 }
 
-/// g = A_I b_AI − A_II b_AII: leg-force rate per metre of spool (N/(s m)).
-#[inline]
-pub(crate) fn leg_gain(a: &PneumaticModel, z: f64, p_i: f64, p_ii: f64, side: SpoolSide) -> f64 {
-    a.area_i * b_ai(a, z, p_i, side) - a.area_ii * b_aii(a, z, p_ii, side)
-}
-
-/// z, p_I, p_II at rest in `pose`: the static leg forces of `model` held with
-/// p_I + p_II = p_S + p_R (the plant's equilibrium convention).
-pub(crate) fn rest_pressures(platform: &Platform, a: &PneumaticModel, model: Model, pose: &Vector6<f64>) -> Result<(LegVector<f64>, LegVector<f64>, LegVector<f64>)> {
-    let f = static_leg_forces(platform, model, pose)?;
-    let d = rm_dynamics(platform, pose, &Vector6::zeros())?;
-    let sum = a.supply_pressure + a.exhaust_pressure;
-    let (mut p_i, mut p_ii) = (LegVector::zeros(), LegVector::zeros());
-    for i in 0..platform.n {
-        // A_I (p_I − p_a) − A_II (sum − p_I − p_a) = F
-        let pi = (f[i] + a.area_ii * (sum - a.ambient_pressure) + a.area_i * a.ambient_pressure) / (a.area_i + a.area_ii);
-        p_i[i] = pi;
-        p_ii[i] = sum - pi;
-    }
-    Ok((d.z, p_i, p_ii))
-}
-
-/// Diagonal gains (K1, K2, K3) from three poles per DOF.
-pub(crate) fn third_order_gains(poles: &[[f64; 3]; 6]) -> [Vector6<f64>; 3] {
-    let mut k = [Vector6::zeros(); 3];
-    for (dof, p) in poles.iter().enumerate() {
-        let g = place_chain(p);
-        for j in 0..3 {
-            k[j][dof] = g[j];
-        }
-    }
-    k
-}
-
 /// The FL-RMNP controller.
 #[derive(Debug, Clone)]
 pub struct FlRmnp {
@@ -254,7 +221,7 @@ impl FlRmnp {
     pub fn new(config: &Config, platform: &Platform) -> Result<FlRmnp> {
         let design: &FlDesign = config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", "a [control.fl] table with the poles of FL-RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
-        let [k1, k2, k3] = third_order_gains(&design.poles);
+        let [k1, k2, k3] = chain_gains(&design.poles);
         Ok(FlRmnp { command_max: model.actuator.valve.command_max, model, k1, k2, k3, measured_acceleration: design.measured_acceleration })
     }
 

@@ -41,7 +41,11 @@
 //! Design rule: per DOF k the error dynamics m_kk ë + K_v,k ė + K_p,k e = 0 with m_kk the
 //! diagonal of M(p0) at home: K_p = m ω², K_v = 2 ζ ω m. The spool gain makes the force loop
 //! a first-order lag of bandwidth ω_f at home: k_f = ω_f / (∂Ḟ/∂x_s), with ∂Ḟ/∂x_s the
-//! force-rate gain of the blocked cylinder at the home pressures.
+//! force-rate gain of the blocked cylinder at the home pressures: leg 0's static force held with
+//! p_I + p_II = p_s + p_r ([`hydraulic::rest_pressures`]) by the gauge force law
+//! A_I p_I − A_II p_II. The plant and the force loop include the ambient pressure on the rod end;
+//! the design point leaves it out (0.2 % lower p_I on nanua-hydraulic, k_f 0.9 % lower, FORCE
+//! 5 ms slower to reach the step), which keeps the documented reproduction.
 
 use super::Controller;
 use crate::actuator::hydraulic::{self, regularised_sqrt};
@@ -83,9 +87,11 @@ impl ForceFeedback {
         let ik = inverse_kinematics(platform, &home)?;
         let z0 = ik.z[0];
         let f_static = mechanics::static_leg_forces(platform, Model::Nm, &home)?[0];
-        let sum = cylinder.supply_pressure + cylinder.return_pressure;
-        let p_i = (f_static + cylinder.area_ii * sum) / (cylinder.area_i + cylinder.area_ii);
-        let p_ii = sum - p_i;
+        // the design point: leg 0's static force held with p_I + p_II = p_s + p_r by the gauge
+        // force law A_I p_I − A_II p_II (the rod end's ambient term left out, as in the published
+        // reproduction; with it k_f is 0.9 % higher and FORCE reaches its final value 5 ms sooner)
+        let gauge = HydraulicModel { ambient_pressure: 0.0, ..cylinder };
+        let (p_i, p_ii) = hydraulic::rest_pressures(&gauge, 0, f_static, cylinder.supply_pressure + cylinder.return_pressure)?;
         let dx = 1e-3 * cylinder.spool_max;
         let flows = hydraulic::chamber_flows(&cylinder, p_i, p_ii, dx);
         let rate = cylinder.bulk_modulus * (cylinder.area_i * flows.q_i / cylinder.volume_i(z0) - cylinder.area_ii * flows.q_ii / cylinder.volume_ii(z0)) / dx;

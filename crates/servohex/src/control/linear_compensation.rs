@@ -51,7 +51,8 @@
 //! Away from the home pose the decoupling degrades with the linearisation error; GS-LMLP
 //! ([`super::gain_scheduling`]) re-derives the model at the current point.
 
-use super::feedback_linearization::{rmnp_sensors, third_order_gains};
+use super::feedback_linearization::rmnp_sensors;
+use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::config::{Config, FlDesign};
 use crate::error::{Error, Result};
@@ -59,7 +60,7 @@ use crate::kinematics::LegVector;
 use crate::plant::{LinearModel, LmlpVector, Lmlp, Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{SMatrix, Vector6};
 
 /// The design model LMLP of the controller `name`; a hydraulic configuration is an error that
@@ -121,7 +122,7 @@ impl LmlpLaw {
     /// The law of the controller `name` from `[control.fl]` of a pneumatic configuration.
     pub fn new(config: &Config, lmlp: &Lmlp, name: &str) -> Result<LmlpLaw> {
         let design: &FlDesign = config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", format!("a [control.fl] table with the poles of {name} (shared with FL-RMNP)")))?;
-        let [k1, k2, k3] = third_order_gains(&design.poles);
+        let [k1, k2, k3] = chain_gains(&design.poles);
         Ok(LmlpLaw { n: lmlp.platform().n, k1, k2, k3, command_max: lmlp.actuator().valve.command_max, measured_acceleration: design.measured_acceleration })
     }
 

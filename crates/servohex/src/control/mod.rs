@@ -6,6 +6,7 @@ pub mod computed_force_linear;
 pub mod feedback_linearization;
 pub mod force_feedback;
 pub mod gain_scheduling;
+pub mod leg_space;
 pub mod linear_compensation;
 pub mod multi_sensor;
 pub mod pd;

@@ -12,13 +12,8 @@
 //!
 //! M_z z̈ = F − D ż,  Ḟ = G u − K_a ż,
 //!
-//! - M_z = (J_t6 M⁻¹ J_t6ᵀ)⁻¹: the leg-space mass matrix of NM (the forces F that give the
-//!   leg accelerations z̈);
-//! - D = d I: viscous leg damping (`friction.viscous`);
-//! - K_a = diag(n (A_I² p_I / V_I + A_II² p_II / V_II)): the air springs of the two chambers
-//!   (the ż-coefficients a_AI, a_AII of Hahn 13c times the areas);
-//! - G = diag(k_v g_i), g_i the mean over spool sides of A_I b_AI − A_II b_AII: valve command
-//!   to force rate (Hahn 13c with TV).
+//! with the leg-space mass matrix M_z, the viscous damping D, the air springs K_a and the valve
+//! gains G of [`super::leg_space`].
 //!
 //! # Design rule: place the poles on M_z, not on its diagonal
 //!
@@ -44,85 +39,16 @@
 //! The reference terms are those of Hahn 20 (no jerk, no air-spring feed-forward), so MS
 //! tracks with a lag that grows with the command frequency.
 
-use super::feedback_linearization::{leg_gain, rest_pressures};
+use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::characteristic;
 use super::{kinematic_prefilter, Controller};
-use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
-use crate::mechanics::{dynamics, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use nalgebra::{DMatrix, SMatrix, Vector6};
-
-/// A leg-space matrix of the six legs the leg-space design admits (J_t6 M⁻¹ J_t6ᵀ is singular
-/// for more legs).
-pub type LegSquare = SMatrix<f64, 6, 6>;
-
-/// The legs linearised at rest in the home pose (shared by MS and PVG; see the module doc).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LegSpaceModel {
-    /// Number of legs n.
-    pub n: usize,
-    /// M_z = (J_t6 M⁻¹ J_t6ᵀ)⁻¹ (kg), n × n.
-    pub mass: DMatrix<f64>,
-    /// k_a per leg (N/m).
-    pub air_spring: LegVector<f64>,
-    /// g = mean over spool sides of A_I b_AI − A_II b_AII per leg (N/(s m)).
-    pub spool_gain: LegVector<f64>,
-    /// k_v (m/V).
-    pub valve_gain: f64,
-    /// d (N s/m).
-    pub damping: f64,
-}
-
-impl LegSpaceModel {
-    /// The model of a pneumatic configuration at its home pose.
-    pub fn new(config: &Config, platform: &Platform) -> Result<LegSpaceModel> {
-        let a = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
-        let home = Vector6::from_column_slice(&config.geometry.home_pose);
-        let (z, p_i, p_ii) = rest_pressures(platform, &a, Model::Nm, &home)?;
-        let d = dynamics(platform, Model::Nm, &home, &Vector6::zeros())?;
-        let n = platform.n;
-        if n != 6 {
-            return Err(Error::Argument(format!("MS and PVG place their poles on the leg-space model of 6 legs (J_t6 M⁻¹ J_t6ᵀ is singular for more); the config has {n}")));
-        }
-        let j = d.jacobian.rows(0, n).into_owned();
-        let compliance = &j * d.factor()?.inverse() * j.transpose();
-        let mass = compliance.try_inverse().ok_or_else(|| Error::Pose("J_t6 M⁻¹ J_t6ᵀ is singular at the home pose".into()))?;
-        let (mut air_spring, mut spool_gain) = (LegVector::zeros(), LegVector::zeros());
-        for i in 0..n {
-            air_spring[i] = a.polytropic_exponent * (a.area_i * a.area_i * p_i[i] / a.volume_i(z[i]) + a.area_ii * a.area_ii * p_ii[i] / a.volume_ii(z[i]));
-            spool_gain[i] = 0.5 * (leg_gain(&a, z[i], p_i[i], p_ii[i], SpoolSide::Extend) + leg_gain(&a, z[i], p_i[i], p_ii[i], SpoolSide::Retract));
-        }
-        Ok(LegSpaceModel { n, mass, air_spring, spool_gain, valve_gain: a.valve.gain, damping: config.friction.viscous })
-    }
-
-    /// Masses of the leg-space modes, 1/eig(J_t6 M⁻¹ J_t6ᵀ), ascending (kg).
-    pub fn modal_masses(&self) -> Vec<f64> {
-        let mut m: Vec<f64> = self.mass.clone().symmetric_eigen().eigenvalues.iter().copied().collect();
-        m.sort_by(f64::total_cmp);
-        m
-    }
-
-    /// diag(v) as an n × n matrix.
-    pub(crate) fn diagonal(&self, v: &LegVector<f64>) -> DMatrix<f64> {
-        DMatrix::from_diagonal(&v.rows(0, self.n).into_owned())
-    }
-}
-
-/// A 6 × 6 design matrix as a [`LegSquare`].
-pub(crate) fn padded(m: &DMatrix<f64>) -> LegSquare {
-    LegSquare::from_fn(|i, j| m[(i, j)])
-}
-
-/// The first six entries of a leg vector (the legs of the leg-space design).
-#[inline(always)]
-pub(crate) fn six(v: &LegVector<f64>) -> Vector6<f64> {
-    v.fixed_rows::<6>(0).into_owned()
-}
+use nalgebra::DMatrix;
 
 /// The MS controller.
 #[derive(Debug, Clone)]

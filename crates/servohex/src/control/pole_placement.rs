@@ -15,7 +15,7 @@
 //! diagonalisable and its eigenvalues can be checked to round-off).
 
 use crate::error::{Error, Result};
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, Vector6};
 
 /// Coefficients c_0 … c_{N−1} of the monic polynomial Π_j (s − λ_j) (the leading 1 omitted).
 pub fn characteristic<const N: usize>(poles: &[f64; N]) -> [f64; N] {
@@ -53,6 +53,19 @@ pub fn place<const N: usize>(open_loop: &[f64; N], b: f64, poles: &[f64; N]) -> 
 /// (K_1, …, K_N) returned in this order.
 pub fn place_chain<const N: usize>(poles: &[f64; N]) -> [f64; N] {
     characteristic(poles)
+}
+
+/// Diagonal gains (K_1, …, K_N) of six decoupled chains of N integrators, one per DOF, from N
+/// poles each ([`place_chain`]): K_j[dof] is the gain of e⁽ʲ⁻¹⁾ of that DOF. CF and SM place
+/// N = 2 (e, ė), FL-RMNP, FL-LMLP and GS-LMLP N = 3 (e, ė, ë).
+pub fn chain_gains<const N: usize>(poles: &[[f64; N]; 6]) -> [Vector6<f64>; N] {
+    let mut k = [Vector6::zeros(); N];
+    for (dof, p) in poles.iter().enumerate() {
+        for (kj, g) in k.iter_mut().zip(place_chain(p)) {
+            kj[dof] = g;
+        }
+    }
+    k
 }
 
 /// The closed-loop matrix of the companion form under u = −k y-derivatives: for checks.

@@ -9,7 +9,7 @@
 //! the leg-space model M_z z̈ = F − D ż they carry the same information, and z̈ needs no
 //! static-load offset.
 //!
-//! # Design model: the legs of MS ([`super::multi_sensor`]) with LV (Hahn 10b)
+//! # Design model: the legs of MS ([`super::leg_space`]) with LV (Hahn 10b)
 //!
 //! M_z z⃛ = G_x x_v − K_a ż − D z̈,  ẍ_v = −ω_v² x_v − 2 ζ_v ω_v ẋ_v + k_v ω_v² u,
 //!
@@ -40,7 +40,7 @@
 //! measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L places the
 //! eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
 
-use super::multi_sensor::{padded, six, LegSpaceModel, LegSquare};
+use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::{ackermann, characteristic};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Config;
@@ -49,7 +49,7 @@ use crate::kinematics::LegVector;
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
 /// The PVG controller.

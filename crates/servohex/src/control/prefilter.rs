@@ -4,18 +4,22 @@
 //! With the reference pose p_d = (r, η), η = (φ, θ, ψ), A = A^{RL0}(η), the table joint
 //! arms A a_i and the base joints B_i (all in R):
 //!
-//! - l_i = r + A a_i − B_i,  z_i = |l_i| − L_0,  n_i = l_i / |l_i|   (z_d = t_t(p_d), 3a);
+//! - l_i = r + A a_i − B_i,  z_i = |l_i| − L_0,  n_i = l_i / |l_i|   (z_d = t_t(p_d), 3a): the
+//!   leg vectors of the inverse kinematics ([`crate::kinematics::leg_geometry`], their one
+//!   home), so z_d is the inverse kinematics' z to the bit;
 //! - ω = H0⁻¹(η) η̇ (Hahn 2b, ω in R) and its rate ω̇ = H0⁻¹ η̈ + Ḣ0⁻¹ η̇, both in closed form;
 //! - l̇_i = ṙ + ω × A a_i,  ż_i = n_iᵀ l̇_i   (ż_d = J_t6 v_d, 3a);
 //! - z̈_i = n_iᵀ (r̈ + ω̇ × A a_i + ω × (ω × A a_i)) + (|l̇_i|² − ż_i²) / |l_i|.
 //!
 //! The position-and-velocity core ([`kinematic_prefilter_rates`]) is what PD needs; MS and PVG
 //! feed back z̈ too and take the acceleration extension ([`kinematic_prefilter`]). Neither
-//! builds J_t6 or T0: per leg one rotation of a_i, one square root and a few dot products.
+//! builds J_t6 or T0 nor stores the inverse kinematics: per leg the leg vector and a few dot
+//! and cross products. The reference pose is checked where the reference enters (its
+//! feasibility check runs the inverse kinematics on every sample).
 
-use crate::error::{Error, Result};
-use crate::geometry::rotation;
-use crate::kinematics::LegVector;
+use crate::error::Result;
+use crate::geometry::{c, split_pose};
+use crate::kinematics::{leg_geometry, LegGeometry, LegVector};
 use crate::platform::Platform;
 use crate::signals::Reference;
 use nalgebra::{Matrix3, Vector3};
@@ -38,8 +42,8 @@ pub struct LegReference {
 /// The reference table motion in R that every leg shares.
 struct TableMotion {
     r: Vector3<f64>,
-    r_dot: Vector3<f64>,
     rotation: Matrix3<f64>,
+    r_dot: Vector3<f64>,
     /// ω = H0⁻¹(η) η̇.
     omega: Vector3<f64>,
     /// (sin φ, cos φ, sin θ, cos θ) for ω̇.
@@ -53,10 +57,11 @@ impl TableMotion {
         let (s1, c1) = p[3].sin_cos();
         let (s2, c2) = p[4].sin_cos();
         let (dphi, dtheta, dpsi) = (v[3], v[4], v[5]);
+        let (r, rotation) = split_pose(p);
         TableMotion {
-            r: Vector3::new(p[0], p[1], p[2]),
+            r,
+            rotation,
             r_dot: Vector3::new(v[0], v[1], v[2]),
-            rotation: rotation(p[3], p[4], p[5]),
             omega: Vector3::new(dphi + s2 * dpsi, c1 * dtheta - s1 * c2 * dpsi, s1 * dtheta + c1 * c2 * dpsi),
             trig: [s1, c1, s2, c2],
         }
@@ -75,50 +80,22 @@ impl TableMotion {
     }
 }
 
-/// Position and velocity of leg i along the reference motion.
-struct LegMotion {
-    z: f64,
-    z_dot: f64,
-    /// 1/|l_i|.
-    inverse_length: f64,
-    unit: Vector3<f64>,
-    /// A a_i.
-    arm: Vector3<f64>,
-    /// l̇_i.
-    rate: Vector3<f64>,
-}
-
-/// The core: l_i, z_i, n_i, l̇_i, ż_i (Hahn 3a).
+/// Leg i along the reference motion: its geometry, l̇_i and ż_i (Hahn eq. 3a).
 #[inline(always)]
-fn leg_motion(platform: &Platform, m: &TableMotion, i: usize) -> Result<LegMotion> {
-    let arm = m.rotation * platform.table_joints[i];
-    let vector = m.r + arm - platform.base_joints[i];
-    let length = vector.norm();
-    if !(length > 1e-12) {
-        return Err(Error::Pose(format!("leg {i} has zero length: base and table joints coincide")));
-    }
-    // one division per leg: it is the costliest operation of the loop
-    let inverse_length = 1.0 / length;
-    let unit = vector * inverse_length;
-    let rate = m.r_dot + m.omega.cross(&arm);
-    Ok(LegMotion { z: length - platform.length_at_zero, z_dot: unit.dot(&rate), inverse_length, unit, arm, rate })
-}
-
-/// The acceleration extension: z̈_i from the core's leg motion.
-#[inline(always)]
-fn leg_acceleration(leg: &LegMotion, r_ddot: &Vector3<f64>, omega: &Vector3<f64>, omega_dot: &Vector3<f64>) -> f64 {
-    let top = r_ddot + omega_dot.cross(&leg.arm) + omega.cross(&omega.cross(&leg.arm));
-    leg.unit.dot(&top) + (leg.rate.norm_squared() - leg.z_dot * leg.z_dot) * leg.inverse_length
+fn leg_motion(platform: &Platform, m: &TableMotion, i: usize) -> Result<(LegGeometry<f64>, Vector3<f64>, f64)> {
+    let leg = leg_geometry(platform, i, &m.r, &m.rotation)?;
+    let rate = m.r_dot + m.omega.cross(&leg.arm);
+    Ok((leg, rate, leg.unit.dot(&rate)))
 }
 
 /// z_d and ż_d of Hahn (3a) for one reference sample.
 pub fn kinematic_prefilter_rates(platform: &Platform, r: &Reference) -> Result<LegRates> {
     let m = TableMotion::new(r);
+    let l0: f64 = c(platform.length_at_zero);
     let mut out = LegRates { z: LegVector::zeros(), z_dot: LegVector::zeros() };
     for i in 0..platform.n {
-        let leg = leg_motion(platform, &m, i)?;
-        out.z[i] = leg.z;
-        out.z_dot[i] = leg.z_dot;
+        let (leg, _, z_dot) = leg_motion(platform, &m, i)?;
+        (out.z[i], out.z_dot[i]) = (leg.length - l0, z_dot);
     }
     Ok(out)
 }
@@ -126,14 +103,16 @@ pub fn kinematic_prefilter_rates(platform: &Platform, r: &Reference) -> Result<L
 /// z_d, ż_d and z̈_d of Hahn (3a) for one reference sample.
 pub fn kinematic_prefilter(platform: &Platform, r: &Reference) -> Result<LegReference> {
     let m = TableMotion::new(r);
-    let omega_dot = m.angular_acceleration(r);
+    let (omega, omega_dot) = (m.omega, m.angular_acceleration(r));
     let r_ddot = Vector3::new(r.acceleration[0], r.acceleration[1], r.acceleration[2]);
+    let l0: f64 = c(platform.length_at_zero);
     let mut out = LegReference { z: LegVector::zeros(), z_dot: LegVector::zeros(), z_ddot: LegVector::zeros() };
     for i in 0..platform.n {
-        let leg = leg_motion(platform, &m, i)?;
-        out.z[i] = leg.z;
-        out.z_dot[i] = leg.z_dot;
-        out.z_ddot[i] = leg_acceleration(&leg, &r_ddot, &m.omega, &omega_dot);
+        let (leg, rate, z_dot) = leg_motion(platform, &m, i)?;
+        let top = r_ddot + omega_dot.cross(&leg.arm) + omega.cross(&omega.cross(&leg.arm));
+        (out.z[i], out.z_dot[i]) = (leg.length - l0, z_dot);
+        // divided by |l_i| as the unit vector is: times the reciprocal
+        out.z_ddot[i] = leg.unit.dot(&top) + (rate.norm_squared() - z_dot * z_dot) * (1.0 / leg.length);
     }
     Ok(out)
 }

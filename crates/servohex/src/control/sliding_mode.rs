@@ -66,7 +66,7 @@
 //! is measured).
 
 use super::feedback_linearization::{rmnp_sensors, RmnpModel};
-use super::pole_placement::place_chain;
+use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::config::Config;
 use crate::error::{Error, Result};
@@ -131,12 +131,7 @@ impl SlidingMode {
         let design = config.control.sm.as_ref().ok_or_else(|| Error::config("control.sm", "absent", "a [control.sm] table with the SM design"))?;
         let pn = config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section: SM is designed on RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
-        let (mut c1, mut c2) = (Vector6::zeros(), Vector6::zeros());
-        for (dof, p) in design.surface_poles.iter().enumerate() {
-            let [a, b] = place_chain(p);
-            c1[dof] = a;
-            c2[dof] = b;
-        }
+        let [c1, c2] = chain_gains(&design.surface_poles);
         let coupling = mass_error_bound(platform, &Vector6::from_column_slice(&config.geometry.home_pose), design.mass_uncertainty)?;
         // (I − |E|) is a Z-matrix: its inverse is ≥ 0 exactly when the gain condition can be met
         let inverse = (Matrix6::identity() - coupling)

@@ -66,8 +66,8 @@ fn frame<T: RealField + Copy>(ex: &Vector3<T>, ey: &Vector3<T>, ez: &Vector3<T>)
 }
 
 /// Housing and piston orientations of every leg at the pose of `ik` (Hahn 3c).
-pub fn leg_frames<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegFrames<T>; crate::MAX_LEGS]> {
-    let mut out = [LegFrames { housing: Matrix3::zeros(), piston: Matrix3::zeros() }; crate::MAX_LEGS];
+pub fn leg_frames<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegFrames<T>; crate::geometry::MAX_LEGS]> {
+    let mut out = [LegFrames { housing: Matrix3::zeros(), piston: Matrix3::zeros() }; crate::geometry::MAX_LEGS];
     for i in 0..ik.n {
         let u = ik.legs[i].unit;
         let (ex, ey, _) = joint_frame(&platform.base_axes[i].map(c::<T>), &u, i, "base")?;
@@ -86,9 +86,9 @@ pub fn leg_frames<T: RealField + Copy>(platform: &Platform, ik: &InverseKinemati
 }
 
 /// Velocity Jacobians of every leg (Hahn 3d): table joint, housing and piston angular velocity.
-pub fn leg_jacobians<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegJacobians<T>; crate::MAX_LEGS]> {
+pub fn leg_jacobians<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegJacobians<T>; crate::geometry::MAX_LEGS]> {
     let zero = Matrix3x6::zeros();
-    let mut out = [LegJacobians { top: zero, housing_omega: zero, piston_omega: zero }; crate::MAX_LEGS];
+    let mut out = [LegJacobians { top: zero, housing_omega: zero, piston_omega: zero }; crate::geometry::MAX_LEGS];
     let at = ik.rotation.transpose();
     // ω_0 in R = [0, A] v0
     let mut table_omega = Matrix3x6::zeros();

@@ -6,7 +6,7 @@
 //! - [`forward`]: p0 = t_t^{-1}(z) by damped Newton (Hahn 3b);
 //! - [`workspace`]: stroke limits, Jacobian conditioning, trajectory checks.
 //!
-//! Leg arrays have capacity [`crate::MAX_LEGS`]; only the first `platform.n` entries are used,
+//! Leg arrays have capacity [`crate::geometry::MAX_LEGS`]; only the first `platform.n` entries are used,
 //! the rest are zero, so that n = 6, 7 and 8 share one allocation-free code path.
 
 pub mod forward;
@@ -15,13 +15,13 @@ pub mod leg;
 pub mod workspace;
 
 pub use forward::{forward_kinematics, FkOptions, FkSolution};
-pub use inverse::{inverse_kinematics, jacobian, jacobian_dot_v, InverseKinematics, LegGeometry};
+pub use inverse::{inverse_kinematics, jacobian, jacobian_dot_v, leg_geometry, InverseKinematics, LegGeometry};
 pub use leg::{leg_frames, leg_jacobians, LegFrames, LegJacobians};
 pub use workspace::{check_pose, check_trajectory, jacobian_condition, PoseReport, StrokeViolation};
 
 use nalgebra::{SMatrix, SVector};
 
 /// One value per leg (entries ≥ n are zero).
-pub type LegVector<T> = SVector<T, { crate::MAX_LEGS }>;
+pub type LegVector<T> = SVector<T, { crate::geometry::MAX_LEGS }>;
 /// One row per leg and one column per table DOF (rows ≥ n are zero).
-pub type LegMatrix<T> = SMatrix<T, { crate::MAX_LEGS }, 6>;
+pub type LegMatrix<T> = SMatrix<T, { crate::geometry::MAX_LEGS }, 6>;

@@ -55,7 +55,8 @@ pub mod statics;
 
 pub(crate) use crate::geometry::to_f64;
 use crate::error::{Error, Result};
-use crate::kinematics::{LegMatrix, LegVector};
+use crate::geometry::check_velocity_values;
+use crate::kinematics::{inverse_kinematics, InverseKinematics, LegMatrix, LegVector};
 use crate::platform::Platform;
 use nalgebra::{Matrix6, RealField, Vector6};
 
@@ -144,11 +145,28 @@ impl<T: RealField + Copy> Dynamics<T> {
     }
 }
 
-/// M, q_G, q_W and J_t6 of `model` at (p0, v0).
+/// M, q_G, q_W and J_t6 of `model` at (p0, v0). Fails for an inadmissible velocity or pose
+/// ([`crate::geometry::check_velocity_values`], [`crate::geometry::check_pose_values`], in
+/// this order) and where the model does.
 pub fn dynamics<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    check_velocity_values("v0", v0)?;
+    terms(platform, model, &inverse_kinematics(platform, p0)?, v0)
+}
+
+/// [`dynamics`] at the pose of the inverse kinematics `ik` (Hahn eq. 3a), for a caller that needs
+/// the leg vectors as well (a plant: J̇_t6 v0 of its outputs) and computes them once. Fails for
+/// an inadmissible velocity and where the model does.
+pub fn dynamics_at<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    check_velocity_values("v0", v0)?;
+    terms(platform, model, ik, v0)
+}
+
+/// The terms of `model` at the pose of `ik` and the velocity v0 (checked by the callers).
+#[inline]
+fn terms<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
     match model {
-        Model::Nm => nm_dynamics(platform, p0, v0),
-        Model::Rm => rm_dynamics(platform, p0, v0),
+        Model::Nm => multibody::nm_terms(platform, ik, v0),
+        Model::Rm => Ok(reduced::rm_terms(platform, ik, v0)),
     }
 }
 

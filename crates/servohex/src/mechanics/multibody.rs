@@ -68,7 +68,7 @@
 //! Everything is generic over the scalar; with f64 it allocates nothing.
 
 use super::inertia::JointInertia;
-use super::reduced::{gravity_vector, leg_geometries, rm_from_geometry};
+use super::reduced::{gravity_vector, rm_terms};
 use super::Dynamics;
 use crate::config::LegType;
 use crate::error::{Error, Result};
@@ -336,9 +336,14 @@ fn local_terms<T: RealField + Copy>(
 /// [`crate::geometry::check_velocity_values`]) and for poses where a leg has zero length or a
 /// universal joint is in gimbal lock ([`crate::error::Error::Pose`]).
 pub fn nm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
-    crate::geometry::check_velocity_values("v0", v0)?;
-    let (legs, a) = leg_geometries(platform, p0)?;
-    let mut out = rm_from_geometry(platform, &legs, &a, v0);
+    super::dynamics(platform, super::Model::Nm, p0, v0)
+}
+
+/// NM terms at the pose of `ik`; the velocity is checked by the caller
+/// ([`super::dynamics`]).
+pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    let (legs, a) = (&ik.legs, ik.rotation);
+    let mut out = rm_terms(platform, ik, v0);
     let rdot = Vector3::new(v0[0], v0[1], v0[2]);
     let w0 = a * Vector3::new(v0[3], v0[4], v0[5]);
     let g = gravity_vector::<T>(platform);

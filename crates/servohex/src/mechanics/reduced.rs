@@ -13,11 +13,10 @@
 
 use super::inertia::JointInertia;
 use super::Dynamics;
-use crate::error::{Error, Result};
-use crate::geometry::{c, check_pose_values, check_velocity_values, skew, split_pose};
-use crate::kinematics::{LegMatrix, LegVector};
+use crate::error::Result;
+use crate::geometry::{c, skew};
+use crate::kinematics::{jacobian, InverseKinematics};
 use crate::platform::Platform;
-use crate::MAX_LEGS;
 use nalgebra::{Matrix3, Matrix6, RealField, Vector3, Vector6};
 
 /// M0, q_G0, q_W0 of the table at rotation `a` = A^{RL0} and body rate `w` = ω in L0.
@@ -47,60 +46,19 @@ pub(crate) fn gravity_vector<T: RealField + Copy>(platform: &Platform) -> Vector
     Vector3::new(T::zero(), T::zero(), -c::<T>(platform.gravity))
 }
 
-/// Geometry of one leg at a pose, in R: arm A a_i (P0 → S_i), unit vector u_i and length L_i.
-/// The formulas of [`crate::kinematics::inverse_kinematics`], evaluated inline on the hot path.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Leg<T: RealField + Copy> {
-    pub arm: Vector3<T>,
-    pub unit: Vector3<T>,
-    pub length: T,
-}
-
-/// The legs at p0 (entries ≥ n zero) and A^{RL0}; fails for an inadmissible pose
-/// ([`check_pose_values`]) or if a leg has zero length.
+/// RM terms at the pose of `ik` (Hahn eq. 3a, Hahn eq. 7b): M0, q_G0, q_W0, J_t6 and z from the inverse
+/// kinematics, ż = J_t6 v0. The velocity is checked by the caller ([`super::dynamics`]).
 #[inline]
-pub(crate) fn leg_geometries<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>) -> Result<([Leg<T>; MAX_LEGS], Matrix3<T>)> {
-    check_pose_values("p0", p0)?;
-    let (r, a) = split_pose(p0);
-    let z = Vector3::zeros();
-    let mut legs = [Leg { arm: z, unit: z, length: T::zero() }; MAX_LEGS];
-    for (i, leg) in legs.iter_mut().enumerate().take(platform.n) {
-        let arm = a * platform.table_joints[i].map(c::<T>);
-        let l = r + arm - platform.base_joints[i].map(c::<T>);
-        let length = l.norm();
-        if !(length > c(1e-12)) {
-            return Err(Error::Pose(format!("leg {i} has zero length: base and table joints coincide")));
-        }
-        *leg = Leg { arm, unit: l * (T::one() / length), length };
-    }
-    Ok((legs, a))
-}
-
-/// RM terms plus J_t6 (row i = [u_iᵀ, (Aᵀ (A a_i × u_i))ᵀ], Hahn 3a), z and ż.
-#[inline]
-pub(crate) fn rm_from_geometry<T: RealField + Copy>(platform: &Platform, legs: &[Leg<T>; MAX_LEGS], a: &Matrix3<T>, v0: &Vector6<T>) -> Dynamics<T> {
+pub(crate) fn rm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Dynamics<T> {
     let w = Vector3::new(v0[3], v0[4], v0[5]);
-    let (mass, bias, weight) = table_terms(platform, a, &w);
-    let mut jacobian = LegMatrix::zeros();
-    let mut z = LegVector::zeros();
-    let l0 = c::<T>(platform.length_at_zero);
-    for (i, leg) in legs.iter().enumerate().take(platform.n) {
-        let m = a.tr_mul(&leg.arm.cross(&leg.unit));
-        let row = [leg.unit.x, leg.unit.y, leg.unit.z, m.x, m.y, m.z];
-        for (k, v) in row.into_iter().enumerate() {
-            jacobian[(i, k)] = v;
-        }
-        z[i] = leg.length - l0;
-    }
-    let z_dot = jacobian * v0;
-    Dynamics { mass, bias, weight, jacobian, z, z_dot }
+    let (mass, bias, weight) = table_terms(platform, &ik.rotation, &w);
+    let j = jacobian(ik);
+    Dynamics { mass, bias, weight, jacobian: j, z: ik.z, z_dot: j * v0 }
 }
 
 /// RM at (p0, v0): M0, q_G0, q_W0 (Hahn 7b, in the sign convention of [`super`]) and J_t6.
-/// Fails for an inadmissible pose or velocity ([`check_pose_values`], [`check_velocity_values`])
-/// or if a leg has zero length.
+/// Fails for an inadmissible pose or velocity ([`crate::geometry::check_pose_values`],
+/// [`crate::geometry::check_velocity_values`]) or if a leg has zero length.
 pub fn rm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
-    check_velocity_values("v0", v0)?;
-    let (legs, a) = leg_geometries(platform, p0)?;
-    Ok(rm_from_geometry(platform, &legs, &a, v0))
+    super::dynamics(platform, super::Model::Rm, p0, v0)
 }

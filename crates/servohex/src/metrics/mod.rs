@@ -1,6 +1,6 @@
 //! Measures of a recorded run, the one place where they are computed (the Python package
 //! reads them through the bindings):
-//! - [`mod@quality`]: Hahn's quality indices q_x and q_ẍ (Hahn eq. 25a, 25b) over a time window,
+//! - [`mod@quality`]: Hahn's quality indices q_x and q_ẍ (Hahn eq. 25a, Hahn eq. 25b) over a time window,
 //!   the per-DOF errors they sum, the [`decoupling`] of the uncommanded DOFs and the supply
 //!   consumption;
 //! - [`mod@step_info`]: the characteristics of a sampled step response, named and defined as

@@ -1,4 +1,4 @@
-//! Hahn's quality indices of a run over a time window (Hahn eq. 25a, 25b), the per-DOF errors
+//! Hahn's quality indices of a run over a time window (Hahn eq. 25a, Hahn eq. 25b), the per-DOF errors
 //! they sum, the decoupling of the DOFs the reference leaves at rest and what the actuators
 //! drew from their supply.
 //!
@@ -42,8 +42,8 @@ impl DofErrors {
         }
     }
 
-    /// 6 / Σ_i ∫ |desired_i − actual_i| dt: q_x (Hahn eq. 25a) of the pose errors, q_ẍ (Hahn
-    /// eq. 25b) of the acceleration errors; +∞ without error.
+    /// 6 / Σ_i ∫ |desired_i − actual_i| dt: q_x (Hahn eq. 25a) of the pose errors, q_ẍ
+    /// (Hahn eq. 25b) of the acceleration errors; +∞ without error.
     pub fn index(&self) -> f64 {
         let total = self.integral.iter().fold(0.0, |s, v| s + v);
         if total == 0.0 {

@@ -30,7 +30,7 @@ pub struct Samples<'a> {
     /// Supply flow per leg (kg/s or m³/s; NaN where the plant has no supply model); the first
     /// `n_legs` entries of each vector are read.
     pub supply_flow: &'a [LegVector<f64>],
-    /// Number of legs, 1..=[`crate::MAX_LEGS`].
+    /// Number of legs, 1..=[`crate::geometry::MAX_LEGS`].
     pub n_legs: usize,
 }
 
@@ -38,11 +38,19 @@ impl<'a> Samples<'a> {
     /// The recorded series of `run`.
     pub fn of(run: &'a RunResult) -> Self {
         let r = &run.recording;
-        Samples { t: &r.t, pose: &r.pose, pose_ref: &r.pose_ref, acceleration: &r.acceleration, acceleration_ref: &r.acceleration_ref, supply_flow: &r.supply_flow, n_legs: run.n_legs }
+        Samples {
+            t: &r.t,
+            pose: &r.pose,
+            pose_ref: &r.pose_ref,
+            acceleration: &r.acceleration,
+            acceleration_ref: &r.acceleration_ref,
+            supply_flow: &r.supply_flow,
+            n_legs: run.n_legs,
+        }
     }
 
     /// Equal lengths within [`MAX_SAMPLES`], strictly increasing finite times, finite poses and
-    /// accelerations, 1..=[`crate::MAX_LEGS`] legs (the supply flow may hold NaN: no supply model).
+    /// accelerations, 1..=[`crate::geometry::MAX_LEGS`] legs (the supply flow may hold NaN: no supply model).
     pub fn check(&self) -> Result<()> {
         check_times(self.t)?;
         for (what, s) in [("pose", self.pose), ("pose_ref", self.pose_ref), ("acceleration", self.acceleration), ("acceleration_ref", self.acceleration_ref)] {
@@ -50,8 +58,8 @@ impl<'a> Samples<'a> {
             check_finite(what, s)?;
         }
         check_same_length("supply_flow", self.supply_flow.len(), self.t.len())?;
-        if !(1..=crate::MAX_LEGS).contains(&self.n_legs) {
-            return Err(Error::Argument(format!("n_legs = {}: expected 1..={} legs", self.n_legs, crate::MAX_LEGS)));
+        if !(1..=crate::geometry::MAX_LEGS).contains(&self.n_legs) {
+            return Err(Error::Argument(format!("n_legs = {}: expected 1..={} legs", self.n_legs, crate::geometry::MAX_LEGS)));
         }
         Ok(())
     }

@@ -48,4 +48,3 @@ pub fn rms(n: usize, y: &impl Fn(usize) -> f64) -> f64 {
     }) / n as f64)
         .sqrt()
 }
-

@@ -17,7 +17,7 @@ use crate::actuator::{end_stop, friction, hydraulic, pneumatic, Actuator, Chambe
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
-use crate::kinematics::{jacobian_dot_v, inverse_kinematics, LegVector};
+use crate::kinematics::{inverse_kinematics, jacobian_dot_v, InverseKinematics, LegVector};
 use crate::mechanics::{self, Model};
 use crate::platform::Platform;
 use nalgebra::Vector6;
@@ -29,6 +29,10 @@ pub trait RestActuator: Actuator + Send + Sync {
     fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]);
     /// The sum p_I + p_II held at an equilibrium (Pa): supply plus return pressure.
     fn pressure_sum(&self) -> f64;
+    /// The chamber pressures (p_I, p_II) with p_I + p_II = `sum` that give the pressure force
+    /// `force` (N) at rest ([`pneumatic::rest_pressures`], [`hydraulic::rest_pressures`]);
+    /// fails, naming `leg`, where the actuator cannot hold it.
+    fn rest_pressures(&self, leg: usize, force: f64, sum: f64) -> Result<(f64, f64)>;
     /// Supply pressure p_S (Pa, absolute).
     fn supply(&self) -> f64;
     /// The valve command the actuator reads.
@@ -45,6 +49,9 @@ impl RestActuator for PneumaticModel {
     }
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.exhaust_pressure
+    }
+    fn rest_pressures(&self, leg: usize, force: f64, sum: f64) -> Result<(f64, f64)> {
+        pneumatic::rest_pressures(self, leg, force, sum)
     }
     fn supply(&self) -> f64 {
         self.supply_pressure
@@ -64,6 +71,9 @@ impl RestActuator for HydraulicModel {
     }
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.return_pressure
+    }
+    fn rest_pressures(&self, leg: usize, force: f64, sum: f64) -> Result<(f64, f64)> {
+        hydraulic::rest_pressures(self, leg, force, sum)
     }
     fn supply(&self) -> f64 {
         self.supply_pressure
@@ -140,13 +150,14 @@ impl<A: RestActuator> ActuatedPlant<A> {
         12 + i * A::N_STATES
     }
 
-    /// Stages 1–4 of the right-hand side: returns (dynamics terms, leg forces, v̇0).
+    /// Stages 2–4 of the right-hand side at the inverse kinematics `ik` of x's pose (stage 1,
+    /// computed once by the caller, who reuses it for the outputs): returns the dynamics terms,
+    /// the leg forces and v̇0.
     #[inline]
-    fn evaluate(&self, x: &State, u: &LegVector<f64>, dx: Option<&mut State>) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
-        let p0 = x.fixed_rows::<6>(0).into_owned();
+    fn evaluate(&self, x: &State, ik: &InverseKinematics<f64>, u: &LegVector<f64>, dx: Option<&mut State>) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
         let v0 = x.fixed_rows::<6>(6).into_owned();
-        // kinematics and mechanics terms at (p0, v0)
-        let d = mechanics::dynamics(&self.platform, self.mechanics, &p0, &v0)?;
+        // mechanics terms at (p0, v0)
+        let d = mechanics::dynamics_at(&self.platform, self.mechanics, ik, &v0)?;
         let mut force = LegVector::zeros();
         let mut dx = dx;
         for i in 0..self.platform.n {
@@ -208,21 +219,7 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         let sum = self.actuator.pressure_sum();
         let mut buf = [0.0; 8];
         for i in 0..self.platform.n {
-            // F_p(p_I, sum − p_I) is affine in p_I: solve F_p = F_i from two evaluations
-            let f_at = |p_i: f64, buf: &mut [f64; 8]| {
-                self.actuator.rest(p_i, sum - p_i, buf);
-                self.actuator.pressure_force(&buf[..])
-            };
-            let (a, b) = (0.5 * sum, 0.5 * sum + 1.0e5);
-            let (fa, fb) = (f_at(a, &mut buf), f_at(b, &mut buf));
-            let p_i = a + (forces[i] - fa) * (b - a) / (fb - fa);
-            let p_ii = sum - p_i;
-            if !(p_i > 0.0 && p_ii > 0.0) {
-                return Err(Error::Pose(format!(
-                    "leg {i}: holding the pose needs {:.1} N, beyond what the actuator can hold at rest (p_I = {p_i:.0} Pa, p_II = {p_ii:.0} Pa)",
-                    forces[i]
-                )));
-            }
+            let (p_i, p_ii) = self.actuator.rest_pressures(i, forces[i], sum)?;
             self.actuator.rest(p_i, p_ii, &mut buf);
             let o = Self::offset(i);
             x.as_mut_slice()[o..o + A::N_STATES].copy_from_slice(&buf[..A::N_STATES]);
@@ -231,8 +228,8 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
     }
 
     fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()> {
-        let (_, _, v0_dot) = self.evaluate(x, u, Some(dx))?;
         let p0 = x.fixed_rows::<6>(0).into_owned();
+        let (_, _, v0_dot) = self.evaluate(x, &inverse_kinematics(&self.platform, &p0)?, u, Some(dx))?;
         let v0 = x.fixed_rows::<6>(6).into_owned();
         dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
         dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
@@ -240,8 +237,9 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
     }
 
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
-        let (d, force, v0_dot) = self.evaluate(x, u, None)?;
         let p0 = x.fixed_rows::<6>(0).into_owned();
+        let ik = inverse_kinematics(&self.platform, &p0)?;
+        let (d, force, v0_dot) = self.evaluate(x, &ik, u, None)?;
         let v0 = x.fixed_rows::<6>(6).into_owned();
         let t = t0(&p0)?;
         let pose_rate = t * v0;
@@ -249,7 +247,6 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         let p_dual = Vector6::from_fn(|k, _| Dual64::new(p0[k], pose_rate[k]));
         let t_dot_v = t0(&p_dual)? * v0.map(Dual64::from);
         let pose_acceleration = Vector6::from_fn(|k, _| t_dot_v[k].eps) + t * v0_dot;
-        let ik = inverse_kinematics(&self.platform, &p0)?;
         let z_ddot = d.jacobian * v0_dot + jacobian_dot_v(&ik, &v0);
         let mut out = Outputs {
             pose: p0,
@@ -264,7 +261,7 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
             p_ii: LegVector::zeros(),
             spool: LegVector::zeros(),
             force,
-            contact: [0; crate::MAX_LEGS],
+            contact: [0; crate::geometry::MAX_LEGS],
         };
         for i in 0..self.platform.n {
             let o = Self::offset(i);

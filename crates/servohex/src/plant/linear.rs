@@ -25,14 +25,14 @@
 use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State};
 use crate::actuator::linear_pneumatics::lp_actuator;
-use crate::actuator::{self, ChamberFormulation, LpOperatingPoint, Np, SpoolSide, ValveDynamics};
+use crate::actuator::{self, pneumatic, ChamberFormulation, LpOperatingPoint, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
-use crate::mechanics::linear::{equilibrium_input, linearize_at_standstill};
-use crate::mechanics::{Actuation, Model};
+use crate::mechanics::linear::linearize_at_standstill;
+use crate::mechanics::{static_leg_forces, Actuation, Model};
 use crate::platform::Platform;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{SMatrix, SVector, Vector6};
 
 /// Largest LMLP state: 12 + MAX_LEGS.
@@ -40,12 +40,12 @@ pub const LMLP_DIM: usize = 12 + MAX_LEGS;
 /// An LMLP state or rate (entries ≥ 12 + n zero).
 pub type LmlpVector = SVector<f64, LMLP_DIM>;
 
-/// The parts of LMLP that do not depend on the operating point: the platform, NP in Hahn's
-/// form with TV (the model LP linearises), A_k and D_k of LM, and the rest pressure sum.
+/// The parts of LMLP that do not depend on the operating point: the platform, the actuator
+/// model of NP, alike on every leg, in Hahn's form with TV (the model LP linearises), A_k and D_k of LM, and the rest pressure sum.
 #[derive(Debug, Clone)]
 pub struct Lmlp {
     platform: Platform,
-    np: Np,
+    actuator: PneumaticModel,
     /// F_k = A_k p_L − D_k ż (Hahn 2f, 19a).
     actuation: Actuation,
     /// p_S + p_R: the pressure sum at rest (Pa).
@@ -88,8 +88,7 @@ impl Lmlp {
         if config.pneumatic.is_none() {
             return Err(Error::Argument(format!("LMLP needs a [pneumatic] section; config \"{}\" has hydraulic actuators", config.name)));
         }
-        let np = Np::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
-        let m = np.legs[0];
+        let m = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         if (m.area_i - m.area_ii).abs() > 1e-12 * m.area_i {
             return Err(Error::Argument(format!(
                 "LMLP needs equal piston areas (u_M = p_L, Hahn 19a); the config has A_I = {} m², A_II = {} m²",
@@ -98,7 +97,7 @@ impl Lmlp {
         }
         // LM: RM with u_M = p_L and the viscous damping D_k (Hahn 9, 2f)
         let actuation = Actuation::uniform(platform, m.area_i, config.friction.viscous)?;
-        Ok(Lmlp { platform: platform.clone(), np, actuation, rest_pressure_sum: m.supply_pressure + m.exhaust_pressure })
+        Ok(Lmlp { platform: platform.clone(), actuator: m, actuation, rest_pressure_sum: m.supply_pressure + m.exhaust_pressure })
     }
 
     /// The platform.
@@ -106,17 +105,20 @@ impl Lmlp {
         &self.platform
     }
 
-    /// The actuator model of leg 0 (all legs are alike).
+    /// The actuator model (all legs are alike).
     pub fn actuator(&self) -> &actuator::PneumaticModel {
-        &self.np.legs[0]
+        &self.actuator
     }
 
-    /// LMLP about rest in `pose`: p_Lc = F_static / A_k of RM (Hahn 9: u_Mc = p_Lc),
-    /// Σ_c = p_S + p_R, f_c = 0.
+    /// LMLP about rest in `pose`: the static leg forces of RM held with Σ_c = p_S + p_R
+    /// ([`pneumatic::rest_pressures`]; p_Lc = F_static / A_k, Hahn 9: u_Mc = p_Lc), f_c = 0.
     pub fn at_rest(&self, pose: &Vector6<f64>) -> Result<LinearModel> {
-        let p_l = equilibrium_input(&self.platform, Model::Rm, pose, &self.actuation)?;
-        let s = self.rest_pressure_sum;
-        self.at(pose, &p_l.map(|p| 0.5 * (s + p)), &p_l.map(|p| 0.5 * (s - p)))
+        let f = static_leg_forces(&self.platform, Model::Rm, pose)?;
+        let (mut p_i, mut p_ii) = (LegVector::zeros(), LegVector::zeros());
+        for i in 0..self.platform.n {
+            (p_i[i], p_ii[i]) = pneumatic::rest_pressures(&self.actuator, i, f[i], self.rest_pressure_sum)?;
+        }
+        self.at(pose, &p_i, &p_ii)
     }
 
     /// LMLP about the standstill (p0c = `pose`, v0 = 0) with the chamber pressures `p_i`,
@@ -138,7 +140,7 @@ impl Lmlp {
         for i in 0..n {
             let op = LpOperatingPoint { p_i: p_i[i], p_ii: p_ii[i], z: ik.z[i], zdot: 0.0, u: 0.0 };
             // LP on both sides of the centred spool; the linear model takes the mean slope
-            let (e, q) = (lp_actuator(&self.np.legs[i], &op, SpoolSide::Extend)?, lp_actuator(&self.np.legs[i], &op, SpoolSide::Retract)?);
+            let (e, q) = (lp_actuator(&self.actuator, &op, SpoolSide::Extend)?, lp_actuator(&self.actuator, &op, SpoolSide::Retract)?);
             let mean = |f: fn(&actuator::LpActuator) -> f64| 0.5 * (f(&e) + f(&q));
             m.x_c[12 + i] = p_l[i];
             m.pressure_sum[i] = e.pressure_sum;
@@ -245,7 +247,7 @@ impl Plant for LinearPlant {
             p_ii: LegVector::zeros(),
             spool: LegVector::zeros(),
             force: LegVector::zeros(),
-            contact: [0; crate::MAX_LEGS],
+            contact: [0; MAX_LEGS],
         };
         let (z, z_dot, z_ddot) = (self.model.j_pose * dp, self.model.j_vel * velocity, self.model.j_vel * v_dot);
         for i in 0..self.model.n {

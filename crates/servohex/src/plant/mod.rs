@@ -6,6 +6,7 @@
 //! equations: kinematics → actuator rates → leg forces → mechanics → derivatives.
 
 mod actuated;
+pub mod actuator_bench;
 mod linear;
 pub mod registry;
 pub mod sensors;

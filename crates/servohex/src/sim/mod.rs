@@ -1,5 +1,6 @@
 //! The sampled-data simulation loop and its integrators.
 
+pub mod actuator_bench;
 pub mod batch;
 pub mod integrator;
 pub mod run;
@@ -7,5 +8,5 @@ pub mod spec;
 
 pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
-pub use run::{simulate, simulate_until, Event, Integrator, Recording, RunOptions, RunResult};
+pub use run::{simulate, simulate_recording_state, simulate_until, Event, Integrator, Recording, RunOptions, RunResult};
 pub use spec::{IntegratorKind, Resolved, Run, RunSpec};

@@ -151,6 +151,9 @@ pub struct Recording {
     /// mass flow (kg/s) or oil volume flow (m³/s); NaN where the plant has no supply model
     /// ([`Plant::supply_flow`]).
     pub supply_flow: Vec<LegVector<f64>>,
+    /// Plant state x in the layout of [`Plant::state_names`]: recorded by
+    /// [`simulate_recording_state`] only, empty otherwise.
+    pub state: Vec<State>,
 }
 
 impl Recording {
@@ -268,6 +271,7 @@ struct Loop<'a> {
     options: &'a RunOptions,
     stop: &'a AtomicBool,
     dp: Option<DormandPrince>,
+    record_state: bool,
     x: State,
     u: LegVector<f64>,
     contact: [i8; crate::MAX_LEGS],
@@ -307,6 +311,9 @@ impl Loop<'_> {
             }
             if phase == Phase::Run && k % self.options.decimation == 0 {
                 result.recording.push(t, &outputs, &r, &self.u, plant.supply_flow(&self.x, &self.u));
+                if self.record_state {
+                    result.recording.state.push(self.x);
+                }
             }
             result.t_reached = t;
             if k + 1 < n || hold_last {
@@ -352,6 +359,17 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
 /// [`simulate`] that stops with [`Error::Interrupted`] (and everything recorded until then)
 /// once `stop` is set; the loop looks at it every [`INTERRUPT_INTERVAL`] samples.
 pub fn simulate_until(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions, stop: &AtomicBool) -> RunResult {
+    run(plant, controller, signal, sensors, options, stop, false)
+}
+
+/// [`simulate`] that also records the plant state at every recorded sample
+/// ([`Recording::state`]), for a plant whose outputs do not show every state (the chamber
+/// temperatures of the actuator bench).
+pub fn simulate_recording_state(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions) -> RunResult {
+    run(plant, controller, signal, sensors, options, &AtomicBool::new(false), true)
+}
+
+fn run(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions, stop: &AtomicBool, record_state: bool) -> RunResult {
     let start = Instant::now();
     let mut result = RunResult {
         plant: plant.name(),
@@ -371,6 +389,9 @@ pub fn simulate_until(plant: &dyn Plant, controller: &mut dyn Controller, signal
         let (steps, settle_samples) = options.validate()?;
         require(&plant.name(), plant.sensors(), controller.sensors())?;
         result.recording.reserve(steps / options.decimation + 1);
+        if record_state {
+            result.recording.state.reserve(steps / options.decimation + 1);
+        }
         result.controller_time.reserve(steps + 1);
         let start_pose = signal.sample(0.0).pose;
         if let Some(k) = (0..6).find(|&k| !start_pose[k].is_finite()) {
@@ -384,7 +405,7 @@ pub fn simulate_until(plant: &dyn Plant, controller: &mut dyn Controller, signal
         let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
         let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
         let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
-        let mut run = Loop { plant, controller, sensors, options, stop, dp, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
+        let mut run = Loop { plant, controller, sensors, options, stop, dp, record_state, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
         result.settle = -t_settle;
         run.samples(Phase::Settle, t_settle, settle_samples, true, &|_| Reference::at_rest(start_pose), &mut result)?;
         run.samples(Phase::Run, 0.0, steps + 1, false, &|t| signal.sample(t), &mut result)
