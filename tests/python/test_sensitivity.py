@@ -40,11 +40,12 @@ def test_nanua_sweep_has_one_row_per_value(nanua_valve):
 
 
 def test_nanua_preset_reproduces_force_faster(nanua_valve):
-    # docs/reproduction.md: RATE 0.239 s, FORCE 0.097 s to their own final height
+    # docs/reproduction.md: RATE 0.239 s, FORCE 0.097 s to their own final height, to the
+    # printed digit (the reach times are multiples of the 1 ms sample time)
     preset = nanua_valve.rows[1]
     assert preset["holds"] and preset["note"] == ""
-    assert preset["rate_reach"] == pytest.approx(0.239, abs=0.005)
-    assert preset["force_reach"] == pytest.approx(0.097, abs=0.005)
+    assert preset["rate_reach"] == pytest.approx(0.239, abs=5e-4)
+    assert preset["force_reach"] == pytest.approx(0.097, abs=5e-4)
     assert preset["shorter"] == pytest.approx(100 * (1 - preset["force_reach"] / preset["rate_reach"]))
 
 
@@ -62,11 +63,12 @@ def test_a_slower_proportional_valve_breaks_only_force(nanua_valve):
 
 
 def test_an_ideal_proportional_valve_leaves_force_unchanged():
-    # valve modes far above the force loop (500 Hz, 1 kHz): FORCE's step no longer depends on them
+    # valve modes far above the force loop (500 Hz, 1 kHz): FORCE's step no longer depends on
+    # them; measured 0.136 s and 0.137 s (one sample apart), a swing of 4.22 and 4.25 µm
     fast, faster = sweep("nanua", PROPORTIONAL, [3142.0, 6283.0]).rows
     assert fast["holds"] and faster["holds"]
-    assert faster["force_reach"] == pytest.approx(fast["force_reach"], abs=0.002)
-    assert faster["force_swing"] == pytest.approx(fast["force_swing"], rel=0.05)
+    assert faster["force_reach"] == pytest.approx(fast["force_reach"], abs=1.5e-3)
+    assert faster["force_swing"] == pytest.approx(fast["force_swing"], rel=0.01)
 
 
 def test_hahn_coulomb_friction_lowers_the_model_based_q_x(hahn_runs):

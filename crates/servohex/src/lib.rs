@@ -22,5 +22,4 @@ pub mod sim;
 
 pub use config::Config;
 pub use error::{Error, Result};
-pub use geometry::MAX_LEGS;
 pub use platform::Platform;

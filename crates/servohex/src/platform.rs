@@ -4,7 +4,7 @@
 
 use crate::config::{Config, LegType, RigidBody};
 use crate::error::{Error, Result};
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 /// Most rows one batched evaluation (poses, velocities, leg forces or displacements of a

@@ -1,7 +1,8 @@
 //! Every controller on NMNPLV with the earthquake input: the table stays inside the
-//! workspace (no end-stop contact, a finite run), the error ends bounded, and FL-RMNP's
-//! quality index q_x (Hahn eq. 25a) exceeds PD's; MS and PVG track without ringing. Each
-//! controller's 16 s ride is run once and shared by the tests ([`control_common::earthquake`]).
+//! workspace (no end-stop contact, a finite run), the error ends bounded, and every
+//! controller's quality index q_x (Hahn eq. 25a) exceeds PD's; MS and PVG track without
+//! ringing. Each controller's 16 s ride is run once and shared by the tests
+//! ([`control_common::earthquake`]).
 
 mod control_common;
 
@@ -18,7 +19,10 @@ fn every_controller_rides_the_earthquake_on_nmnplv() {
         q.push((info.name, ride_earthquake(info.name)));
     }
     let qx = |n: &str| q.iter().find(|(m, _)| *m == n).unwrap().1;
-    assert!(qx("FL-RMNP") > qx("PD"), "q_x: FL-RMNP {} vs PD {}", qx("FL-RMNP"), qx("PD"));
+    // every controller with more than PD's model content tracks better (Hahn conclusion 2)
+    for &(name, value) in q.iter().filter(|(n, _)| *n != "PD") {
+        assert!(value > qx("PD"), "q_x: {name} {value} vs PD {}", qx("PD"));
+    }
     // Hahn Fig. 6 (earthquake): PD 26.8 < CF-RM 53.2 < MS 72.8 < FL-RMNP 301; MS and CF are
     // of medium quality, FL the best
     assert!(qx("PD") < qx("CF-RM") && qx("PD") < qx("MS") && qx("MS") < qx("FL-RMNP") && qx("CF-RM") < qx("FL-RMNP"), "{q:?}");

@@ -142,11 +142,13 @@ fn design_numbers_of_the_preset() {
 #[test]
 fn design_limits_are_named_errors() {
     let cfg = hahn();
-    // the reaching pole must be slower than the layer's −122.1 rad/s
-    let err = cfg.replace(&[("control.sm.reaching_pole", "-130.0")]).unwrap_err().to_string();
+    // the reaching pole must be slower than the layer's −122.1 rad/s: a design limit of SM, so
+    // the config stays valid for every other controller
+    let design_error = |c: &Config| SlidingMode::new(c, &Platform::new(c).unwrap()).err().map(|e| e.to_string()).unwrap_or_default();
+    let err = design_error(&cfg.replace(&[("control.sm.reaching_pole", "-130.0")]).unwrap());
     assert!(err.contains("control.sm.reaching_pole") && err.contains("-130") && err.contains("122.1"), "{err}");
     // a slower valve lowers the limit: 60 rad/s is then too fast
-    let err = cfg.replace(&[("pneumatic.valve.natural_frequency", "150.0")]).unwrap_err().to_string();
+    let err = design_error(&cfg.replace(&[("pneumatic.valve.natural_frequency", "150.0")]).unwrap());
     assert!(err.contains("control.sm.reaching_pole") && err.contains("pneumatic.valve.natural_frequency"), "{err}");
     let err = cfg.replace(&[("control.sm.mass_uncertainty", "1.0")]).unwrap_err().to_string();
     assert!(err.contains("control.sm.mass_uncertainty") && err.contains("< 1"), "{err}");

@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     Console(highlight=False).print(table)
     check = cost_order(rows)
     if check is not None:
-        Console(highlight=False).print(check.line())
+        Console(highlight=False, soft_wrap=True).print(check.line())
         lines.append(f"\n{check.line()}")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -24,7 +24,7 @@
 use super::pneumatic::{derivatives_on_side, ChamberFormulation, PneumaticModel, PneumaticState};
 use super::valve::{SpoolSide, ValveDynamics};
 use crate::error::{Error, Result};
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{DMatrix, RealField};
 use num_dual::Dual64;
 

@@ -338,8 +338,8 @@ impl Config {
     fn validate_layout(&self) -> Result<()> {
         let g = &self.geometry;
         let n = g.base_joints.len();
-        if !(6..=crate::MAX_LEGS).contains(&n) {
-            return Err(Error::config("geometry.base_joints", format!("{n} legs"), format!("6 to {} legs", crate::MAX_LEGS)));
+        if !(6..=crate::geometry::MAX_LEGS).contains(&n) {
+            return Err(Error::config("geometry.base_joints", format!("{n} legs"), format!("6 to {} legs", crate::geometry::MAX_LEGS)));
         }
         for (name, len) in [("geometry.table_joints", g.table_joints.len()), ("geometry.base_joint_axes", g.base_joint_axes.len())] {
             if len != n {
@@ -473,19 +473,6 @@ impl Config {
             for (d, dof) in DOF_NAMES.iter().enumerate() {
                 for (k, p) in sm.surface_poles[d].iter().enumerate() {
                     pole(&format!("control.sm.surface_poles[{d}][{k}] ({dof})"), *p)?;
-                }
-            }
-            // the reaching law's own pole must be slower than the boundary layer's
-            if let Some(p) = &self.pneumatic {
-                let layer = crate::control::sliding_mode::layer_bandwidth(p.valve.natural_frequency, p.valve.damping, self.simulation.sample_time);
-                if -sm.reaching_pole >= layer {
-                    return Err(Error::config(
-                        "control.sm.reaching_pole",
-                        sm.reaching_pole,
-                        format!(
-                            "a pole > -{layer:.1} rad/s, slower than the boundary layer's -1/(3 (2 zeta/omega + T_s/2)) from pneumatic.valve.natural_frequency, pneumatic.valve.damping and simulation.sample_time"
-                        ),
-                    ));
                 }
             }
         }

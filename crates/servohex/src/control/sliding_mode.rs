@@ -131,6 +131,17 @@ impl SlidingMode {
         let design = config.control.sm.as_ref().ok_or_else(|| Error::config("control.sm", "absent", "a [control.sm] table with the SM design"))?;
         let pn = config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section: SM is designed on RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
+        // the reaching law's own pole must be slower than the boundary layer's
+        let layer = layer_bandwidth(pn.valve.natural_frequency, pn.valve.damping, config.simulation.sample_time);
+        if -design.reaching_pole >= layer {
+            return Err(Error::config(
+                "control.sm.reaching_pole",
+                design.reaching_pole,
+                format!(
+                    "a pole > -{layer:.1} rad/s, slower than the boundary layer's -1/(3 (2 zeta/omega + T_s/2)) from pneumatic.valve.natural_frequency, pneumatic.valve.damping and simulation.sample_time"
+                ),
+            ));
+        }
         let [c1, c2] = chain_gains(&design.surface_poles);
         let coupling = mass_error_bound(platform, &Vector6::from_column_slice(&config.geometry.home_pose), design.mass_uncertainty)?;
         // (I − |E|) is a Z-matrix: its inverse is ≥ 0 exactly when the gain condition can be met
@@ -153,7 +164,7 @@ impl SlidingMode {
             c1,
             c2,
             rate: -design.reaching_pole,
-            layer_bandwidth: layer_bandwidth(pn.valve.natural_frequency, pn.valve.damping, config.simulation.sample_time),
+            layer_bandwidth: layer,
             coupling,
             gain_map: inverse * coupling,
             measured_acceleration: design.measured_acceleration,

@@ -76,7 +76,7 @@ use crate::geometry::{c, skew};
 use crate::kinematics::leg::UNIVERSAL_JOINT_MIN_SINE;
 use crate::kinematics::InverseKinematics;
 use crate::platform::Platform;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix3, RealField, Vector3, Vector6};
 
 /// Velocities and velocity-product accelerations of the two bodies of one leg, all in R.

@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{c, t0};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
-use crate::MAX_LEGS;
+use crate::geometry::MAX_LEGS;
 use nalgebra::{RealField, SMatrix, SVector, Vector6};
 
 /// Largest |A_k| of [`Actuation`]: 1 for a force input, a piston area (m², at most about 1)

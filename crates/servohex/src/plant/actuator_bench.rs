@@ -348,7 +348,7 @@ impl<A: BenchActuator> Plant for ActuatorBench<A> {
         }
         let force = r.force();
         let zero = Vector6::zeros();
-        let mut contact = [0; crate::MAX_LEGS];
+        let mut contact = [0; crate::geometry::MAX_LEGS];
         contact[0] = match end_stop::contact(&self.end_stop, r.z) {
             end_stop::Contact::Lower => -1,
             end_stop::Contact::Upper => 1,

@@ -22,7 +22,7 @@ use crate::kinematics::LegVector;
 use nalgebra::{SVector, Vector6};
 
 /// Largest state of any plant: (p0, v0) and up to 6 actuator states for up to 8 legs.
-pub const MAX_STATES: usize = 12 + 6 * crate::MAX_LEGS;
+pub const MAX_STATES: usize = 12 + 6 * crate::geometry::MAX_LEGS;
 /// A plant state; entries past [`Plant::n_states`] are zero and stay zero.
 pub type State = SVector<f64, MAX_STATES>;
 
@@ -59,7 +59,7 @@ pub struct Outputs {
     /// Leg forces on the table along the legs (N): pressure − friction + end stop.
     pub force: LegVector<f64>,
     /// Per leg: −1 in the lower stop, +1 in the upper stop, 0 free.
-    pub contact: [i8; crate::MAX_LEGS],
+    pub contact: [i8; crate::geometry::MAX_LEGS],
 }
 
 /// A plant: state layout, equilibrium, right-hand side and outputs.

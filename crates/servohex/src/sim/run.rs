@@ -274,7 +274,7 @@ struct Loop<'a> {
     record_state: bool,
     x: State,
     u: LegVector<f64>,
-    contact: [i8; crate::MAX_LEGS],
+    contact: [i8; crate::geometry::MAX_LEGS],
 }
 
 impl Loop<'_> {
@@ -405,7 +405,7 @@ fn run(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, 
         let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
         let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
         let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
-        let mut run = Loop { plant, controller, sensors, options, stop, dp, record_state, x, u: LegVector::zeros(), contact: [0; crate::MAX_LEGS] };
+        let mut run = Loop { plant, controller, sensors, options, stop, dp, record_state, x, u: LegVector::zeros(), contact: [0; crate::geometry::MAX_LEGS] };
         result.settle = -t_settle;
         run.samples(Phase::Settle, t_settle, settle_samples, true, &|_| Reference::at_rest(start_pose), &mut result)?;
         run.samples(Phase::Run, 0.0, steps + 1, false, &|t| signal.sample(t), &mut result)
