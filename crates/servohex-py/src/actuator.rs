@@ -85,11 +85,7 @@ fn actuator_bench<'py>(
     }
     d.set_item("moving_mass", r.moving_mass)?;
     d.set_item("dt", r.dt)?;
-    let events: Vec<(f64, &str, bool)> = r
-        .events
-        .iter()
-        .map(|e| (e.t, if e.stop == Contact::Lower { "lower" } else { "upper" }, e.entering))
-        .collect();
+    let events: Vec<(f64, &str, bool)> = r.events.iter().map(|e| (e.t, if e.stop == Contact::Lower { "lower" } else { "upper" }, e.entering)).collect();
     d.set_item("events", events)?;
     for (name, v) in [
         ("t", r.t),

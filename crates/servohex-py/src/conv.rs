@@ -2,12 +2,12 @@
 //! with a leading batch axis; shapes are checked here once more so that nothing panics.
 
 use crate::errors::to_py;
+use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 use numpy::ndarray::{Array2, Array3, ArrayView2};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
-use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
-use servohex::kinematics::LegVector;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyInt};
+use servohex::kinematics::LegVector;
 use servohex::platform::check_batch;
 use servohex::Error;
 
@@ -89,11 +89,7 @@ pub fn choice<T: Copy>(name: &str, options: &[(&str, T)], message: impl FnOnce(&
 
 // (B, n) array => leg vectors (entries >= n zero), or ArgumentError naming the argument
 pub fn leg_vectors(a: &PyReadonlyArray2<'_, f64>, n: usize, what: &str) -> PyResult<Vec<LegVector<f64>>> {
-    Ok(rows(a, n, what)?
-        .rows()
-        .into_iter()
-        .map(|r| LegVector::from_fn(|i, _| if i < n { r[i] } else { 0.0 }))
-        .collect())
+    Ok(rows(a, n, what)?.rows().into_iter().map(|r| LegVector::from_fn(|i, _| if i < n { r[i] } else { 0.0 })).collect())
 }
 
 // (n,) array => leg vector (entries >= n zero)

@@ -14,43 +14,13 @@ create_exception!(
     "A configuration value is outside its allowed range, or the file is malformed. \
      Attributes: field (dotted key), value, expected."
 );
-create_exception!(
-    servohex,
-    PoseError,
-    ServohexError,
-    "A pose is not admissible: stroke limits, Bryant-angle singularity, degenerate legs."
-);
-create_exception!(
-    servohex,
-    ForwardKinematicsError,
-    ServohexError,
-    "Forward kinematics did not converge, or converged outside the workspace."
-);
-create_exception!(
-    servohex,
-    MechanicsError,
-    ServohexError,
-    "A linear system of the mechanics is singular or not positive definite."
-);
-create_exception!(
-    servohex,
-    SimulationError,
-    ServohexError,
-    "A simulation stopped: the message names the time and what went wrong. Attribute: time (s)."
-);
-create_exception!(
-    servohex,
-    ArgumentError,
-    ServohexError,
-    "An argument has the wrong size or an inadmissible value."
-);
+create_exception!(servohex, PoseError, ServohexError, "A pose is not admissible: stroke limits, Bryant-angle singularity, degenerate legs.");
+create_exception!(servohex, ForwardKinematicsError, ServohexError, "Forward kinematics did not converge, or converged outside the workspace.");
+create_exception!(servohex, MechanicsError, ServohexError, "A linear system of the mechanics is singular or not positive definite.");
+create_exception!(servohex, SimulationError, ServohexError, "A simulation stopped: the message names the time and what went wrong. Attribute: time (s).");
+create_exception!(servohex, ArgumentError, ServohexError, "An argument has the wrong size or an inadmissible value.");
 
-create_exception!(
-    servohex,
-    FileError,
-    ServohexError,
-    "A file cannot be read or written, or its content is malformed. Attribute: path."
-);
+create_exception!(servohex, FileError, ServohexError, "A file cannot be read or written, or its content is malformed. Attribute: path.");
 
 // servohex::Error => Python exception of the matching class
 pub fn to_py(e: Error) -> PyErr {

@@ -24,8 +24,7 @@ enum Mechanics {
 }
 
 const PROJECTED: &[(&str, Mechanics)] = &[("NM", Mechanics::Projected(Model::Nm)), ("RM", Mechanics::Projected(Model::Rm))];
-const WITH_DAE: &[(&str, Mechanics)] =
-    &[("NM", Mechanics::Projected(Model::Nm)), ("RM", Mechanics::Projected(Model::Rm)), ("NM-DAE", Mechanics::Dae)];
+const WITH_DAE: &[(&str, Mechanics)] = &[("NM", Mechanics::Projected(Model::Nm)), ("RM", Mechanics::Projected(Model::Rm)), ("NM-DAE", Mechanics::Dae)];
 
 // name => model, or ArgumentError listing the names
 fn choose(name: &str, options: &[(&str, Mechanics)]) -> PyResult<Mechanics> {
@@ -72,11 +71,7 @@ fn first_n(v: &LegVector<f64>, n: usize) -> Vec<f64> {
 #[pyfunction]
 fn mass_matrix<'py>(py: Python<'py>, platform: &Bound<'py, PyPlatform>, poses: PyReadonlyArray2<'py, f64>, model: &str) -> PyResult<Out3<'py>> {
     let (p, model) = (&platform.get().inner, projected(model)?);
-    let m = conv::poses(&poses, "pose")?
-        .iter()
-        .map(|q| mech::mass_matrix(p, model, q))
-        .collect::<servohex::Result<Vec<_>>>()
-        .map_err(to_py)?;
+    let m = conv::poses(&poses, "pose")?.iter().map(|q| mech::mass_matrix(p, model, q)).collect::<servohex::Result<Vec<_>>>().map_err(to_py)?;
     Ok(conv::matrices6(py, &m))
 }
 
@@ -117,9 +112,7 @@ fn joint_forces<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &platform.get().inner;
     let (q, v, f) = states(p, &poses, &velocities, &leg_forces)?;
-    let solutions = py
-        .detach(|| (0..q.len()).map(|k| dae_solution(p, &q[k], &v[k], &f[k])).collect::<servohex::Result<Vec<_>>>())
-        .map_err(to_py)?;
+    let solutions = py.detach(|| (0..q.len()).map(|k| dae_solution(p, &q[k], &v[k], &f[k])).collect::<servohex::Result<Vec<_>>>()).map_err(to_py)?;
     let d = PyDict::new(py);
     type Pick = fn(&dae::LegLoads) -> Vector3<f64>;
     let parts: [(&str, Pick); 6] = [
@@ -251,10 +244,13 @@ fn geometry<'py>(py: Python<'py>, platform: &Bound<'py, PyPlatform>, pose: PyRea
     let asm = dae::assemble(p, &q, &Vector6::zeros()).map_err(to_py)?;
     let d = PyDict::new(py);
     d.set_item("n_legs", n)?;
-    d.set_item("leg_type", match p.leg_type {
-        LegType::Ups => "UPS",
-        LegType::Upu => "UPU",
-    })?;
+    d.set_item(
+        "leg_type",
+        match p.leg_type {
+            LegType::Ups => "UPS",
+            LegType::Upu => "UPU",
+        },
+    )?;
     d.set_item("base_joints", conv::vector_rows(py, &p.base_joints[..n]))?;
     d.set_item("table_joints", conv::vector_rows(py, &p.table_joints[..n]))?;
     d.set_item("base_joint_axes", conv::vector_rows(py, &p.base_axes[..n]))?;

@@ -64,12 +64,7 @@ impl PyPlatform {
     }
 
     // (B, 6), (B, 6) => J̇_t6 v0 (B, n)
-    fn jacobian_dot_v<'py>(
-        &self,
-        py: Python<'py>,
-        poses: PyReadonlyArray2<'py, f64>,
-        velocities: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<Out2<'py>> {
+    fn jacobian_dot_v<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>, velocities: PyReadonlyArray2<'py, f64>) -> PyResult<Out2<'py>> {
         let (p, v) = (conv::poses(&poses, "pose")?, conv::poses(&velocities, "vel")?);
         if p.len() != v.len() {
             return Err(to_py(Error::Argument(format!("{} poses but {} velocities", p.len(), v.len()))));
@@ -120,18 +115,12 @@ impl PyPlatform {
 
     // (B, 6) => dict of stacked report fields; violations: per pose, (leg, z, amount, limit)
     fn check_pose<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyDict>> {
-        let reports = conv::poses(&poses, "pose")?
-            .iter()
-            .map(|p| kin::check_pose(&self.inner, p))
-            .collect::<servohex::Result<Vec<_>>>()
-            .map_err(to_py)?;
+        let reports = conv::poses(&poses, "pose")?.iter().map(|p| kin::check_pose(&self.inner, p)).collect::<servohex::Result<Vec<_>>>().map_err(to_py)?;
         let n = self.inner.n;
         let z: Vec<_> = reports.iter().map(|r| r.z).collect();
         let margin: Vec<_> = reports.iter().map(|r| r.stroke_margin).collect();
-        let violations: Vec<Vec<(usize, f64, f64, &str)>> = reports
-            .iter()
-            .map(|r| r.violations.iter().map(|v| (v.leg, v.z, v.amount, v.limit)).collect())
-            .collect();
+        let violations: Vec<Vec<(usize, f64, f64, &str)>> =
+            reports.iter().map(|r| r.violations.iter().map(|v| (v.leg, v.z, v.amount, v.limit)).collect()).collect();
         let d = PyDict::new(py);
         d.set_item("z", conv::leg_rows(py, &z, n))?;
         d.set_item("stroke_margin", conv::leg_rows(py, &margin, n))?;
@@ -151,17 +140,11 @@ impl PyPlatform {
     }
 
     // (B, 6) => housing and piston orientations A^{R,body} (B, n, 3, 3) each
-    fn leg_frames<'py>(
-        &self,
-        py: Python<'py>,
-        poses: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(Out4<'py>, Out4<'py>)> {
+    fn leg_frames<'py>(&self, py: Python<'py>, poses: PyReadonlyArray2<'py, f64>) -> PyResult<(Out4<'py>, Out4<'py>)> {
         let n = self.inner.n;
         let (mut housing, mut piston) = (Vec::new(), Vec::new());
         for p in conv::poses(&poses, "pose")? {
-            let frames = kin::inverse_kinematics(&self.inner, &p)
-                .and_then(|ik| kin::leg_frames(&self.inner, &ik))
-                .map_err(to_py)?;
+            let frames = kin::inverse_kinematics(&self.inner, &p).and_then(|ik| kin::leg_frames(&self.inner, &ik)).map_err(to_py)?;
             housing.push(frames[..n].iter().map(|f| f.housing).collect());
             piston.push(frames[..n].iter().map(|f| f.piston).collect());
         }

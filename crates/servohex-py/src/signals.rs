@@ -12,9 +12,9 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::signals::{
-    self as sig, Ball, BallParams, Circle, CircleParams, Column, CsvOptions, CubeCorners, CubeCornersParams, Cylinder, CylinderParams,
-    Earthquake, EarthquakeParams, EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep,
-    SineSweepParams, Step, StepParams, SyntheticParams, Tabulated,
+    self as sig, Ball, BallParams, Circle, CircleParams, Column, CsvOptions, CubeCorners, CubeCornersParams, Cylinder, CylinderParams, Earthquake,
+    EarthquakeParams, EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams, SyntheticParams,
+    Tabulated,
 };
 use servohex::{Error, Platform};
 use std::sync::Arc;
@@ -57,9 +57,7 @@ impl PySignal {
     fn sample<'py>(&self, py: Python<'py>, times: PyReadonlyArray1<'py, f64>) -> PyResult<(Arr2<'py>, Arr2<'py>, Arr2<'py>, Arr2<'py>)> {
         let t = times.as_array().to_vec();
         let refs = py.detach(|| sig::sample_all(self.inner.as_ref(), &t)).map_err(to_py)?;
-        let pick = |f: fn(&sig::Reference) -> &Vector6<f64>| {
-            Array2::from_shape_fn((refs.len(), 6), |(k, i)| f(&refs[k])[i]).into_pyarray(py)
-        };
+        let pick = |f: fn(&sig::Reference) -> &Vector6<f64>| Array2::from_shape_fn((refs.len(), 6), |(k, i)| f(&refs[k])[i]).into_pyarray(py);
         Ok((pick(|r| &r.pose), pick(|r| &r.velocity), pick(|r| &r.acceleration), pick(|r| &r.jerk)))
     }
 
@@ -71,7 +69,12 @@ impl PySignal {
     }
 }
 
-fn finish<S: Signal + 'static>(kind: &str, s: servohex::Result<S>, details: impl FnOnce(&S, &Bound<'_, PyDict>) -> PyResult<()>, py: Python<'_>) -> PyResult<PySignal> {
+fn finish<S: Signal + 'static>(
+    kind: &str,
+    s: servohex::Result<S>,
+    details: impl FnOnce(&S, &Bound<'_, PyDict>) -> PyResult<()>,
+    py: Python<'_>,
+) -> PyResult<PySignal> {
     let s = s.map_err(to_py)?;
     let d = PyDict::new(py);
     details(&s, &d)?;
@@ -154,8 +157,18 @@ fn signal_earthquake(
     let home = conv::pose(&home, "home")?;
     let source = match records {
         None => EarthquakeSource::Synthetic(synthetic(
-            seed, record_length, record_dt, ground_frequency, ground_damping, filter_frequency, filter_damping, max_frequency,
-            rise, strong_end, decay, peak_ground_acceleration,
+            seed,
+            record_length,
+            record_dt,
+            ground_frequency,
+            ground_damping,
+            filter_frequency,
+            filter_damping,
+            max_frequency,
+            rise,
+            strong_end,
+            decay,
+            peak_ground_acceleration,
         )),
         Some(list) => {
             if list.len() != 3 {
@@ -185,16 +198,21 @@ fn signal_earthquake(
         grid_step,
     };
     let s = py.detach(|| Earthquake::new(home, params));
-    finish("earthquake", s, |s, d| {
-        let r = s.report();
-        d.set_item("names", r.names.to_vec())?;
-        d.set_item("start", r.start)?;
-        d.set_item("scale", r.scale.to_vec())?;
-        d.set_item("binding", r.binding.iter().map(|b| b.as_str()).collect::<Vec<_>>())?;
-        d.set_item("peak_displacement", r.peak_displacement.to_vec())?;
-        d.set_item("peak_acceleration", r.peak_acceleration.to_vec())?;
-        d.set_item("grid_step", r.grid_step)
-    }, py)
+    finish(
+        "earthquake",
+        s,
+        |s, d| {
+            let r = s.report();
+            d.set_item("names", r.names.to_vec())?;
+            d.set_item("start", r.start)?;
+            d.set_item("scale", r.scale.to_vec())?;
+            d.set_item("binding", r.binding.iter().map(|b| b.as_str()).collect::<Vec<_>>())?;
+            d.set_item("peak_displacement", r.peak_displacement.to_vec())?;
+            d.set_item("peak_acceleration", r.peak_acceleration.to_vec())?;
+            d.set_item("grid_step", r.grid_step)
+        },
+        py,
+    )
 }
 
 // d[name] = source.name for each name (the Python and the Rust names agree)
@@ -226,25 +244,30 @@ macro_rules! signal_binding {
 }
 
 signal_binding!(
-    signal_sine_sweep, sine_sweep_defaults, "sine_sweep", SineSweep,
+    signal_sine_sweep,
+    sine_sweep_defaults,
+    "sine_sweep",
+    SineSweep,
     SineSweepParams { f_start: f64, f_end: f64, rate: f64, displacement: [f64; 6], acceleration: [f64; 6], phase: [f64; 6], ramp: f64 },
     |s, d| d.set_item("crossover", s.crossover().to_vec())
 );
 
 signal_binding!(
-    signal_circle, circle_defaults, "circle", Circle,
+    signal_circle,
+    circle_defaults,
+    "circle",
+    Circle,
     CircleParams { radius: f64, axis: [f64; 3], turns: f64, period: f64, ramp: f64, approach: f64 },
     |_, _| Ok(())
 );
 
-signal_binding!(
-    signal_ball, ball_defaults, "ball", Ball,
-    BallParams { radius: f64, turns: f64, period: f64, ramp: f64, approach: f64 },
-    |_, _| Ok(())
-);
+signal_binding!(signal_ball, ball_defaults, "ball", Ball, BallParams { radius: f64, turns: f64, period: f64, ramp: f64, approach: f64 }, |_, _| Ok(()));
 
 signal_binding!(
-    signal_cylinder, cylinder_defaults, "cylinder", Cylinder,
+    signal_cylinder,
+    cylinder_defaults,
+    "cylinder",
+    Cylinder,
     CylinderParams { radius: f64, height: f64, axis: [f64; 3], turns: f64, period: f64, ramp: f64, approach: f64 },
     |_, _| Ok(())
 );
@@ -259,7 +282,10 @@ signal_binding!(
 );
 
 signal_binding!(
-    signal_step, step_defaults, "step", Step,
+    signal_step,
+    step_defaults,
+    "step",
+    Step,
     StepParams { height: f64, dof: usize, time: f64, rise_time: f64, ideal: bool, duration: f64 },
     |s, d| {
         d.set_item("transition", s.transition())?;
@@ -322,9 +348,9 @@ fn read_trajectory_csv<'py>(
                     if let Ok(name) = c.extract::<String>() {
                         return Ok(Column::Name(name));
                     }
-                    c.extract::<usize>().map(Column::Index).map_err(|_| {
-                        to_py(Error::Argument(format!("columns[{k}] = {c}: expected a field index >= 0 or a header name")))
-                    })
+                    c.extract::<usize>()
+                        .map(Column::Index)
+                        .map_err(|_| to_py(Error::Argument(format!("columns[{k}] = {c}: expected a field index >= 0 or a header name"))))
                 })
                 .collect::<PyResult<Vec<_>>>()?,
         ),
@@ -362,8 +388,18 @@ fn synthetic_ground_motion<'py>(
     peak_ground_acceleration: f64,
 ) -> PyResult<(String, f64, Bound<'py, PyArray1<f64>>)> {
     let p = synthetic(
-        seed, record_length, record_dt, ground_frequency, ground_damping, filter_frequency, filter_damping, max_frequency,
-        rise, strong_end, decay, peak_ground_acceleration,
+        seed,
+        record_length,
+        record_dt,
+        ground_frequency,
+        ground_damping,
+        filter_frequency,
+        filter_damping,
+        max_frequency,
+        rise,
+        strong_end,
+        decay,
+        peak_ground_acceleration,
     );
     let g = sig::synthetic_ground_motion(&p, component).map_err(to_py)?;
     Ok((g.name, g.dt, g.acceleration.to_pyarray(py)))

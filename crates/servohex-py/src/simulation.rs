@@ -170,7 +170,9 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
     ] {
         d.set_item(name, conv::vector_rows(py, v))?;
     }
-    for (name, v) in [("u", &rec.u), ("z", &rec.z), ("p_i", &rec.p_i), ("p_ii", &rec.p_ii), ("spool", &rec.spool), ("force", &rec.force), ("supply_flow", &rec.supply_flow)] {
+    for (name, v) in
+        [("u", &rec.u), ("z", &rec.z), ("p_i", &rec.p_i), ("p_ii", &rec.p_ii), ("spool", &rec.spool), ("force", &rec.force), ("supply_flow", &rec.supply_flow)]
+    {
         d.set_item(name, conv::leg_rows(py, v, n))?;
     }
     let events: Vec<(f64, usize, i8)> = r.events.iter().map(|e| (e.time, e.leg, e.contact)).collect();

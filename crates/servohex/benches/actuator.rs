@@ -49,9 +49,7 @@ fn pneumatic_benches(c: &mut Criterion) {
     // near rest the Stribeck exponentials are evaluated (|ż| < √40 v_S)
     let m = PneumaticModel::new(&cfg, ValveDynamics::Lv, ChamberFormulation::Thermal).unwrap();
     let s = PneumaticState { p_i: 5.0e5, p_ii: 1.6e5, temp_i: 301.0, temp_ii: 287.0, x_v: 3e-4, v_v: 0.05 };
-    c.bench_function("pneumatic_rhs_1_thermal_slow", |b| {
-        b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.002), black_box(1.5)))
-    });
+    c.bench_function("pneumatic_rhs_1_thermal_slow", |b| b.iter(|| pneumatic_leg(&m, &fr, black_box(&s), black_box(0.08), black_box(0.002), black_box(1.5))));
     // six legs in the plant's layout: each actuator's six states contiguous
     let stops = EndStopModel::new(&cfg.end_stops, cfg.leg.stroke);
     let mut flat = [0.0; 36];
@@ -93,18 +91,10 @@ fn hydraulic_benches(c: &mut Criterion) {
     let stops = EndStopModel::new(&cfg.end_stops, cfg.leg.stroke);
     let m = HydraulicModel::new(&cfg, HydraulicValveKind::Servovalve).unwrap();
     let s = HydraulicState { p_i: 9.0e6, p_ii: 6.0e6, x_s: 2e-4, v_s: 0.01 };
-    c.bench_function("hydraulic_rhs_1", |b| {
-        b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.1), black_box(0.006)))
-    });
-    c.bench_function("hydraulic_rhs_1_slow", |b| {
-        b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.002), black_box(0.006)))
-    });
-    let states: [HydraulicState<f64>; 6] = std::array::from_fn(|k| HydraulicState {
-        p_i: 8.0e6 + 1e6 * k as f64,
-        p_ii: 7.0e6 - 5e5 * k as f64,
-        x_s: -3e-4 + 1.2e-4 * k as f64,
-        v_s: 0.0,
-    });
+    c.bench_function("hydraulic_rhs_1", |b| b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.1), black_box(0.006))));
+    c.bench_function("hydraulic_rhs_1_slow", |b| b.iter(|| hydraulic_leg(&m, &fr, black_box(&s), black_box(0.2), black_box(0.002), black_box(0.006))));
+    let states: [HydraulicState<f64>; 6] =
+        std::array::from_fn(|k| HydraulicState { p_i: 8.0e6 + 1e6 * k as f64, p_ii: 7.0e6 - 5e5 * k as f64, x_s: -3e-4 + 1.2e-4 * k as f64, v_s: 0.0 });
     let mut flat = [0.0; 24];
     for k in 0..6 {
         flat[4 * k..4 * k + 4].copy_from_slice(&states[k].to_array());

@@ -8,11 +8,7 @@ use thiserror::Error;
 pub enum Error {
     /// A configuration value is outside its allowed range, or the file is malformed.
     #[error("config: {field} = {value}: {expected}")]
-    Config {
-        field: String,
-        value: String,
-        expected: String,
-    },
+    Config { field: String, value: String, expected: String },
     /// A pose is not admissible (stroke limits, singular Bryant angles, singular legs).
     #[error("pose: {0}")]
     Pose(String),
@@ -47,10 +43,6 @@ impl Error {
 
     /// A configuration error naming the dotted field, the offending value and the allowed range.
     pub fn config(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> Self {
-        Error::Config {
-            field: field.into(),
-            value: value.to_string(),
-            expected: expected.into(),
-        }
+        Error::Config { field: field.into(), value: value.to_string(), expected: expected.into() }
     }
 }

@@ -54,10 +54,7 @@ pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Re
         let v = to_f64(p0[k]);
         let (limit, unit, bound) = if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
         if v.is_nan() || v.abs() > limit {
-            return Err(Error::Pose(format!(
-                "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {bound}",
-                POSE_NAMES[k], POSE_NAMES[k]
-            )));
+            return Err(Error::Pose(format!("{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {bound}", POSE_NAMES[k], POSE_NAMES[k])));
         }
     }
     Ok(())
@@ -93,17 +90,7 @@ pub fn rotation<T: RealField + Copy>(phi: T, theta: T, psi: T) -> Matrix3<T> {
     let (s1, c1) = phi.sin_cos();
     let (s2, c2) = theta.sin_cos();
     let (s3, c3) = psi.sin_cos();
-    Matrix3::new(
-        c2 * c3,
-        -c2 * s3,
-        s2,
-        c1 * s3 + s1 * s2 * c3,
-        c1 * c3 - s1 * s2 * s3,
-        -s1 * c2,
-        s1 * s3 - c1 * s2 * c3,
-        s1 * c3 + c1 * s2 * s3,
-        c1 * c2,
-    )
+    Matrix3::new(c2 * c3, -c2 * s3, s2, c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2, s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2)
 }
 
 /// Translation and rotation part of a pose.
@@ -128,17 +115,7 @@ pub fn h0<T: RealField + Copy>(phi: T, theta: T) -> Result<Matrix3<T>> {
     let (s2, c2) = theta.sin_cos();
     check_bryant(c2, theta)?;
     let (z, o) = (T::zero(), T::one());
-    Ok(Matrix3::new(
-        o,
-        s1 * s2 / c2,
-        -c1 * s2 / c2,
-        z,
-        c1,
-        s1,
-        z,
-        -s1 / c2,
-        c1 / c2,
-    ))
+    Ok(Matrix3::new(o, s1 * s2 / c2, -c1 * s2 / c2, z, c1, s1, z, -s1 / c2, c1 / c2))
 }
 
 /// η̇ = K(η) ω^{L0}, K = H0 A^{RL0}: the lower-right block of T0 (Hahn 2b).
@@ -148,17 +125,7 @@ pub fn angle_rates_from_body<T: RealField + Copy>(theta: T, psi: T) -> Result<Ma
     let (s3, c3) = psi.sin_cos();
     check_bryant(c2, theta)?;
     let z = T::zero();
-    Ok(Matrix3::new(
-        c3 / c2,
-        -s3 / c2,
-        z,
-        s3,
-        c3,
-        z,
-        -c3 * s2 / c2,
-        s2 * s3 / c2,
-        T::one(),
-    ))
+    Ok(Matrix3::new(c3 / c2, -s3 / c2, z, s3, c3, z, -c3 * s2 / c2, s2 * s3 / c2, T::one()))
 }
 
 /// ω^{L0} = K^{-1}(η) η̇, the inverse of [`angle_rates_from_body`]; never singular.

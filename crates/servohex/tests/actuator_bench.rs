@@ -1,11 +1,11 @@
 //! The single-actuator bench: steady motion against closed forms, gravity, end-stop events,
 //! valve models, input checks and the failure status.
 
-use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::end_stop::Contact;
 use servohex::actuator::hydraulic::{regularised_sqrt, HydraulicModel};
 use servohex::actuator::servovalve::HydraulicValveKind;
 use servohex::actuator::valve::ValveDynamics;
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::{Config, Error};
 use std::f64::consts::FRAC_PI_2;
 
@@ -244,7 +244,8 @@ fn the_bench_is_a_one_leg_plant_of_the_loop() {
     let platform = servohex::Platform::new(&cfg).unwrap();
     let mut fl = servohex::control::build(&cfg, &platform, "FL-RMNP").unwrap();
     let signal = servohex::signals::Step::new(platform.home_pose, Default::default()).unwrap();
-    let options = servohex::sim::RunOptions { t_end: 0.01, sample_time: 1e-3, integrator: servohex::sim::Integrator::Rk4 { substeps: 1 }, decimation: 1, settle: 0.0 };
+    let options =
+        servohex::sim::RunOptions { t_end: 0.01, sample_time: 1e-3, integrator: servohex::sim::Integrator::Rk4 { substeps: 1 }, decimation: 1, settle: 0.0 };
     let run = servohex::sim::simulate(&plant, fl.as_mut(), &signal, &mut servohex::plant::sensors::SensorChain::ideal(), &options);
     assert!(matches!(&run.error, Some(Error::Argument(m)) if m.contains("sensor")), "{:?}", run.error);
     let h = ActuatorBench::hydraulic(&nanua(), &BenchSetup::default()).unwrap();

@@ -5,9 +5,9 @@
 mod actuator_common;
 use actuator_common::measured_omega;
 use proptest::prelude::*;
-use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::hydraulic::{chamber_pressure, derivatives, HydraulicModel, HydraulicState};
 use servohex::actuator::servovalve::HydraulicValveKind;
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::Config;
 use std::f64::consts::PI;
 
@@ -24,19 +24,12 @@ fn stable_dt(cfg: &Config) -> f64 {
     1.0 / model(cfg).orifice_rate_bound()
 }
 
-
 #[test]
 fn oil_column_frequency_matches_the_hydraulic_stiffness() {
     // no friction, and no leakage: with unequal areas the balanced pressures differ, and the
     // leak across the piston would make it creep faster than the test oscillation
-    let cfg = nanua()
-        .replace(&[
-            ("friction.viscous", "0.0"),
-            ("friction.coulomb", "0.0"),
-            ("friction.static_force", "0.0"),
-            ("hydraulic.leakage", "0.0"),
-        ])
-        .unwrap();
+    let cfg =
+        nanua().replace(&[("friction.viscous", "0.0"), ("friction.coulomb", "0.0"), ("friction.static_force", "0.0"), ("hydraulic.leakage", "0.0")]).unwrap();
     let m = model(&cfg);
     for &(z0, mass) in &[(0.25, 10.0), (0.08, 40.0), (0.4, 5.0)] {
         let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.0), 0.06);

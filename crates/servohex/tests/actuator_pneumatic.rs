@@ -4,12 +4,11 @@
 mod actuator_common;
 use actuator_common::measured_omega;
 use proptest::prelude::*;
-use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::actuator::pneumatic::{
-    self, air_mass, chamber_flows, derivatives, internal_energy, orifice_mass_flow, psi, spool, ChamberFormulation,
-    PneumaticModel, PneumaticState,
+    self, air_mass, chamber_flows, derivatives, internal_energy, orifice_mass_flow, psi, spool, ChamberFormulation, PneumaticModel, PneumaticState,
 };
 use servohex::actuator::valve::{SpoolSide, ValveDynamics};
+use servohex::sim::actuator_bench::{self as bench, BenchSpec, BenchStatus, CommandSignal};
 use servohex::Config;
 use std::f64::consts::PI;
 
@@ -286,7 +285,6 @@ fn underlapped_valve_centred_settles_between_supply_and_exhaust() {
 }
 
 // ---- pneumatic spring ----------------------------------------------------------------------
-
 
 #[test]
 fn free_oscillation_has_the_isentropic_spring_frequency() {

@@ -286,7 +286,15 @@ fn every_scalar_range_holds_at_its_boundary() {
                 continue;
             }
             let integer = rule.key == "simulation.substeps";
-            let text = |v: f64| if integer { format!("{}", v as i64) } else if v.is_nan() { "nan".into() } else { format!("{v:e}") };
+            let text = |v: f64| {
+                if integer {
+                    format!("{}", v as i64)
+                } else if v.is_nan() {
+                    "nan".into()
+                } else {
+                    format!("{v:e}")
+                }
+            };
             let inside_lo = if rule.lo_exclusive { nudge(rule.lo, true) } else { rule.lo };
             let inside_hi = if rule.hi_exclusive { nudge(rule.hi, false) } else { rule.hi };
             let (outside_lo, outside_hi) = if integer {
@@ -328,7 +336,10 @@ fn absurd_values_are_rejected_with_their_range() {
     expect_field(hahn().replace(&[("leg.piston.inertia", "[[1e7, 0, 0], [0, 1e7, 0], [0, 0, 1e7]]")]), "leg.piston.inertia");
     expect_field(hahn().replace(&[("control.ms.poles", "[-30.0, -45.0, -2e5]")]), "control.ms.poles[2]");
     expect_field(hahn().replace(&[("control.sm.reaching_pole", "-2e5")]), "control.sm.reaching_pole");
-    expect_field(hahn().replace(&[("geometry.base_joint_axes", "[[1e9, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]]")]), "geometry.base_joint_axes[0]");
+    expect_field(
+        hahn().replace(&[("geometry.base_joint_axes", "[[1e9, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0], [1, 0, 0]]")]),
+        "geometry.base_joint_axes[0]",
+    );
     expect_field(hahn().replace(&[("geometry.home_pose", "[0, 0, 0.5, 10.0, 0, 0]")]), "geometry.home_pose");
     let long = "x".repeat(300);
     expect_field(hahn().replace(&[("name", &format!("\"{long}\""))]), "name");
@@ -380,7 +391,11 @@ fn pneumatic_model_rules_agree_with_validation_at_the_boundary() {
             let mut direct = hahn();
             let p = direct.pneumatic.as_mut().unwrap();
             let v: f64 = bad.parse().unwrap();
-            if key.ends_with("_i") { p.dead_volume_i = v } else { p.dead_volume_ii = v }
+            if key.ends_with("_i") {
+                p.dead_volume_i = v
+            } else {
+                p.dead_volume_ii = v
+            }
             expect_field(pneumatic_model(&direct).map(|_| direct.clone()), key);
         }
     }

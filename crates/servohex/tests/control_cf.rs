@@ -24,7 +24,12 @@ impl Signal for OneDof {
         let (s, c) = (self.w * t).sin_cos();
         let (a, w) = (self.a, self.w);
         let e = |v: f64| Vector6::from_fn(|k, _| if k == self.dof { v } else { 0.0 });
-        Reference { pose: self.home + e(0.5 * a * (1.0 - c)), velocity: e(0.5 * a * w * s), acceleration: e(0.5 * a * w * w * c), jerk: e(-0.5 * a * w * w * w * s) }
+        Reference {
+            pose: self.home + e(0.5 * a * (1.0 - c)),
+            velocity: e(0.5 * a * w * s),
+            acceleration: e(0.5 * a * w * w * c),
+            jerk: e(-0.5 * a * w * w * w * s),
+        }
     }
     fn duration(&self) -> f64 {
         f64::INFINITY

@@ -3,7 +3,7 @@
 
 mod control_common;
 
-use control_common::{Offset, third_order_response};
+use control_common::{third_order_response, Offset};
 use nalgebra::Vector6;
 use servohex::control::{Controller, FlRmnp};
 use servohex::kinematics::LegVector;
@@ -72,7 +72,6 @@ fn alpha_and_beta_match_finite_differences_of_phi3() {
         assert!((jerk_ad - jerk_fd).amax() < 1e-5 * scale, "AD {jerk_ad} vs FD {jerk_fd}");
     }
 }
-
 
 /// Decay rates of a sum of three real exponentials sampled every `dt`: least-squares fit of
 /// e_{k+3} = a_2 e_{k+2} + a_1 e_{k+1} + a_0 e_k on every `stride`-th sample over the first

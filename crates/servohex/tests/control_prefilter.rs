@@ -105,7 +105,11 @@ fn prefilter_rates_are_the_time_derivatives_of_z_along_a_smooth_reference() {
             assert!((mid.z_dot - z_dot_fd).amax() < 1e-6 * s1, "{name} t = {t}: ż vs FD of z: {:e} of {s1:e}", (mid.z_dot - z_dot_fd).amax());
             assert!((mid.z_ddot - z_ddot_fd).amax() < 1e-6 * s2, "{name} t = {t}: z̈ vs FD of ż: {:e} of {s2:e}", (mid.z_ddot - z_ddot_fd).amax());
             // second difference of z itself: round-off ~ 1e-16/h², so a looser bound
-            assert!((mid.z_ddot - z_ddot_fd2).amax() < 1e-5 * s2, "{name} t = {t}: z̈ vs second difference of z: {:e} of {s2:e}", (mid.z_ddot - z_ddot_fd2).amax());
+            assert!(
+                (mid.z_ddot - z_ddot_fd2).amax() < 1e-5 * s2,
+                "{name} t = {t}: z̈ vs second difference of z: {:e} of {s2:e}",
+                (mid.z_ddot - z_ddot_fd2).amax()
+            );
         }
     }
 }

@@ -4,14 +4,14 @@
 
 mod control_common;
 
-use control_common::{Offset, quality};
+use control_common::{quality, Offset};
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
 use servohex::control::sliding_mode::{layer_bandwidth, Surface};
 use servohex::control::{self, Controller, SlidingMode};
 use servohex::kinematics::LegVector;
-use servohex::plant::{self, Measurements, SensorKind};
 use servohex::plant::sensors::SensorChain;
+use servohex::plant::{self, Measurements, SensorKind};
 use servohex::signals::{Earthquake, Reference, Signal};
 use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
 use servohex::{Config, Platform};
@@ -397,5 +397,3 @@ fn robustness_table() {
     let added = |q: &Vec<(f64, f64)>| 6.0 / q[1].0 - 6.0 / q[0].0;
     assert!(added(sm_q) < 0.7 * added(fl_q), "added error SM {} vs FL {}", added(sm_q), added(fl_q));
 }
-
-

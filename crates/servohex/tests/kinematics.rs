@@ -5,8 +5,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use proptest::prelude::*;
 use servohex::geometry::{rotation, t0};
 use servohex::kinematics::{
-    check_pose, check_trajectory, forward_kinematics, inverse_kinematics, jacobian, jacobian_dot_v, leg_frames,
-    leg_jacobians, FkOptions,
+    check_pose, check_trajectory, forward_kinematics, inverse_kinematics, jacobian, jacobian_dot_v, leg_frames, leg_jacobians, FkOptions,
 };
 use servohex::mechanics::{dynamics, dynamics_at, Model};
 use servohex::{Config, Platform};
@@ -17,15 +16,7 @@ fn platform(name: &str) -> Platform {
 
 /// A pose within ±50 mm and ±0.08 rad of home (inside the stroke for both presets).
 fn pose_strategy() -> impl Strategy<Value = [f64; 6]> {
-    (
-        -0.05..0.05f64,
-        -0.05..0.05f64,
-        -0.05..0.05f64,
-        -0.08..0.08f64,
-        -0.08..0.08f64,
-        -0.08..0.08f64,
-    )
-        .prop_map(|(a, b, c, d, e, f)| [a, b, c, d, e, f])
+    (-0.05..0.05f64, -0.05..0.05f64, -0.05..0.05f64, -0.08..0.08f64, -0.08..0.08f64, -0.08..0.08f64).prop_map(|(a, b, c, d, e, f)| [a, b, c, d, e, f])
 }
 
 fn around_home(p: &Platform, d: [f64; 6]) -> Vector6<f64> {
@@ -273,11 +264,7 @@ fn non_finite_and_absurd_poses_are_refused_naming_the_coordinate() {
             let mut pose = p.home_pose;
             pose[k] = bad;
             let coordinate = ["x", "y", "z", "phi", "theta", "psi"][k];
-            for err in [
-                check_pose(&p, &pose).unwrap_err(),
-                inverse_kinematics(&p, &pose).unwrap_err(),
-                check_trajectory(&p, &[0.0], &[pose]).unwrap_err(),
-            ] {
+            for err in [check_pose(&p, &pose).unwrap_err(), inverse_kinematics(&p, &pose).unwrap_err(), check_trajectory(&p, &[0.0], &[pose]).unwrap_err()] {
                 let msg = err.to_string();
                 assert!(matches!(err, servohex::Error::Pose(_)), "{msg}");
                 assert!(msg.contains(&format!("p0[{k}] ({coordinate})")) && msg.contains("expected a finite value"), "{msg}");
@@ -296,11 +283,9 @@ fn fk_options_and_guess_are_checked_with_their_range() {
     let p = platform("hahn-map");
     let z = inverse_kinematics(&p, &p.home_pose).unwrap().z;
     let z = &z.as_slice()[..6];
-    let argument = |opts: FkOptions, guess: Vector6<f64>, needle: &str| {
-        match forward_kinematics(&p, z, &guess, &opts) {
-            Err(e) => assert!(e.to_string().contains(needle), "{e} should name {needle}"),
-            Ok(s) => panic!("accepted {opts:?} from {guess:?}: {s:?}"),
-        }
+    let argument = |opts: FkOptions, guess: Vector6<f64>, needle: &str| match forward_kinematics(&p, z, &guess, &opts) {
+        Err(e) => assert!(e.to_string().contains(needle), "{e} should name {needle}"),
+        Ok(s) => panic!("accepted {opts:?} from {guess:?}: {s:?}"),
     };
     let d = FkOptions::default();
     // a NaN tolerance used to return the guess as the solution

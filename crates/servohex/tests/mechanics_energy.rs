@@ -81,7 +81,11 @@ fn passive_motion_conserves_energy() {
             }
         }
         let rel = drift / t_max;
-        eprintln!("{name}: max |E - E0| = {drift:.3e} J, max kinetic {t_max:.3e} J, |E0| = {:.3e} J: relative {rel:.2e} (to |E0|: {:.2e})", e0.abs(), drift / e0.abs());
+        eprintln!(
+            "{name}: max |E - E0| = {drift:.3e} J, max kinetic {t_max:.3e} J, |E0| = {:.3e} J: relative {rel:.2e} (to |E0|: {:.2e})",
+            e0.abs(),
+            drift / e0.abs()
+        );
         assert!(p_span > 1e-3, "{name}: the table moved ({p_span} m)");
         assert!(excursion < 0.05, "{name}: the table stays near home (max excursion {excursion})");
         assert!(rel < 1e-8, "{name}: energy drift {rel:e} relative to the kinetic energy");
@@ -125,4 +129,3 @@ fn dropping_the_velocity_terms_breaks_energy_conservation() {
     let (_, e) = energy(&p, &springs, &x);
     assert!((e - e0).abs() / t0_kin > 1e-4, "drift {:e}", (e - e0).abs() / t0_kin);
 }
-

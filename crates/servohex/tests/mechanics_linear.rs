@@ -21,7 +21,13 @@ fn actuation(name: &str, p: &Platform) -> Actuation {
 }
 
 /// Central differences of f(x, u) = ẋ_M, step h scaled per coordinate.
-fn finite_differences(p: &Platform, model: Model, x: &SVector<f64, 12>, u: &LegVector<f64>, act: &Actuation) -> (nalgebra::SMatrix<f64, 12, 12>, nalgebra::SMatrix<f64, 12, 8>) {
+fn finite_differences(
+    p: &Platform,
+    model: Model,
+    x: &SVector<f64, 12>,
+    u: &LegVector<f64>,
+    act: &Actuation,
+) -> (nalgebra::SMatrix<f64, 12, 12>, nalgebra::SMatrix<f64, 12, 8>) {
     let f = |x: &SVector<f64, 12>, u: &LegVector<f64>| state_derivative(p, model, x, u, act).unwrap();
     let mut a = nalgebra::SMatrix::<f64, 12, 12>::zeros();
     for k in 0..12 {

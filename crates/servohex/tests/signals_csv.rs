@@ -77,13 +77,14 @@ fn units_in_the_header_are_converted_to_si() {
     }
     assert_eq!(s.units, ["ms", "mm", "cm", "m", "deg", "mrad", "°"].map(String::from));
     // white space separated, units after a space
-    let text = "time [s] x [mm] y [mm] z [mm] phi theta psi\n".to_string()
-        + &(0..6).map(|k| format!("{} {} 0 500 0 0 0\n", k as f64 * 0.1, k)).collect::<String>();
+    let text =
+        "time [s] x [mm] y [mm] z [mm] phi theta psi\n".to_string() + &(0..6).map(|k| format!("{} {} 0 500 0 0 0\n", k as f64 * 0.1, k)).collect::<String>();
     let s = parse(&text).unwrap();
     assert!((s.poses[3][0] - 0.003).abs() < 1e-15 && (s.poses[3][2] - 0.5).abs() < 1e-15);
     // picked by position or by header cell; units still from the header
     let text = "a,b [mm],c,d,e,f,g,h\n".to_string() + &(0..6).map(|k| format!("{k},{},0,0,0,0,0,{}\n", k * 10, k as f64 * 0.5)).collect::<String>();
-    let columns = Some(vec![Column::Index(7), Column::Name("B [MM]".into()), Column::Index(2), Column::Index(3), Column::Index(4), Column::Index(5), Column::Index(6)]);
+    let columns =
+        Some(vec![Column::Index(7), Column::Name("B [MM]".into()), Column::Index(2), Column::Index(3), Column::Index(4), Column::Index(5), Column::Index(6)]);
     let s = parse_trajectory_csv(&text, "picked.csv", &CsvOptions { columns, delimiter: None }).unwrap();
     assert_eq!(s.times[2], 1.0);
     assert!((s.poses[2][0] - 0.02).abs() < 1e-15);

@@ -4,8 +4,8 @@
 
 use nalgebra::Vector6;
 use servohex::signals::{
-    Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams, Earthquake,
-    EarthquakeParams, Reference, Signal, SineSweep, SineSweepParams, Step, StepParams, Tabulated,
+    Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams, Earthquake, EarthquakeParams, Reference, Signal,
+    SineSweep, SineSweepParams, Step, StepParams, Tabulated,
 };
 
 fn home() -> Vector6<f64> {
@@ -58,10 +58,7 @@ fn check_derivatives(name: &str, s: &dyn Signal, h: f64, count: usize, tol: f64)
         for (w, e) in worst.iter_mut().zip(errs) {
             *w = w.max(e);
         }
-        assert!(
-            errs.iter().all(|e| *e < tol),
-            "{name} at t = {t}: relative errors (v, a, a from pose, j) = {errs:?}, tolerance {tol}\n{c:?}"
-        );
+        assert!(errs.iter().all(|e| *e < tol), "{name} at t = {t}: relative errors (v, a, a from pose, j) = {errs:?}, tolerance {tol}\n{c:?}");
     }
     // the scales must be meaningful: a jerk of zero would pass trivially
     assert!(sc.iter().all(|x| *x > 0.0), "{name}: scales {sc:?}");
@@ -163,10 +160,12 @@ fn samples(times: &[f64], with_jerk: bool) -> Tabulated {
 #[test]
 fn tabulated_interpolates_consistently_and_accurately() {
     // non-uniform times
-    let times: Vec<f64> = (0..=200).map(|k| {
-        let u = k as f64 / 200.0;
-        4.0 * (u + 0.03 * (7.0 * u).sin())
-    }).collect();
+    let times: Vec<f64> = (0..=200)
+        .map(|k| {
+            let u = k as f64 / 200.0;
+            4.0 * (u + 0.03 * (7.0 * u).sin())
+        })
+        .collect();
     for with_jerk in [true, false] {
         let s = samples(&times, with_jerk);
         assert_eq!(s.order(), if with_jerk { 7 } else { 5 });
@@ -196,10 +195,12 @@ fn septic_tabulation_has_a_continuous_jerk_and_reproduces_septic_polynomials() {
     // of a pose offset)
     let c = [0.03, -0.1, 0.05, 0.025, -0.07, 0.02, 0.005, -0.001];
     let poly = |t: f64, q: usize| -> f64 {
-        (q..8).map(|n| {
-            let fall: f64 = (0..q).map(|k| (n - k) as f64).product();
-            c[n] * fall * t.powi((n - q) as i32)
-        }).sum()
+        (q..8)
+            .map(|n| {
+                let fall: f64 = (0..q).map(|k| (n - k) as f64).product();
+                c[n] * fall * t.powi((n - q) as i32)
+            })
+            .sum()
     };
     let times = vec![0.0, 0.4, 1.1, 1.5, 2.6, 3.0];
     let row = |q: usize| times.iter().map(|&t| Vector6::repeat(poly(t, q))).collect::<Vec<_>>();

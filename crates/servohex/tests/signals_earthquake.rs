@@ -3,10 +3,7 @@
 
 use nalgebra::{Complex, Vector6};
 use servohex::signals::earthquake::BindingLimit;
-use servohex::signals::{
-    parse_at2, read_at2, synthetic_ground_motion, Earthquake, EarthquakeParams, EarthquakeSource, GroundMotion,
-    Signal, SyntheticParams,
-};
+use servohex::signals::{parse_at2, read_at2, synthetic_ground_motion, Earthquake, EarthquakeParams, EarthquakeSource, GroundMotion, Signal, SyntheticParams};
 use std::f64::consts::TAU;
 
 fn home() -> Vector6<f64> {
@@ -112,9 +109,8 @@ fn baseline_correction_ends_at_rest_and_removes_drift() {
     }
     // the drift is gone: both records give nearly the same command
     let peak = peaks(&a, 0).0;
-    let diff = |a: &Earthquake, b: &Earthquake| {
-        (0..=1600).map(|k| (a.sample(k as f64 * 0.01).pose[0] - b.sample(k as f64 * 0.01).pose[0]).abs()).fold(0.0, f64::max)
-    };
+    let diff =
+        |a: &Earthquake, b: &Earthquake| (0..=1600).map(|k| (a.sample(k as f64 * 0.01).pose[0] - b.sample(k as f64 * 0.01).pose[0]).abs()).fold(0.0, f64::max);
     assert!(diff(&a, &b) < 1e-3 * peak, "drift left: {} of peak {peak}", diff(&a, &b));
     // removing only the mean leaves the linear drift in, which the band-pass alone does not
     // remove completely

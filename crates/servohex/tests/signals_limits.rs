@@ -3,8 +3,8 @@
 
 use nalgebra::Vector6;
 use servohex::signals::{
-    check_feasibility, parse_at2, sample_all, Circle, CircleParams, CubeCorners, CubeCornersParams, Earthquake, EarthquakeParams,
-    EarthquakeSource, FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams, SyntheticParams,
+    check_feasibility, parse_at2, sample_all, Circle, CircleParams, CubeCorners, CubeCornersParams, Earthquake, EarthquakeParams, EarthquakeSource,
+    FeasibilityLimits, GroundMotion, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams, SyntheticParams,
 };
 use servohex::{Config, Error, Platform};
 

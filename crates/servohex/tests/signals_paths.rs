@@ -4,8 +4,8 @@
 use nalgebra::{Vector3, Vector6};
 use servohex::kinematics::check_pose;
 use servohex::signals::{
-    check_feasibility, Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams,
-    Earthquake, EarthquakeParams, FeasibilityLimits, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams,
+    check_feasibility, Ball, BallParams, Circle, CircleParams, CubeCorners, CubeCornersParams, Cylinder, CylinderParams, Earthquake, EarthquakeParams,
+    FeasibilityLimits, Shifted, Signal, SineSweep, SineSweepParams, Step, StepParams,
 };
 use servohex::{Config, Platform};
 
@@ -81,10 +81,12 @@ fn sine_sweep_has_constant_displacement_then_constant_acceleration() {
         assert!((fc[i] - (p.acceleration[i] / p.displacement[i]).sqrt() / std::f64::consts::TAU).abs() < 1e-12);
         // local peak of |x| around f = 1.5 Hz (below the crossover)
         let peak = |t0: f64, q: usize| {
-            (0..2000).map(|k| {
-                let r = s.sample(t0 + 0.5 * k as f64 / 2000.0);
-                [r.pose[i], r.velocity[i], r.acceleration[i]][q].abs()
-            }).fold(0.0, f64::max)
+            (0..2000)
+                .map(|k| {
+                    let r = s.sample(t0 + 0.5 * k as f64 / 2000.0);
+                    [r.pose[i], r.velocity[i], r.acceleration[i]][q].abs()
+                })
+                .fold(0.0, f64::max)
         };
         let f = 1.5;
         let expected = p.displacement[i] / (1.0 + (f / fc[i]).powi(4)).sqrt();
@@ -106,14 +108,8 @@ fn cube_corners_are_reached_at_rest() {
     let mut seen = std::collections::BTreeSet::new();
     for (k, &(t, corner)) in s.corners().iter().enumerate() {
         let c = p.order[k];
-        let expected = home + Vector6::new(
-            if c & 1 == 1 { 0.03 } else { -0.03 },
-            if c & 2 == 2 { 0.03 } else { -0.03 },
-            if c & 4 == 4 { 0.03 } else { -0.03 },
-            0.0,
-            0.0,
-            0.0,
-        );
+        let expected = home
+            + Vector6::new(if c & 1 == 1 { 0.03 } else { -0.03 }, if c & 2 == 2 { 0.03 } else { -0.03 }, if c & 4 == 4 { 0.03 } else { -0.03 }, 0.0, 0.0, 0.0);
         assert!((corner - expected).amax() < 1e-15);
         // at arrival and through the dwell
         for dt in [0.0, 0.25 * p.dwell, p.dwell] {
@@ -274,7 +270,11 @@ fn scaled_up_signals_fail_naming_time_leg_and_amount() {
     assert!(report.violations.iter().any(|v| v.leg == leg), "{msg}: {report:?}");
 
     // a fast sweep within the stroke exceeds the actuator speed
-    let fast = SineSweep::new(home, SineSweepParams { acceleration: [40.0, 40.0, 40.0, 0.0, 0.0, 0.0], displacement: [0.01, 0.01, 0.01, 0.0, 0.0, 0.0], ..Default::default() }).unwrap();
+    let fast = SineSweep::new(
+        home,
+        SineSweepParams { acceleration: [40.0, 40.0, 40.0, 0.0, 0.0, 0.0], displacement: [0.01, 0.01, 0.01, 0.0, 0.0, 0.0], ..Default::default() },
+    )
+    .unwrap();
     let msg = check_feasibility(&platform, &fast, &FeasibilityLimits { max_actuator_speed: 0.5, ..limits }).unwrap_err().to_string();
     assert!(msg.contains("m/s, above the limit 0.5 m/s by") && msg.contains("leg "), "{msg}");
     // a stroke clearance larger than the motion allows
@@ -289,4 +289,3 @@ fn scaled_up_signals_fail_naming_time_leg_and_amount() {
     let msg = check_feasibility(&platform, &low, &limits).unwrap_err().to_string();
     assert!(msg.contains("at t = 0.0000 s") && msg.contains("lower limit"), "{msg}");
 }
-

@@ -6,9 +6,9 @@ use nalgebra::Vector6;
 use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
 use servohex::signals::{
-    check_feasibility, parse_at2, parse_trajectory_csv, Ball, BallParams, Circle, CircleParams, CsvOptions, CubeCorners,
-    CubeCornersParams, Cylinder, CylinderParams, Earthquake, EarthquakeParams, EarthquakeSource, FeasibilityLimits, Signal,
-    SineSweep, SineSweepParams, Step, StepParams, SyntheticParams, Tabulated,
+    check_feasibility, parse_at2, parse_trajectory_csv, Ball, BallParams, Circle, CircleParams, CsvOptions, CubeCorners, CubeCornersParams, Cylinder,
+    CylinderParams, Earthquake, EarthquakeParams, EarthquakeSource, FeasibilityLimits, Signal, SineSweep, SineSweepParams, Step, StepParams, SyntheticParams,
+    Tabulated,
 };
 use servohex::{Config, Error, Platform};
 
@@ -104,7 +104,16 @@ fn check<T: std::fmt::Debug>(cases: u32, strategy: impl Strategy<Value = T>, pro
 
 #[test]
 fn sine_sweep() {
-    let params = (home(), zero_or_wild(), around(16.0), around(1.0), six([0.02, 0.02, 0.02, 0.04, 0.04, 0.04]), six([6.0, 6.0, 6.0, 20.0, 20.0, 20.0]), six([0.1; 6]), around(1.0));
+    let params = (
+        home(),
+        zero_or_wild(),
+        around(16.0),
+        around(1.0),
+        six([0.02, 0.02, 0.02, 0.04, 0.04, 0.04]),
+        six([6.0, 6.0, 6.0, 20.0, 20.0, 20.0]),
+        six([0.1; 6]),
+        around(1.0),
+    );
     check(48, params, |(home, f_start, f_end, rate, displacement, acceleration, phase, ramp)| {
         holds(SineSweep::new(home, SineSweepParams { f_start, f_end, rate, displacement, acceleration, phase, ramp }))
     });
@@ -151,10 +160,12 @@ fn step() {
 fn tabulated() {
     let params = (home(), prop::collection::vec(around(0.1), 1..10), prop::collection::vec(around(0.01), 40..41), zero_or_wild(), any::<bool>());
     check(48, params, |(home, steps, values, start, with_jerk)| {
-        let times: Vec<f64> = std::iter::once(start).chain(steps.iter().scan(start, |t, h| {
-            *t += h;
-            Some(*t)
-        })).collect();
+        let times: Vec<f64> = std::iter::once(start)
+            .chain(steps.iter().scan(start, |t, h| {
+                *t += h;
+                Some(*t)
+            }))
+            .collect();
         let n = times.len();
         let row = |k: usize, q: usize| Vector6::from_fn(|i, _| values[(7 * k + 3 * q + i) % values.len()] * (q + 1) as f64);
         let col = |q: usize| (0..n).map(|k| row(k, q)).collect::<Vec<_>>();
@@ -193,12 +204,32 @@ fn earthquake() {
         let (length, dt, ground, filter_damping, max_frequency, envelope, peak, seed) = syn;
         let (duration, start, time_scale, baseline_order, taper, band, filter_order, ramp, displacement_limit, acceleration_limit, grid_step) = pro;
         let synthetic = SyntheticParams {
-            seed, length, dt, ground_frequency: ground[0], ground_damping: ground[1], filter_frequency: ground[2], filter_damping,
-            max_frequency, rise: envelope[0], strong_end: envelope[1], decay: envelope[2], peak_acceleration: peak,
+            seed,
+            length,
+            dt,
+            ground_frequency: ground[0],
+            ground_damping: ground[1],
+            filter_frequency: ground[2],
+            filter_damping,
+            max_frequency,
+            rise: envelope[0],
+            strong_end: envelope[1],
+            decay: envelope[2],
+            peak_acceleration: peak,
         };
         let p = EarthquakeParams {
-            source: EarthquakeSource::Synthetic(synthetic), duration, start, time_scale, baseline_order, taper, band: [band.0, band.1],
-            filter_order, ramp, displacement_limit, acceleration_limit, grid_step,
+            source: EarthquakeSource::Synthetic(synthetic),
+            duration,
+            start,
+            time_scale,
+            baseline_order,
+            taper,
+            band: [band.0, band.1],
+            filter_order,
+            ramp,
+            displacement_limit,
+            acceleration_limit,
+            grid_step,
         };
         holds(Earthquake::new(home, p))
     });

@@ -111,13 +111,22 @@ fn settle_starts_the_run_from_the_closed_loops_rest() {
     // and carries the standing valve command
     assert!(creep(&z_warm).abs() < 1e-7, "settled start creeps {:e} m", creep(&z_warm));
     assert!(z_warm[0] > 5e-5, "standing error {:e} m", z_warm[0]);
-    assert!(warm.recording.velocity[0].amax() < 1e-5 && warm.recording.acceleration[0].amax() < 1e-3,
-            "v {:e}, a {:e}", warm.recording.velocity[0].amax(), warm.recording.acceleration[0].amax());
+    assert!(
+        warm.recording.velocity[0].amax() < 1e-5 && warm.recording.acceleration[0].amax() < 1e-3,
+        "v {:e}, a {:e}",
+        warm.recording.velocity[0].amax(),
+        warm.recording.acceleration[0].amax()
+    );
     // the chambers: the cold start's pressures jump as the loop closes (~1.6e7 Pa/s); the
     // settled ones change < 0.5 %/s of the pressure (the slow tail of the leakage balance)
     let p_rate = |r: &RunResult| (r.recording.p_i[1] - r.recording.p_i[0]).amax() / 1e-3;
     let p0 = warm.recording.p_i[0].amax();
-    assert!(p_rate(&warm) < 5e-3 * p0 && p_rate(&warm) < 1e-2 * p_rate(&cold), "chamber I pressure rate {:e} Pa/s at t = 0 (cold {:e})", p_rate(&warm), p_rate(&cold));
+    assert!(
+        p_rate(&warm) < 5e-3 * p0 && p_rate(&warm) < 1e-2 * p_rate(&cold),
+        "chamber I pressure rate {:e} Pa/s at t = 0 (cold {:e})",
+        p_rate(&warm),
+        p_rate(&cold)
+    );
     assert!(warm.recording.u[0].amax() > 0.0 && cold.recording.u[0].amax() == 0.0);
 }
 

@@ -129,7 +129,11 @@ fn rmnp_is_hahns_model_18_and_its_options_are_plant_options() {
     let err = plant::build_with(&cfg, "LMLP", HydraulicValveKind::Servovalve, &thermal).err().unwrap().to_string();
     assert!(err.contains("linear"), "{err}");
     let hydraulic = Config::preset("nanua-hydraulic").unwrap();
-    let err = plant::build_with(&hydraulic, "NMHY", HydraulicValveKind::Servovalve, &PlantOptions { chambers: Some(ChamberFormulation::Hahn), ..Default::default() }).err().unwrap().to_string();
+    let err =
+        plant::build_with(&hydraulic, "NMHY", HydraulicValveKind::Servovalve, &PlantOptions { chambers: Some(ChamberFormulation::Hahn), ..Default::default() })
+            .err()
+            .unwrap()
+            .to_string();
     assert!(err.contains("chambers"), "{err}");
 }
 

@@ -88,11 +88,7 @@ const NEGLIGIBLE_EXPONENT: f64 = 40.0;
 pub fn stribeck<T: RealField + Copy>(f: &FrictionModel, v: T) -> T {
     let s = v / c(f.stribeck_velocity);
     let s2 = s * s;
-    let level = if s2 < c(NEGLIGIBLE_EXPONENT) {
-        (-s2).exp() * c(f.static_force - f.coulomb) + c(f.coulomb)
-    } else {
-        c(f.coulomb)
-    };
+    let level = if s2 < c(NEGLIGIBLE_EXPONENT) { (-s2).exp() * c(f.static_force - f.coulomb) + c(f.coulomb) } else { c(f.coulomb) };
     level * stable_tanh(v / c(f.smoothing_velocity))
 }
 

@@ -81,10 +81,7 @@ impl HydraulicModel {
     /// `hydraulic.ambient_pressure`. The config is validated ([`Config::validate`]: a positive
     /// dead volume, …), which is the one place of every rule on its values.
     pub fn new(cfg: &Config, valve: HydraulicValveKind) -> Result<HydraulicModel> {
-        let h = cfg
-            .hydraulic
-            .as_ref()
-            .ok_or_else(|| Error::config("hydraulic", "absent", "a [hydraulic] section for a hydraulic actuator model"))?;
+        let h = cfg.hydraulic.as_ref().ok_or_else(|| Error::config("hydraulic", "absent", "a [hydraulic] section for a hydraulic actuator model"))?;
         cfg.validate()?;
         let full = PI / 4.0 * h.bore * h.bore;
         Ok(HydraulicModel {

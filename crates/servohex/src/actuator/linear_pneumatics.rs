@@ -69,27 +69,12 @@ fn design_model(m: &PneumaticModel) -> PneumaticModel {
 }
 
 /// f_L(p_L, z, ż, u) = ṗ_I − ṗ_II of the reduced model (see the module doc).
-pub fn load_pressure_rate<T: RealField + Copy>(
-    m: &PneumaticModel,
-    pressure_sum: f64,
-    p_l: T,
-    z: T,
-    zdot: T,
-    u: T,
-    side_at_zero: SpoolSide,
-) -> T {
+pub fn load_pressure_rate<T: RealField + Copy>(m: &PneumaticModel, pressure_sum: f64, p_l: T, z: T, zdot: T, u: T, side_at_zero: SpoolSide) -> T {
     let d = design_model(m);
     let half: T = nalgebra::convert(0.5);
     let sum: T = nalgebra::convert(pressure_sum);
     let t_s: T = nalgebra::convert(d.supply_temperature);
-    let s = PneumaticState {
-        p_i: (sum + p_l) * half,
-        p_ii: (sum - p_l) * half,
-        temp_i: t_s,
-        temp_ii: t_s,
-        x_v: T::zero(),
-        v_v: T::zero(),
-    };
+    let s = PneumaticState { p_i: (sum + p_l) * half, p_ii: (sum - p_l) * half, temp_i: t_s, temp_ii: t_s, x_v: T::zero(), v_v: T::zero() };
     let r = derivatives_on_side(&d, &s, z, zdot, u, side_at_zero);
     r.p_i - r.p_ii
 }
@@ -97,9 +82,7 @@ pub fn load_pressure_rate<T: RealField + Copy>(
 fn check_point(op: &LpOperatingPoint) -> Result<()> {
     let v = [op.p_i, op.p_ii, op.z, op.zdot, op.u];
     if !v.iter().all(|x| x.is_finite()) || op.p_i <= 0.0 || op.p_ii <= 0.0 {
-        return Err(Error::Argument(format!(
-            "LP operating point {op:?}: expected finite values and chamber pressures > 0 Pa"
-        )));
+        return Err(Error::Argument(format!("LP operating point {op:?}: expected finite values and chamber pressures > 0 Pa")));
     }
     Ok(())
 }

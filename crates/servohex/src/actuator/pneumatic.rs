@@ -113,10 +113,7 @@ impl PneumaticModel {
     /// validated ([`Config::validate`]: positive dead volumes, κ > 1, …), which is the one
     /// place of every rule on its values.
     pub fn new(cfg: &Config, dynamics: ValveDynamics, formulation: ChamberFormulation) -> Result<PneumaticModel> {
-        let p = cfg
-            .pneumatic
-            .as_ref()
-            .ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for a pneumatic actuator model"))?;
+        let p = cfg.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for a pneumatic actuator model"))?;
         cfg.validate()?;
         let full = PI / 4.0 * p.bore * p.bore;
         Ok(PneumaticModel {
@@ -223,15 +220,7 @@ pub fn psi<T: RealField + Copy>(r: T, psi0: f64, critical_ratio: f64) -> T {
 /// ṁ = α_D A ψ(p_b/p_a) p_a √(2/(R T_a)); otherwise the same with a and b exchanged and the
 /// sign reversed. Continuous at p_a = p_b, where it is zero.
 #[inline(always)]
-pub fn orifice_mass_flow<T: RealField + Copy>(
-    valve: &PneumaticValveModel,
-    gas_constant: f64,
-    area: T,
-    p_a: T,
-    temp_a: T,
-    p_b: T,
-    temp_b: T,
-) -> T {
+pub fn orifice_mass_flow<T: RealField + Copy>(valve: &PneumaticValveModel, gas_constant: f64, area: T, p_a: T, temp_a: T, p_b: T, temp_b: T) -> T {
     let two_over_r: T = c(2.0 / gas_constant);
     let alpha: T = c(valve.discharge_coefficient);
     if p_a >= p_b {
@@ -292,15 +281,7 @@ pub struct ChamberFlows<T> {
 
 /// Flows through the four edges for the spool opening x_v (Hahn eqs. 12a, 12b).
 #[inline(always)]
-pub fn chamber_flows<T: RealField + Copy>(
-    m: &PneumaticModel,
-    p_i: T,
-    temp_i: T,
-    p_ii: T,
-    temp_ii: T,
-    x_v: T,
-    side_at_zero: SpoolSide,
-) -> ChamberFlows<T> {
+pub fn chamber_flows<T: RealField + Copy>(m: &PneumaticModel, p_i: T, temp_i: T, p_ii: T, temp_ii: T, x_v: T, side_at_zero: SpoolSide) -> ChamberFlows<T> {
     let areas = orifice_areas(&m.valve, x_v, side_at_zero);
     let (p_s, p_r) = (m.supply_pressure, m.exhaust_pressure);
     let (inv_s, inv_r) = (m.inv_supply_pressure, m.inv_exhaust_pressure);
@@ -342,15 +323,7 @@ pub fn supply_mass_flow(m: &PneumaticModel, s: &PneumaticState<f64>, x_v: f64) -
 /// Pressure and temperature rates of one chamber (Hahn eqs. 11a–11d generalised, see the
 /// module doc): ṗ = n (R H − p V̇)/V; Ṫ = T (ṗ/p + V̇/V − ṁ/m) (thermal) or 0 (Hahn).
 #[inline(always)]
-pub fn chamber_rates<T: RealField + Copy>(
-    m: &PneumaticModel,
-    p: T,
-    temp: T,
-    volume: T,
-    volume_rate: T,
-    mass_flow: T,
-    enthalpy_flow: T,
-) -> (T, T) {
+pub fn chamber_rates<T: RealField + Copy>(m: &PneumaticModel, p: T, temp: T, volume: T, volume_rate: T, mass_flow: T, enthalpy_flow: T) -> (T, T) {
     let n: T = c(m.polytropic_exponent);
     let r: T = c(m.gas_constant);
     match m.formulation {
@@ -387,14 +360,7 @@ pub fn derivatives<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T
 /// [`derivatives`] with the edge-switching branch at x_v = 0 chosen explicitly (only the
 /// derivatives of the result depend on it, see [`SpoolSide`]).
 #[inline(always)]
-pub fn derivatives_on_side<T: RealField + Copy>(
-    m: &PneumaticModel,
-    s: &PneumaticState<T>,
-    z: T,
-    zdot: T,
-    u: T,
-    side_at_zero: SpoolSide,
-) -> PneumaticState<T> {
+pub fn derivatives_on_side<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T>, z: T, zdot: T, u: T, side_at_zero: SpoolSide) -> PneumaticState<T> {
     let x_v = spool(m, s, u);
     let f = chamber_flows(m, s.p_i, s.temp_i, s.p_ii, s.temp_ii, x_v, side_at_zero);
     // the chambers follow the piston between the stops only (see super::stroke_position)

@@ -433,9 +433,7 @@ impl Config {
 
     /// Loads a shipped preset by name.
     pub fn preset(name: &str) -> Result<Config> {
-        let text = preset_toml(name).ok_or_else(|| {
-            Error::config("preset", name, format!("one of {}", preset_names().join(", ")))
-        })?;
+        let text = preset_toml(name).ok_or_else(|| Error::config("preset", name, format!("one of {}", preset_names().join(", "))))?;
         Config::from_toml(text)
     }
 
@@ -453,9 +451,7 @@ impl Config {
             set_dotted(&mut root, key, value)?;
             // a wrong type or an unknown key is reported with the key replaced, not with a
             // position in the rewritten document
-            toml::Value::Table(root.clone())
-                .try_into::<Config>()
-                .map_err(|e| Error::config(*key, value_text, e.message().to_string()))?;
+            toml::Value::Table(root.clone()).try_into::<Config>().map_err(|e| Error::config(*key, value_text, e.message().to_string()))?;
         }
         let text = toml::to_string(&root).expect("a TOML table always serialises");
         Config::from_toml(&text)
@@ -530,8 +526,7 @@ fn array_lengths(given: &toml::Value, parsed: &toml::Value, path: &str) -> Resul
 
 fn parse_toml_value(key: &str, text: &str) -> Result<toml::Value> {
     let doc = format!("v = {text}");
-    let mut table: toml::Table = toml::from_str(&doc)
-        .map_err(|e| Error::config(key, text, format!("a TOML value ({})", e.message())))?;
+    let mut table: toml::Table = toml::from_str(&doc).map_err(|e| Error::config(key, text, format!("a TOML value ({})", e.message())))?;
     Ok(table.remove("v").expect("parsed key v"))
 }
 
@@ -544,18 +539,10 @@ fn set_dotted(root: &mut toml::Table, key: &str, value: toml::Value) -> Result<(
             table.insert((*part).to_string(), value);
             return Ok(());
         }
-        let entry = table
-            .entry((*part).to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = table.entry((*part).to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = match entry {
             toml::Value::Table(t) => t,
-            _ => {
-                return Err(Error::config(
-                    key,
-                    *part,
-                    "a path through tables (this part is a value, not a table)",
-                ))
-            }
+            _ => return Err(Error::config(key, *part, "a path through tables (this part is a value, not a table)")),
         };
     }
     Err(Error::config(key, "", "a non-empty dotted key"))

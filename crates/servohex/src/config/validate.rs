@@ -59,23 +59,16 @@ pub struct ScalarRule {
 impl ScalarRule {
     /// True if `v` lies in the range (NaN never does).
     pub fn admits(&self, v: f64) -> bool {
-        v.is_finite()
-            && (if self.lo_exclusive { v > self.lo } else { v >= self.lo })
-            && (if self.hi_exclusive { v < self.hi } else { v <= self.hi })
+        v.is_finite() && (if self.lo_exclusive { v > self.lo } else { v >= self.lo }) && (if self.hi_exclusive { v < self.hi } else { v <= self.hi })
     }
 
     /// The allowed range as text, e.g. `"a finite value from 1.5e5 to 2e6 Pa (absolute)"`.
     pub fn expected(&self) -> String {
         let text = match (self.lo_exclusive, self.hi_exclusive) {
             (false, false) => format!("a finite value from {} to {} {}", num(self.lo), num(self.hi), self.unit),
-            (lo, hi) => format!(
-                "a finite value {} {} and {} {} {}",
-                if lo { ">" } else { ">=" },
-                num(self.lo),
-                if hi { "<" } else { "<=" },
-                num(self.hi),
-                self.unit
-            ),
+            (lo, hi) => {
+                format!("a finite value {} {} and {} {} {}", if lo { ">" } else { ">=" }, num(self.lo), if hi { "<" } else { "<=" }, num(self.hi), self.unit)
+            }
         };
         text.trim_end().to_string()
     }
@@ -222,11 +215,7 @@ pub(super) fn inertia(field: &str, m: &Mat3) -> Result<()> {
         .ok_or_else(|| Error::config(field, format!("{m:?}"), format!("a matrix whose eigenvalues converge in {EIGEN_MAX_ITERATIONS} iterations")))?
         .eigenvalues;
     if eig.iter().any(|&e| e <= 0.0) {
-        return Err(Error::config(
-            field,
-            format!("{m:?}"),
-            format!("a positive definite matrix (principal moments {:?})", eig.as_slice()),
-        ));
+        return Err(Error::config(field, format!("{m:?}"), format!("a positive definite matrix (principal moments {:?})", eig.as_slice())));
     }
     let tol = 1e-12 * eig.sum();
     for k in 0..3 {
@@ -235,10 +224,7 @@ pub(super) fn inertia(field: &str, m: &Mat3) -> Result<()> {
             return Err(Error::config(
                 field,
                 format!("{m:?}"),
-                format!(
-                    "principal moments satisfying the triangle inequality (moment {:.6e} > sum of the others {:.6e})",
-                    eig[k], others
-                ),
+                format!("principal moments satisfying the triangle inequality (moment {:.6e} > sum of the others {:.6e})", eig[k], others),
             ));
         }
     }
@@ -483,11 +469,7 @@ impl Config {
 /// The rules between pneumatic keys (their ranges are in [`scalar_rules`]).
 fn validate_pneumatic(p: &Pneumatic) -> Result<()> {
     if p.supply_pressure <= p.exhaust_pressure {
-        return Err(Error::config(
-            "pneumatic.supply_pressure",
-            p.supply_pressure,
-            format!("> pneumatic.exhaust_pressure = {} Pa", p.exhaust_pressure),
-        ));
+        return Err(Error::config("pneumatic.supply_pressure", p.supply_pressure, format!("> pneumatic.exhaust_pressure = {} Pa", p.exhaust_pressure)));
     }
     if p.polytropic_exponent > p.kappa {
         return Err(Error::config("pneumatic.polytropic_exponent", p.polytropic_exponent, format!("1 <= n <= pneumatic.kappa = {}", p.kappa)));
@@ -498,11 +480,7 @@ fn validate_pneumatic(p: &Pneumatic) -> Result<()> {
         }
     }
     if p.valve.underlap >= p.valve.spool_max {
-        return Err(Error::config(
-            "pneumatic.valve.underlap",
-            p.valve.underlap,
-            format!("< pneumatic.valve.spool_max = {} m", p.valve.spool_max),
-        ));
+        return Err(Error::config("pneumatic.valve.underlap", p.valve.underlap, format!("< pneumatic.valve.spool_max = {} m", p.valve.spool_max)));
     }
     Ok(())
 }
@@ -510,11 +488,7 @@ fn validate_pneumatic(p: &Pneumatic) -> Result<()> {
 /// The rules between hydraulic keys (their ranges are in [`scalar_rules`]).
 fn validate_hydraulic(h: &Hydraulic) -> Result<()> {
     if h.supply_pressure <= h.return_pressure {
-        return Err(Error::config(
-            "hydraulic.supply_pressure",
-            h.supply_pressure,
-            format!("> hydraulic.return_pressure = {} Pa", h.return_pressure),
-        ));
+        return Err(Error::config("hydraulic.supply_pressure", h.supply_pressure, format!("> hydraulic.return_pressure = {} Pa", h.return_pressure)));
     }
     if h.cavitation_pressure > h.return_pressure {
         return Err(Error::config(

@@ -30,12 +30,12 @@ use crate::actuator::{ChamberFormulation, PneumaticModel, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
 use crate::mechanics::{linearize_at_rest, Actuation, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix6, SMatrix, Vector6};
 
 /// The CF-LM controller.
@@ -78,7 +78,21 @@ impl ComputedForceLinear {
         let t0c_inv = t0c.try_inverse().ok_or_else(|| Error::Pose("T0 is singular at the home pose".into()))?;
         let [k1, k2] = chain_gains(&design.poles);
         let kp = ComputedForce::new(config, platform, Model::Rm)?.force_gain();
-        Ok(ComputedForceLinear { n: platform.n, command_max: actuator.valve.command_max, actuator, p0c, t0c, t0c_inv, a21, a22, b2_pinv, f_c: lin.u_c, k1, k2, kp })
+        Ok(ComputedForceLinear {
+            n: platform.n,
+            command_max: actuator.valve.command_max,
+            actuator,
+            p0c,
+            t0c,
+            t0c_inv,
+            a21,
+            a22,
+            b2_pinv,
+            f_c: lin.u_c,
+            k1,
+            k2,
+            kp,
+        })
     }
 
     /// F_d (N) of the linear model for the measured (p0, v0).

@@ -126,7 +126,8 @@ impl RmnpModel {
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &m.actuator, Model::Rm, &home)?;
         for i in 0..platform.n {
-            m.rest_gain[i] = [leg_gain(&m.actuator, z[i], p_i[i], p_ii[i], SpoolSide::Extend), leg_gain(&m.actuator, z[i], p_i[i], p_ii[i], SpoolSide::Retract)];
+            m.rest_gain[i] =
+                [leg_gain(&m.actuator, z[i], p_i[i], p_ii[i], SpoolSide::Extend), leg_gain(&m.actuator, z[i], p_i[i], p_ii[i], SpoolSide::Retract)];
         }
         Ok(m)
     }
@@ -219,7 +220,8 @@ pub struct FlRmnp {
 impl FlRmnp {
     /// FL-RMNP from the `[control.fl]` poles of a pneumatic configuration.
     pub fn new(config: &Config, platform: &Platform) -> Result<FlRmnp> {
-        let design: &FlDesign = config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", "a [control.fl] table with the poles of FL-RMNP"))?;
+        let design: &FlDesign =
+            config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", "a [control.fl] table with the poles of FL-RMNP"))?;
         let model = RmnpModel::new(config, platform)?;
         let [k1, k2, k3] = chain_gains(&design.poles);
         Ok(FlRmnp { command_max: model.actuator.valve.command_max, model, k1, k2, k3, measured_acceleration: design.measured_acceleration })
@@ -239,7 +241,8 @@ impl FlRmnp {
 /// The sensors of FL-RMNP and SM.
 pub(crate) const RMNP_SENSORS: &[SensorKind] = &[SensorKind::TablePose, SensorKind::TableVelocity, SensorKind::ChamberPressure];
 /// The sensors of FL-RMNP and SM when Φ3 is measured.
-pub(crate) const RMNP_SENSORS_ACC: &[SensorKind] = &[SensorKind::TablePose, SensorKind::TableVelocity, SensorKind::TableAcceleration, SensorKind::ChamberPressure];
+pub(crate) const RMNP_SENSORS_ACC: &[SensorKind] =
+    &[SensorKind::TablePose, SensorKind::TableVelocity, SensorKind::TableAcceleration, SensorKind::ChamberPressure];
 
 /// The sensors for the source of Φ3.
 pub(crate) fn rmnp_sensors(measured_acceleration: bool) -> &'static [SensorKind] {
@@ -263,7 +266,10 @@ impl Controller for FlRmnp {
         let terms = self.model.terms(&m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
         let phi3 = if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
         // 23d with the prefilter 23e plus the jerk feed-forward
-        let v = r.jerk + self.k3.component_mul(&(r.acceleration - phi3)) + self.k2.component_mul(&(r.velocity - terms.phi2)) + self.k1.component_mul(&(r.pose - m.pose));
+        let v = r.jerk
+            + self.k3.component_mul(&(r.acceleration - phi3))
+            + self.k2.component_mul(&(r.velocity - terms.phi2))
+            + self.k1.component_mul(&(r.pose - m.pose));
         self.model.invert(&terms, &(v - terms.alpha), u)?;
         for i in 0..self.model.platform.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);

@@ -74,9 +74,8 @@ pub struct ForceFeedback {
 impl ForceFeedback {
     /// FORCE (`feedforward = false`) or FORCE-FF from `[control.force]`.
     pub fn new(config: &Config, platform: &Platform, feedforward: bool) -> Result<ForceFeedback> {
-        let design = config.control.force.as_ref().ok_or_else(|| {
-            Error::config("control.force", "absent", "a [control.force] table (hydraulic configurations)")
-        })?;
+        let design =
+            config.control.force.as_ref().ok_or_else(|| Error::config("control.force", "absent", "a [control.force] table (hydraulic configurations)"))?;
         let cylinder = HydraulicModel::new(config, HydraulicValveKind::Proportional)?;
         let home = platform.home_pose;
         let m = mechanics::mass_matrix(platform, Model::Nm, &home)?;

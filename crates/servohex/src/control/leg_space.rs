@@ -86,7 +86,9 @@ impl LegSpaceModel {
         let d = dynamics(platform, Model::Nm, &home, &Vector6::zeros())?;
         let n = platform.n;
         if n != 6 {
-            return Err(Error::Argument(format!("MS and PVG place their poles on the leg-space model of 6 legs (J_t6 M⁻¹ J_t6ᵀ is singular for more); the config has {n}")));
+            return Err(Error::Argument(format!(
+                "MS and PVG place their poles on the leg-space model of 6 legs (J_t6 M⁻¹ J_t6ᵀ is singular for more); the config has {n}"
+            )));
         }
         let j = d.jacobian.rows(0, n).into_owned();
         let compliance = &j * d.factor()?.inverse() * j.transpose();

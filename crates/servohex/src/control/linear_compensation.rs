@@ -56,11 +56,11 @@ use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::config::{Config, FlDesign};
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
-use crate::plant::{LinearModel, LmlpVector, Lmlp, Measurements, SensorKind};
+use crate::plant::{LinearModel, Lmlp, LmlpVector, Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{SMatrix, Vector6};
 
 /// The design model LMLP of the controller `name`; a hydraulic configuration is an error that
@@ -121,7 +121,11 @@ pub struct LmlpLaw {
 impl LmlpLaw {
     /// The law of the controller `name` from `[control.fl]` of a pneumatic configuration.
     pub fn new(config: &Config, lmlp: &Lmlp, name: &str) -> Result<LmlpLaw> {
-        let design: &FlDesign = config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", format!("a [control.fl] table with the poles of {name} (shared with FL-RMNP)")))?;
+        let design: &FlDesign = config
+            .control
+            .fl
+            .as_ref()
+            .ok_or_else(|| Error::config("control.fl", "absent", format!("a [control.fl] table with the poles of {name} (shared with FL-RMNP)")))?;
         let [k1, k2, k3] = chain_gains(&design.poles);
         Ok(LmlpLaw { n: lmlp.platform().n, k1, k2, k3, command_max: lmlp.actuator().valve.command_max, measured_acceleration: design.measured_acceleration })
     }
@@ -153,7 +157,10 @@ impl LmlpLaw {
         let x = measured_state(self.n, m);
         let t = Self::terms(model, &x, self.measured_acceleration.then_some(&m.velocity_rate));
         // 23d with the prefilter 23e plus the jerk feed-forward
-        let v = r.jerk + self.k3.component_mul(&(r.acceleration - t.phi3)) + self.k2.component_mul(&(r.velocity - t.phi2)) + self.k1.component_mul(&(r.pose - m.pose));
+        let v = r.jerk
+            + self.k3.component_mul(&(r.acceleration - t.phi3))
+            + self.k2.component_mul(&(r.velocity - t.phi2))
+            + self.k1.component_mul(&(r.pose - m.pose));
         *u = beta_inv * (v - t.alpha);
         for i in 0..self.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);

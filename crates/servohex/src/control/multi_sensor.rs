@@ -66,7 +66,10 @@ impl MultiSensor {
         let model = LegSpaceModel::new(config, platform)?;
         let c = characteristic(&design.poles);
         // G⁻¹ (c_i M_z − A_i) with A = (0, K_a, D)
-        let g_inv = model.diagonal(&(model.spool_gain * model.valve_gain)).try_inverse().ok_or_else(|| Error::Argument("MS: a leg has no valve gain at rest".into()))?;
+        let g_inv = model
+            .diagonal(&(model.spool_gain * model.valve_gain))
+            .try_inverse()
+            .ok_or_else(|| Error::Argument("MS: a leg has no valve gain at rest".into()))?;
         let open = [DMatrix::zeros(model.n, model.n), model.diagonal(&model.air_spring), DMatrix::identity(model.n, model.n) * model.damping];
         let gains = [0, 1, 2].map(|i| padded(&(&g_inv * (&model.mass * c[i] - &open[i]))));
         Ok(MultiSensor { platform: platform.clone(), model, gains })

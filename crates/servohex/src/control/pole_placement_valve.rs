@@ -45,11 +45,11 @@ use super::pole_placement::{ackermann, characteristic};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Config;
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{DMatrix, Matrix2, Vector2};
 
 /// The PVG controller.
@@ -148,7 +148,13 @@ impl Pvg {
         a.view_mut((2 * n, 2 * n), (n, n)).copy_from(&(-&m_inv * m.damping));
         a.view_mut((2 * n, 3 * n), (n, n)).copy_from(&(&m_inv * m.diagonal(&m.spool_gain)));
         for k in 0..5 {
-            let valve = if k == 3 { -w * w } else if k == 4 { -2.0 * zeta * w } else { 0.0 };
+            let valve = if k == 3 {
+                -w * w
+            } else if k == 4 {
+                -2.0 * zeta * w
+            } else {
+                0.0
+            };
             let feedback = self.gains[k].view((0, 0), (n, n)) * (-m.valve_gain * w * w);
             a.view_mut((4 * n, k * n), (n, n)).copy_from(&(DMatrix::identity(n, n) * valve + feedback));
         }

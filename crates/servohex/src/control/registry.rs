@@ -47,19 +47,35 @@ const fn pneumatic(name: &'static str, model: &'static str, sensors: &'static [S
 /// Every controller, in the order of Hahn sec. 3 and Table 2, then Nanua's.
 pub const CONTROLLERS: &[ControllerInfo] = &[
     pneumatic("PD", "kinematic prefilter (Hahn eq. 3a); PD on the actuator displacements", &[ActuatorPosition, ActuatorVelocity]),
-    pneumatic("MS", "kinematic prefilter (Hahn eq. 3a); leg-space linear model (valve, air springs, leg-space mass matrix)", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration]),
-    pneumatic("PVG", "kinematic prefilter (Hahn eq. 3a); leg-space linear model with LV (Hahn eq. 10b), valve observer", &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition]),
+    pneumatic(
+        "MS",
+        "kinematic prefilter (Hahn eq. 3a); leg-space linear model (valve, air springs, leg-space mass matrix)",
+        &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration],
+    ),
+    pneumatic(
+        "PVG",
+        "kinematic prefilter (Hahn eq. 3a); leg-space linear model with LV (Hahn eq. 10b), valve observer",
+        &[ActuatorPosition, ActuatorVelocity, ActuatorAcceleration, SpoolPosition],
+    ),
     pneumatic("CF-NM", "nonlinear 13-mass model NM (Hahn eq. 5)", &[TablePose, TableVelocity, ChamberPressure]),
     pneumatic("CF-RM", "nonlinear single-mass model RM (Hahn eq. 8)", &[TablePose, TableVelocity, ChamberPressure]),
     pneumatic("CF-LM", "linear single-mass model LM (Hahn eq. 9)", &[TablePose, TableVelocity, ChamberPressure]),
     pneumatic("FL-RMNP", "RM (Hahn eq. 8), NP (Hahn eq. 14) and TV (Hahn eq. 10a)", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
-    pneumatic("FL-LMLP", "LM (Hahn eq. 9), LP (Hahn eq. 15) and TV (Hahn eq. 10a) about rest in the home pose", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    pneumatic(
+        "FL-LMLP",
+        "LM (Hahn eq. 9), LP (Hahn eq. 15) and TV (Hahn eq. 10a) about rest in the home pose",
+        &[TablePose, TableVelocity, TableAcceleration, ChamberPressure],
+    ),
     pneumatic(
         "GS-LMLP",
         "LM (Hahn eq. 9), LP (Hahn eq. 15) and TV (Hahn eq. 10a) re-derived at the measured operating point (p0c, p_Lc) every sample",
         &[TablePose, TableVelocity, TableAcceleration, ChamberPressure],
     ),
-    pneumatic("SM", "RM (Hahn eq. 8), NP (Hahn eq. 14) and TV (Hahn eq. 10a) with a sliding surface and a switching term", &[TablePose, TableVelocity, TableAcceleration, ChamberPressure]),
+    pneumatic(
+        "SM",
+        "RM (Hahn eq. 8), NP (Hahn eq. 14) and TV (Hahn eq. 10a) with a sliding surface and a switching term",
+        &[TablePose, TableVelocity, TableAcceleration, ChamberPressure],
+    ),
     ControllerInfo {
         name: "RATE",
         model: "Nanua (9): per-leg PD on limb lengths to the two-stage servovalve current",

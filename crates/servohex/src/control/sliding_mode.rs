@@ -145,19 +145,16 @@ impl SlidingMode {
         let [c1, c2] = chain_gains(&design.surface_poles);
         let coupling = mass_error_bound(platform, &Vector6::from_column_slice(&config.geometry.home_pose), design.mass_uncertainty)?;
         // (I − |E|) is a Z-matrix: its inverse is ≥ 0 exactly when the gain condition can be met
-        let inverse = (Matrix6::identity() - coupling)
-            .try_inverse()
-            .filter(|g| g.iter().all(|v| *v >= 0.0))
-            .ok_or_else(|| {
-                Error::config(
-                    "control.sm.mass_uncertainty",
-                    design.mass_uncertainty,
-                    format!(
-                        "a bound for which the switching gain exists: the relative input-gain error |E| reaches {:.3} (the spectral radius of |E| must be < 1)",
-                        coupling.amax()
-                    ),
-                )
-            })?;
+        let inverse = (Matrix6::identity() - coupling).try_inverse().filter(|g| g.iter().all(|v| *v >= 0.0)).ok_or_else(|| {
+            Error::config(
+                "control.sm.mass_uncertainty",
+                design.mass_uncertainty,
+                format!(
+                    "a bound for which the switching gain exists: the relative input-gain error |E| reaches {:.3} (the spectral radius of |E| must be < 1)",
+                    coupling.amax()
+                ),
+            )
+        })?;
         Ok(SlidingMode {
             command_max: model.actuator.valve.command_max,
             model,
@@ -207,7 +204,8 @@ fn mass_error_bound(platform: &Platform, home: &Vector6<f64>, delta: f64) -> Res
     let mut coupling = Matrix6::<f64>::zeros();
     for k in 0..MASS_SAMPLES {
         let s = delta * (2.0 * k as f64 / (MASS_SAMPLES - 1) as f64 - 1.0);
-        let m_inv = (m_nm + m_rm * s).cholesky().ok_or_else(|| Error::Mechanics("NM mass matrix with the payload range is not positive definite".into()))?.inverse();
+        let m_inv =
+            (m_nm + m_rm * s).cholesky().ok_or_else(|| Error::Mechanics("NM mass matrix with the payload range is not positive definite".into()))?.inverse();
         let e = t * m_inv * m_rm * t_inv - Matrix6::identity();
         coupling = coupling.zip_map(&e, |a, b| a.max(b.abs()));
     }

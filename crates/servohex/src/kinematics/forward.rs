@@ -46,10 +46,7 @@ impl FkOptions {
             return Err(Error::Argument(format!("max_iterations = {}: expected an integer 1 to {MAX_ITERATIONS}", self.max_iterations)));
         }
         if !(self.stroke_tolerance >= 0.0 && self.stroke_tolerance <= stroke) {
-            return Err(Error::Argument(format!(
-                "stroke_tolerance = {} m: expected 0 <= stroke_tolerance <= leg.stroke = {stroke} m",
-                self.stroke_tolerance
-            )));
+            return Err(Error::Argument(format!("stroke_tolerance = {} m: expected 0 <= stroke_tolerance <= leg.stroke = {stroke} m", self.stroke_tolerance)));
         }
         Ok(())
     }
@@ -88,10 +85,7 @@ pub fn forward_kinematics(platform: &Platform, z: &[f64], guess: &Vector6<f64>, 
     }
     for (i, &zi) in z.iter().enumerate() {
         if !zi.is_finite() || zi < -options.stroke_tolerance || zi > platform.stroke + options.stroke_tolerance {
-            return Err(Error::ForwardKinematics(format!(
-                "leg {i}: z = {zi} m is outside the stroke [0, {}] m",
-                platform.stroke
-            )));
+            return Err(Error::ForwardKinematics(format!("leg {i}: z = {zi} m is outside the stroke [0, {}] m", platform.stroke)));
         }
     }
     let mut p = *guess;
@@ -117,9 +111,10 @@ pub fn forward_kinematics(platform: &Platform, z: &[f64], guess: &Vector6<f64>, 
         let t = t0(&p)?;
         loop {
             let damped = jtj + Matrix6::identity() * (lambda * (1.0 + jtj.trace() / 6.0));
-            let delta = damped.lu().solve(&(-jtr)).ok_or_else(|| {
-                Error::ForwardKinematics(format!("singular Jacobian at iteration {iterations}: residual {res:.3e} m"))
-            })?;
+            let delta = damped
+                .lu()
+                .solve(&(-jtr))
+                .ok_or_else(|| Error::ForwardKinematics(format!("singular Jacobian at iteration {iterations}: residual {res:.3e} m")))?;
             let trial = p + t * delta;
             match residual(platform, &trial, z) {
                 Ok((trial_res, trial_ik)) if trial_res < res => {

@@ -98,10 +98,7 @@ pub fn check_trajectory(platform: &Platform, times: &[f64], poses: &[Vector6<f64
     for (t, p) in times.iter().zip(poses) {
         let report = check_pose(platform, p).map_err(|e| Error::Pose(format!("t = {t} s: {e}")))?;
         if let Some(v) = report.violations.first() {
-            return Err(Error::Pose(format!(
-                "t = {t} s: leg {} is outside its stroke: z = {:.6} m exceeds {} by {:.6} m",
-                v.leg, v.z, v.limit, v.amount
-            )));
+            return Err(Error::Pose(format!("t = {t} s: leg {} is outside its stroke: z = {:.6} m exceeds {} by {:.6} m", v.leg, v.z, v.limit, v.amount)));
         }
     }
     Ok(())

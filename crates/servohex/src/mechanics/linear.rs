@@ -22,9 +22,9 @@
 use super::state_space::check_input;
 use super::{b_m, dynamics, state_derivative, static_leg_forces, Actuation, Model};
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{Const, SMatrix, SVector, Vector6, U1};
 use num_dual::{Derivative, Dual64, DualSVec64};
 

@@ -53,9 +53,9 @@ pub mod reference_dae;
 pub mod state_space;
 pub mod statics;
 
-pub(crate) use crate::geometry::to_f64;
 use crate::error::{Error, Result};
 use crate::geometry::check_velocity_values;
+pub(crate) use crate::geometry::to_f64;
 use crate::kinematics::{inverse_kinematics, InverseKinematics, LegMatrix, LegVector};
 use crate::platform::Platform;
 use nalgebra::{Matrix6, RealField, Vector6};

@@ -72,11 +72,11 @@ use super::reduced::{gravity_vector, rm_terms};
 use super::Dynamics;
 use crate::config::LegType;
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::geometry::{c, skew};
 use crate::kinematics::leg::UNIVERSAL_JOINT_MIN_SINE;
 use crate::kinematics::InverseKinematics;
 use crate::platform::Platform;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix3, RealField, Vector3, Vector6};
 
 /// Velocities and velocity-product accelerations of the two bodies of one leg, all in R.
@@ -398,11 +398,7 @@ pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKin
             let (a00, a01, a11) = (th.mass[(0, 0)], th.mass[(0, 1)], th.mass[(1, 1)]);
             let hxy = hx * a01 + hy * a11;
             let m_h = (hx * a00 + hy * a01) * hx.transpose() + hxy * hy.transpose();
-            (
-                m_h + pf * tp.mass * pf.transpose(),
-                hx * th.bias.x + hy * th.bias.y + pf * tp.bias,
-                hx * th.weight.x + hy * th.weight.y + pf * tp.weight,
-            )
+            (m_h + pf * tp.mass * pf.transpose(), hx * th.bias.x + hy * th.bias.y + pf * tp.bias, hx * th.weight.x + hy * th.weight.y + pf * tp.weight)
         };
         // Leg Jacobian rows: Ṡ = [I, X] (ṙ, ω), X = −skew(arm).
         let x = -skew(&leg.arm);

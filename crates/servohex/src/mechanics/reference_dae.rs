@@ -139,11 +139,9 @@ fn joints(platform: &Platform) -> Vec<Joint> {
         LegType::Upu => (JointKind::Cylindrical, JointKind::TableUniversal),
     };
     for i in 0..platform.n {
-        for (kind, parent, child) in [
-            (JointKind::BaseUniversal, None, housing_index(i)),
-            (middle, Some(housing_index(i)), piston_index(i)),
-            (top, Some(piston_index(i)), 0),
-        ] {
+        for (kind, parent, child) in
+            [(JointKind::BaseUniversal, None, housing_index(i)), (middle, Some(housing_index(i)), piston_index(i)), (top, Some(piston_index(i)), 0)]
+        {
             out.push(Joint { kind, leg: i, parent, child, row });
             row += kind.rows();
         }
@@ -372,10 +370,7 @@ pub fn assemble(platform: &Platform, p0: &Vector6<f64>, v0: &Vector6<f64>) -> Re
     let g_legs = g.columns(6, g.ncols() - 6).into_owned();
     let rhs = -(g_table * &v_table);
     let v_legs = g_legs.lu().solve(&rhs).ok_or_else(|| {
-        Error::Mechanics(format!(
-            "NM-DAE: the leg velocity constraints are singular at p0 = {:?} (a leg is at a singular configuration)",
-            p0.as_slice()
-        ))
+        Error::Mechanics(format!("NM-DAE: the leg velocity constraints are singular at p0 = {:?} (a leg is at a singular configuration)", p0.as_slice()))
     })?;
     for (k, b) in bodies.iter_mut().enumerate().skip(1) {
         let o = 6 * (k - 1);
@@ -486,9 +481,7 @@ pub fn forward_dynamics(platform: &Platform, p0: &Vector6<f64>, v0: &Vector6<f64
     let mut rhs = DVector::zeros(size);
     rhs.rows_mut(0, nc).copy_from(&f);
     rhs.rows_mut(nc, rows).copy_from(&(-&gamma));
-    let sol = kkt.full_piv_lu().solve(&rhs).ok_or_else(|| {
-        Error::Mechanics(format!("NM-DAE: the KKT matrix is singular at p0 = {:?}", p0.as_slice()))
-    })?;
+    let sol = kkt.full_piv_lu().solve(&rhs).ok_or_else(|| Error::Mechanics(format!("NM-DAE: the KKT matrix is singular at p0 = {:?}", p0.as_slice())))?;
     let vdot = sol.rows(0, nc).into_owned();
     let lambda = sol.rows(nc, rows).into_owned();
     let acceleration_residual = (&asm.g * &vdot + &gamma).amax();

@@ -16,10 +16,10 @@
 
 use super::{dynamics, Dynamics, Model};
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::geometry::{c, t0};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{RealField, SMatrix, SVector, Vector6};
 
 /// Largest |A_k| of [`Actuation`]: 1 for a force input, a piston area (m², at most about 1)
@@ -145,7 +145,13 @@ pub fn state_space<T: RealField + Copy>(platform: &Platform, model: Model, p0: &
 }
 
 /// ẋ_M = a_M(x_M) + b_M(x_M) u_M (Hahn 5a for NM, 8a for RM) with x_M = (p0, v0).
-pub fn state_derivative<T: RealField + Copy>(platform: &Platform, model: Model, x: &SVector<T, 12>, u: &LegVector<T>, act: &Actuation) -> Result<SVector<T, 12>> {
+pub fn state_derivative<T: RealField + Copy>(
+    platform: &Platform,
+    model: Model,
+    x: &SVector<T, 12>,
+    u: &LegVector<T>,
+    act: &Actuation,
+) -> Result<SVector<T, 12>> {
     let p0 = x.fixed_rows::<6>(0).into_owned();
     let v0 = x.fixed_rows::<6>(6).into_owned();
     let d = dynamics(platform, model, &p0, &v0)?;

@@ -19,10 +19,7 @@ pub fn static_leg_forces<T: RealField + Copy>(platform: &Platform, model: Model,
     let j = d.jacobian;
     let jtj = j.tr_mul(&j);
     let chol = Cholesky::new(jtj).ok_or_else(|| {
-        Error::Mechanics(format!(
-            "static leg forces: J_t6 is singular at p0 = {:?} (the legs cannot hold this pose)",
-            p0.map(super::to_f64).as_slice()
-        ))
+        Error::Mechanics(format!("static leg forces: J_t6 is singular at p0 = {:?} (the legs cannot hold this pose)", p0.map(super::to_f64).as_slice()))
     })?;
     Ok(j * chol.solve(&d.weight))
 }

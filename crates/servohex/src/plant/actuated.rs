@@ -10,10 +10,13 @@
 //! Leg force on the table along the leg: F_i = F_p,i − F_f(ż_i) + F_stop(z_i, ż_i) — pressure
 //! force, friction (viscous plus Stribeck, this includes Hahn's D_k ż of 2f) and end stop.
 
-use super::sensors::ALL_SENSORS;
 use super::registry::{PlantInfo, ResolvedOptions};
+use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State, PRESSURE_MARGIN, STROKE_MARGIN};
-use crate::actuator::{end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, PneumaticState, ValveDynamics};
+use crate::actuator::{
+    end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind,
+    PneumaticModel, PneumaticState, ValveDynamics,
+};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
@@ -154,7 +157,13 @@ impl<A: RestActuator> ActuatedPlant<A> {
     /// computed once by the caller, who reuses it for the outputs): returns the dynamics terms,
     /// the leg forces and v̇0.
     #[inline]
-    fn evaluate(&self, x: &State, ik: &InverseKinematics<f64>, u: &LegVector<f64>, dx: Option<&mut State>) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
+    fn evaluate(
+        &self,
+        x: &State,
+        ik: &InverseKinematics<f64>,
+        u: &LegVector<f64>,
+        dx: Option<&mut State>,
+    ) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
         let v0 = x.fixed_rows::<6>(6).into_owned();
         // mechanics terms at (p0, v0)
         let d = mechanics::dynamics_at(&self.platform, self.mechanics, ik, &v0)?;

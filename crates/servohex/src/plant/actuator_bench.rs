@@ -24,7 +24,9 @@
 
 use super::actuated::RestActuator;
 use super::{Medium, Outputs, Plant, SensorKind, State, STROKE_MARGIN};
-use crate::actuator::{end_stop, friction, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics};
+use crate::actuator::{
+    end_stop, friction, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics,
+};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -110,7 +112,9 @@ impl BenchActuator for PneumaticModel {
             rate = self.valve.natural_frequency * (1.0 + self.valve.damping);
         }
         // gas spring n p_S A²/V0 of the chamber at its stop
-        let k = self.polytropic_exponent * self.supply_pressure * (self.area_i * self.area_i / self.dead_volume_i).max(self.area_ii * self.area_ii / self.dead_volume_ii);
+        let k = self.polytropic_exponent
+            * self.supply_pressure
+            * (self.area_i * self.area_i / self.dead_volume_i).max(self.area_ii * self.area_ii / self.dead_volume_ii);
         rate.max((k / mass).sqrt())
     }
 }
@@ -163,7 +167,8 @@ impl BenchReadings {
 }
 
 /// Sensors of the bench: those of the actuator.
-const BENCH_SENSORS: &[SensorKind] = &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::ChamberPressure, SensorKind::SpoolPosition];
+const BENCH_SENSORS: &[SensorKind] =
+    &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::ChamberPressure, SensorKind::SpoolPosition];
 
 /// One actuator of kind `A` pushing a mass (see the module doc).
 #[derive(Debug, Clone)]

@@ -28,11 +28,11 @@ use crate::actuator::linear_pneumatics::lp_actuator;
 use crate::actuator::{self, pneumatic, ChamberFormulation, LpOperatingPoint, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::Config;
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
 use crate::mechanics::linear::linearize_at_standstill;
 use crate::mechanics::{static_leg_forces, Actuation, Model};
 use crate::platform::Platform;
-use crate::geometry::MAX_LEGS;
 use nalgebra::{SMatrix, SVector, Vector6};
 
 /// Largest LMLP state: 12 + MAX_LEGS.
@@ -132,7 +132,17 @@ impl Lmlp {
         let j_vel = jacobian(&ik);
         let t0_inv = crate::geometry::t0(pose)?.try_inverse().ok_or_else(|| Error::Pose(format!("T0 is not invertible at the pose {pose:?}")))?;
         let j_pose = j_vel * t0_inv;
-        let mut m = LinearModel { n, x_c: LmlpVector::zeros(), f_c: LmlpVector::zeros(), a: SMatrix::zeros(), b: SMatrix::zeros(), pressure_sum: LegVector::zeros(), z_c: ik.z, j_pose, j_vel };
+        let mut m = LinearModel {
+            n,
+            x_c: LmlpVector::zeros(),
+            f_c: LmlpVector::zeros(),
+            a: SMatrix::zeros(),
+            b: SMatrix::zeros(),
+            pressure_sum: LegVector::zeros(),
+            z_c: ik.z,
+            j_pose,
+            j_vel,
+        };
         m.x_c.fixed_rows_mut::<6>(0).copy_from(pose);
         m.f_c.fixed_rows_mut::<12>(0).copy_from(&lm.f_c);
         m.a.fixed_view_mut::<12, 12>(0, 0).copy_from(&lm.a);
@@ -202,10 +212,23 @@ impl Plant for LinearPlant {
         12 + self.model.n
     }
     fn state_names(&self) -> Vec<String> {
-        let mut names: Vec<String> = ["x [m]", "y [m]", "z [m]", "phi [rad]", "theta [rad]", "psi [rad]", "xdot [m/s]", "ydot [m/s]", "zdot [m/s]", "omega_x [rad/s]", "omega_y [rad/s]", "omega_z [rad/s]"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let mut names: Vec<String> = [
+            "x [m]",
+            "y [m]",
+            "z [m]",
+            "phi [rad]",
+            "theta [rad]",
+            "psi [rad]",
+            "xdot [m/s]",
+            "ydot [m/s]",
+            "zdot [m/s]",
+            "omega_x [rad/s]",
+            "omega_y [rad/s]",
+            "omega_z [rad/s]",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         names.extend((0..self.model.n).map(|i| format!("leg{i}.p_L [Pa]")));
         names
     }

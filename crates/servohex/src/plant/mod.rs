@@ -12,8 +12,8 @@ pub mod registry;
 pub mod sensors;
 
 pub use actuated::ActuatedPlant;
-pub use registry::{build, build_with, default_plant, hosted, Medium, PlantInfo, PlantOptions, ResolvedOptions, PLANTS};
 pub use linear::{LinearModel, LinearPlant, Lmlp, LmlpVector, LMLP_DIM};
+pub use registry::{build, build_with, default_plant, hosted, Medium, PlantInfo, PlantOptions, ResolvedOptions, PLANTS};
 pub use sensors::{Measurements, SensorKind};
 
 use crate::actuator::CommandKind;

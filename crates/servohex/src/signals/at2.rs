@@ -45,12 +45,7 @@ impl GroundMotion {
     pub fn new(name: impl Into<String>, dt: f64, acceleration: Vec<f64>) -> Result<GroundMotion> {
         let name = name.into();
         if !(MIN_TIME..=MAX_RECORD_STEP).contains(&dt) {
-            return Err(Error::Argument(format!(
-                "ground motion {name}: dt = {}: expected {} ..= {} (s)",
-                show(dt),
-                show(MIN_TIME),
-                show(MAX_RECORD_STEP)
-            )));
+            return Err(Error::Argument(format!("ground motion {name}: dt = {}: expected {} ..= {} (s)", show(dt), show(MIN_TIME), show(MAX_RECORD_STEP))));
         }
         let n = acceleration.len();
         if !(2..=MAX_SAMPLES).contains(&n) {
@@ -84,10 +79,7 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
     let err = |line: usize, msg: String| Error::file(source, format!("line {line}: {msg}"));
     let lines: Vec<&str> = text.lines().collect();
     if lines.len() < 4 {
-        return Err(err(
-            lines.len() + 1,
-            format!("the header has {} of its 4 lines (name, event, units, NPTS and DT)", lines.len()),
-        ));
+        return Err(err(lines.len() + 1, format!("the header has {} of its 4 lines (name, event, units, NPTS and DT)", lines.len())));
     }
     let units = lines[2].to_ascii_uppercase();
     if units.contains("VELOCITY") || units.contains("DISPLACEMENT") {
@@ -106,9 +98,8 @@ pub fn parse_at2(text: &str, source: &str) -> Result<GroundMotion> {
     let mut acc = Vec::with_capacity(npts);
     for (k, line) in lines.iter().enumerate().skip(4) {
         for token in line.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()) {
-            let value = parse_number(token)
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| err(k + 1, format!("cannot read '{token}' as a number (acceleration in g)")))?;
+            let value =
+                parse_number(token).filter(|v| v.is_finite()).ok_or_else(|| err(k + 1, format!("cannot read '{token}' as a number (acceleration in g)")))?;
             if !(value.abs() * STANDARD_GRAVITY <= MAX_ACCELERATION) {
                 return Err(err(
                     k + 1,

@@ -11,8 +11,8 @@
 
 use super::circle::check_common;
 use super::jet::Jet;
-use super::route::{Curve, Route};
 use super::limits::home_pose;
+use super::route::{Curve, Route};
 use super::{Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
@@ -68,10 +68,7 @@ impl Ball {
         check_common("ball", p.radius, p.turns, p.period, p.ramp, p.approach)?;
         let curve = BallCurve { radius: p.radius, turns: p.turns };
         let start = Route::curve_start(&curve);
-        let route = Route::new(home, curve)
-            .line(start, p.approach)
-            .curve(p.turns * p.period + p.ramp, p.ramp)
-            .line(Vector3::zeros(), p.approach);
+        let route = Route::new(home, curve).line(start, p.approach).curve(p.turns * p.period + p.ramp, p.ramp).line(Vector3::zeros(), p.approach);
         Ok(Ball { route, params })
     }
 

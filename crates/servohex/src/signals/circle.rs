@@ -11,8 +11,8 @@
 //! Peak speed 2πR/period, centripetal acceleration (2π/period)² R.
 
 use super::jet::Jet;
-use super::route::{plane_basis, Curve, Route};
 use super::limits::{home_pose, positive, show, time_span, total_length, MAX_DURATION, MAX_POSITION, MIN_TIME};
+use super::route::{plane_basis, Curve, Route};
 use super::{ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
@@ -71,10 +71,7 @@ impl Circle {
         let (e1, e2, _) = plane_basis(&axis);
         let curve = CircleCurve { radius: p.radius, turns: p.turns, e1, e2 };
         let start = Route::curve_start(&curve);
-        let route = Route::new(home, curve)
-            .line(start, p.approach)
-            .curve(p.turns * p.period + p.ramp, p.ramp)
-            .line(Vector3::zeros(), p.approach);
+        let route = Route::new(home, curve).line(start, p.approach).curve(p.turns * p.period + p.ramp, p.ramp).line(Vector3::zeros(), p.approach);
         Ok(Circle { route, params })
     }
 

@@ -12,8 +12,8 @@
 //! An edge move of length a peaks at 2.19 a/T (speed), 7.51 a/T² (acceleration) and
 //! 52.5 a/T³ (jerk).
 
-use super::route::{NoCurve, Route};
 use super::limits::{home_pose, in_range, positive, time_span, total_length, MAX_DURATION, MAX_POSITION};
+use super::route::{NoCurve, Route};
 use super::{ensure, Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
@@ -63,12 +63,7 @@ impl CubeCorners {
         time_span("cube_corners.move_time", p.move_time)?;
         in_range("cube_corners.dwell", p.dwell, 0.0, MAX_DURATION, "s")?;
         ensure(!p.order.is_empty(), "cube_corners.order", "[]", "at least one corner index 0..=7")?;
-        ensure(
-            p.order.len() <= MAX_VISITS,
-            "cube_corners.order",
-            format!("{} corner visits", p.order.len()),
-            &format!("at most {MAX_VISITS} visits"),
-        )?;
+        ensure(p.order.len() <= MAX_VISITS, "cube_corners.order", format!("{} corner visits", p.order.len()), &format!("at most {MAX_VISITS} visits"))?;
         if let Some(k) = p.order.iter().position(|&c| c > 7) {
             ensure(false, &format!("cube_corners.order[{k}]"), p.order[k], "a corner index 0..=7")?;
         }
@@ -79,11 +74,7 @@ impl CubeCorners {
             route = route.line(corner_offset(k, p.edge), p.move_time).hold(p.dwell);
         }
         let route = route.line(Vector3::zeros(), p.move_time);
-        let mut corners: Vec<(f64, Vector6<f64>)> = route
-            .arrivals()
-            .into_iter()
-            .map(|(t, x)| (t, home + Vector6::new(x.x, x.y, x.z, 0.0, 0.0, 0.0)))
-            .collect();
+        let mut corners: Vec<(f64, Vector6<f64>)> = route.arrivals().into_iter().map(|(t, x)| (t, home + Vector6::new(x.x, x.y, x.z, 0.0, 0.0, 0.0))).collect();
         corners.pop(); // the final arrival is home
         Ok(CubeCorners { route, corners, params })
     }

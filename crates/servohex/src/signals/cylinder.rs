@@ -11,8 +11,8 @@
 
 use super::circle::{check_axis, check_common};
 use super::jet::Jet;
-use super::route::{plane_basis, Curve, Route};
 use super::limits::{home_pose, in_range, MAX_POSITION};
+use super::route::{plane_basis, Curve, Route};
 use super::{Reference, Signal};
 use crate::error::Result;
 use nalgebra::{Vector3, Vector6};
@@ -77,10 +77,7 @@ impl Cylinder {
         let (e1, e2, axis) = plane_basis(&axis);
         let curve = CylinderCurve { radius: p.radius, height: p.height, turns: p.turns, e1, e2, axis };
         let start = Route::curve_start(&curve);
-        let route = Route::new(home, curve)
-            .line(start, p.approach)
-            .curve(p.turns * p.period + p.ramp, p.ramp)
-            .line(Vector3::zeros(), p.approach);
+        let route = Route::new(home, curve).line(start, p.approach).curve(p.turns * p.period + p.ramp, p.ramp).line(Vector3::zeros(), p.approach);
         Ok(Cylinder { route, params })
     }
 

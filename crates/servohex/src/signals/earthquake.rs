@@ -40,14 +40,12 @@
 //! from `home` in x, y, z; the orientation stays at home.
 
 use super::at2::GroundMotion;
+use super::at2::MAX_RECORD_STEP;
 use super::blend::window;
 use super::fft::{fft, signed_index};
 use super::jet::Jet;
+use super::limits::{home_pose, in_range, positive, show, time_span, MAX_ACCELERATION, MAX_DURATION, MAX_FREQUENCY, MAX_POSITION, MAX_SAMPLES, MIN_TIME};
 use super::tabulated::Tabulated;
-use super::at2::MAX_RECORD_STEP;
-use super::limits::{
-    home_pose, in_range, positive, show, time_span, MAX_ACCELERATION, MAX_DURATION, MAX_FREQUENCY, MAX_POSITION, MAX_SAMPLES, MIN_TIME,
-};
 use super::{ensure, Reference, Signal};
 use crate::error::{Error, Result};
 use nalgebra::{Complex, Vector6};
@@ -336,11 +334,9 @@ impl Earthquake {
     pub fn new(home: Vector6<f64>, params: EarthquakeParams) -> Result<Earthquake> {
         home_pose("earthquake.home", &home)?;
         let records: [Option<GroundMotion>; 3] = match &params.source {
-            EarthquakeSource::Synthetic(s) => [
-                Some(synthetic_ground_motion(s, 0)?),
-                Some(synthetic_ground_motion(s, 1)?),
-                Some(synthetic_ground_motion(s, 2)?),
-            ],
+            EarthquakeSource::Synthetic(s) => {
+                [Some(synthetic_ground_motion(s, 0)?), Some(synthetic_ground_motion(s, 1)?), Some(synthetic_ground_motion(s, 2)?)]
+            }
             EarthquakeSource::Records(r) => r.clone(),
         };
         let (table, report) = process(home, &records, &params)?;
@@ -397,9 +393,7 @@ fn check_params(p: &EarthquakeParams) -> Result<()> {
 fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &EarthquakeParams) -> Result<(Tabulated, EarthquakeReport)> {
     check_params(p)?;
     let present: Vec<&GroundMotion> = records.iter().flatten().collect();
-    let first = present
-        .first()
-        .ok_or_else(|| Error::Argument("earthquake.source: no record given; expected at least one of x, y, z".into()))?;
+    let first = present.first().ok_or_else(|| Error::Argument("earthquake.source: no record given; expected at least one of x, y, z".into()))?;
     let dt = first.dt;
     if let Some(other) = present.iter().find(|g| (g.dt - dt).abs() > 1e-9 * dt) {
         return Err(Error::Argument(format!(
@@ -410,12 +404,7 @@ fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &Earthqua
     // 1. time scale
     let dtp = dt * p.time_scale;
     let [f_lo, f_hi] = p.band;
-    ensure(
-        f_hi < 0.5 / dtp,
-        "earthquake.band[1]",
-        show(f_hi),
-        &format!("< the record's Nyquist frequency 1/(2 dt time_scale) = {} (Hz)", show(0.5 / dtp)),
-    )?;
+    ensure(f_hi < 0.5 / dtp, "earthquake.band[1]", show(f_hi), &format!("< the record's Nyquist frequency 1/(2 dt time_scale) = {} (Hz)", show(0.5 / dtp)))?;
     // 2. window
     let n_w = (p.duration / dtp).round();
     ensure(

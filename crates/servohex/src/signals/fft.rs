@@ -64,9 +64,7 @@ mod tests {
         let mut y = x.clone();
         fft(&mut y, false);
         for k in [0, 1, 7, 31, 32, 63] {
-            let direct: Complex<f64> = (0..n)
-                .map(|j| x[j] * Complex::from_polar(1.0, -TAU * (j * k) as f64 / n as f64))
-                .sum();
+            let direct: Complex<f64> = (0..n).map(|j| x[j] * Complex::from_polar(1.0, -TAU * (j * k) as f64 / n as f64)).sum();
             assert!((direct - y[k]).norm() < 1e-10, "{k}");
         }
         fft(&mut y, true);

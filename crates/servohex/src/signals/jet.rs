@@ -77,12 +77,7 @@ impl Jet {
     pub fn powf(self, p: f64) -> Jet {
         let x = self.v;
         let xp = x.powf(p);
-        self.compose([
-            xp,
-            p * xp / x,
-            p * (p - 1.0) * xp / (x * x),
-            p * (p - 1.0) * (p - 2.0) * xp / (x * x * x),
-        ])
+        self.compose([xp, p * xp / x, p * (p - 1.0) * xp / (x * x), p * (p - 1.0) * (p - 2.0) * xp / (x * x * x)])
     }
 
     /// The four entries as an array (f, ḟ, f̈, f⃛).

@@ -77,22 +77,12 @@ pub(crate) fn time_span(name: &str, v: f64) -> Result<()> {
 
 /// The length of a signal derived from its parameters: at most [`MAX_DURATION`].
 pub(crate) fn total_length(name: &str, length: f64, from: &str) -> Result<()> {
-    ensure(
-        length <= MAX_DURATION,
-        name,
-        show(length),
-        &format!("a signal of at most {} s ({from})", show(MAX_DURATION)),
-    )
+    ensure(length <= MAX_DURATION, name, show(length), &format!("a signal of at most {} s ({from})", show(MAX_DURATION)))
 }
 
 /// A pose given as the home of a signal: six finite numbers, each |x| <= [`MAX_POSITION`].
 pub(crate) fn home_pose(name: &str, p: &Vector6<f64>) -> Result<()> {
-    ensure(
-        p.iter().all(|x| x.abs() <= MAX_POSITION),
-        name,
-        format!("{:?}", p.as_slice()),
-        &format!("six finite numbers, each |x| <= {MAX_POSITION} (m, rad)"),
-    )
+    ensure(p.iter().all(|x| x.abs() <= MAX_POSITION), name, format!("{:?}", p.as_slice()), &format!("six finite numbers, each |x| <= {MAX_POSITION} (m, rad)"))
 }
 
 #[cfg(test)]

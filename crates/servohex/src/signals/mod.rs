@@ -53,9 +53,7 @@ pub use ball::{Ball, BallParams};
 pub use circle::{Circle, CircleParams};
 pub use cube_corners::{corner_offset, CubeCorners, CubeCornersParams};
 pub use cylinder::{Cylinder, CylinderParams};
-pub use earthquake::{
-    synthetic_ground_motion, BindingLimit, Earthquake, EarthquakeParams, EarthquakeReport, EarthquakeSource, SyntheticParams,
-};
+pub use earthquake::{synthetic_ground_motion, BindingLimit, Earthquake, EarthquakeParams, EarthquakeReport, EarthquakeSource, SyntheticParams};
 pub use feasibility::{check_feasibility, FeasibilityLimits, FeasibilityReport};
 pub use sine_sweep::{SineSweep, SineSweepParams};
 pub use step::{transition_for_rise_time, Step, StepParams};

@@ -105,14 +105,15 @@ impl SineSweep {
                 &format!("0 (DOF off) or {} ..= {} (m or rad)", show(MIN_AMPLITUDE), show(MAX_POSITION)),
             )?;
             ensure(p.phase[i].is_finite(), &format!("sine_sweep.phase[{i}]"), p.phase[i], "a finite angle (rad)")?;
-            ensure(
-                a.is_finite() && a >= 0.0,
-                &format!("sine_sweep.acceleration[{i}]"),
-                show(a),
-                "a finite number >= 0 (m/s² or rad/s²)",
-            )?;
+            ensure(a.is_finite() && a >= 0.0, &format!("sine_sweep.acceleration[{i}]"), show(a), "a finite number >= 0 (m/s² or rad/s²)")?;
             if d > 0.0 {
-                in_range(&format!("sine_sweep.acceleration[{i}]"), a, MIN_AMPLITUDE, MAX_ACCELERATION, "m/s² or rad/s², where the displacement amplitude is > 0")?;
+                in_range(
+                    &format!("sine_sweep.acceleration[{i}]"),
+                    a,
+                    MIN_AMPLITUDE,
+                    MAX_ACCELERATION,
+                    "m/s² or rad/s², where the displacement amplitude is > 0",
+                )?;
                 crossover[i] = (a / d).sqrt() / TAU;
             }
         }

@@ -110,11 +110,7 @@ impl Signal for Step {
     fn sample(&self, t: f64) -> Reference {
         let p = &self.params;
         let Some(t) = clamped_time(t, p.duration) else { return Reference::undefined() };
-        let q = if p.ideal {
-            Jet::constant(if t >= p.time { p.height } else { 0.0 })
-        } else {
-            rest_to_rest(t, p.time, self.transition) * p.height
-        };
+        let q = if p.ideal { Jet::constant(if t >= p.time { p.height } else { 0.0 }) } else { rest_to_rest(t, p.time, self.transition) * p.height };
         let mut dof = [Jet::constant(0.0); 6];
         dof[p.dof] = q;
         Reference::from_jets(&self.home, &dof)

@@ -93,12 +93,7 @@ impl Tabulated {
         let zero = Vector6::zeros();
         let mut nodes = Vec::with_capacity(n);
         for k in 0..n {
-            let node = Node {
-                p: pose[k],
-                v: velocity[k],
-                a: acceleration[k],
-                j: jerk.as_ref().map_or(zero, |j| j[k]),
-            };
+            let node = Node { p: pose[k], v: velocity[k], a: acceleration[k], j: jerk.as_ref().map_or(zero, |j| j[k]) };
             let bounds = [
                 ("pose", &node.p, MAX_POSITION, "m, rad"),
                 ("velocity", &node.v, MAX_VELOCITY, "m/s, rad/s"),
@@ -133,9 +128,7 @@ impl Tabulated {
         acceleration: Vec<Vector6<f64>>,
         jerk: Vec<Vector6<f64>>,
     ) -> Tabulated {
-        let nodes = (0..pose.len())
-            .map(|k| Node { p: pose[k], v: velocity[k], a: acceleration[k], j: jerk[k] })
-            .collect::<Vec<_>>();
+        let nodes = (0..pose.len()).map(|k| Node { p: pose[k], v: velocity[k], a: acceleration[k], j: jerk[k] }).collect::<Vec<_>>();
         let times = (0..nodes.len()).map(|k| t0 + k as f64 * step).collect();
         Tabulated { home, times, nodes, septic: true, uniform_step: Some(step) }
     }

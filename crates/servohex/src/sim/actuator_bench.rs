@@ -160,7 +160,10 @@ pub enum BenchStatus {
     Completed,
     /// The state became non-physical (non-finite, non-positive pressure or temperature, the
     /// piston far past a stop) at time t; the series end at the last good sample.
-    Failed { t: f64, message: String },
+    Failed {
+        t: f64,
+        message: String,
+    },
 }
 
 /// Time series of a bench run, one entry per recorded step.

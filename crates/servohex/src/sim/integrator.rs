@@ -75,15 +75,7 @@ const A5: [f64; 4] = [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -21
 const A6: [f64; 5] = [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0];
 const B: [f64; 6] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
 // 5th minus 4th order weights (the error estimate), including the FSAL stage 7.
-const E: [f64; 7] = [
-    71.0 / 57600.0,
-    0.0,
-    -71.0 / 16695.0,
-    71.0 / 1920.0,
-    -17253.0 / 339200.0,
-    22.0 / 525.0,
-    -1.0 / 40.0,
-];
+const E: [f64; 7] = [71.0 / 57600.0, 0.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0];
 
 /// Most steps of [`DormandPrince::integrate`] over one interval (one controller sample).
 pub const MAX_STEPS: usize = 1_000_000;
@@ -123,10 +115,7 @@ impl DormandPrince {
             let last = t + self.h >= t1 - 1e-14 * t1.abs().max(1.0);
             let h = if last { t1 - t } else { self.h.min(t1 - t) };
             if h < self.h_min && !last {
-                return Err(Error::Argument(format!(
-                    "step-size underflow at t = {t} s: step {h:.3e} s < h_min = {:.3e} s",
-                    self.h_min
-                )));
+                return Err(Error::Argument(format!("step-size underflow at t = {t} s: step {h:.3e} s < h_min = {:.3e} s", self.h_min)));
             }
             let stage = |k: &[SVector<f64, N>; 7], a: &[f64]| {
                 let mut y = *x;

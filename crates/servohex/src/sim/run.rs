@@ -177,7 +177,15 @@ impl Recording {
 
     fn reserve(&mut self, n: usize) {
         self.t.reserve(n);
-        for v in [&mut self.pose, &mut self.pose_ref, &mut self.velocity, &mut self.velocity_ref, &mut self.acceleration, &mut self.acceleration_ref, &mut self.jerk_ref] {
+        for v in [
+            &mut self.pose,
+            &mut self.pose_ref,
+            &mut self.velocity,
+            &mut self.velocity_ref,
+            &mut self.acceleration,
+            &mut self.acceleration_ref,
+            &mut self.jerk_ref,
+        ] {
             v.reserve(n);
         }
         for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow] {
@@ -358,18 +366,39 @@ pub fn simulate(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn
 
 /// [`simulate`] that stops with [`Error::Interrupted`] (and everything recorded until then)
 /// once `stop` is set; the loop looks at it every [`INTERRUPT_INTERVAL`] samples.
-pub fn simulate_until(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions, stop: &AtomicBool) -> RunResult {
+pub fn simulate_until(
+    plant: &dyn Plant,
+    controller: &mut dyn Controller,
+    signal: &dyn Signal,
+    sensors: &mut SensorChain,
+    options: &RunOptions,
+    stop: &AtomicBool,
+) -> RunResult {
     run(plant, controller, signal, sensors, options, stop, false)
 }
 
 /// [`simulate`] that also records the plant state at every recorded sample
 /// ([`Recording::state`]), for a plant whose outputs do not show every state (the chamber
 /// temperatures of the actuator bench).
-pub fn simulate_recording_state(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions) -> RunResult {
+pub fn simulate_recording_state(
+    plant: &dyn Plant,
+    controller: &mut dyn Controller,
+    signal: &dyn Signal,
+    sensors: &mut SensorChain,
+    options: &RunOptions,
+) -> RunResult {
     run(plant, controller, signal, sensors, options, &AtomicBool::new(false), true)
 }
 
-fn run(plant: &dyn Plant, controller: &mut dyn Controller, signal: &dyn Signal, sensors: &mut SensorChain, options: &RunOptions, stop: &AtomicBool, record_state: bool) -> RunResult {
+fn run(
+    plant: &dyn Plant,
+    controller: &mut dyn Controller,
+    signal: &dyn Signal,
+    sensors: &mut SensorChain,
+    options: &RunOptions,
+    stop: &AtomicBool,
+    record_state: bool,
+) -> RunResult {
     let start = Instant::now();
     let mut result = RunResult {
         plant: plant.name(),
