@@ -179,8 +179,8 @@ def bench(
         batch: poses or states per batched call (≥ 100).
         sim_seconds: simulated time per closed-loop run (s, > 0).
         controllers: controllers whose step is timed in the loop, on NMNPLV for a pneumatic
-            preset and NMHY for a hydraulic one (default: every registered controller;
-            those that do not build on ``preset`` are reported as skipped).
+            preset and NMHY for a hydraulic one (default: every controller ``preset`` can host,
+            :func:`servohex.controllers`; one that fails to run is reported as skipped).
         hydraulic_valve: the valve of NMHY, ``"servovalve"`` or ``"proportional"`` (default:
             the one that reads each controller's command).
         progress: called with a short label before each figure.
@@ -239,7 +239,7 @@ def bench(
 
     circle = _circle(home, sim_seconds)
     plant = loop_plants[0]
-    for name in controllers if controllers is not None else registered_controllers():
+    for name in controllers if controllers is not None else registered_controllers(cfg):
         say(f"step {name}")
         try:
             runs = [simulate(cfg, signal=circle, plant=plant, controller=name, t_end=sim_seconds, hydraulic_valve=hydraulic_valve) for _ in range(repeat)]

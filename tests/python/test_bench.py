@@ -7,6 +7,7 @@ import math
 
 import pytest
 
+import servohex as sx
 from servohex.bench import BenchRow, bench, cost_order
 from servohex.cli import main
 
@@ -23,10 +24,11 @@ def test_bench_measures_every_group_with_finite_positive_figures():
     assert sim.median > 1000 * step.median
 
 
-def test_bench_reports_a_controller_that_does_not_build_as_skipped():
+def test_bench_times_every_controller_the_preset_hosts():
     rows = bench(repeat=1, batch=200, sim_seconds=0.2, controllers=None)
-    force = next(r for r in rows if r.name == "FORCE")
-    assert math.isnan(force.median) and force.note.startswith("skipped")
+    timed = [r.name for r in rows if r.group == "controller step"]
+    assert timed == sx.controllers("hahn-map")  # Nanua's schemes are not hosted: not listed
+    assert all(math.isfinite(r.median) for r in rows if r.group == "controller step")
 
 
 def test_bench_rejects_bad_arguments():
