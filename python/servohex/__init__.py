@@ -8,7 +8,7 @@ facilities) driven by servopneumatic and servohydraulic actuators.
 
 >>> result = sx.simulate(cfg, plant="NMNPLV", controller="PD", signal=sx.signals.circle())
 >>> path = result.save("circle.parquet")
->>> q = sx.quality(result)  # Hahn's q_x, q_xdd (25a, 25b) and per-DOF errors
+>>> q = sx.quality(result)  # q_x, q_xdd (Hahn eq. 25a, Hahn eq. 25b) and per-DOF errors
 
 All numerics run in the Rust core (``servohex._core``); this package adds the Python API,
 the ``servohex`` command line, figures and result files. SI units throughout.

@@ -156,9 +156,9 @@ def actuator_bench(
         initial_pressures: (p_I, p_II) in Pa; None balances the gravity load with p_II at
             the mean of the line pressures.
         blocked: hold the piston at z0.
-        valve: pneumatic valve model, ``"LV"`` (Hahn 10b) or ``"TV"`` (10a).
+        valve: pneumatic valve model, ``"LV"`` (Hahn eq. 10b) or ``"TV"`` (Hahn eq. 10a).
         chambers: pneumatic chambers, ``"thermal"`` (mass and energy balanced, default) or
-            ``"hahn"`` (Hahn 11c, 11d at constant temperature).
+            ``"hahn"`` (Hahn eq. 11c, Hahn eq. 11d at constant temperature).
         hydraulic_valve: ``"servovalve"`` (command = current) or ``"proportional"``
             (command = spool position).
 

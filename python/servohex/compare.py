@@ -278,7 +278,7 @@ class Comparison:
                 path = Path(f"{base}_{suffix}.png")
                 steps.append(Write((path,), functools.partial(draw, path=path)))
         rows = self.rows()
-        title = f"{self.config}, {self.plant}: quality indices (Hahn 25a, 25b)"
+        title = f"{self.config}, {self.plant}: quality indices (Hahn eq. 25a, Hahn eq. 25b)"
         steps.append(Write((out / f"{stem}.png",), lambda: figures.quality_bars(rows, title=title, path=out / f"{stem}.png")))
         table = f"{self.config}, {self.plant}: quality per controller and command input"
         stem_path = out / stem

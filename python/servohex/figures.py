@@ -189,7 +189,7 @@ def quality_bars(
     axes[1].set_xticks(x, signals)
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, ncols=min(len(labels), 10), fontsize="small", loc="outside lower center")
-    fig.suptitle(title or "quality indices (Hahn 25a, 25b); larger is better")
+    fig.suptitle(title or "quality indices (Hahn eq. 25a, Hahn eq. 25b); larger is better")
     return _save(fig, path)
 
 

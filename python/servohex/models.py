@@ -40,18 +40,18 @@ class Model:
 
 
 _PARTS: tuple[Model, ...] = (
-    Model("IK/FK", "kinematics", "inverse and forward kinematics, J_t6, stroke and conditioning checks (Hahn 3a-3d)", "platform:Platform.forward_kinematics"),
-    Model("NM", "mechanics", "13 rigid bodies (table, housings, pistons) projected onto the table's 6 DOF (Hahn 4a-4d)", "platform:Platform.forward_dynamics"),
-    Model("RM", "mechanics", "the table alone as one rigid body, legs massless (Hahn 7, 8)", "platform:Platform.forward_dynamics"),
-    Model("LM", "mechanics", "linearisation of RM or NM about an equilibrium (Hahn 9)", "platform:Platform.linearize"),
+    Model("IK/FK", "kinematics", "inverse and forward kinematics, J_t6, stroke and conditioning checks (Hahn eq. 3)", "platform:Platform.forward_kinematics"),
+    Model("NM", "mechanics", "13 rigid bodies (table, housings, pistons) projected onto the table's 6 DOF (Hahn eq. 4)", "platform:Platform.forward_dynamics"),
+    Model("RM", "mechanics", "the table alone as one rigid body, legs massless (Hahn eq. 7, Hahn eq. 8)", "platform:Platform.forward_dynamics"),
+    Model("LM", "mechanics", "linearisation of RM or NM about an equilibrium (Hahn eq. 9)", "platform:Platform.linearize"),
     Model("NM-DAE", "mechanics", "reference: the same 13 bodies in full coordinates with Lagrange multipliers", "platform:Platform.joint_forces"),
-    Model("TV", "pneumatic valve", "5/3 proportional valve, spool follows the command without lag (Hahn 10a)", "actuator:actuator_bench"),
-    Model("LV", "pneumatic valve", "5/3 proportional valve with second-order spool dynamics (Hahn 10b)", "actuator:actuator_bench"),
-    Model("NP", "pneumatics", "nonlinear chamber pressures (and temperatures) with orifice mass flows (Hahn 11-14)", "actuator:actuator_bench"),
-    Model("LP", "pneumatics", "load pressure linearised about an operating point (Hahn 15)", "simulation:simulate"),
+    Model("TV", "pneumatic valve", "5/3 proportional valve, spool follows the command without lag (Hahn eq. 10a)", "actuator:actuator_bench"),
+    Model("LV", "pneumatic valve", "5/3 proportional valve with second-order spool dynamics (Hahn eq. 10b)", "actuator:actuator_bench"),
+    Model("NP", "pneumatics", "nonlinear chambers and orifice mass flows (Hahn eq. 11, Hahn eq. 12, Hahn eq. 13, Hahn eq. 14)", "actuator:actuator_bench"),
+    Model("LP", "pneumatics", "load pressure linearised about an operating point (Hahn eq. 15)", "simulation:simulate"),
     Model("servovalve", "hydraulic valve", "two-stage flow-control servovalve, current command (Nanua app. B)", "actuator:actuator_bench"),
     Model("proportional", "hydraulic valve", "proportional valve, spool-position command (Nanua app. B)", "actuator:actuator_bench"),
-    Model("hydraulic", "hydraulics", "cylinder chambers with oil compressibility and orifice flows (Nanua b1-b10)", "actuator:actuator_bench"),
+    Model("hydraulic", "hydraulics", "cylinder chambers with oil compressibility and orifice flows (Nanua appendix B)", "actuator:actuator_bench"),
 )
 
 MODELS: tuple[Model, ...] = _PARTS + tuple(

@@ -5,12 +5,12 @@ NM-DAE), joint loads, static leg forces, the linear model LM and the bodies' mas
 Conventions (as everywhere in servohex): SI units; inertial frame R at the base centre, z up;
 table frame L0 at the reference point P0. A pose is p0 = (x, y, z, phi, theta, psi) with
 Bryant angles, A_RL0 = Rx(phi) Ry(theta) Rz(psi); a velocity is v0 = (r_dot in R, omega in
-L0), as in Hahn (2b). Leg i's actuator displacement z_i is measured from its chamber-I end
+L0), as in Hahn eq. 2b. Leg i's actuator displacement z_i is measured from its chamber-I end
 stop, 0 <= z_i <= stroke.
 
 Leg forces F_i (N) are positive when the actuator pushes the table away from the base. The
 mechanics models share one form, M(p0) v0_dot = -q_G(p0, v0) - q_W(p0) + J_t6(p0)^T F
-(Hahn 1b).
+(Hahn eq. 1b).
 
 Every method except :meth:`Platform.linearize` and :meth:`Platform.geometry` takes one pose,
 shape (6,), or a batch, shape (B, 6), and returns results with the same leading axis; a
@@ -48,7 +48,7 @@ Array = NDArray[np.float64]
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Linearization:
-    """A linear model of the mechanics about an operating point (Hahn 9):
+    """A linear model of the mechanics about an operating point (Hahn eq. 9):
     d/dt (x - x_c) = A (x - x_c) + B (u - u_c) + f_c, with x = (p0, v0) and one input per
     leg (``input_unit``: ``"N"`` for leg forces, ``"Pa"`` for pressure differences)."""
 
@@ -111,7 +111,7 @@ class Platform:
         return self._inner.home_pose
 
     def inverse_kinematics(self, pose: ArrayLike) -> Array:
-        """Actuator displacements z = t_t(p0) (Hahn 3a).
+        """Actuator displacements z = t_t(p0) (Hahn eq. 3a).
 
         Args:
             pose: p0, shape (6,) or (B, 6).
@@ -127,7 +127,7 @@ class Platform:
         return _unbatch(self._inner.inverse_kinematics(p), batched)
 
     def jacobian(self, pose: ArrayLike) -> Array:
-        """The Jacobian J_t6 with z_dot = J_t6 v0 (Hahn 3a).
+        """The Jacobian J_t6 with z_dot = J_t6 v0 (Hahn eq. 3a).
 
         Args:
             pose: p0, shape (6,) or (B, 6).
@@ -162,7 +162,7 @@ class Platform:
         max_iterations: int = 50,
         stroke_tolerance: float = 1e-9,
     ) -> Array:
-        """The pose p0 with t_t(p0) = z, by damped Newton (Hahn 3b).
+        """The pose p0 with t_t(p0) = z, by damped Newton (Hahn eq. 3b).
 
         Args:
             z: actuator displacements (m), shape (n,) or (B, n). A batch is solved row by
@@ -257,7 +257,7 @@ class Platform:
         self._inner.check_trajectory(times, p)
 
     def leg_frames(self, pose: ArrayLike) -> dict[str, Array]:
-        """Orientations of each leg's housing and piston (Hahn 3c).
+        """Orientations of each leg's housing and piston (Hahn eq. 3c).
 
         Args:
             pose: p0, shape (6,) or (B, 6).
@@ -278,12 +278,12 @@ class Platform:
     # --- mechanics (Hahn sec. 2.1) ------------------------------------------------------
 
     def mass_matrix(self, pose: ArrayLike, model: str = "NM") -> Array:
-        """The generalised mass matrix M(p0) of M v0_dot = -q_G - q_W + J_t6^T F (Hahn 1b).
+        """The generalised mass matrix M(p0) of M v0_dot = -q_G - q_W + J_t6^T F (Hahn eq. 1b).
 
         Args:
             pose: p0, shape (6,) or (B, 6).
-            model: ``"NM"`` (table, housings and pistons; Hahn 2c-2e) or ``"RM"`` (the table
-                alone, massless legs; Hahn 7).
+            model: ``"NM"`` (table, housings and pistons; Hahn eq. 2c, Hahn eq. 2d,
+                Hahn eq. 2e) or ``"RM"`` (the table alone, massless legs; Hahn eq. 7).
 
         Returns:
             M, shape (6, 6) or (B, 6, 6), symmetric positive definite; rows and columns
@@ -296,7 +296,7 @@ class Platform:
         return _unbatch(_core.mass_matrix(self._inner, p, str(model)), batched)
 
     def forward_dynamics(self, pose: ArrayLike, vel: ArrayLike, leg_forces: ArrayLike, model: str = "NM") -> Array:
-        """The table acceleration v0_dot for given leg forces (Hahn 1b).
+        """The table acceleration v0_dot for given leg forces (Hahn eq. 1b).
 
         Args:
             pose: p0, shape (6,) or (B, 6).
@@ -389,11 +389,11 @@ class Platform:
         area: float | ArrayLike | None = None,
         damping: float | ArrayLike = 0.0,
     ) -> Linearization:
-        """LM: the mechanics linearised by exact (automatic) differentiation (Hahn 9).
+        """LM: the mechanics linearised by exact (automatic) differentiation (Hahn eq. 9).
 
         With state x = (p0, v0) (12,) and one input u_i per leg, x_dot = f(x, u) with
-        p0_dot = T0(p0) v0 and v0_dot from Hahn (1b) with the leg forces
-        F_i = A_i u_i - D_i z_dot_i (Hahn 2f). The linear model about (x_c, u_c) is
+        p0_dot = T0(p0) v0 and v0_dot from Hahn eq. 1b with the leg forces
+        F_i = A_i u_i - D_i z_dot_i (Hahn eq. 2f). The linear model about (x_c, u_c) is
         d/dt (x - x_c) = A (x - x_c) + B (u - u_c) + f_c.
 
         Args:

@@ -18,7 +18,7 @@ Two conclusions are known (:data:`CONCLUSIONS`), with the run settings of
 
 - ``"nanua"``: on Nanua's 2 mm step of the table height, FORCE (proportional valve) reaches
   its final height sooner than RATE (two-stage servovalve).
-- ``"hahn"``: on the earthquake, q_x (Hahn 25a) orders the four controller classes as in
+- ``"hahn"``: on the earthquake, q_x (Hahn eq. 25a) orders the four controller classes as in
   Hahn Fig. 6b: PD < CF-RM < MS < FL-RMNP.
 
 The moved value enters the plant and the model-based controllers alike (the machine is
@@ -298,7 +298,7 @@ HAHN = Conclusion(
     runs=_hahn_runs,
     judge=_hahn_judge,
 )
-"""Hahn's classes on the earthquake: q_x (Hahn 25a, :func:`servohex.quality`) of PD, CF-RM,
+"""Hahn's classes on the earthquake: q_x (Hahn eq. 25a, :func:`servohex.quality`) of PD, CF-RM,
 MS and FL-RMNP, one controller of each class of Hahn's figures; ``holds``: the order is
 :data:`HAHN_ORDER`."""
 

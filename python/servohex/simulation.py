@@ -18,7 +18,7 @@ leakage needs a standing valve opening, so its centred valves are no closed-loop
 
 Plants (mechanics x actuators, Hahn Table 1; :func:`plant_catalogue` says what each name
 contains): ``NMNPLV`` (the simulation plant of Hahn, the default for a pneumatic config),
-``NMNPTV``, ``RMNPLV``, ``RMNPTV``, ``RMNP`` (exactly Hahn's RMNP, eq. 18) and ``LMLP`` for
+``NMNPTV``, ``RMNPLV``, ``RMNPTV``, ``RMNP`` (exactly Hahn's RMNP, Hahn eq. 18) and ``LMLP`` for
 pneumatic configurations; ``NMHY`` (the default for a hydraulic config) and ``RMHY`` for
 hydraulic ones (Nanua). The valve of a hydraulic plant follows the controller: RATE writes a
 servovalve current (A), FORCE and FORCE-FF a proportional-valve spool position (m); a
@@ -211,7 +211,7 @@ def simulate(
             (command: spool position, m), for the hydraulic plants; default: the valve that
             reads the controller's command.
         chambers: chamber equations of a pneumatic plant, ``"thermal"`` (pressure and
-            temperature, mass and energy balanced) or ``"hahn"`` (Hahn eq. 11c, 11d); default:
+            temperature, mass and energy balanced) or ``"hahn"`` (Hahn eq. 11c, Hahn eq. 11d); default:
             the plant's (``"hahn"`` for RMNP, ``"thermal"`` otherwise).
         friction: ``"stribeck"`` (viscous plus Stribeck), ``"viscous"`` (d_k only) or
             ``"off"``; default: the plant's (``"viscous"`` for RMNP).
@@ -358,7 +358,7 @@ def _describe(
     options as the core resolved them: plant, valve, command unit, sample time, ...)."""
     config = _config(config)
     if not isinstance(signal, Signal):
-        raise TypeError(f"signal must be a servohex.signals.Signal, got {type(signal).__name__}")
+        raise _core.ArgumentError(f"argument: signal must be a servohex.signals.Signal, got {type(signal).__name__}")
     if signal.home is None:
         signal = signal.at_home(config)
     options: dict[str, Any] = {

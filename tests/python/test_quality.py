@@ -165,8 +165,8 @@ def test_pneumatic_supply_flow_follows_the_orifice_law_and_integrates_to_the_con
     r, p = circle_run, hahn.to_dict()["pneumatic"]
     v = p["valve"]
     assert r.supply_unit == "kg/s"
-    # Hahn 12a, 12c, 12e for the supply edges (zero underlap): spool > 0 feeds chamber I,
-    # spool < 0 chamber II; choked or subsonic flow from p_S at T_S
+    # Hahn eq. 12a, Hahn eq. 12c, Hahn eq. 12e for the supply edges (zero underlap): spool > 0
+    # feeds chamber I, spool < 0 chamber II; choked or subsonic flow from p_S at T_S
     x = r.spool
     chamber = np.where(x >= 0, r.p_i, r.p_ii)
     ratio = chamber / p["supply_pressure"]
@@ -187,7 +187,7 @@ def test_hydraulic_supply_flow_and_consumption():
     h = cfg.to_dict()["hydraulic"]
     r = sx.simulate(cfg, plant="NMHY", controller="FORCE-FF", hydraulic_valve="proportional", signal=sx.signals.step(home=cfg), t_end=0.5)
     assert r.supply_unit == "m^3/s"
-    # Nanua b1 with the regularised root: Q = K_s |x| dp / (dp^2 + delta^2)^(1/4)
+    # Nanua eq. b1 with the regularised root: Q = K_s |x| dp / (dp^2 + delta^2)^(1/4)
     x = np.clip(r.spool, -h["spool_max"], h["spool_max"])
     dp = h["supply_pressure"] - np.where(x >= 0, r.p_i, r.p_ii)
     expected = h["flow_gain"] * np.abs(x) * dp / (dp**2 + h["sqrt_regularisation"] ** 2) ** 0.25

@@ -48,7 +48,7 @@ fn benches(c: &mut Criterion) {
         let mut u = LegVector::zeros();
         group.bench_function(format!("step_{name}"), |b| b.iter(|| ctrl.step(black_box(T), black_box(m), black_box(r), &mut u).unwrap()));
     }
-    // the kinematic prefilter (Hahn 3a) alone: z_d, ż_d (PD) and with z̈_d (MS, PVG)
+    // the kinematic prefilter (Hahn eq. 3a) alone: z_d, ż_d (PD) and with z̈_d (MS, PVG)
     let (_, platform, _, r) = &pneumatic;
     group.bench_function("prefilter_rates", |b| b.iter(|| control::kinematic_prefilter_rates(black_box(platform), black_box(r)).unwrap()));
     group.bench_function("prefilter", |b| b.iter(|| control::kinematic_prefilter(black_box(platform), black_box(r)).unwrap()));

@@ -1,9 +1,9 @@
-//! Poses, Bryant angles and the kinematic matrices of the table (Hahn eqs. 2a, 2b).
+//! Poses, Bryant angles and the kinematic matrices of the table (Hahn eq. 2a, Hahn eq. 2b).
 //!
 //! Frames: inertial R at the base centre, z up. Table frame L0 at the reference point P0.
-//! Pose p0 = (x, y, z, φ, θ, ψ) with Bryant (Cardan x-y'-z'') angles,
+//! Pose p0 = (x, y, z, φ, θ, ψ) (Hahn eq. 2a) with Bryant (Cardan x-y'-z'') angles,
 //! A^{RL0} = Rx(φ) Ry(θ) Rz(ψ). Velocity v0 = (ṙ in R, ω in L0); ṗ0 = T0(p0) v0 with
-//! T0 = diag(I3, H0 A^{RL0}) (Hahn 2b).
+//! T0 = diag(I3, H0 A^{RL0}) (Hahn eq. 2b).
 //!
 //! Everything here is generic over the scalar so that num-dual types differentiate it.
 
@@ -99,7 +99,7 @@ pub fn split_pose<T: RealField + Copy>(p0: &Vector6<T>) -> (Vector3<T>, Matrix3<
     (Vector3::new(p0[0], p0[1], p0[2]), rotation(p0[3], p0[4], p0[5]))
 }
 
-/// H0^{-1}(η): ω in R from the angle rates, ω^R = H0^{-1} η̇ (Hahn 2b).
+/// H0^{-1}(η): ω in R from the angle rates, ω^R = H0^{-1} η̇ (Hahn eq. 2b).
 #[inline]
 pub fn h0_inverse<T: RealField + Copy>(phi: T, theta: T) -> Matrix3<T> {
     let (s1, c1) = phi.sin_cos();
@@ -108,7 +108,7 @@ pub fn h0_inverse<T: RealField + Copy>(phi: T, theta: T) -> Matrix3<T> {
     Matrix3::new(o, z, s2, z, c1, -s1 * c2, z, s1, c1 * c2)
 }
 
-/// H0(η): η̇ = H0 ω^R (Hahn 2b). Fails near θ = ±90°.
+/// H0(η): η̇ = H0 ω^R (Hahn eq. 2b). Fails near θ = ±90°.
 #[inline]
 pub fn h0<T: RealField + Copy>(phi: T, theta: T) -> Result<Matrix3<T>> {
     let (s1, c1) = phi.sin_cos();
@@ -118,7 +118,7 @@ pub fn h0<T: RealField + Copy>(phi: T, theta: T) -> Result<Matrix3<T>> {
     Ok(Matrix3::new(o, s1 * s2 / c2, -c1 * s2 / c2, z, c1, s1, z, -s1 / c2, c1 / c2))
 }
 
-/// η̇ = K(η) ω^{L0}, K = H0 A^{RL0}: the lower-right block of T0 (Hahn 2b).
+/// η̇ = K(η) ω^{L0}, K = H0 A^{RL0}: the lower-right block of T0 (Hahn eq. 2b).
 #[inline]
 pub fn angle_rates_from_body<T: RealField + Copy>(theta: T, psi: T) -> Result<Matrix3<T>> {
     let (s2, c2) = theta.sin_cos();
@@ -137,7 +137,7 @@ pub fn body_rates_from_angles<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<
     Matrix3::new(c2 * c3, s3, z, -c2 * s3, c3, z, s2, z, T::one())
 }
 
-/// T0(p0) = diag(I3, H0 A^{RL0}) as a 6×6 matrix: ṗ0 = T0 v0 (Hahn 2b).
+/// T0(p0) = diag(I3, H0 A^{RL0}) as a 6×6 matrix: ṗ0 = T0 v0 (Hahn eq. 2b).
 pub fn t0<T: RealField + Copy>(p0: &Vector6<T>) -> Result<nalgebra::Matrix6<T>> {
     let k = angle_rates_from_body(p0[4], p0[5])?;
     let mut t = nalgebra::Matrix6::identity();

@@ -4,7 +4,9 @@
 //! Layers (a room knows only the rooms below it): [`geometry`] → [`platform`] →
 //! [`kinematics`] → mechanics, actuators → plants → control → simulation → metrics.
 //! Conventions: SI units; frames R (inertial, z up) and L0 (table); Bryant angles; v0 = (ṙ in
-//! R, ω in L0) as in Hahn (2b). The seeds are cited as `(Hahn eq. 12a)`, `(Nanua eq. b6)`.
+//! R, ω in L0) as in Hahn eq. 2b. The seeds are cited as `Hahn eq. 12a`, `Nanua eq. b6`, one
+//! tag per citation; docs/equations.toml lists every numbered equation of both papers with its
+//! implementation or the reason it needs none.
 
 pub mod actuator;
 pub mod config;

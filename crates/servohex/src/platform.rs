@@ -140,7 +140,7 @@ impl Platform {
         })
     }
 
-    /// A copy whose housings and pistons have zero mass and inertia (Hahn 6a, 6b).
+    /// A copy whose housings and pistons have zero mass and inertia (Hahn eq. 6a, Hahn eq. 6b).
     pub fn with_massless_legs(&self) -> Platform {
         let mut p = self.clone();
         p.housings = [Body::massless(); MAX_LEGS];

@@ -64,7 +64,7 @@ fn lp_from_ad_equals_finite_differences_of_np() {
         // E_ż is the linearised compression: −n (A_I p_I / V_I + A_II p_II / V_II)
         let e = -m.polytropic_exponent * (m.area_i * op.p_i / m.volume_i(op.z) + m.area_ii * op.p_ii / m.volume_ii(op.z));
         close(lpa.e_zdot, e, 1e-12, "E_zdot analytic");
-        // B_AR is the valve gain times the bilinear b_AI − b_AII (Hahn 13c)
+        // B_AR is the valve gain times the bilinear b_AI − b_AII (Hahn eq. 13c)
         assert!(lpa.b > 0.0 && lpa.a < 0.0, "op {k}: a {:e} b {:e}", lpa.a, lpa.b);
     }
     // the n-actuator LP is the diagonal of the per-actuator ones

@@ -79,8 +79,8 @@ fn psi_is_continuous_at_the_critical_ratio_and_at_one() {
 
 #[test]
 fn chamber_flows_equal_the_orifice_law_in_every_regime() {
-    // the chambers use a rearranged (faster) form of Hahn 12a, 12b: check it against the
-    // plain orifice law for inflow and outflow, choked and subsonic, and reverse flow
+    // the chambers use a rearranged (faster) form of Hahn eq. 12a, Hahn eq. 12b: check it
+    // against the plain orifice law for inflow and outflow, choked and subsonic, and reverse flow
     let cfg = hahn().replace(&[("pneumatic.valve.underlap", "1e-4")]).unwrap();
     let m = model(&cfg, ChamberFormulation::Thermal);
     let (r, p_s, p_r) = (287.0, 7.0e5, 1.013e5);

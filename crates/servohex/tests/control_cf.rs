@@ -37,7 +37,7 @@ impl Signal for OneDof {
 }
 
 /// The mechanics with the leg forces as inputs (ideal force tracking), F = F_d − D_k ż
-/// through Hahn 2f with A_k = 1.
+/// through Hahn eq. 2f with A_k = 1.
 struct Mechanics<'a> {
     platform: &'a Platform,
     model: Model,

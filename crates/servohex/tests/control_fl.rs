@@ -25,7 +25,7 @@ fn model_config(measured_acceleration: bool, poles: [f64; 3]) -> Config {
     cfg
 }
 
-/// Hahn's RMNP (18): viscous friction only, Hahn's chambers, TV, no end stops.
+/// Hahn's RMNP (Hahn eq. 18): viscous friction only, Hahn's chambers, TV, no end stops.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
     ActuatedPlant::rmnp(cfg).unwrap()
 }
@@ -216,7 +216,7 @@ fn zero_dynamics_of_the_pressure_levels_are_stable() {
 
 #[test]
 fn jerk_feed_forward_gives_tracking_without_lag_on_rmnp() {
-    // Hahn 23e without y⃛_d leaves e⃛ + K3 ë + K2 ė + K1 e = −y⃛_d, i.e. a lag of about
+    // Hahn eq. 23e without y⃛_d leaves e⃛ + K3 ë + K2 ė + K1 e = −y⃛_d, i.e. a lag of about
     // |y⃛_d|/K1 on a sine; with the jerk feed-forward only the sampling leaves an error (a few
     // per cent of that lag at 5 kHz) on the own model
     let poles = [-30.0, -45.0, -60.0];

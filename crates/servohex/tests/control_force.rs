@@ -1,6 +1,6 @@
 //! Nanua's step (table height +2 mm at t = 0.1 s) on the hydraulic plant NMHY: RATE (PD on the
-//! limb lengths to the servovalve current, Nanua 9) against FORCE and FORCE-FF (Nanua 10, 11,
-//! proportional valve with the same maximum spool opening).
+//! limb lengths to the servovalve current, Nanua eq. 9) against FORCE and FORCE-FF
+//! (Nanua eq. 10, Nanua eq. 11, proportional valve with the same maximum spool opening).
 //!
 //! Each run starts from the closed loop's rest: it settles for [`SETTLE`] with the reference
 //! at the home pose before t = 0 (piston leakage makes the centred valves of the plant's

@@ -158,7 +158,7 @@ fn an_offset_in_one_dof_decays_at_its_poles_and_leaves_the_others_at_rest() {
     }
 }
 
-/// Hahn's RMNP (18): the nonlinear model LMLP linearises.
+/// Hahn's RMNP (Hahn eq. 18): the nonlinear model LMLP linearises.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
     ActuatedPlant::rmnp(cfg).unwrap()
 }

@@ -1,4 +1,4 @@
-//! The kinematic prefilter (Hahn 3a) from the leg vectors against (a) the formulation through
+//! The kinematic prefilter (Hahn eq. 3a) from the leg vectors against (a) the formulation through
 //! the inverse kinematics, J_t6, J̇_t6 v0 and a dual-number T0 derivative, and (b) central
 //! finite differences of z_d along a smooth reference moving in all six DOFs.
 

@@ -73,7 +73,7 @@ fn lm_at_rest_matches_finite_differences() {
                 assert!(ea < 1e-6 && eb < 1e-6, "{name} {model}: A {ea:e}, B {eb:e}");
                 worst_a = worst_a.max(ea);
                 worst_b = worst_b.max(eb);
-                // structure of Hahn (9): kinematic rows [0, T0], B = [0; b_m]
+                // structure of Hahn eq. 9: kinematic rows [0, T0], B = [0; b_m]
                 let t = t0(&p0c).unwrap();
                 assert!(lin.a.fixed_view::<6, 6>(0, 0).amax() < 1e-14);
                 assert!((lin.a.fixed_view::<6, 6>(0, 6) - t).amax() < 1e-14);

@@ -1,4 +1,5 @@
-//! Properties of NM and of its state-space form (Hahn 4, 5) that hold whatever the numbers.
+//! Properties of NM and of its state-space form (Hahn eq. 4, Hahn eq. 5) that hold whatever the
+//! numbers.
 
 mod mechanics_common;
 
@@ -50,8 +51,9 @@ fn weight_terms_are_the_gradient_of_the_potential_energy() {
     }
 }
 
-/// a_m + b_m u (Hahn 4b–4d) is the forward dynamics with F = A_k u − D_k ż (Hahn 2f), and the
-/// state derivative (Hahn 5a) stacks T0 v0 on it; for NM and RM.
+/// a_m + b_m u (Hahn eq. 4b, Hahn eq. 4c, Hahn eq. 4d) is the forward dynamics with
+/// F = A_k u − D_k ż (Hahn eq. 2f), and the state derivative (Hahn eq. 5a) stacks T0 v0 on it;
+/// for NM and RM.
 #[test]
 fn state_space_form_matches_forward_dynamics() {
     for name in PRESETS {

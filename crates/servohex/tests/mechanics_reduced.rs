@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use servohex::geometry::{rotation, skew};
 use servohex::mechanics::{dynamics, forward_dynamics, Model};
 
-/// NM with massless legs (Hahn 6a, 6b) is RM, to machine precision.
+/// NM with massless legs (Hahn eq. 6a, Hahn eq. 6b) is RM, to machine precision.
 #[test]
 fn nm_with_massless_legs_is_rm() {
     for name in PRESETS {

@@ -24,8 +24,8 @@ fn pulse(p: &dyn Plant, home: &Vector6<f64>, u: LegVector<f64>) -> Vector6<f64> 
 
 #[test]
 fn lmlp_matches_rmnp_for_small_valve_pulses() {
-    // Hahn's RMNP (18): viscous friction only, Hahn's chambers, TV; the only difference is the
-    // linearisation
+    // Hahn's RMNP (Hahn eq. 18): viscous friction only, Hahn's chambers, TV; the only
+    // difference is the linearisation
     let cfg = Config::preset("hahn-map").unwrap();
     let lin = plant::build(&cfg, "LMLP", HydraulicValveKind::Servovalve).unwrap();
     let nonlin = plant::build(&cfg, "RMNP", HydraulicValveKind::Servovalve).unwrap();

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 /// What a valve command is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum CommandKind {
-    /// Control voltage of a pneumatic 5/3 proportional valve (V), Hahn (10a, 10b).
+    /// Control voltage of a pneumatic 5/3 proportional valve (V), Hahn eq. 10a, Hahn eq. 10b.
     Voltage,
     /// Torque-motor current of a two-stage hydraulic servovalve (A), Nanua app. B.
     Current,

@@ -10,7 +10,7 @@
 //! v_ε ≪ v_S; for |v| ≫ v_S it tends to F_C + d_k |v|.
 //!
 //! The viscous part is available on its own ([`viscous`]) because Hahn's reduced mechanics
-//! (8c) carries D_k inside the mechanics; a composition must count it once.
+//! (Hahn eq. 8c) carries D_k inside the mechanics; a composition must count it once.
 
 use crate::config::Friction;
 use crate::geometry::c;

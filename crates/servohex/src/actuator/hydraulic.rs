@@ -1,18 +1,19 @@
-//! Servohydraulic actuator (Nanua appendix B): orifice flows of the 4/3 valve (Nanua eqs.
-//! b1–b3), chamber compressibility (b4–b9) and cylinder force (b10).
+//! Servohydraulic actuator (Nanua appendix B): orifice flows of the 4/3 valve (Nanua eq. b1,
+//! Nanua eq. b2, Nanua eq. b3), chamber compressibility (Nanua eq. b4, Nanua eq. b5, Nanua eq. b6,
+//! Nanua eq. b7, Nanua eq. b8, Nanua eq. b9) and cylinder force (Nanua eq. b10).
 //!
 //! # Chambers and Nanua's numbering
 //!
 //! Nanua's chamber 2 (pressure p2 on area A2, connected to the supply for a positive spool)
 //! extends the limb; it is our chamber I, and Nanua's chamber 1 is our chamber II. z is
 //! measured from the chamber-I end stop (0 ≤ z ≤ stroke), so Nanua's chamber volumes
-//! A2 (l − b2) and A1 (b1 + b2 − l) (b4, b5) become
+//! A2 (l − b2) and A1 (b1 + b2 − l) (Nanua eq. b4, Nanua eq. b5) become
 //! V_I = V0 + A_I z and V_II = V0 + A_II (stroke − z), with the dead volume V0 of each
 //! chamber at its end stop (held there while the piston presses into a stop,
 //! [`super::stroke_position`]). The rod is on the chamber-II side: A_I = π/4 D²,
 //! A_II = π/4 (D² − d²).
 //!
-//! # Flows (Nanua b1–b3, b6–b9)
+//! # Flows (Nanua eq. b1, Nanua eq. b2, Nanua eq. b3)
 //!
 //! Q = K_s x √Δp through each open edge, with the opening x = clamp(x_s, ±x_s,max) (the port
 //! is fully uncovered at x_s,max) and √Δp replaced by the regularised, odd root
@@ -20,9 +21,12 @@
 //! |Δp| ≫ δ, finite slope 1/√δ at Δp = 0, and reverse flow for Δp < 0 (e.g. a chamber above
 //! supply pressure pushes oil back into the supply line). For x_s ≥ 0 the supply feeds
 //! chamber I and chamber II drains to the return line; for x_s < 0 the other way round.
-//! Leakage across the piston is laminar, Q_l = K_l (p_II − p_I) from II to I (Nanua b2, b3).
+//! Leakage across the piston is laminar, Q_l = K_l (p_II − p_I) from II to I (Nanua eq. b2,
+//! Nanua eq. b3). Nanua eq. b3 prints the leakage term of chamber 1 (our II) with the sign of
+//! an inflow, against Nanua eq. b7; the leakage leaves the chamber it comes from
+//! (docs/equations.toml).
 //!
-//! # Compressibility and the cavitation floor (b4–b9)
+//! # Compressibility and the cavitation floor (Nanua eq. b4, Nanua eq. b5)
 //!
 //! Each chamber state π obeys Nanua's law with the constant effective bulk modulus β:
 //!
@@ -199,7 +203,8 @@ pub struct HydraulicFlows<T> {
     pub q_ii: T,
 }
 
-/// Valve and leakage flows (Nanua eqs. b2, b3 and their x_s < 0 counterparts in b8, b9).
+/// Valve and leakage flows (Nanua eq. b2, Nanua eq. b3 with the leakage sign corrected, and
+/// their x_s < 0 counterparts in Nanua eq. b8, Nanua eq. b9).
 #[inline(always)]
 pub fn chamber_flows<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x_s: T) -> HydraulicFlows<T> {
     let x = opening(m, x_s);
@@ -217,7 +222,9 @@ pub fn chamber_flows<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x
 }
 
 /// Rates of one actuator's state for z, ż and the valve command (A for the servovalve, m for
-/// the proportional valve) (Nanua eqs. b6–b9): `(state, z, ż, command) => state rates`.
+/// the proportional valve): the volume balances of Nanua eq. b4, Nanua eq. b5, solved for the
+/// pressure rates as in Nanua eq. b6, Nanua eq. b7 (x_s ≥ 0) and Nanua eq. b8, Nanua eq. b9
+/// (x_s < 0). `(state, z, ż, command) => state rates`.
 #[inline(always)]
 pub fn derivatives<T: RealField + Copy>(m: &HydraulicModel, s: &HydraulicState<T>, z: T, zdot: T, command: T) -> HydraulicState<T> {
     let p_i = chamber_pressure(m, s.p_i);

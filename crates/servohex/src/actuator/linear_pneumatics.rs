@@ -1,9 +1,9 @@
 //! LP: the reduced linear pneumatics (Hahn eq. 15), computed by forward-mode automatic
 //! differentiation of NP.
 //!
-//! Reduction: the two pressure equations of an actuator (Hahn 13a, 13b, in Hahn's form with
-//! T = T_S and the static valve TV, 10a) are combined into one equation for the load pressure
-//! p_L = p_I − p_II by holding the pressure sum at its operating value,
+//! Reduction: the two pressure equations of an actuator (Hahn eq. 13a, Hahn eq. 13b, in Hahn's
+//! form with T = T_S and the static valve TV, Hahn eq. 10a) are combined into one equation for
+//! the load pressure p_L = p_I − p_II by holding the pressure sum at its operating value,
 //! p_I + p_II = Σ_c := p_Ic + p_IIc, so p_I = (Σ_c + p_L)/2, p_II = (Σ_c − p_L)/2 and
 //!
 //!   ṗ_L = f_L(p_L, z, ż, u) = ṗ_I − ṗ_II.
@@ -14,7 +14,7 @@
 //!
 //! with A_AR = ∂f_L/∂p_L, B_AR = ∂f_L/∂u (through TV, so zero where the command saturates),
 //! E_z = ∂f_L/∂z, E_ż = ∂f_L/∂ż, and f_L,c the residual rate at the operating point (zero at
-//! an equilibrium; Hahn 15 assumes it is). Hahn's LMLP (19b) drops the coupling of p_L to the
+//! an equilibrium; Hahn eq. 15 assumes it is). LMLP (Hahn eq. 19b) drops the coupling of p_L to the
 //! mechanics (the block 0_{6,12}); E_z and E_ż are that coupling, returned here so that a
 //! user can keep it (E_ż is the linearised compression term, −n p A ż / V per chamber).
 //!

@@ -1,10 +1,12 @@
 //! Servopneumatic and servohydraulic actuators: valves, chambers, friction, end stops.
 //!
 //! One concern per file:
-//! - [`valve`]: the pneumatic 5/3 valve, TV and LV (Hahn 10a, 10b), orifice areas (12c, 12d);
-//! - [`pneumatic`]: mass flows (12a, 12b, 12e), chambers (11, 13), bilinear form (13), force;
-//! - [`linear_pneumatics`]: LP (15) by forward-mode AD;
-//! - [`hydraulic`]: orifice flows, chambers, cavitation floor, cylinder force (Nanua b1–b10);
+//! - [`valve`]: the pneumatic 5/3 valve, TV and LV (Hahn eq. 10a, Hahn eq. 10b), orifice areas
+//!   (Hahn eq. 12c, Hahn eq. 12d);
+//! - [`pneumatic`]: mass flows (Hahn eq. 12a, Hahn eq. 12b, Hahn eq. 12e), chambers
+//!   (Hahn eq. 11), bilinear form (Hahn eq. 13), force;
+//! - [`linear_pneumatics`]: LP (Hahn eq. 15) by forward-mode AD;
+//! - [`hydraulic`]: orifice flows, chambers, cavitation floor, cylinder force (Nanua appendix B);
 //! - [`servovalve`]: two-stage servovalve and proportional valve (Nanua app. B);
 //! - [`friction`]: viscous plus smoothed Stribeck friction;
 //! - [`end_stop`]: stiff one-sided stops at z = 0 and z = stroke;

@@ -1,8 +1,9 @@
-//! Servopneumatic actuator (Hahn sec. 2.2): mass flows through the control edges (Hahn eqs.
-//! 12a, 12b, 12e), the chamber pressure and temperature evolution (Hahn eqs. 11a–11d), the
-//! bilinear form used by the controllers (Hahn eq. 13) and the actuator force. NP, the n
-//! actuators of a plant (Hahn eq. 14), is [`derivatives`] applied to each leg by the plant
-//! (`plant::ActuatedPlant`, every actuator's states contiguous in the plant state).
+//! Servopneumatic actuator (Hahn sec. 2.2): mass flows through the control edges (Hahn eq. 12a,
+//! Hahn eq. 12b, Hahn eq. 12e), the chamber pressure and temperature evolution (Hahn eq. 11a,
+//! Hahn eq. 11b, Hahn eq. 11c, Hahn eq. 11d), the bilinear form used by the controllers
+//! (Hahn eq. 13) and the actuator force. NP, the n actuators of a plant (Hahn eq. 14), is
+//! [`derivatives`] applied to each leg by the plant (`plant::ActuatedPlant`, every actuator's
+//! states contiguous in the plant state).
 //!
 //! # Chambers
 //!
@@ -13,11 +14,11 @@
 //!   V̇_II = −A_II ż, between the end stops; while the piston presses into a stop the
 //!   volumes stay at their values at the stop ([`super::stroke_position`]).
 //!
-//! Hahn 11d prints the chamber-II denominator as A_k z − V0_II, which is negative for every
+//! Hahn eq. 11d prints the chamber-II denominator as A_k z − V0_II, which is negative for every
 //! admissible z; the volume above is the physical one, and with it the compression term of
-//! chamber II reads +n A_II ż p_II / V_II (it follows from V̇_II = −A_II ż; the sign in 11d
-//! is right once the denominator is). Hahn uses one area A_k for both chambers (a through-rod
-//! cylinder); here the two areas may differ.
+//! chamber II reads +n A_II ż p_II / V_II (it follows from V̇_II = −A_II ż; the sign in
+//! Hahn eq. 11d is right once the denominator is). Hahn uses one area A_k for both chambers (a
+//! through-rod cylinder); here the two areas may differ.
 //!
 //! # Two chamber formulations
 //!
@@ -36,8 +37,8 @@
 //!   so energy is balanced exactly too. For 1 ≤ n < κ the process is polytropic and the chamber
 //!   exchanges the heat Q̇ = V ṗ (n − κ) / (n (κ − 1)) with its walls ([`heat_flow`]), which
 //!   closes the energy balance dU/dt = c_p H − p V̇ + Q̇ again; n = 1 keeps T = T_S.
-//! - [`ChamberFormulation::Hahn`]: Hahn's form (11c, 11d): the temperature is held at its
-//!   initial value (T_S), Ṫ = 0, and both inflow and outflow use it, H = T ṁ. It is the
+//! - [`ChamberFormulation::Hahn`]: Hahn's form (Hahn eq. 11c, Hahn eq. 11d): the temperature is
+//!   held at its initial value (T_S), Ṫ = 0, and both inflow and outflow use it, H = T ṁ. It is the
 //!   constant-temperature special case of the thermal form. It does not conserve the air mass
 //!   pV/(RT_S) unless n = 1: d(pV)/dt = n R T ṁ − (n − 1) p V̇, i.e. inflow adds n times the
 //!   mass that passed the valve.
@@ -61,7 +62,7 @@ pub enum ChamberFormulation {
     /// Pressure and temperature per chamber; mass and energy balanced exactly.
     #[default]
     Thermal,
-    /// Hahn eqs. 11c, 11d: constant temperature in the flow terms, pressure only.
+    /// Hahn eq. 11c, Hahn eq. 11d: constant temperature in the flow terms, pressure only.
     Hahn,
 }
 
@@ -146,7 +147,7 @@ impl PneumaticModel {
         super::stroke_position(z, self.stroke).0 * c(self.area_i) + c(self.dead_volume_i)
     }
 
-    /// V_II = V0_II + A_II (stroke − z) (m³) — the corrected denominator of Hahn 11d; z
+    /// V_II = V0_II + A_II (stroke − z) (m³) — the corrected denominator of Hahn eq. 11d; z
     /// limited to the stroke.
     #[inline(always)]
     pub fn volume_ii<T: RealField + Copy>(&self, z: T) -> T {
@@ -164,7 +165,7 @@ impl PneumaticModel {
     }
 }
 
-/// State of one pneumatic actuator.
+/// State of one pneumatic actuator: its part of x_A (Hahn eq. 14b) and the chamber temperatures.
 ///
 /// Flat order (see [`PneumaticState::to_array`]): p_I, p_II (Pa), T_I, T_II (K), x_v (m),
 /// ẋ_v (m/s). With [`ValveDynamics::Tv`] the spool entries are unused (their rates are zero);
@@ -216,7 +217,7 @@ pub fn psi<T: RealField + Copy>(r: T, psi0: f64, critical_ratio: f64) -> T {
 }
 
 /// Mass flow through an orifice of area A from side a to side b (kg/s, negative when the air
-/// flows from b to a) (Hahn eqs. 12a, 12b): for p_a ≥ p_b,
+/// flows from b to a) (Hahn eq. 12a, Hahn eq. 12b): for p_a ≥ p_b,
 /// ṁ = α_D A ψ(p_b/p_a) p_a √(2/(R T_a)); otherwise the same with a and b exchanged and the
 /// sign reversed. Continuous at p_a = p_b, where it is zero.
 #[inline(always)]
@@ -230,7 +231,7 @@ pub fn orifice_mass_flow<T: RealField + Copy>(valve: &PneumaticValveModel, gas_c
     }
 }
 
-/// 1 − ((r − b)/(1 − b))² on the subsonic branch, 1 when choked: (ψ/ψ0)² of Hahn 12e.
+/// 1 − ((r − b)/(1 − b))² on the subsonic branch, 1 when choked: (ψ/ψ0)² of Hahn eq. 12e.
 #[inline(always)]
 fn psi_ratio_squared<T: RealField + Copy>(r: T, critical_ratio: f64, subsonic_scale: f64) -> (T, bool) {
     if r <= c(critical_ratio) {
@@ -270,7 +271,7 @@ fn edge_flow<T: RealField + Copy>(m: &PneumaticModel, area: T, p_line: f64, inv_
 }
 
 /// Net mass flows into the two chambers (kg/s) and their enthalpy carriers H = Σ ṁ_e T_up,e
-/// (kg K/s) (Hahn eqs. 12a, 12b with the edges of [`orifice_areas`]).
+/// (kg K/s) (Hahn eq. 12a, Hahn eq. 12b with the edges of [`orifice_areas`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChamberFlows<T> {
     pub mass_i: T,
@@ -279,7 +280,7 @@ pub struct ChamberFlows<T> {
     pub enthalpy_ii: T,
 }
 
-/// Flows through the four edges for the spool opening x_v (Hahn eqs. 12a, 12b).
+/// Flows through the four edges for the spool opening x_v (Hahn eq. 12a, Hahn eq. 12b).
 #[inline(always)]
 pub fn chamber_flows<T: RealField + Copy>(m: &PneumaticModel, p_i: T, temp_i: T, p_ii: T, temp_ii: T, x_v: T, side_at_zero: SpoolSide) -> ChamberFlows<T> {
     let areas = orifice_areas(&m.valve, x_v, side_at_zero);
@@ -308,7 +309,8 @@ pub fn chamber_flows<T: RealField + Copy>(m: &PneumaticModel, p_i: T, temp_i: T,
 
 /// Mass flow drawn from the supply line (kg/s; negative when a chamber above p_S blows back
 /// into it): the two supply edges of [`chamber_flows`], A2 into chamber I and A3 into
-/// chamber II (Hahn eqs. 12a–12d), at the spool opening x_v the orifices see.
+/// chamber II (Hahn eq. 12a, Hahn eq. 12b, Hahn eq. 12c, Hahn eq. 12d), at the spool opening
+/// x_v the orifices see.
 pub fn supply_mass_flow(m: &PneumaticModel, s: &PneumaticState<f64>, x_v: f64) -> f64 {
     let areas = orifice_areas(&m.valve, x_v, SpoolSide::Extend);
     let mut mdot = 0.0;
@@ -320,8 +322,9 @@ pub fn supply_mass_flow(m: &PneumaticModel, s: &PneumaticState<f64>, x_v: f64) -
     mdot
 }
 
-/// Pressure and temperature rates of one chamber (Hahn eqs. 11a–11d generalised, see the
-/// module doc): ṗ = n (R H − p V̇)/V; Ṫ = T (ṗ/p + V̇/V − ṁ/m) (thermal) or 0 (Hahn).
+/// Pressure and temperature rates of one chamber (Hahn eq. 11a, Hahn eq. 11b, Hahn eq. 11c,
+/// Hahn eq. 11d generalised, see the module doc): ṗ = n (R H − p V̇)/V;
+/// Ṫ = T (ṗ/p + V̇/V − ṁ/m) (thermal) or 0 (Hahn).
 #[inline(always)]
 pub fn chamber_rates<T: RealField + Copy>(m: &PneumaticModel, p: T, temp: T, volume: T, volume_rate: T, mass_flow: T, enthalpy_flow: T) -> (T, T) {
     let n: T = c(m.polytropic_exponent);
@@ -350,7 +353,8 @@ pub fn spool<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T>, u: 
 }
 
 /// Rates of one actuator's state for the piston position z, velocity ż and valve command u
-/// (V): valve (Hahn 10a/10b), flows (12), chambers (11, 13).
+/// (V): valve (Hahn eq. 10a, Hahn eq. 10b), flows (Hahn eq. 12), chambers (Hahn eq. 11,
+/// Hahn eq. 13), i.e. one leg's part of NP, ẋ_A = a_A(x) + b_A(x) u_A (Hahn eq. 14a).
 /// `(state, z, ż, u) => state rates`; allocates nothing.
 #[inline(always)]
 pub fn derivatives<T: RealField + Copy>(m: &PneumaticModel, s: &PneumaticState<T>, z: T, zdot: T, u: T) -> PneumaticState<T> {
@@ -382,7 +386,7 @@ pub fn derivatives_on_side<T: RealField + Copy>(m: &PneumaticModel, s: &Pneumati
 /// Derivation: a uniform pressure on the whole surface of piston and rods gives no force, so
 /// the ambient pressure p_a on the exposed rod ends contributes p_a (A_II − A_I)
 /// (π/4 d_I² at the chamber-I end pushing out, π/4 d_II² at the chamber-II end pushing in);
-/// it vanishes for the through-rod cylinder of Hahn (2f), where F_p = A_k p_L.
+/// it vanishes for the through-rod cylinder of Hahn eq. 2f, where F_p = A_k p_L.
 #[inline(always)]
 pub fn pressure_force<T: RealField + Copy>(m: &PneumaticModel, p_i: T, p_ii: T) -> T {
     let p_a: T = c(m.ambient_pressure);
@@ -465,18 +469,18 @@ pub fn mdot_prime_ii<T: RealField + Copy>(m: &PneumaticModel, p_ii: T, side: Spo
 }
 
 /// b_AI(z, p_I) = n R T_S ṁ'_I(p_I) / V_I(z) (Hahn eq. 13c), so that in Hahn's form
-/// ṗ_I = a_AI + b_AI x_v.
+/// ṗ_I = a_AI + b_AI x_v (Hahn eq. 13a).
 ///
-/// b depends on the side of the spool (the edges switch at x_v = 0, Hahn 12c, 12d): pass
-/// `SpoolSide::of(x_v)`; a controller inverting the form picks the side from the sign of the
-/// pressure rate it wants. Exact for zero underlap and |x_v| ≤ spool_max.
+/// b depends on the side of the spool (the edges switch at x_v = 0, Hahn eq. 12c,
+/// Hahn eq. 12d): pass `SpoolSide::of(x_v)`; a controller inverting the form picks the side
+/// from the sign of the pressure rate it wants. Exact for zero underlap and |x_v| ≤ spool_max.
 #[inline(always)]
 pub fn b_ai<T: RealField + Copy>(m: &PneumaticModel, z: T, p_i: T, side: SpoolSide) -> T {
     mdot_prime_i(m, p_i, side) * c(m.polytropic_exponent * m.gas_constant * m.supply_temperature) / m.volume_i(z)
 }
 
-/// b_AII(z, p_II) = n R T_S ṁ'_II(p_II) / V_II(z) (Hahn eq. 13c, corrected volume); see
-/// [`b_ai`] for the side.
+/// b_AII(z, p_II) = n R T_S ṁ'_II(p_II) / V_II(z) (Hahn eq. 13c, corrected volume), so that
+/// ṗ_II = a_AII + b_AII x_v (Hahn eq. 13b); see [`b_ai`] for the side.
 #[inline(always)]
 pub fn b_aii<T: RealField + Copy>(m: &PneumaticModel, z: T, p_ii: T, side: SpoolSide) -> T {
     mdot_prime_ii(m, p_ii, side) * c(m.polytropic_exponent * m.gas_constant * m.supply_temperature) / m.volume_ii(z)

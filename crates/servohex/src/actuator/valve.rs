@@ -1,25 +1,26 @@
 //! The 5/3 proportional valve of a servopneumatic actuator: command saturation, the trivial
 //! valve TV (Hahn eq. 10a), the linear second-order valve LV (Hahn eq. 10b) and the orifice
-//! areas A1..A4 of the four control edges (Hahn eqs. 12c, 12d), optionally with underlap.
+//! areas A1..A4 of the four control edges (Hahn eq. 12c, Hahn eq. 12d), optionally with underlap.
 //!
-//! Edge numbering (Hahn 12a, 12b): edge 1 connects chamber I to the exhaust, edge 2 the supply
-//! to chamber I, edge 3 the supply to chamber II, edge 4 chamber II to the exhaust. A positive
-//! spool displacement x_v opens edges 2 and 4, so chamber I fills and the leg extends.
+//! Edge numbering (Hahn eq. 12a, Hahn eq. 12b): edge 1 connects chamber I to the exhaust, edge
+//! 2 the supply to chamber I, edge 3 the supply to chamber II, edge 4 chamber II to the
+//! exhaust. A positive spool displacement x_v opens edges 2 and 4, so chamber I fills and the
+//! leg extends.
 //!
 //! Saturations (physics of the hardware, not clamping of user data):
 //! - the valve electronics limit the command to |u| ≤ u_max (`command_max`); a larger command
 //!   has the effect of u_max, in TV and LV alike;
-//! - the spool state of LV is left free (it stays the linear ODE 10b that the controllers
-//!   assume; with |u| ≤ u_max its steady state is |k_v u| and it exceeds the stroke only by the
-//!   overshoot of the second-order response); the stroke limit enters through the ports: an
-//!   edge opening h_n grows with the spool only until the port is fully uncovered at
+//! - the spool state of LV is left free (it stays the linear ODE of Hahn eq. 10b that the
+//!   controllers assume; with |u| ≤ u_max its steady state is |k_v u| and it exceeds the stroke
+//!   only by the overshoot of the second-order response); the stroke limit enters through the
+//!   ports: an edge opening h_n grows with the spool only until the port is fully uncovered at
 //!   h_n = x_v,max (`spool_max`), beyond which the area stays π d x_v,max.
 //!
 //! Underlap e ≥ 0 (`underlap`, 0 in the Hahn preset): every edge is already open by e with the
 //! spool centred, h_n = clamp(s_n x_v + e, 0, x_v,max) with s_n = +1 for edges 2, 4 and −1 for
 //! edges 1, 3. A centred underlapped valve therefore leaks from the supply through both
-//! chambers to the exhaust; with e = 0 this is exactly Hahn's 12c, 12d, A_n = π d_n |x_v| on
-//! the active edges.
+//! chambers to the exhaust; with e = 0 this is exactly Hahn eq. 12c, Hahn eq. 12d,
+//! A_n = π d_n |x_v| on the active edges.
 
 use crate::config::PneumaticValve;
 use crate::geometry::c;
@@ -39,7 +40,7 @@ pub enum ValveDynamics {
 ///
 /// The flow of a zero-overlap valve is not differentiable at x_v = 0: for x_v > 0 the edges
 /// 2, 4 open, for x_v < 0 the edges 1, 3. Values agree (all areas are zero), derivatives and
-/// the bilinear coefficients b (Hahn 13c) do not. Away from x_v = 0 the side follows the sign
+/// the bilinear coefficients b (Hahn eq. 13c) do not. Away from x_v = 0 the side follows the sign
 /// of x_v and this hint is ignored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SpoolSide {
@@ -77,9 +78,9 @@ pub struct PneumaticValveModel {
     pub edge_diameter: f64,
     /// α_D, the same for the four edges.
     pub discharge_coefficient: f64,
-    /// ψ0 of Hahn 12e.
+    /// ψ0 of Hahn eq. 12e.
     pub psi0: f64,
-    /// p_crit of Hahn 12e.
+    /// p_crit of Hahn eq. 12e.
     pub critical_pressure_ratio: f64,
     /// Underlap e of every edge (m).
     pub underlap: f64,
@@ -122,7 +123,8 @@ pub fn tv_spool<T: RealField + Copy>(v: &PneumaticValveModel, u: T) -> T {
     saturate(u, v.command_max) * c(v.gain)
 }
 
-/// LV: ẍ_v = ω_v² (k_v sat(u) − x_v) − 2 ζ_v ω_v ẋ_v (Hahn eq. 10b).
+/// LV: ẍ_v = ω_v² (k_v sat(u) − x_v) − 2 ζ_v ω_v ẋ_v (Hahn eq. 10b); the command enters through
+/// k_v ω_v², one leg's entry of b_A (Hahn eq. 14d).
 #[inline(always)]
 pub fn lv_acceleration<T: RealField + Copy>(v: &PneumaticValveModel, x_v: T, v_v: T, u: T) -> T {
     let w: T = c(v.natural_frequency);
@@ -146,7 +148,7 @@ pub struct OrificeAreas<T> {
 /// Edge sign s_n: +1 for edges 2, 4 (opened by x_v > 0), −1 for edges 1, 3.
 const EDGE_SIGN: [f64; 4] = [-1.0, 1.0, -1.0, 1.0];
 
-/// A1..A4 = π d h_n with h_n = clamp(s_n x_v + e, 0, x_v,max) (Hahn eqs. 12c, 12d; underlap
+/// A1..A4 = π d h_n with h_n = clamp(s_n x_v + e, 0, x_v,max) (Hahn eq. 12c, Hahn eq. 12d; underlap
 /// and port saturation as in the module doc).
 #[inline]
 pub fn orifice_areas<T: RealField + Copy>(v: &PneumaticValveModel, x_v: T, side_at_zero: SpoolSide) -> OrificeAreas<T> {

@@ -161,7 +161,8 @@ pub struct Pneumatic {
     pub valve: PneumaticValve,
 }
 
-/// 5/3 proportional valve: LV (Hahn 10b) or TV (10a), orifices (12c, 12d), flow (12e).
+/// 5/3 proportional valve: LV (Hahn eq. 10b) or TV (Hahn eq. 10a), orifices (Hahn eq. 12c,
+/// Hahn eq. 12d), flow (Hahn eq. 12e).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PneumaticValve {
@@ -179,9 +180,9 @@ pub struct PneumaticValve {
     pub edge_diameter: f64,
     /// Discharge coefficient α_D of the control edges.
     pub discharge_coefficient: f64,
-    /// Flow function value ψ0 below the critical pressure ratio (Hahn 12e).
+    /// Flow function value ψ0 below the critical pressure ratio (Hahn eq. 12e).
     pub psi0: f64,
-    /// Critical pressure ratio p_crit (Hahn 12e).
+    /// Critical pressure ratio p_crit (Hahn eq. 12e).
     pub critical_pressure_ratio: f64,
     /// Underlap of each control edge (m); 0 is the zero-overlap valve of Hahn.
     pub underlap: f64,
@@ -208,9 +209,9 @@ pub struct Hydraulic {
     pub rod_diameter: f64,
     /// Dead volume of each chamber at its end stop (m³).
     pub dead_volume: f64,
-    /// Orifice flow gain K_s of Q = K_s x_s √Δp (m² / (s √Pa)) (Nanua b2).
+    /// Orifice flow gain K_s of Q = K_s x_s √Δp (m² / (s √Pa)) (Nanua eq. b2).
     pub flow_gain: f64,
-    /// Internal leakage coefficient K_l (m³/(s Pa)) (Nanua b2).
+    /// Internal leakage coefficient K_l (m³/(s Pa)) (Nanua eq. b2).
     pub leakage: f64,
     /// Pressure difference below which √Δp is regularised (Pa).
     pub sqrt_regularisation: f64,
@@ -283,29 +284,31 @@ pub struct Simulation {
 #[serde(deny_unknown_fields)]
 pub struct Control {
     pub pd: PdGains,
-    /// MS (Hahn 20); pneumatic actuators only.
+    /// MS (Hahn eq. 20); pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ms: Option<MsDesign>,
     /// PVG (Hahn sec. 3); pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pvg: Option<PvgDesign>,
-    /// CF-RM, CF-NM and CF-LM (Hahn 22a–22d); pneumatic actuators only.
+    /// CF-RM, CF-NM and CF-LM (Hahn eq. 22a, Hahn eq. 22b, Hahn eq. 22c, Hahn eq. 22d);
+    /// pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cf: Option<CfDesign>,
-    /// FL-RMNP (Hahn 23a–23f); pneumatic actuators only.
+    /// FL-RMNP (Hahn eq. 23a, Hahn eq. 23b, Hahn eq. 23c, Hahn eq. 23d, Hahn eq. 23e,
+    /// Hahn eq. 23f); pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fl: Option<FlDesign>,
     /// SM on RMNP with a boundary layer; pneumatic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sm: Option<SmDesign>,
-    /// Nanua's FORCE and FORCE-FF (eqs. 10, 11); hydraulic actuators only.
+    /// Nanua's FORCE and FORCE-FF (Nanua eq. 10, Nanua eq. 11); hydraulic actuators only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force: Option<ForceDesign>,
 }
 
-/// Nanua's force-based scheme: task-space PD through J_t6⁻ᵀ (Nanua 10) designed as a
+/// Nanua's force-based scheme: task-space PD through J_t6⁻ᵀ (Nanua eq. 10) designed as a
 /// second-order error dynamics per DOF on the diagonal of the mass matrix at home, and a
-/// proportional force loop to the spool (Nanua 11).
+/// proportional force loop to the spool (Nanua eq. 11).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ForceDesign {
@@ -344,7 +347,7 @@ pub struct PvgDesign {
 pub struct CfDesign {
     /// Two real poles per DOF (rad/s, < 0), rows x, y, z, phi, theta, psi.
     pub poles: [[f64; 2]; 6],
-    /// Pole of the linearised force (pressure) loop of Hahn 22d at rest in the home pose
+    /// Pole of the linearised force (pressure) loop of Hahn eq. 22d at rest in the home pose
     /// (rad/s, < 0).
     pub pressure_pole: f64,
 }
@@ -356,7 +359,7 @@ pub struct FlDesign {
     /// Three real poles per DOF (rad/s, < 0), rows x, y, z, phi, theta, psi.
     pub poles: [[f64; 3]; 6],
     /// Where the third normal-form state Φ3 = p̈0 comes from: false = the RMNP model from the
-    /// measured pressures (Hahn 23f), true = the table acceleration sensor.
+    /// measured pressures (Hahn eq. 23f), true = the table acceleration sensor.
     pub measured_acceleration: bool,
 }
 

@@ -1,18 +1,18 @@
-//! CF-RM and CF-NM: computed force on the mechanics model RM resp. NM (Hahn 22a–22c) with
-//! the inner pressure (force) controller (Hahn 22d).
+//! CF-RM and CF-NM: computed force on the mechanics model RM resp. NM (Hahn eq. 22a,
+//! Hahn eq. 22b, Hahn eq. 22c) with the inner pressure (force) controller (Hahn eq. 22d).
 //!
 //! # Law
 //!
 //! With y = p0, ẏ = T0 v0 and the mechanics M v̇0 = −q_G − q_W + J_t6ᵀ F (NM or RM, with the
-//! viscous leg damping D_k of Hahn 2f in F = F_p − D_k ż):
+//! viscous leg damping D_k of Hahn eq. 2f in F = F_p − D_k ż):
 //!
-//! u'   = ÿ_d + K2 (ẏ_d − T0 v0) + K1 (y_d − y)                 (22b, 22c),
+//! u'   = ÿ_d + K2 (ẏ_d − T0 v0) + K1 (y_d − y)                 (Hahn eq. 22b, Hahn eq. 22c),
 //! v̇0*  = T0⁻¹ (u' − Ṫ0 v0),
-//! F_d  = (J_t6ᵀ)⁺ (M v̇0* + q_G + q_W) + D_k ż                (22a),
-//! u_i  = k_p (F_d,i − F_p,i)                                     (22d),
+//! F_d  = (J_t6ᵀ)⁺ (M v̇0* + q_G + q_W) + D_k ż                (Hahn eq. 22a),
+//! u_i  = k_p (F_d,i − F_p,i)                                     (Hahn eq. 22d),
 //!
 //! where F_p,i = A_I (p_I,i − p_a) − A_II (p_II,i − p_a) is the measured pressure force
-//! (A_k p_L for Hahn's through-rod cylinder, so 22d reads u = k_p' (p_Ld − p_L) with
+//! (A_k p_L for Hahn's through-rod cylinder, so Hahn eq. 22d reads u = k_p' (p_Ld − p_L) with
 //! k_p' = A_k k_p). With ideal force tracking (F_p = F_d) the error of every DOF obeys
 //! ë + K2 ė + K1 e = 0 independently of the others: the controller decouples the mechanics.
 //! It does not compensate the pressure dynamics (Hahn sec. 3); the inner loop makes them fast.
@@ -21,7 +21,7 @@
 //!
 //! K1 = λ1 λ2, K2 = −(λ1 + λ2) per DOF from `[control.cf] poles`. k_p places the pole of the
 //! force loop linearised at rest in the home pose with the piston held: Ḟ_p = k_v ḡ u,
-//! ḡ = mean over legs and spool sides of A_I b_AI − A_II b_AII (Hahn 13c), so
+//! ḡ = mean over legs and spool sides of A_I b_AI − A_II b_AII (Hahn eq. 13c), so
 //! k_p = −λ_p / (k_v ḡ) with λ_p = `pressure_pole`.
 //!
 //! Sensors: table pose and velocity, chamber pressures.
@@ -79,7 +79,7 @@ impl ComputedForce {
         self.kp
     }
 
-    /// F_d of 22a (N): the leg forces the mechanics model needs for the error dynamics
+    /// F_d of Hahn eq. 22a (N): the leg forces the mechanics model needs for the error dynamics
     /// ë + K2 ė + K1 e = 0 at the measured (p0, v0).
     pub fn desired_forces(&self, m: &Measurements, r: &Reference) -> Result<LegVector<f64>> {
         let (p0, v0) = (&m.pose, &m.velocity);

@@ -1,5 +1,5 @@
-//! CF-LM: computed force on the linear single-mass model LM (Hahn 9, Table 2: "linear
-//! compensation controller"), with the inner pressure (force) controller (Hahn 22d).
+//! CF-LM: computed force on the linear single-mass model LM (Hahn eq. 9, Table 2: "linear
+//! compensation controller"), with the inner pressure (force) controller (Hahn eq. 22d).
 //!
 //! # Law
 //!
@@ -8,11 +8,12 @@
 //!
 //! d/dt p̄0 = T0c v̄0,  d/dt v̄0 = A21 p̄0 + A22 v̄0 + B2 F̄,
 //!
-//! so ÿ = T0c (A21 p̄0 + A22 v̄0 + B2 F̄) for y = p0, and 22a–22c become
+//! so ÿ = T0c (A21 p̄0 + A22 v̄0 + B2 F̄) for y = p0, and Hahn eq. 22a, Hahn eq. 22b,
+//! Hahn eq. 22c become
 //!
 //! u'  = ÿ_d + K2 (ẏ_d − T0c v0) + K1 (y_d − y),
 //! F_d = F_c + B2⁺ (T0c⁻¹ u' − A21 p̄0 − A22 v̄0),
-//! u_i = k_p (F_d,i − F_p,i)                                      (22d),
+//! u_i = k_p (F_d,i − F_p,i)                                      (Hahn eq. 22d),
 //!
 //! with B2⁺ the inverse for n = 6 (least-norm for n > 6), precomputed: a step is three 6×6
 //! products. K1, K2 and k_p follow the design rule of CF ([`super::computed_force`]) with the

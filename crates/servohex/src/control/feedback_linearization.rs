@@ -1,26 +1,29 @@
-//! FL-RMNP: input–output feedback linearisation of RMNP (Hahn 23a–23f), with the reference
-//! jerk feed-forward that Hahn's prefilter 23e leaves out.
+//! FL-RMNP: input–output feedback linearisation of RMNP (Hahn eq. 23a, Hahn eq. 23b,
+//! Hahn eq. 23c, Hahn eq. 23d, Hahn eq. 23e, Hahn eq. 23f), with the reference jerk
+//! feed-forward that the prefilter of Hahn eq. 23e leaves out.
 //!
-//! # Design model (Hahn 18, Table 2)
+//! # Design model (Hahn eq. 18, Table 2)
 //!
 //! RM (single body, massless legs) with viscous leg damping D_k, NP in Hahn's
-//! constant-temperature form (11c, 11d, [`ChamberFormulation::Hahn`]) and TV
-//! (x_v = k_v u, Hahn 10a):
+//! constant-temperature form (Hahn eq. 11c, Hahn eq. 11d, [`ChamberFormulation::Hahn`]) and TV
+//! (x_v = k_v u, Hahn eq. 10a):
 //!
-//! ṗ0 = T0 v0,  v̇0 = a_r + b_r F_p,  ṗ_I = a_AI + b_AI k_v u,  ṗ_II = a_AII + b_AII k_v u,
+//! ṗ0 = T0 v0,  v̇0 = a_r + b_r F_p,  ṗ_I = a_AI + b_AI k_v u,  ṗ_II = a_AII + b_AII k_v u   (Hahn eq. 18a),
 //!
-//! with F_p,i = A_I (p_I,i − p_a) − A_II (p_II,i − p_a) (= A_k p_L,i for Hahn's through-rod
+//! in short ẋ = a(x) + b(x) u (Hahn eq. 18b; the drift a(x) is Hahn eq. 18c), where
+//! F_p,i = A_I (p_I,i − p_a) − A_II (p_II,i − p_a) (= A_k p_L,i for Hahn's through-rod
 //! cylinder), a_r = M0⁻¹ (−q_G0 − q_W0 − J_t6ᵀ D_k ż), b_r = M0⁻¹ J_t6ᵀ.
 //!
-//! # Normal form (Hahn 23f, 24)
+//! # Normal form (Hahn eq. 23f, Hahn eq. 24)
 //!
-//! Output y = p0. Φ1 = p0, Φ2 = ẏ = T0 v0, Φ3 = ÿ = Ṫ0 v0 + T0 v̇0, and
+//! Output y = p0. Φ1 = p0, Φ2 = ẏ = T0 v0, Φ3 = ÿ = Ṫ0 v0 + T0 v̇0 (the state x' = Φ(x) of
+//! Hahn eq. 24b), and the canonical form of Hahn eq. 24a
 //!
 //! y⃛ = α(x) + β(x) u,
-//! α = T̈0 v0 + 2 Ṫ0 v̇0 + T0 v̈0|_{u=0}                         (Hahn 23c),
-//! β = T0 M0⁻¹ J_t6ᵀ diag(A_I b_AI − A_II b_AII) k_v            (Hahn 23b, inverted there),
+//! α = T̈0 v0 + 2 Ṫ0 v̇0 + T0 v̈0|_{u=0}                         (Hahn eq. 23c),
+//! β = T0 M0⁻¹ J_t6ᵀ diag(A_I b_AI − A_II b_AII) k_v            (Hahn eq. 23b, inverted there),
 //!
-//! where v̈0|_{u=0} is the time derivative of a_r + b_r F_p along the drift (ṗ0, v̇0, a_AI,
+//! where v̈0|_{u=0} is the time derivative of a_r + b_r F_p along the drift a(x) = (ṗ0, v̇0, a_AI,
 //! a_AII). The relative degree is 3 per DOF, 18 in all, so 24 − 18 = 6 states are not seen
 //! by the output: per leg the pressure level p_I + p_II, of which only the difference acts on
 //! the table. These zero dynamics are stable (Hahn sec. 3; checked numerically in
@@ -31,20 +34,20 @@
 //! evaluation of T0 along the jet (p0, ṗ0, p̈0). `tests/control_fl.rs` checks α + β u against
 //! central finite differences of Φ3 along the RMNP vector field.
 //!
-//! # Control law (Hahn 23a, 23d and 23e with the jerk)
+//! # Control law (Hahn eq. 23a, Hahn eq. 23d, Hahn eq. 23e with the jerk)
 //!
 //! u = β⁻¹ (u' − α),  u' = y⃛_d + K3 (ÿ_d − Φ3) + K2 (ẏ_d − Φ2) + K1 (y_d − y),
 //!
-//! i.e. 23d with the prefilter u'' = y⃛_d + K3 ÿ_d + K2 ẏ_d + K1 y_d. Then every DOF's error
-//! obeys e⃛ + K3 ë + K2 ė + K1 e = 0; K1, K2, K3 are diagonal, placed from three poles per DOF
-//! ([`super::pole_placement::chain_gains`], `[control.fl] poles`). Hahn's 23e has no y⃛_d:
-//! with it alone the error equation is driven by −y⃛_d, so the output lags every reference
+//! i.e. Hahn eq. 23d with the prefilter u'' = y⃛_d + K3 ÿ_d + K2 ẏ_d + K1 y_d. Then every DOF's
+//! error obeys e⃛ + K3 ë + K2 ė + K1 e = 0; K1, K2, K3 are diagonal, placed from three poles
+//! per DOF ([`super::pole_placement::chain_gains`], `[control.fl] poles`). Hahn eq. 23e has no
+//! y⃛_d: with it alone the error equation is driven by −y⃛_d, so the output lags every reference
 //! whose jerk is not zero — relative degree 3 tracking needs the jerk term.
 //!
 //! # Edge switching
 //!
-//! b_AI, b_AII depend on the side of the spool (Hahn 12c, 12d). β⁻¹ is evaluated leg by leg:
-//! the wanted leg-force rate Ḟ = (J_t6ᵀ)⁺ M0 T0⁻¹ (u' − α) fixes the side, because
+//! b_AI, b_AII depend on the side of the spool (Hahn eq. 12c, Hahn eq. 12d). β⁻¹ is evaluated
+//! leg by leg: the wanted leg-force rate Ḟ = (J_t6ᵀ)⁺ M0 T0⁻¹ (u' − α) fixes the side, because
 //! g = A_I b_AI − A_II b_AII > 0 on both sides (a positive spool always raises the force):
 //! Ḟ_i ≥ 0 ⇒ extend branch, Ḟ_i < 0 ⇒ retract branch, u_i = Ḟ_i / (k_v g_i(side)). The
 //! branch is thus consistent with the sign of the command it produces; no memory of the
@@ -55,7 +58,7 @@
 //!
 //! # Source of Φ3
 //!
-//! Φ3 = p̈0 is a function of the state (23f): from the measured pressures through RMNP
+//! Φ3 = p̈0 is a function of the state (Hahn eq. 23f): from the measured pressures through RMNP
 //! (`measured_acceleration = false`, Hahn's choice), or measured by the table acceleration
 //! sensor (`true`). On RMNP the two coincide. On NMNPLV the model value is biased by what RM
 //! leaves out — the weight of the legs and the Coulomb friction — and the law then holds the
@@ -104,9 +107,9 @@ pub struct RmnpTerms {
     pub pose: Vector6<f64>,
     /// Φ2 = ṗ0 = T0 v0.
     pub phi2: Vector6<f64>,
-    /// Φ3 = p̈0 = Ṫ0 v0 + T0 v̇0 (from the pressures, Hahn 23f).
+    /// Φ3 = p̈0 = Ṫ0 v0 + T0 v̇0 (from the pressures, Hahn eq. 23f).
     pub phi3: Vector6<f64>,
-    /// α (Hahn 23c): y⃛ at u = 0.
+    /// α (Hahn eq. 23c): y⃛ at u = 0.
     pub alpha: Vector6<f64>,
     /// T0(p0).
     pub t0: Matrix6<f64>,
@@ -265,7 +268,7 @@ impl Controller for FlRmnp {
     fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let terms = self.model.terms(&m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
         let phi3 = if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
-        // 23d with the prefilter 23e plus the jerk feed-forward
+        // Hahn eq. 23d with the prefilter of Hahn eq. 23e plus the jerk feed-forward
         let v = r.jerk
             + self.k3.component_mul(&(r.acceleration - phi3))
             + self.k2.component_mul(&(r.velocity - terms.phi2))

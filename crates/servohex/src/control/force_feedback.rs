@@ -1,12 +1,13 @@
-//! Nanua's force-based scheme FORCE (Nanua eqs. 10, 11) and FORCE-FF (FORCE with the
+//! Nanua's force-based scheme FORCE (Nanua eq. 10, Nanua eq. 11) and FORCE-FF (FORCE with the
 //! feed-forward terms that remove its steady-state error).
 //!
 //! Task space: the pose error e = p_d − p0 and its rate ė = ṗ_d − ṗ0 give a generalised force
-//! Q = T0ᵀ (K_p e + K_v ė) (T0ᵀ maps forces on the pose coordinates to forces dual to v0),
-//! distributed to the legs by J_t6ᵀ F_d = Q — Nanua's F = −H⁻¹(K_p e + K_v ė) with H = J_t6ᵀ
-//! (least squares for n > 6).
+//! Q = T0ᵀ (K_p e + K_v ė) (the PD wrench of Nanua eq. 6; T0ᵀ maps forces on the pose
+//! coordinates to forces dual to v0), distributed to the legs by J_t6ᵀ F_d = Q (the static
+//! balance of Nanua eq. 2 with H = J_t6ᵀ) — Nanua eq. 10, F = −H⁻¹(K_p e + K_v ė) (least squares
+//! for n > 6).
 //!
-//! Force loop (Nanua 11): the spool position of the proportional valve is
+//! Force loop (Nanua eq. 11): the spool position of the proportional valve is
 //! x_s = k_f (F_d − F), F = A_I (p_I − p_a) − A_II (p_II − p_a) from the measured pressures,
 //! p_a = `hydraulic.ambient_pressure`.
 //!
@@ -16,9 +17,9 @@
 //!
 //! - the weight: J_t6ᵀ F = q_G, so the task-space PD carries the static leg forces, e ≈
 //!   K_p⁻¹ q_G (Nanua's steady-state error from the top member and the upper limbs);
-//! - the piston leakage (Nanua b2, b3): the seal passes Q_l = K_l (p_II − p_I) into chamber I,
-//!   the valve must return it through a standing opening x_l, and the force loop only opens
-//!   the spool for a force error F_d − F = x_l / k_f.
+//! - the piston leakage (Nanua eq. b2, Nanua eq. b3): the seal passes Q_l = K_l (p_II − p_I)
+//!   into chamber I, the valve must return it through a standing opening x_l, and the force
+//!   loop only opens the spool for a force error F_d − F = x_l / k_f.
 //!
 //! Measured on nanua-hydraulic at the end of the 2 mm step (t = 0.5 s, errors mapped through
 //! J_t6ᵀ and K_p): of FORCE's −0.207 mm the weight makes −0.249 mm and the leakage +0.042 mm
@@ -33,7 +34,7 @@
 //! - x_s += x_l, the opening whose orifice flow into chamber I cancels the leakage, from the
 //!   measured pressures: q = K_l (p_I − p_II), x_l = q / (K_s r(p_s − p_I)) for q ≥ 0 (supply
 //!   edge), x_l = q / (K_s r(p_I − p_r)) for q < 0 (return edge), r the regularised root of
-//!   the valve model (Nanua b1), limited to the spool stroke.
+//!   the valve model (Nanua eq. b1), limited to the spool stroke.
 //!
 //! With both, FORCE-FF ends the same step at −0.003 mm (1.6 % of FORCE's error), the rest
 //! being seal friction and a slow pressure-level mode still settling at 0.5 s.

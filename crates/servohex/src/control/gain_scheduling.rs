@@ -1,14 +1,14 @@
 //! GS-LMLP: the FL-LMLP law on LMLP re-derived at the current operating point, with the
 //! operating point coordinates (p0c, p_Lc) as the scheduling variables (Hahn sec. 3, Table 2:
-//! (9), (15) and (10a) with variable operating point coordinates).
+//! Hahn eq. 9, Hahn eq. 15 and Hahn eq. 10a with variable operating point coordinates).
 //!
 //! # Scheme: re-linearise at every sample
 //!
 //! At sample k the scheduling point is the measured state with the table at rest:
 //! p0c = p0,k, v0c = 0, p_Lc = p_I,k − p_II,k, u_c = 0, and LP's reduction holds the pressure
-//! sum at the measured Σ_c = p_I,k + p_II,k (Hahn 15 linearises NP at the operating chamber
+//! sum at the measured Σ_c = p_I,k + p_II,k (Hahn eq. 15 linearises NP at the operating chamber
 //! pressures x_Ac; the sum is not a free choice there). [`Lmlp::at`] derives LMLP there —
-//! LM of RM by forward-mode AD (Hahn 9), LP of NP (Hahn 15) with the mean slope of the
+//! LM of RM by forward-mode AD (Hahn eq. 9), LP of NP (Hahn eq. 15) with the mean slope of the
 //! centred spool, the coupling E — together with the drift f_c = f(x_c, u_c), which away
 //! from rest is not zero: the unbalanced table acceleration M0⁻¹ (J_t6ᵀ A_k p_Lc − q_W0) and
 //! the pressure rate of the closed valve. The law of FL-LMLP

@@ -8,8 +8,9 @@
 //! equilibrium convention); [`rest_pressures`] gives z, p_I and p_II there, the pressures by
 //! [`crate::actuator::pneumatic::rest_pressures`]. [`leg_gain`] is a leg's force-rate gain
 //! g = A_I b_AI − A_II b_AII (Hahn eq. 13c): the leg-force rate per metre of spool on one side of
-//! the spool (Hahn eqs. 12c, 12d). FL-RMNP and SM floor g at a fraction of its rest value, CF
-//! places its force loop with the mean rest g, MS and PVG build the leg-space model on them.
+//! the spool (Hahn eq. 12c, Hahn eq. 12d). FL-RMNP and SM floor g at a fraction of its rest
+//! value, CF places its force loop with the mean rest g, MS and PVG build the leg-space model
+//! on them.
 //!
 //! # The leg-space model (MS, PVG)
 //!

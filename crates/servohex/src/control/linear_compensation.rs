@@ -1,16 +1,17 @@
 //! FL-LMLP: input–output linearisation of the linear plant LMLP about rest in the home pose
-//! (Hahn Table 2: "linear compensation controller", based on (9), (15) and (10a)).
+//! (Hahn Table 2: "linear compensation controller", based on Hahn eq. 9, Hahn eq. 15 and
+//! Hahn eq. 10a).
 //!
-//! # Design model (Hahn 19, with the coupling E kept)
+//! # Design model (Hahn eq. 19, with the coupling E kept)
 //!
 //! [`LinearModel`] about x_c = (p0c, 0, p_Lc), u_c = 0, in deviations x̄ = x − x_c:
 //!
 //! ẋ̄ = f_c + A x̄ + B ū,   A = [0 T0c 0; A21 A22 B2; E_p E_v A_AR],   B = [0; 0; B_AR],
 //!
 //! with the kinematic row d p̄0/dt = T0c v̄0 (T0 at the operating pose: ṗ0 = T0 v0 linearised
-//! at v0 = 0), LM's A21, A22, B2 = M0⁻¹ J_t6ᵀ A_k (Hahn 9), LP's A_AR, B_AR (Hahn 15) and the
-//! air-spring coupling E that Hahn 19b drops ([`crate::plant::LinearPlant`] explains why it
-//! stays). At rest f_c = 0.
+//! at v0 = 0), LM's A21, A22, B2 = M0⁻¹ J_t6ᵀ A_k (Hahn eq. 9), LP's A_AR, B_AR (Hahn eq. 15)
+//! and the air-spring coupling E that Hahn eq. 19b drops ([`crate::plant::LinearPlant`]
+//! explains why it stays). At rest f_c = 0.
 //!
 //! # Normal form
 //!
@@ -20,16 +21,16 @@
 //!
 //! Φ2 = ẏ = C w,   Φ3 = ÿ = C A w,   y⃛ = α + β ū,   α = C A² w,   β = C A² B,
 //!
-//! the linear counterparts of Hahn 23f, 23c and 23b.
+//! the linear counterparts of Hahn eq. 23f, Hahn eq. 23c, Hahn eq. 23b.
 //!
-//! # Control law (as FL-RMNP: Hahn 23a, 23d, 23e with the jerk feed-forward)
+//! # Control law (as FL-RMNP: Hahn eq. 23a, Hahn eq. 23d, Hahn eq. 23e with the jerk feed-forward)
 //!
 //! ū = β⁺ (u' − α),   u' = y⃛_d + K3 (ÿ_d − Φ3) + K2 (ẏ_d − Φ2) + K1 (y_d − y),
 //!
 //! with K1, K2, K3 placed from the `[control.fl]` poles exactly as in FL-RMNP, so the two
 //! controllers share one error dynamics e⃛ + K3 ë + K2 ė + K1 e = 0 and differ only in the model.
 //! The jerk y⃛_d is fed forward for the reason given in [`super::feedback_linearization`]
-//! (Hahn 23e lacks it). β⁺ = βᵀ (β βᵀ)⁻¹ is the inverse for n = 6 and the least-norm command
+//! (Hahn eq. 23e lacks it). β⁺ = βᵀ (β βᵀ)⁻¹ is the inverse for n = 6 and the least-norm command
 //! for redundant platforms; for FL-LMLP it is computed once. A step is two products of the
 //! 20 × 20 model matrix with a vector, one 6 × 20 and one 8 × 6 product. For n > 6 the n − 6
 //! leg-pressure combinations that do not move the table (the prestress) are outside the
@@ -38,7 +39,7 @@
 //!
 //! # States from the sensors
 //!
-//! x = (p0, v0, p_L) with p_L = p_I − p_II (LMLP needs equal piston areas, Hahn 19a): table
+//! x = (p0, v0, p_L) with p_L = p_I − p_II (LMLP needs equal piston areas, Hahn eq. 19a): table
 //! pose, table velocity and chamber pressures. With `[control.fl] measured_acceleration =
 //! true` the v̇0 entry of w is the table acceleration sensor's v̇0 instead of the model value
 //! A21 p̄0 + A22 v̄0 + B2 p̄_L, in Φ3 and in α alike, for the reason FL-RMNP gives: on NMNPLV the
@@ -156,7 +157,7 @@ impl LmlpLaw {
     pub fn command(&self, model: &LinearModel, beta_inv: &SMatrix<f64, MAX_LEGS, 6>, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) {
         let x = measured_state(self.n, m);
         let t = Self::terms(model, &x, self.measured_acceleration.then_some(&m.velocity_rate));
-        // 23d with the prefilter 23e plus the jerk feed-forward
+        // Hahn eq. 23d with the prefilter of Hahn eq. 23e plus the jerk feed-forward
         let v = r.jerk
             + self.k3.component_mul(&(r.acceleration - t.phi3))
             + self.k2.component_mul(&(r.velocity - t.phi2))

@@ -1,11 +1,11 @@
-//! MS, the multi-sensor controller (Hahn 20): feedback of the measured actuator
+//! MS, the multi-sensor controller (Hahn eq. 20): feedback of the measured actuator
 //! displacements, velocities and accelerations behind the differentiating kinematic
 //! prefilter,
 //!
 //! u = K_z (z_d − z) + K_ż (ż_d − ż) + K_z̈ (z̈_d − z̈),
 //!
-//! with (z_d, ż_d, z̈_d) from the desired pose by the prefilter (Hahn 3a,
-//! [`super::kinematic_prefilter`]) and constant n × n gain matrices: Hahn's K_P K_M of (20),
+//! with (z_d, ż_d, z̈_d) from the desired pose by the prefilter (Hahn eq. 3a,
+//! [`super::kinematic_prefilter`]) and constant n × n gain matrices: the K_P K_M of Hahn eq. 20,
 //! one block per measured signal.
 //!
 //! # Design model: the legs linearised at rest in the home pose, coupled by the table
@@ -28,7 +28,7 @@
 //! stiff lateral constraint), but rocking in φ, θ moves 8.6 kg per leg, heave 10.3 kg, and
 //! the lateral modes 236 kg. A per-leg design on the diagonal multiplies the loop gain of
 //! the rocking modes by 96/8.6 ≈ 11: the acceleration loop, designed to cross over at
-//! c_2 ≈ 135 rad/s, crosses at ≈ 1500 rad/s, beyond the 100 Hz valve LV (Hahn 10b) that the
+//! c_2 ≈ 135 rad/s, crosses at ≈ 1500 rad/s, beyond the 100 Hz valve LV (Hahn eq. 10b) that the
 //! design neglects; with LV and the sample hold its phase reaches −180° near 530 rad/s, so
 //! NMNPLV + MS, linearised at home and sampled at 1 kHz, was unstable in φ, θ
 //! (+151 ± 659j rad/s) and rang at 80 Hz in saturation; only the steep regularised static
@@ -36,7 +36,7 @@
 //! acceleration loop crosses over at c_2 − d/m_mode ≤ c_2, which is why c_2 must stay well
 //! below ω_v: with c_2 = 135 rad/s, LV and the half-sample hold cost about 21° of phase there.
 //!
-//! The reference terms are those of Hahn 20 (no jerk, no air-spring feed-forward), so MS
+//! The reference terms are those of Hahn eq. 20 (no jerk, no air-spring feed-forward), so MS
 //! tracks with a lag that grows with the command frequency.
 
 use super::leg_space::{padded, six, LegSpaceModel, LegSquare};

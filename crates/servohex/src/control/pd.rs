@@ -1,7 +1,7 @@
 //! PD on the measured actuator displacements behind the kinematic prefilter (Hahn sec. 3):
 //! u_i = k_p (z_d,i − z_i) + k_d (ż_d,i − ż_i), saturated by the valve itself.
 //!
-//! The same law is Nanua's RATE scheme (Nanua 9): per-leg PD on the limb-length error to the
+//! The same law is Nanua's RATE scheme (Nanua eq. 9): per-leg PD on the limb-length error to the
 //! current of the two-stage servovalve, i = k_p e_L + k_v ė_L with e_L = z_d − z (Nanua writes
 //! the error with the opposite sign). [`Pd::rate`] builds it under that name and insists on a
 //! hydraulic configuration.
@@ -35,11 +35,15 @@ impl Pd {
         Ok(Pd { platform: platform.clone(), kp: gains.kp, kd: gains.kd, name: "PD" })
     }
 
-    /// Nanua's RATE (Nanua 9) from `[control.pd]` of a hydraulic configuration: the command is
+    /// Nanua's RATE (Nanua eq. 9) from `[control.pd]` of a hydraulic configuration: the command is
     /// the servovalve current (A), k_p in A/m, k_d in A/(m/s).
     pub fn rate(config: &Config, platform: &Platform) -> Result<Pd> {
         if config.hydraulic.is_none() {
-            return Err(Error::config("hydraulic", "absent", "a [hydraulic] section: RATE drives the two-stage servovalve of a hydraulic platform (Nanua 9)"));
+            return Err(Error::config(
+                "hydraulic",
+                "absent",
+                "a [hydraulic] section: RATE drives the two-stage servovalve of a hydraulic platform (Nanua eq. 9)",
+            ));
         }
         Ok(Pd { name: "RATE", ..Pd::new(platform, &config.control.pd)? })
     }

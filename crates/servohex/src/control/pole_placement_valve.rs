@@ -4,12 +4,12 @@
 //!
 //! u = K_z (z_d − z) + K_ż (ż_d − ż) + K_z̈ (z̈_d − z̈) − K_x x_v − K_ẋ x̂̇_v,
 //!
-//! with (z_d, ż_d, z̈_d) from the kinematic prefilter (Hahn 3a), z, ż, z̈ and x_v measured,
+//! with (z_d, ż_d, z̈_d) from the kinematic prefilter (Hahn eq. 3a), z, ż, z̈ and x_v measured,
 //! ẋ_v observed, and constant n × n gain matrices. Hahn feeds back p_L where this uses z̈: on
 //! the leg-space model M_z z̈ = F − D ż they carry the same information, and z̈ needs no
 //! static-load offset.
 //!
-//! # Design model: the legs of MS ([`super::leg_space`]) with LV (Hahn 10b)
+//! # Design model: the legs of MS ([`super::leg_space`]) with LV (Hahn eq. 10b)
 //!
 //! M_z z⃛ = G_x x_v − K_a ż − D z̈,  ẍ_v = −ω_v² x_v − 2 ζ_v ω_v ẋ_v + k_v ω_v² u,
 //!
@@ -35,10 +35,10 @@
 //!
 //! # Observer
 //!
-//! The valve (10b) sampled exactly with the controller's sample time T_s (zero-order hold of
-//! the command, `simulation.sample_time`): x̄_k = Φ x̂_{k−1} + Γ sat(u_{k−1}), corrected by the
-//! measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L places the
-//! eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
+//! The valve (Hahn eq. 10b) sampled exactly with the controller's sample time T_s (zero-order
+//! hold of the command, `simulation.sample_time`): x̄_k = Φ x̂_{k−1} + Γ sat(u_{k−1}),
+//! corrected by the measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L
+//! places the eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
 
 use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::{ackermann, characteristic};

@@ -1,14 +1,14 @@
-//! Kinematic decoupling prefilter (Hahn 3a): desired actuator displacements and their
+//! Kinematic decoupling prefilter (Hahn eq. 3a): desired actuator displacements and their
 //! derivatives from the desired pose, computed leg by leg from the leg vectors.
 //!
 //! With the reference pose p_d = (r, η), η = (φ, θ, ψ), A = A^{RL0}(η), the table joint
 //! arms A a_i and the base joints B_i (all in R):
 //!
-//! - l_i = r + A a_i − B_i,  z_i = |l_i| − L_0,  n_i = l_i / |l_i|   (z_d = t_t(p_d), 3a): the
+//! - l_i = r + A a_i − B_i,  z_i = |l_i| − L_0,  n_i = l_i / |l_i|   (z_d = t_t(p_d), Hahn eq. 3a): the
 //!   leg vectors of the inverse kinematics ([`crate::kinematics::leg_geometry`], their one
 //!   home), so z_d is the inverse kinematics' z to the bit;
-//! - ω = H0⁻¹(η) η̇ (Hahn 2b, ω in R) and its rate ω̇ = H0⁻¹ η̈ + Ḣ0⁻¹ η̇, both in closed form;
-//! - l̇_i = ṙ + ω × A a_i,  ż_i = n_iᵀ l̇_i   (ż_d = J_t6 v_d, 3a);
+//! - ω = H0⁻¹(η) η̇ (Hahn eq. 2b, ω in R) and its rate ω̇ = H0⁻¹ η̈ + Ḣ0⁻¹ η̇, both in closed form;
+//! - l̇_i = ṙ + ω × A a_i,  ż_i = n_iᵀ l̇_i   (ż_d = J_t6 v_d, Hahn eq. 3a);
 //! - z̈_i = n_iᵀ (r̈ + ω̇ × A a_i + ω × (ω × A a_i)) + (|l̇_i|² − ż_i²) / |l_i|.
 //!
 //! The position-and-velocity core ([`kinematic_prefilter_rates`]) is what PD needs; MS and PVG
@@ -88,7 +88,7 @@ fn leg_motion(platform: &Platform, m: &TableMotion, i: usize) -> Result<(LegGeom
     Ok((leg, rate, leg.unit.dot(&rate)))
 }
 
-/// z_d and ż_d of Hahn (3a) for one reference sample.
+/// z_d and ż_d of Hahn eq. 3a for one reference sample.
 pub fn kinematic_prefilter_rates(platform: &Platform, r: &Reference) -> Result<LegRates> {
     let m = TableMotion::new(r);
     let l0: f64 = c(platform.length_at_zero);
@@ -100,7 +100,7 @@ pub fn kinematic_prefilter_rates(platform: &Platform, r: &Reference) -> Result<L
     Ok(out)
 }
 
-/// z_d, ż_d and z̈_d of Hahn (3a) for one reference sample.
+/// z_d, ż_d and z̈_d of Hahn eq. 3a for one reference sample.
 pub fn kinematic_prefilter(platform: &Platform, r: &Reference) -> Result<LegReference> {
     let m = TableMotion::new(r);
     let (omega, omega_dot) = (m.omega, m.angular_acceleration(r));

@@ -78,13 +78,13 @@ pub const CONTROLLERS: &[ControllerInfo] = &[
     ),
     ControllerInfo {
         name: "RATE",
-        model: "Nanua (9): per-leg PD on limb lengths to the two-stage servovalve current",
+        model: "Nanua eq. 9: per-leg PD on limb lengths to the two-stage servovalve current",
         sensors: &[ActuatorPosition, ActuatorVelocity],
         command: CommandKind::Current,
     },
     ControllerInfo {
         name: "FORCE",
-        model: "Nanua (10, 11): task-space PD through J_t6^-T, force loop to a proportional valve",
+        model: "Nanua eq. 10, Nanua eq. 11: task-space PD through J_t6^-T, force loop to a proportional valve",
         sensors: &[TablePose, TableVelocity, ChamberPressure],
         command: CommandKind::SpoolPosition,
     },

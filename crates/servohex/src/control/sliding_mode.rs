@@ -6,9 +6,9 @@
 //!
 //! # Surface and law
 //!
-//! The output y = p0 has relative degree 3 per DOF on RMNP, y⃛ = α(x) + β(x) u (Hahn 23b, 23c;
-//! see [`super::feedback_linearization`] for α, β, Φ2, Φ3 and the edge branches). With
-//! e = y_d − y, ė = ẏ_d − Φ2, ë = ÿ_d − Φ3:
+//! The output y = p0 has relative degree 3 per DOF on RMNP, y⃛ = α(x) + β(x) u (Hahn eq. 23b,
+//! Hahn eq. 23c; see [`super::feedback_linearization`] for α, β, Φ2, Φ3 and the edge branches).
+//! With e = y_d − y, ė = ẏ_d − Φ2, ë = ÿ_d − Φ3:
 //!
 //! - **surface**, per DOF: σ = ë + C2 ė + C1 e, C1 = λ1 λ2, C2 = −(λ1 + λ2) from
 //!   `[control.sm] surface_poles`. On σ = 0 the error obeys ë + C2 ė + C1 e = 0.
@@ -47,8 +47,8 @@
 //! Inside the layer the switching term is the linear r = (λ_Φ − ρ) σ, i.e. Φ = K / (λ_Φ − ρ),
 //! and the law is linear with the poles λ1, λ2 and −λ_Φ. λ_Φ is limited by what RMNP leaves
 //! out (Slotine and Li sec. 7.3: λ ≤ 1/(3 T_A) for an unmodelled delay T_A): the valve lag, TV
-//! for LV (Hahn 10a for 10b; a second-order lag of natural frequency ω_v and damping ζ delays
-//! by 2 ζ/ω_v), and the sample-and-hold (T_s/2):
+//! for LV (Hahn eq. 10a for Hahn eq. 10b; a second-order lag of natural frequency ω_v and
+//! damping ζ delays by 2 ζ/ω_v), and the sample-and-hold (T_s/2):
 //!
 //! λ_Φ = 1 / (3 (2 ζ/ω_v + T_s/2))    ([`layer_bandwidth`]; 122 rad/s for the preset).
 //!

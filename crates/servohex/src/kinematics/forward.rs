@@ -1,4 +1,4 @@
-//! Forward kinematics p0 = t_t^{-1}(z) (Hahn 3b) by damped Newton (Levenberg–Marquardt).
+//! Forward kinematics p0 = t_t^{-1}(z) (Hahn eq. 3b) by damped Newton (Levenberg–Marquardt).
 //!
 //! Newton on r(p0) = t_t(p0) − z: with ∂z/∂p0 = J_t6 T0^{-1}, a step solves
 //! (J_t6ᵀ J_t6 + λ I) δ = −J_t6ᵀ r for a velocity-like δ and updates p0 ← p0 + T0 δ. λ = 0 (pure

@@ -48,7 +48,7 @@ pub struct InverseKinematics<T: RealField + Copy> {
     pub z: LegVector<T>,
 }
 
-/// z = t_t(p0) with the leg vectors (Hahn 3a). Fails for a pose outside the admissible values
+/// z = t_t(p0) with the leg vectors (Hahn eq. 3a). Fails for a pose outside the admissible values
 /// ([`check_pose_values`]) and if a leg has zero length; stroke limits are checked separately
 /// ([`super::check_pose`]).
 #[inline]
@@ -82,7 +82,8 @@ pub fn leg_geometry<T: RealField + Copy>(platform: &Platform, i: usize, r: &Vect
     Ok(LegGeometry { top, arm, length, unit: vector * (T::one() / length) })
 }
 
-/// J_t6(p0) with ż = J_t6 v0 (Hahn 3a); rows ≥ n are zero.
+/// J_t6(p0) with ż = J_t6 v0 (Hahn eq. 3a; Nanua eq. 1 with Hᵀ = J_t6 up to the order of the
+/// velocity components); rows ≥ n are zero.
 pub fn jacobian<T: RealField + Copy>(ik: &InverseKinematics<T>) -> LegMatrix<T> {
     let mut j = LegMatrix::zeros();
     for i in 0..ik.n {

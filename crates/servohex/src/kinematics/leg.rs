@@ -1,4 +1,4 @@
-//! Orientation and angular velocity of the two bodies of each leg (Hahn eqs. 3c, 3d; Nanua
+//! Orientation and angular velocity of the two bodies of each leg (Hahn eq. 3c, Hahn eq. 3d; Nanua
 //! appendix A).
 //!
 //! The housing hangs in a universal joint at the base: its first axis a1 is fixed in R, its
@@ -41,7 +41,7 @@ pub struct LegFrames<T: RealField + Copy> {
 pub struct LegJacobians<T: RealField + Copy> {
     /// Ṡ_i = `top` v0: velocity of the table joint centre.
     pub top: Matrix3x6<T>,
-    /// ω_h = `housing_omega` v0 (Hahn J_ri of 3d, here in R).
+    /// ω_h = `housing_omega` v0 (J_ri of Hahn eq. 3d, here in R).
     pub housing_omega: Matrix3x6<T>,
     /// ω_p = `piston_omega` v0.
     pub piston_omega: Matrix3x6<T>,
@@ -65,7 +65,7 @@ fn frame<T: RealField + Copy>(ex: &Vector3<T>, ey: &Vector3<T>, ez: &Vector3<T>)
     Matrix3::from_columns(&[*ex, *ey, *ez])
 }
 
-/// Housing and piston orientations of every leg at the pose of `ik` (Hahn 3c).
+/// Housing and piston orientations of every leg at the pose of `ik` (Hahn eq. 3c).
 pub fn leg_frames<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegFrames<T>; crate::geometry::MAX_LEGS]> {
     let mut out = [LegFrames { housing: Matrix3::zeros(), piston: Matrix3::zeros() }; crate::geometry::MAX_LEGS];
     for i in 0..ik.n {
@@ -85,7 +85,7 @@ pub fn leg_frames<T: RealField + Copy>(platform: &Platform, ik: &InverseKinemati
     Ok(out)
 }
 
-/// Velocity Jacobians of every leg (Hahn 3d): table joint, housing and piston angular velocity.
+/// Velocity Jacobians of every leg (Hahn eq. 3d): table joint, housing and piston angular velocity.
 pub fn leg_jacobians<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>) -> Result<[LegJacobians<T>; crate::geometry::MAX_LEGS]> {
     let zero = Matrix3x6::zeros();
     let mut out = [LegJacobians { top: zero, housing_omega: zero, piston_omega: zero }; crate::geometry::MAX_LEGS];

@@ -1,9 +1,10 @@
-//! Kinematics of the platform (Hahn Comment 1, eqs. 3a–3d; Nanua appendix A).
+//! Kinematics of the platform (Hahn Comment 1: Hahn eq. 3a, Hahn eq. 3b, Hahn eq. 3c,
+//! Hahn eq. 3d; Nanua appendix A).
 //!
 //! - [`inverse`]: z = t_t(p0), leg vectors and unit vectors, J_t6 with ż = J_t6 v0, J̇_t6 v0;
 //! - [`leg`]: orientation and angular velocity of the housing and the piston of each leg
 //!   (universal joint at the base; spherical or universal joint at the table);
-//! - [`forward`]: p0 = t_t^{-1}(z) by damped Newton (Hahn 3b);
+//! - [`forward`]: p0 = t_t^{-1}(z) by damped Newton (Hahn eq. 3b);
 //! - [`workspace`]: stroke limits, Jacobian conditioning, trajectory checks.
 //!
 //! Leg arrays have capacity [`crate::geometry::MAX_LEGS`]; only the first `platform.n` entries are used,

@@ -1,8 +1,8 @@
 //! LM: the mechanics linearised about an operating point, by forward-mode automatic
-//! differentiation (Hahn 9).
+//! differentiation (Hahn eq. 9).
 //!
-//! With f(x_M, u_M) = (T0 v0, v̇0) the right-hand side of Hahn (5a) (NM) or (8a) (RM) and
-//! F_k = A_k u_M − D_k ż (Hahn 2f, see [`mod@super::state_space`]):
+//! With f(x_M, u_M) = (T0 v0, v̇0) the right-hand side of Hahn eq. 5a (NM) or Hahn eq. 8a (RM) and
+//! F_k = A_k u_M − D_k ż (Hahn eq. 2f, see [`mod@super::state_space`]):
 //!
 //! d/dt x̄_M = A_R x̄_M + B_R ū_M,  A_R = ∂f/∂x_M (12 × 12),  B_R = ∂f/∂u_M (12 × n),
 //!
@@ -43,9 +43,9 @@ pub struct Linearization {
     pub u_c: LegVector<f64>,
     /// f(x_c, u_c): zero at an equilibrium.
     pub f_c: SVector<f64, 12>,
-    /// A_R = ∂f/∂x_M (Hahn 9).
+    /// A_R = ∂f/∂x_M (Hahn eq. 9).
     pub a: SMatrix<f64, 12, 12>,
-    /// B_R = ∂f/∂u_M (Hahn 9), 12 × 8, columns ≥ n zero.
+    /// B_R = ∂f/∂u_M (Hahn eq. 9), 12 × 8, columns ≥ n zero.
     pub b: SMatrix<f64, 12, MAX_LEGS>,
 }
 
@@ -114,7 +114,7 @@ pub fn linearize_at_rest(platform: &Platform, model: Model, p0c: &Vector6<f64>, 
     linearize(platform, model, &x_c, &u_c, act)
 }
 
-/// The input u_c = F_static / A_k that holds `p0` at rest (Hahn 9: u_Mc = p_Lc).
+/// The input u_c = F_static / A_k that holds `p0` at rest (Hahn eq. 9: u_Mc = p_Lc).
 pub fn equilibrium_input(platform: &Platform, model: Model, p0: &Vector6<f64>, act: &Actuation) -> Result<LegVector<f64>> {
     let f = static_leg_forces(platform, model, p0)?;
     let mut u = LegVector::zeros();

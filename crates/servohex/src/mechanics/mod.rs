@@ -6,7 +6,7 @@
 //!
 //! # One sign convention for every model
 //!
-//! All projected models are written as Hahn (1b):
+//! All projected models are written as Hahn eq. 1b:
 //!
 //! M(p0) v̇0 = −q_G(p0, v0) − q_W(p0) + J_t6ᵀ(p0) F,
 //!
@@ -18,17 +18,18 @@
 //! - q_W: weight terms, q_W = −(generalised gravity force) = T0ᵀ ∇_{p0} V with V the potential
 //!   energy, so that q_W > 0 in z at a level pose.
 //!
-//! RM uses the same form with the table alone; Hahn (7b) writes RM with the opposite signs,
+//! RM uses the same form with the table alone; Hahn eq. 7b writes RM with the opposite signs,
 //! M0 v̇0 = q_G0 + f0 + J_t6ᵀ F_k, so Hahn's q_G0 is −q_G of [`reduced`] and Hahn's weight f0
 //! is −q_W of [`reduced`]. Leg forces from pressures and damping are F_k = A_k p_L − D_k ż
-//! (Hahn 2f), see [`mod@state_space`].
+//! (Hahn eq. 2f), see [`mod@state_space`].
 //!
 //! # Modules
-//! - [`reduced`]: RM, the table alone (Hahn 7, 8);
+//! - [`reduced`]: RM, the table alone (Hahn eq. 7, Hahn eq. 8);
 //! - [`multibody`]: NM, the 1 + 2n bodies projected onto the table's six coordinates with
-//!   analytic loop closure (Hahn 1, 2c–2e);
-//! - [`mod@state_space`]: F_k (Hahn 2f), a_m, b_m (Hahn 4c, 4d), the state derivative (Hahn 5, 8);
-//! - [`linear`]: LM, A_R and B_R about an equilibrium by forward-mode AD (Hahn 9);
+//!   analytic loop closure (Hahn eq. 1, Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e);
+//! - [`mod@state_space`]: F_k (Hahn eq. 2f), a_m, b_m (Hahn eq. 4c, Hahn eq. 4d), the state
+//!   derivative (Hahn eq. 5, Hahn eq. 8);
+//! - [`linear`]: LM, A_R and B_R about an equilibrium by forward-mode AD (Hahn eq. 9);
 //! - [`statics`]: leg forces that hold a pose against gravity;
 //! - [`reference_dae`]: NM-DAE, the same bodies in full coordinates with joint constraints and
 //!   Lagrange multipliers: the oracle for NM and the model that yields joint loads.
@@ -71,9 +72,9 @@ pub use statics::static_leg_forces;
 /// The projected mechanics models (the full-coordinate NM-DAE is [`reference_dae`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Model {
-    /// NM: table, housings and pistons (Hahn 1, 2c–2e).
+    /// NM: table, housings and pistons (Hahn eq. 1, Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e).
     Nm,
-    /// RM: the table alone, massless legs (Hahn 7).
+    /// RM: the table alone, massless legs (Hahn eq. 7).
     Rm,
 }
 
@@ -107,7 +108,7 @@ impl std::str::FromStr for Model {
     }
 }
 
-/// The terms of M v̇0 = −q_G − q_W + J_t6ᵀ F (Hahn 1b) at one state (p0, v0).
+/// The terms of M v̇0 = −q_G − q_W + J_t6ᵀ F (Hahn eq. 1b) at one state (p0, v0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics<T: RealField + Copy> {
     /// M(p0), 6×6, symmetric positive definite; rows/columns ordered as v0.
@@ -116,7 +117,7 @@ pub struct Dynamics<T: RealField + Copy> {
     pub bias: Vector6<T>,
     /// q_W(p0): weight terms.
     pub weight: Vector6<T>,
-    /// J_t6(p0), ż = J_t6 v0 (Hahn 3a); rows ≥ n are zero.
+    /// J_t6(p0), ż = J_t6 v0 (Hahn eq. 3a); rows ≥ n are zero.
     pub jacobian: LegMatrix<T>,
     /// Actuator displacements z = t_t(p0) (m); entries ≥ n are zero.
     pub z: LegVector<T>,
@@ -189,7 +190,7 @@ pub fn check_leg_forces<T: RealField + Copy>(platform: &Platform, leg_forces: &[
     Ok(())
 }
 
-/// Forward dynamics: v̇0 for leg forces F (N) at (p0, v0) (Hahn 1b). Fails for an inadmissible
+/// Forward dynamics: v̇0 for leg forces F (N) at (p0, v0) (Hahn eq. 1b). Fails for an inadmissible
 /// pose, velocity or leg force ([`check_leg_forces`]).
 pub fn forward_dynamics<T: RealField + Copy>(
     platform: &Platform,

@@ -1,5 +1,6 @@
 //! NM: the table, n housings and n pistons projected onto the six table coordinates
-//! (Hahn eqs. 1a, 1b, 2c–2e, 4a–4d).
+//! (Hahn eq. 1a, Hahn eq. 1b, Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e, Hahn eq. 4a, Hahn eq. 4b,
+//! Hahn eq. 4c, Hahn eq. 4d).
 //!
 //! # Method
 //!
@@ -15,14 +16,15 @@
 //! M = Σ_b [J_O; J_ω]ᵀ Λ_b [J_O; J_ω],  q_G = Σ_b J_Oᵀ F_b + J_ωᵀ τ_b  (at v̇0 = 0),
 //! q_W = −Σ_b [J_Oᵀ (m_b g) + J_ωᵀ (h_b × g)],
 //!
-//! with Λ_b the spatial inertia about O_b. This is what Hahn (2c)–(2e) spell out term by term
-//! with J_ri and J_t6. The printed (2d) and (2e) are OCR-damaged (broken brackets, "J_t0" for
-//! J_t6, t̄_ti products whose operands are lost), so the physics is implemented from the
-//! projection above rather than transcribed. (2c) is legible and has the same structure as
-//! q_W here: the housing weight enters through J_riᵀ as a torque about B_i, the piston weight
-//! through [I; r̃_SiP0 A^{L0R}] as a force at S_i. As printed it has no torque of the piston
-//! weight about S_i, which vanishes only if the piston's centre of mass is at S_i; NM keeps
-//! that term (and general centres of mass and inertia tensors in the body frames).
+//! with Λ_b the spatial inertia about O_b. This is what Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e
+//! spell out term by term with J_ri and J_t6. The printed Hahn eq. 2d and Hahn eq. 2e are
+//! OCR-damaged (broken brackets, "J_t0" for J_t6, t̄_ti products whose operands are lost), so
+//! the physics is implemented from the projection above rather than transcribed. Hahn eq. 2c is
+//! legible and has the same structure as q_W here: the housing weight enters through J_riᵀ as a
+//! torque about B_i, the piston weight through [I; r̃_SiP0 A^{L0R}] as a force at S_i. As
+//! printed it has no torque of the piston weight about S_i, which vanishes only if the piston's
+//! centre of mass is at S_i; NM keeps that term (and general centres of mass and inertia
+//! tensors in the body frames).
 //!
 //! # Legs
 //!
@@ -43,15 +45,16 @@
 //!
 //! # Relation to Nanua's compact form
 //!
-//! Nanua (eqs. 12–18, a1–a5) eliminates the joint force F_i3 of each limb with
+//! Nanua (Nanua eq. 12, Nanua eq. 13, Nanua eq. 14, Nanua eq. 15, Nanua eq. 16, Nanua eq. 17,
+//! Nanua eq. 18 and appendix A) eliminates the joint force F_i3 of each limb with
 //! a_i3 = D_i F_i3 + d_i and obtains a 6×6 system for the table of the same kind as this one:
-//! Σ R D_i⁻¹ Rᵀ corresponds to Σ J_Sᵀ M_SS J_S with the leg effective masses M_SS, and the
-//! J_i2z term of (17) to the spin row n_p. Nanua's limbs are axisymmetric (centres of mass on
-//! the axis, equal transverse inertias); the housing's own spin inertia is left out of (a1),
-//! and (16) equates the piston's spin acceleration with the table's angular acceleration about
-//! the limb axis, which is exact only when the table joint's fixed axis is perpendicular to
-//! the limb (c1ᵀu = 0, so n_p = u). NM keeps general tensors, the housing spin
-//! ω_hᵀu = (a1ᵀu/s) e_xᵀu̇ and the exact n_p, so it reduces to Nanua's form for
+//! Σ R D_i⁻¹ Rᵀ corresponds to Σ J_Sᵀ M_SS J_S with the leg effective masses M_SS,
+//! and the J_i2z term of Nanua eq. 17 to the spin row n_p. Nanua's limbs are axisymmetric
+//! (centres of mass on the axis, equal transverse inertias); the housing's own spin inertia is
+//! left out of Nanua eq. a1, and Nanua eq. 16 equates the piston's spin acceleration with the
+//! table's angular acceleration about the limb axis, which is exact only when the table joint's
+//! fixed axis is perpendicular to the limb (c1ᵀu = 0, so n_p = u). NM keeps general tensors,
+//! the housing spin ω_hᵀu = (a1ᵀu/s) e_xᵀu̇ and the exact n_p, so it reduces to Nanua's form for
 //! axisymmetric limbs with those two approximations.
 //!
 //! # Evaluation
@@ -330,7 +333,7 @@ fn local_terms<T: RealField + Copy>(
     LocalTerms { mass, bias, weight, torque }
 }
 
-/// NM at (p0, v0): M, q_G, q_W (Hahn 1b, 2c–2e) and J_t6.
+/// NM at (p0, v0): M, q_G, q_W (Hahn eq. 1b, Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e) and J_t6.
 ///
 /// Fails for an inadmissible pose or velocity ([`crate::geometry::check_pose_values`],
 /// [`crate::geometry::check_velocity_values`]) and for poses where a leg has zero length or a

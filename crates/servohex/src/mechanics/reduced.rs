@@ -1,4 +1,5 @@
-//! RM: the table (with payload) alone, legs massless (Hahn 6a, 6b, 7, 8).
+//! RM: the table (with payload) alone, legs massless (Hahn eq. 6a, Hahn eq. 6b, Hahn eq. 7,
+//! Hahn eq. 8).
 //!
 //! The table frame L0 has its origin at P0; the centre of mass c0 (in L0) may be offset from
 //! P0, so M0 is not block diagonal. With h0 = m0 c0 and I_P = I_c + m0 (|c0|² I − c0 c0ᵀ)
@@ -8,7 +9,7 @@
 //! q_G0 = [A (ω × (ω × h0)); ω × I_P ω],
 //! q_W0 = −[m0 g^R; h0 × Aᵀ g^R],
 //!
-//! in the sign convention of [`super`]: M0 v̇0 = −q_G0 − q_W0 + J_t6ᵀ F. Hahn's (7b) has
+//! in the sign convention of [`super`]: M0 v̇0 = −q_G0 − q_W0 + J_t6ᵀ F. Hahn eq. 7b has
 //! q_G0^Hahn = −q_G0 and f0 = −q_W0.
 
 use super::inertia::JointInertia;
@@ -56,7 +57,7 @@ pub(crate) fn rm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKin
     Dynamics { mass, bias, weight, jacobian: j, z: ik.z, z_dot: j * v0 }
 }
 
-/// RM at (p0, v0): M0, q_G0, q_W0 (Hahn 7b, in the sign convention of [`super`]) and J_t6.
+/// RM at (p0, v0): M0, q_G0, q_W0 (Hahn eq. 7b, in the sign convention of [`super`]) and J_t6.
 /// Fails for an inadmissible pose or velocity ([`crate::geometry::check_pose_values`],
 /// [`crate::geometry::check_velocity_values`]) or if a leg has zero length.
 pub fn rm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {

@@ -1,18 +1,21 @@
-//! The mechanics in state-space form (Hahn 2f, 4a–4d, 5a–5d, 8a–8d).
+//! The mechanics in state-space form (Hahn eq. 2f, Hahn eq. 4a, Hahn eq. 4b, Hahn eq. 4c,
+//! Hahn eq. 4d, Hahn eq. 5a, Hahn eq. 5b, Hahn eq. 5c, Hahn eq. 5d, Hahn eq. 8a, Hahn eq. 8b,
+//! Hahn eq. 8c, Hahn eq. 8d).
 //!
-//! State x_M = (p0, v0) ∈ R¹² (Hahn 5b), input u_M ∈ Rⁿ, one entry per leg, with the leg
-//! forces F_k = A_k u_M − D_k ż (Hahn 2f). With u_M = p_L (pressure differences, Pa) the gain
-//! A_k holds the piston areas (m²); with [`Actuation::forces`] (A_k = 1, D_k = 0) the input is
-//! the leg force itself (N), which also covers cylinders whose two chambers have different
-//! areas. Then
+//! State x_M = (p0, v0) ∈ R¹² (Hahn eq. 5b), input u_M ∈ Rⁿ, one entry per leg, with the leg
+//! forces F_k = A_k u_M − D_k ż (Hahn eq. 2f). With u_M = p_L (pressure differences, Pa,
+//! Hahn eq. 5c) the gain A_k holds the piston areas (m²); with [`Actuation::forces`] (A_k = 1,
+//! D_k = 0) the input is the leg force itself (N), which also covers cylinders whose two
+//! chambers have different areas. Then
 //!
 //! ṗ0 = T0(p0) v0,  v̇0 = a_m(p0, v0) + b_m(p0) u_M,
-//! a_m = M⁻¹ (−q_G − q_W − J_t6ᵀ D_k J_t6 v0)   (Hahn 4c),
-//! b_m = M⁻¹ J_t6ᵀ A_k                          (Hahn 4d, 6 × n; stored 6 × 8, columns ≥ n zero),
+//! a_m = M⁻¹ (−q_G − q_W − J_t6ᵀ D_k J_t6 v0)   (Hahn eq. 4c),
+//! b_m = M⁻¹ J_t6ᵀ A_k                          (Hahn eq. 4d, 6 × n; stored 6 × 8, columns ≥ n zero),
 //!
-//! for NM, and the same with M0, q_G0, q_W0 for RM (Hahn 8c, 8d). Hahn (8c) prints
-//! "+ J_t6ᵀ D_k J_t6 v0", which would make the damping feed energy in; with (7b) and (2f) the
-//! damping term is −J_t6ᵀ D_k J_t6 v0, as in (4c), and that is what is implemented.
+//! for NM, and the same with M0, q_G0, q_W0 for RM (Hahn eq. 8c, Hahn eq. 8d). Hahn eq. 8c prints
+//! "+ J_t6ᵀ D_k J_t6 v0", which would make the damping feed energy in; with Hahn eq. 7b and
+//! Hahn eq. 2f the damping term is −J_t6ᵀ D_k J_t6 v0, as in Hahn eq. 4c, and that is what is
+//! implemented.
 
 use super::{dynamics, Dynamics, Model};
 use crate::error::{Error, Result};
@@ -41,7 +44,7 @@ pub fn check_input(platform: &Platform, u: &LegVector<f64>) -> Result<()> {
     Ok(())
 }
 
-/// Per-leg constants of F_k = A_k u − D_k ż (Hahn 2f); entries ≥ n are zero.
+/// Per-leg constants of F_k = A_k u − D_k ż (Hahn eq. 2f); entries ≥ n are zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Actuation {
     /// A_k: leg force per unit input (m² for u = p_L in Pa; 1 for u = F in N).
@@ -89,36 +92,37 @@ impl Actuation {
     }
 }
 
-/// F_k = A_k u − D_k ż (Hahn 2f), per leg (N).
+/// F_k = A_k u − D_k ż (Hahn eq. 2f), per leg (N).
 #[inline]
 pub fn leg_forces<T: RealField + Copy>(act: &Actuation, u: &LegVector<T>, z_dot: &LegVector<T>) -> LegVector<T> {
     LegVector::from_fn(|i, _| c::<T>(act.gain[i]) * u[i] - c::<T>(act.damping[i]) * z_dot[i])
 }
 
-/// The state-space terms of Hahn (5a) at one state: ẋ_M = (ṗ0, a_m + b_m u).
+/// The state-space terms of Hahn eq. 5a at one state: ẋ_M = (ṗ0, a_m + b_m u).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateSpace<T: RealField + Copy> {
-    /// ṗ0 = T0(p0) v0 (Hahn 4a).
+    /// ṗ0 = T0(p0) v0 (Hahn eq. 1a, Hahn eq. 4a; Hahn eq. 7a for RM).
     pub p0_dot: Vector6<T>,
-    /// a_m(p0, v0) (Hahn 4c; a_r of 8c for RM).
+    /// a_m(p0, v0) (Hahn eq. 4c; a_r of Hahn eq. 8c for RM).
     pub a_m: Vector6<T>,
-    /// b_m(p0) = M⁻¹ J_t6ᵀ A_k, 6 × 8 with columns ≥ n zero (Hahn 4d; b_r of 8d for RM).
+    /// b_m(p0) = M⁻¹ J_t6ᵀ A_k, 6 × 8 with columns ≥ n zero (Hahn eq. 4d; b_r of Hahn eq. 8d
+    /// for RM).
     pub b_m: SMatrix<T, 6, MAX_LEGS>,
 }
 
 impl<T: RealField + Copy> StateSpace<T> {
-    /// v̇0 = a_m + b_m u (Hahn 4b).
+    /// v̇0 = a_m + b_m u (Hahn eq. 4b).
     pub fn v0_dot(&self, u: &LegVector<T>) -> Vector6<T> {
         self.a_m + self.b_m * u
     }
 }
 
-/// a_m = M⁻¹ (−q_G − q_W − J_t6ᵀ D_k ż) (Hahn 4c, 8c corrected).
+/// a_m = M⁻¹ (−q_G − q_W − J_t6ᵀ D_k ż) (Hahn eq. 4c, Hahn eq. 8c corrected).
 pub fn a_m<T: RealField + Copy>(d: &Dynamics<T>, act: &Actuation) -> Result<Vector6<T>> {
     Ok(d.factor()?.solve(&drift_force(d, act)))
 }
 
-/// b_m = M⁻¹ J_t6ᵀ A_k (Hahn 4d, 8d).
+/// b_m = M⁻¹ J_t6ᵀ A_k (Hahn eq. 4d, Hahn eq. 8d).
 pub fn b_m<T: RealField + Copy>(d: &Dynamics<T>, act: &Actuation) -> Result<SMatrix<T, 6, MAX_LEGS>> {
     Ok(d.factor()?.solve_columns(&input_matrix(d, act)))
 }
@@ -144,7 +148,8 @@ pub fn state_space<T: RealField + Copy>(platform: &Platform, model: Model, p0: &
     Ok(StateSpace { p0_dot: t0(p0)? * v0, a_m: chol.solve(&drift_force(&d, act)), b_m: chol.solve_columns(&input_matrix(&d, act)) })
 }
 
-/// ẋ_M = a_M(x_M) + b_M(x_M) u_M (Hahn 5a for NM, 8a for RM) with x_M = (p0, v0).
+/// ẋ_M = a_M(x_M) + b_M(x_M) u_M (Hahn eq. 5a for NM, Hahn eq. 8a for RM) with x_M = (p0, v0),
+/// a_M = (T0 v0, a_m) and b_M = (0, b_m) (Hahn eq. 5d; a_R, b_R of Hahn eq. 8b for RM).
 pub fn state_derivative<T: RealField + Copy>(
     platform: &Platform,
     model: Model,

@@ -1,9 +1,10 @@
 //! Static leg forces: the forces that hold a pose at rest against gravity (massive legs for
 //! NM, massless for RM).
 //!
-//! At v0 = 0 and v̇0 = 0, Hahn (1b) reduces to J_t6ᵀ F = q_W(p0). For n = 6 this has one
-//! solution; for n > 6 the least-norm one, F = J_t6 (J_t6ᵀ J_t6)⁻¹ q_W, is returned (any
-//! internal preload that J_t6ᵀ annihilates may be added). The same forces follow from the
+//! At v0 = 0 and v̇0 = 0, Hahn eq. 1b reduces to J_t6ᵀ F = q_W(p0), the static balance of
+//! Nanua eq. 2 with H = J_t6ᵀ. For n = 6 this has one solution; for n > 6 the least-norm one,
+//! F = J_t6 (J_t6ᵀ J_t6)⁻¹ q_W, is returned (any internal preload that J_t6ᵀ annihilates may be
+//! added). The same forces follow from the
 //! full-coordinate model, [`super::reference_dae::static_leg_forces`], without using J_t6.
 
 use super::{dynamics, Model};

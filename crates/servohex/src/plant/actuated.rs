@@ -1,14 +1,14 @@
-//! A mechanics model (NM or RM) driven by n identical actuators: NMNPLV (Hahn 17a), RMNP
-//! (Hahn 18, with TV), the LV/TV variants, and Nanua's hydraulic plant NMHY.
+//! A mechanics model (NM or RM) driven by n identical actuators: NMNPLV (Hahn eq. 17a), RMNP
+//! (Hahn eq. 18, with TV), the LV/TV variants, and Nanua's hydraulic plant NMHY.
 //!
 //! State layout: x = (p0 (6), v0 (6), a_1, …, a_n) with a_i the state of actuator i in the
 //! actuator's own order ([`crate::actuator::Actuator::STATE_NAMES`]), i.e. per leg p_I, p_II,
 //! T_I, T_II, x_v, ẋ_v for the pneumatic actuator and its four states for the hydraulic one.
-//! Hahn (17a) groups the same quantities by kind (p0, v0, p_I, p_II, x_v, ẋ_v); keeping each
+//! Hahn eq. 17a groups the same quantities by kind (p0, v0, p_I, p_II, x_v, ẋ_v); keeping each
 //! actuator contiguous lets one actuator routine serve every leg.
 //!
 //! Leg force on the table along the leg: F_i = F_p,i − F_f(ż_i) + F_stop(z_i, ż_i) — pressure
-//! force, friction (viscous plus Stribeck, this includes Hahn's D_k ż of 2f) and end stop.
+//! force, friction (viscous plus Stribeck, this includes the D_k ż of Hahn eq. 2f) and end stop.
 
 use super::registry::{PlantInfo, ResolvedOptions};
 use super::sensors::ALL_SENSORS;
@@ -85,7 +85,8 @@ impl RestActuator for HydraulicModel {
         self.valve.kind.command()
     }
     fn supply_flow(&self, x: &[f64], command: f64) -> f64 {
-        // the supply edge of Nanua b2 (x_s >= 0, into chamber I) or of b9 (x_s < 0, into II)
+        // the supply edge of Nanua eq. b2 (x_s >= 0, into chamber I) or of Nanua eq. b9
+        // (x_s < 0, into II)
         let (p_i, p_ii) = self.pressures(x);
         let x_s = self.spool(x, command);
         let opening = hydraulic::opening(self, x_s);
@@ -155,7 +156,8 @@ impl<A: RestActuator> ActuatedPlant<A> {
 
     /// Stages 2–4 of the right-hand side at the inverse kinematics `ik` of x's pose (stage 1,
     /// computed once by the caller, who reuses it for the outputs): returns the dynamics terms,
-    /// the leg forces and v̇0.
+    /// the leg forces and v̇0. Mechanics and actuators meet as in Hahn eq. 16: each actuator sees
+    /// z = t_t(p0) and ż, the mechanics the leg forces of the chamber pressures.
     #[inline]
     fn evaluate(
         &self,

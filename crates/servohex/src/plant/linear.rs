@@ -1,8 +1,8 @@
-//! LMLP (Hahn 19): the linear mechanics LM (Hahn 9, the linearised RM) driven by the linear
-//! reduced pneumatics LP (Hahn 15) through the load pressures, ū_M = p̄_L (19a).
+//! LMLP (Hahn eq. 19): the linear mechanics LM (Hahn eq. 9, the linearised RM) driven by the linear
+//! reduced pneumatics LP (Hahn eq. 15) through the load pressures, ū_M = p̄_L (Hahn eq. 19a).
 //!
-//! State layout x = (p0 (6), v0 (6), p_L (n)), stored as absolute values; the model acts on
-//! deviations from the operating point (p0c, v0 = 0, p_Lc, u_c = 0):
+//! State layout x = (p0 (6), v0 (6), p_L (n)) (Hahn eq. 19c), stored as absolute values; the
+//! model acts on deviations from the operating point (p0c, v0 = 0, p_Lc, u_c = 0):
 //!
 //! ẋ̄ = f_c + [A_R  B_R; E  A_AR] x̄ + [0; B_AR] ū,   E = [E_z J_t6 T0c⁻¹, E_ż J_t6],
 //!
@@ -10,13 +10,13 @@
 //! rest ([`Lmlp::at_rest`], Hahn's case), the drift of an unbalanced point otherwise
 //! ([`Lmlp::at`], the operating points of gain scheduling).
 //!
-//! Hahn's (19b) has E = 0_{6,12}: it drops the compression term of the chambers, i.e. the air
+//! Hahn eq. 19b has E = 0_{6,12}: it drops the compression term of the chambers, i.e. the air
 //! spring that couples the pressures to the motion. Without it the linear table has no
 //! pneumatic stiffness at all, so E is kept here (the doc of [`crate::actuator::linear_pneumatics`]
-//! gives E_z, E_ż). The valve is TV (Hahn 10a). At the centred zero-overlap valve the flow has
+//! gives E_z, E_ż). The valve is TV (Hahn eq. 10a). At the centred zero-overlap valve the flow has
 //! a kink; B_AR is the mean of the two one-sided slopes. Friction is the viscous part only.
 //! The reduction holds every leg's pressure sum at its operating value Σ_c = p_Ic + p_IIc
-//! (Hahn 15 linearises NP at x_Ac = (p_Ic, p_IIc)): p_S + p_R at rest (the plant's equilibrium
+//! (Hahn eq. 15 linearises NP at x_Ac = (p_Ic, p_IIc)): p_S + p_R at rest (the plant's equilibrium
 //! convention), the chamber pressures' sum at a measured operating point.
 //!
 //! [`Lmlp`] holds what does not depend on the operating point, [`LinearModel`] the model about
@@ -46,7 +46,7 @@ pub type LmlpVector = SVector<f64, LMLP_DIM>;
 pub struct Lmlp {
     platform: Platform,
     actuator: PneumaticModel,
-    /// F_k = A_k p_L − D_k ż (Hahn 2f, 19a).
+    /// F_k = A_k p_L − D_k ż (Hahn eq. 2f, Hahn eq. 19a).
     actuation: Actuation,
     /// p_S + p_R: the pressure sum at rest (Pa).
     rest_pressure_sum: f64,
@@ -62,7 +62,7 @@ pub struct LinearModel {
     pub x_c: LmlpVector,
     /// f(x_c, u_c): zero at rest.
     pub f_c: LmlpVector,
-    /// A = [A_R B_R; E A_AR] (Hahn 19b with E kept), rows and columns ≥ 12 + n zero.
+    /// A = [A_R B_R; E A_AR] (Hahn eq. 19b with E kept), rows and columns ≥ 12 + n zero.
     pub a: SMatrix<f64, LMLP_DIM, LMLP_DIM>,
     /// B = [0; B_AR] (Pa/(s V)), rows ≥ 12 + n and columns ≥ n zero.
     pub b: SMatrix<f64, LMLP_DIM, MAX_LEGS>,
@@ -91,11 +91,11 @@ impl Lmlp {
         let m = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         if (m.area_i - m.area_ii).abs() > 1e-12 * m.area_i {
             return Err(Error::Argument(format!(
-                "LMLP needs equal piston areas (u_M = p_L, Hahn 19a); the config has A_I = {} m², A_II = {} m²",
+                "LMLP needs equal piston areas (u_M = p_L, Hahn eq. 19a); the config has A_I = {} m², A_II = {} m²",
                 m.area_i, m.area_ii
             )));
         }
-        // LM: RM with u_M = p_L and the viscous damping D_k (Hahn 9, 2f)
+        // LM: RM with u_M = p_L and the viscous damping D_k (Hahn eq. 9, Hahn eq. 2f)
         let actuation = Actuation::uniform(platform, m.area_i, config.friction.viscous)?;
         Ok(Lmlp { platform: platform.clone(), actuator: m, actuation, rest_pressure_sum: m.supply_pressure + m.exhaust_pressure })
     }
@@ -111,7 +111,7 @@ impl Lmlp {
     }
 
     /// LMLP about rest in `pose`: the static leg forces of RM held with Σ_c = p_S + p_R
-    /// ([`pneumatic::rest_pressures`]; p_Lc = F_static / A_k, Hahn 9: u_Mc = p_Lc), f_c = 0.
+    /// ([`pneumatic::rest_pressures`]; p_Lc = F_static / A_k, Hahn eq. 9: u_Mc = p_Lc), f_c = 0.
     pub fn at_rest(&self, pose: &Vector6<f64>) -> Result<LinearModel> {
         let f = static_leg_forces(&self.platform, Model::Rm, pose)?;
         let (mut p_i, mut p_ii) = (LegVector::zeros(), LegVector::zeros());

@@ -5,9 +5,9 @@
 //! hydraulic) and the defaults of three options: the chamber equations of pneumatic plants,
 //! the friction law and the end stops ([`PlantOptions`]). `RMNP` is Hahn's RMNP (Hahn eq. 18)
 //! exactly, the design model of FL-RMNP: RM with the viscous D_k (Hahn eq. 8c), NP in Hahn's
-//! constant-temperature form (Hahn eq. 11c, 11d), TV (Hahn eq. 10a), no Stribeck friction, no
-//! end stops. `RMNPTV` is the same mechanics and valve with the defaults of the simulation
-//! plant.
+//! constant-temperature form (Hahn eq. 11c, Hahn eq. 11d), TV (Hahn eq. 10a), no Stribeck
+//! friction, no end stops. `RMNPTV` is the same mechanics and valve with the defaults of the
+//! simulation plant.
 
 use super::{ActuatedPlant, LinearPlant, Plant};
 use crate::actuator::{ChamberFormulation, FrictionLaw, HydraulicValveKind, ValveDynamics};
@@ -121,7 +121,7 @@ pub const PLANTS: &[PlantInfo] = &[
     },
     PlantInfo {
         name: "RMNP",
-        description: "Hahn's RMNP (Hahn eq. 18), the design model of FL-RMNP: RM (Hahn eq. 8) with the viscous D_k only, NP in Hahn's constant-temperature form (Hahn eq. 11c, 11d), TV (Hahn eq. 10a), no end stops",
+        description: "Hahn's RMNP (Hahn eq. 18), the design model of FL-RMNP: RM (Hahn eq. 8) with the viscous D_k only, NP in Hahn's constant-temperature form (Hahn eq. 11c, Hahn eq. 11d), TV (Hahn eq. 10a), no end stops",
         mechanics: Model::Rm,
         medium: Medium::Pneumatic,
         valve: Some(ValveDynamics::Tv),
@@ -139,7 +139,7 @@ pub const PLANTS: &[PlantInfo] = &[
     },
     PlantInfo {
         name: "NMHY",
-        description: "NM (Hahn eq. 5) + Nanua's hydraulic cylinders (Nanua eq. b1-b10) + servovalve or proportional valve (Nanua app. B), Stribeck friction, end stops",
+        description: "NM (Hahn eq. 5) + Nanua's hydraulic cylinders (Nanua appendix B) + servovalve or proportional valve, Stribeck friction, end stops",
         mechanics: Model::Nm,
         medium: Medium::Hydraulic,
         valve: None,
@@ -148,7 +148,7 @@ pub const PLANTS: &[PlantInfo] = &[
     },
     PlantInfo {
         name: "RMHY",
-        description: "RM (Hahn eq. 8) + Nanua's hydraulic cylinders (Nanua eq. b1-b10) + servovalve or proportional valve, Stribeck friction, end stops",
+        description: "RM (Hahn eq. 8) + Nanua's hydraulic cylinders (Nanua appendix B) + servovalve or proportional valve, Stribeck friction, end stops",
         mechanics: Model::Rm,
         medium: Medium::Hydraulic,
         valve: None,

@@ -7,7 +7,7 @@
 //!
 //! The table pose and velocity are measured directly by default; with
 //! [`SensorChain::with_pose_from_forward_kinematics`] they are computed from the measured leg
-//! displacements and velocities instead (Hahn 3b): p0 = t_t⁻¹(z) by Newton from the last
+//! displacements and velocities instead (Hahn eq. 3b): p0 = t_t⁻¹(z) by Newton from the last
 //! solution, v0 = J_t6⁻¹ ż (least squares for n > 6), as on a machine with leg encoders only.
 
 use super::Outputs;

@@ -7,7 +7,7 @@
 //! - keep away from singular poses: the smallest singular value of the scaled J_t6
 //!   (`PoseReport::singularity_margin`) ≥ `min_singularity_margin`;
 //! - ask no actuator for more than `max_actuator_speed`: |ż_i| = |(J_t6 v0)_i| with
-//!   v0 = T0⁻¹ ṗ0 (Hahn 2b, 3a).
+//!   v0 = T0⁻¹ ṗ0 (Hahn eq. 2b, Hahn eq. 3a).
 //!
 //! The first violation in time is an [`Error::Pose`] naming the time, the leg (for stroke and
 //! speed) and by how much the limit is exceeded. Poses that the kinematics rejects (Bryant

@@ -2,7 +2,7 @@
 //! gives the pose p0 and its first three time derivatives, consistent with each other.
 //!
 //! The feedback-linearisation controllers need the jerk of the reference (relative degree 3,
-//! see DESIGN.md on Hahn 23e), so every smooth signal here is C³ and its velocity,
+//! see DESIGN.md on Hahn eq. 23e), so every smooth signal here is C³ and its velocity,
 //! acceleration and jerk are analytic derivatives of its pose — written with third-order
 //! [`jet::Jet`]s or as exact derivatives of a piecewise polynomial — never finite differences.
 //!
