@@ -22,9 +22,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// Everything one run needs, built from names and options.
-struct Job {
-    run: Run,
-    signal: Arc<dyn Signal>,
+pub(crate) struct Job {
+    pub(crate) run: Run,
+    pub(crate) signal: Arc<dyn Signal>,
 }
 
 impl Job {
@@ -40,7 +40,7 @@ pub struct PyRunSpec {
 }
 
 impl PyRunSpec {
-    fn take(&self) -> PyResult<Job> {
+    pub(crate) fn take(&self) -> PyResult<Job> {
         self.job
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -108,7 +108,7 @@ fn run_spec<'py>(
     let r = &run.resolved;
     let d = PyDict::new(py);
     d.set_item("plant", r.plant.name)?;
-    d.set_item("controller", r.controller.name)?;
+    d.set_item("controller", r.controller.as_str())?;
     d.set_item("hydraulic_valve", r.hydraulic_valve.map(|v| v.name()))?;
     d.set_item("chambers", r.plant_options.chambers.map(|c| c.name()))?;
     d.set_item("friction", r.plant_options.friction.name())?;
@@ -221,8 +221,9 @@ fn simulation_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         .map(|p| (p.name, p.description, p.medium.name(), p.defaults.chambers.map(|c| c.name()), p.defaults.friction.name(), p.defaults.end_stops))
         .collect::<Vec<_>>();
     d.set_item("plant_catalogue", plants)?;
-    d.set_item("controllers", control::CONTROLLERS.iter().map(|c| c.name).collect::<Vec<_>>())?;
-    let catalogue = control::CONTROLLERS
+    let controllers = control::all();
+    d.set_item("controllers", controllers.iter().map(|c| c.name).collect::<Vec<_>>())?;
+    let catalogue = controllers
         .iter()
         .map(|c| (c.name, c.model, c.sensors.iter().map(|s| s.name()).collect::<Vec<_>>(), c.command.quantity(), c.command.unit(), c.medium().name()))
         .collect::<Vec<_>>();

@@ -42,10 +42,10 @@ impl Logged {
 }
 
 impl Controller for Logged {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         self.sm.name()
     }
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         self.sm.sensors()
     }
     fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> servohex::Result<()> {

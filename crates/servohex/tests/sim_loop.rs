@@ -163,10 +163,10 @@ struct Failing {
 }
 
 impl Controller for Failing {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "failing"
     }
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[SensorKind::ActuatorPosition]
     }
     fn step(&mut self, t: f64, _m: &Measurements, _r: &Reference, u: &mut LegVector<f64>) -> servohex::Result<()> {
@@ -223,4 +223,231 @@ fn a_failure_while_settling_says_so_and_records_nothing() {
     }
     assert!(r.recording.t.is_empty() && r.controller_time.is_empty());
     assert!(r.t_reached < 0.0);
+}
+
+mod stepping {
+    //! The loop stepped sample by sample ([`servohex::sim::Simulation`]): the same result as
+    //! `simulate` to the last bit, commands from outside, branching and starting again.
+    use super::home;
+    use nalgebra::Vector6;
+    use servohex::actuator::CommandKind;
+    use servohex::control::{self, Controller, ControllerInfo, Pd, Pristine};
+    use servohex::kinematics::LegVector;
+    use servohex::plant::sensors::SensorSpec;
+    use servohex::plant::{Measurements, SensorKind};
+    use servohex::signals::{Circle, CircleParams, Reference, Signal};
+    use servohex::sim::{RunResult, RunSpec, Simulation};
+    use servohex::{Config, Error, Platform};
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    fn circle() -> Arc<dyn Signal> {
+        Arc::new(Circle::new(home("hahn-map"), CircleParams { turns: 1.0, ..Default::default() }).unwrap())
+    }
+
+    fn noisy(controller: &str, t_end: f64) -> RunSpec {
+        RunSpec {
+            controller: Some(controller.into()),
+            t_end: Some(t_end),
+            settle: 0.05,
+            sensors: vec![(SensorKind::ChamberPressure, SensorSpec { noise: 200.0, quantum: 50.0, hold: 2 })],
+            ..RunSpec::default()
+        }
+    }
+
+    fn simulation(spec: &RunSpec, signal: &Arc<dyn Signal>) -> Simulation {
+        let cfg = Config::preset("hahn-map").unwrap();
+        spec.build(&cfg, signal.as_ref()).unwrap().simulation(signal.clone()).unwrap()
+    }
+
+    fn whole(spec: &RunSpec, signal: &Arc<dyn Signal>) -> RunResult {
+        let cfg = Config::preset("hahn-map").unwrap();
+        spec.build(&cfg, signal.as_ref()).unwrap().run(signal.as_ref(), &AtomicBool::new(false))
+    }
+
+    // bit for bit, NaN (no supply model) equal to NaN: Debug prints floats so that they read back
+    fn same_recording(a: &RunResult, b: &RunResult) {
+        assert!(a.recording.t.len() == b.recording.t.len() && format!("{:?}", a.recording) == format!("{:?}", b.recording), "recordings differ");
+    }
+
+    fn same(a: &RunResult, b: &RunResult) {
+        assert!(a.error.is_none() && b.error.is_none(), "{:?} {:?}", a.error, b.error);
+        same_recording(a, b);
+        assert_eq!(a.events, b.events);
+        assert_eq!(a.integrator, b.integrator);
+        assert_eq!((a.t_reached, a.settle), (b.t_reached, b.settle));
+    }
+
+    #[test]
+    fn stepping_fl_rmnp_sample_by_sample_is_simulate_to_the_last_bit() {
+        let (signal, spec) = (circle(), noisy("FL-RMNP", 0.4));
+        let reference = whole(&spec, &signal);
+        let mut sim = simulation(&spec, &signal);
+        assert_eq!(sim.time(), -0.05, "the settle phase comes first");
+        assert_eq!(sim.remaining(), 50 + 401);
+        let mut n = 0;
+        while !sim.ended() {
+            // looking at the measurements does not draw new noise
+            let first = *sim.observe().unwrap();
+            assert_eq!(*sim.observe().unwrap(), first);
+            sim.step(None).unwrap();
+            n += 1;
+        }
+        assert_eq!(n, 451);
+        same(&sim.result(), &reference);
+        assert_eq!(sim.result().controller, "FL-RMNP");
+        assert_eq!(sim.result().controller_time.len(), 401);
+        // after the end: an error that says so, until reset() starts again
+        let err = sim.step(None).unwrap_err().to_string();
+        assert!(err.contains("ended") && err.contains("reset()"), "{err}");
+        sim.reset(None).unwrap();
+        assert_eq!(sim.advance_to(0.4, &AtomicBool::new(false)).unwrap(), 451);
+        same(&sim.result(), &reference);
+    }
+
+    #[test]
+    fn commands_from_outside_give_the_closed_loop_of_the_same_controller() {
+        let signal = circle();
+        let spec = RunSpec { controller: Some("PD".into()), t_end: Some(0.3), ..RunSpec::default() };
+        let reference = whole(&spec, &signal);
+        let cfg = Config::preset("hahn-map").unwrap();
+        let mut pd = Pd::new(&Platform::new(&cfg).unwrap(), &cfg.control.pd).unwrap();
+        let mut sim = spec.build(&cfg, signal.as_ref()).unwrap().open_loop(signal.clone()).unwrap();
+        let err = sim.step(None).unwrap_err().to_string();
+        assert!(err.contains("no controller"), "{err}");
+        let mut u = LegVector::zeros();
+        while !sim.ended() {
+            let o = *sim.observe().unwrap();
+            pd.step(o.time, &o.measurements, &o.reference, &mut u).unwrap();
+            sim.step(Some(&u)).unwrap();
+        }
+        let r = sim.result();
+        assert_eq!(r.controller, "external");
+        same_recording(&r, &reference);
+        assert!(r.controller_time.is_empty(), "no controller of its own was timed");
+    }
+
+    #[test]
+    fn a_bad_command_is_refused_and_the_run_goes_on() {
+        let signal = circle();
+        let mut sim = simulation(&RunSpec { controller: Some("PD".into()), t_end: Some(0.1), ..RunSpec::default() }, &signal);
+        let mut u = LegVector::zeros();
+        u[2] = f64::NAN;
+        let err = sim.step(Some(&u)).unwrap_err();
+        assert!(matches!(err, Error::Argument(_)) && err.to_string().contains("u[2]") && err.to_string().contains("voltage"), "{err}");
+        assert!(!sim.ended());
+        assert_eq!(sim.time(), 0.0);
+        sim.step(None).unwrap();
+        assert_eq!(sim.time(), 1e-3);
+    }
+
+    #[test]
+    fn a_run_branches_by_its_state_or_by_a_copy() {
+        let signal = circle();
+        let spec = noisy("PVG", 0.3);
+        let stop = AtomicBool::new(false);
+        let mut sim = simulation(&spec, &signal);
+        sim.advance_to(0.1, &stop).unwrap();
+        assert!((sim.time() - 0.101).abs() < 1e-12, "{}", sim.time());
+        let mut copy = sim.try_clone().expect("built-in controllers can be copied");
+        let saved = sim.state();
+        sim.advance_to(0.3, &stop).unwrap();
+        copy.advance_to(0.3, &stop).unwrap();
+        same(&copy.result(), &sim.result());
+        same(&sim.result(), &whole(&spec, &signal));
+        // back to the saved state with commands of our own: the recording from then on is replaced
+        sim.set_state(&saved).unwrap();
+        assert_eq!(sim.result().recording.t.len(), 101);
+        let zero = LegVector::zeros();
+        while !sim.ended() {
+            sim.step(Some(&zero)).unwrap();
+        }
+        let r = sim.result();
+        assert_eq!(r.recording.t.len(), 301);
+        assert_eq!(r.recording.t[..101], copy.result().recording.t[..101]);
+        assert_ne!(r.recording.pose[200], copy.result().recording.pose[200], "closed valves move the table otherwise");
+        let bad = servohex::sim::RunState { time: 0.1234, ..saved.clone() };
+        let err = sim.set_state(&bad).unwrap_err().to_string();
+        assert!(err.contains("0.1234") && err.contains("sample time"), "{err}");
+        let mut nan = saved;
+        nan.x[3] = f64::NAN;
+        assert!(sim.set_state(&nan).unwrap_err().to_string().contains("x[3]"));
+    }
+
+    #[test]
+    fn advancing_past_the_end_is_an_error_before_anything_runs() {
+        let signal = circle();
+        let mut sim = simulation(&RunSpec { controller: Some("PD".into()), t_end: Some(0.01), ..RunSpec::default() }, &signal);
+        let stop = AtomicBool::new(false);
+        let err = sim.advance(12, &stop).unwrap_err().to_string();
+        assert!(err.contains("12") && err.contains("11 samples"), "{err}");
+        let err = sim.advance_to(0.5, &stop).unwrap_err().to_string();
+        assert!(err.contains("0.5") && err.contains("t_end = 0.01"), "{err}");
+        assert_eq!(sim.time(), 0.0);
+        assert_eq!(sim.advance(11, &stop).unwrap(), 11);
+        assert!(sim.ended());
+    }
+
+    /// PD's law with a gain of its own, registered by name.
+    #[derive(Clone)]
+    struct Scaled(Pd, f64);
+
+    impl Controller for Scaled {
+        fn name(&self) -> &str {
+            "PD-SCALED"
+        }
+        fn sensors(&self) -> &[SensorKind] {
+            self.0.sensors()
+        }
+        fn step(&mut self, t: f64, y: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> servohex::Result<()> {
+            self.0.step(t, y, r, u)?;
+            *u *= self.1;
+            Ok(())
+        }
+        fn command(&self) -> Option<CommandKind> {
+            Some(CommandKind::Voltage)
+        }
+    }
+
+    #[test]
+    fn a_registered_controller_runs_by_name_and_one_of_your_own_runs_as_an_object() {
+        let info = ControllerInfo {
+            name: "PD-SCALED",
+            model: "PD times a gain",
+            sensors: &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity],
+            command: CommandKind::Voltage,
+        };
+        control::register(
+            info,
+            Arc::new(|cfg: &Config, p: &Platform| Ok(Box::new(Pristine::new(Scaled(Pd::new(p, &cfg.control.pd)?, 1.0))) as Box<dyn Controller>)),
+        )
+        .unwrap();
+        let err = control::register(info, Arc::new(|_: &Config, _: &Platform| unreachable!())).unwrap_err().to_string();
+        assert!(err.contains("taken"), "{err}");
+        let err = control::register(ControllerInfo { name: "has space", ..info }, Arc::new(|_: &Config, _: &Platform| unreachable!())).unwrap_err().to_string();
+        assert!(err.contains("has space") && err.contains("letters"), "{err}");
+        assert!(control::all().iter().any(|c| c.name == "PD-SCALED"));
+        let signal = circle();
+        let pd = whole(&RunSpec { controller: Some("PD".into()), t_end: Some(0.2), ..RunSpec::default() }, &signal);
+        let by_name = whole(&RunSpec { controller: Some("pd-scaled".into()), t_end: Some(0.2), ..RunSpec::default() }, &signal);
+        assert_eq!(by_name.controller, "PD-SCALED");
+        same_recording(&by_name, &pd);
+        // as an object: a command that the plant does not read is refused, naming both
+        let cfg = Config::preset("hahn-map").unwrap();
+        let platform = Platform::new(&cfg).unwrap();
+        let spec = RunSpec { t_end: Some(0.2), ..RunSpec::default() };
+        let half = Box::new(Scaled(Pd::new(&platform, &cfg.control.pd).unwrap(), 0.5));
+        let r = spec.build_with(&cfg, signal.as_ref(), Some(half)).unwrap().run(signal.as_ref(), &AtomicBool::new(false));
+        assert!(r.error.is_none());
+        assert_eq!(r.recording.u[0][0], 0.5 * pd.recording.u[0][0]);
+        assert_ne!(r.recording.pose[150], pd.recording.pose[150]);
+        let hydraulic = Config::preset("nanua-hydraulic").unwrap();
+        let half = Box::new(Scaled(Pd::new(&Platform::new(&hydraulic).unwrap(), &hydraulic.control.pd).unwrap(), 0.5));
+        let err = spec.build_with(&hydraulic, signal.as_ref(), Some(half)).err().unwrap().to_string();
+        assert!(err.contains("voltage") && err.contains("current"), "{err}");
+        let both = Box::new(Scaled(Pd::new(&platform, &cfg.control.pd).unwrap(), 0.5));
+        let err = RunSpec { controller: Some("PD".into()), ..spec }.build_with(&cfg, signal.as_ref(), Some(both)).err().unwrap().to_string();
+        assert!(err.contains("expected one of them"), "{err}");
+        let _ = Vector6::<f64>::zeros();
+    }
 }

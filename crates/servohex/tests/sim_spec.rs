@@ -53,9 +53,9 @@ fn the_hydraulic_valve_follows_the_controller_and_a_mismatch_names_both_units() 
     let err = wrong.build(&cfg, &signal).err().unwrap().to_string();
     assert!(err.contains("current (A)") && err.contains("spool position (m)"), "{err}");
     // no controller named: RATE on a hydraulic preset, PD on a pneumatic one
-    assert_eq!(RunSpec::default().build(&cfg, &signal).unwrap().resolved.controller.name, "RATE");
+    assert_eq!(RunSpec::default().build(&cfg, &signal).unwrap().resolved.controller, "RATE");
     let pneumatic = Config::preset("hahn-map").unwrap();
-    assert_eq!(RunSpec::default().build(&pneumatic, &step(&pneumatic)).unwrap().resolved.controller.name, "PD");
+    assert_eq!(RunSpec::default().build(&pneumatic, &step(&pneumatic)).unwrap().resolved.controller, "PD");
     // a pneumatic controller's voltage drives no hydraulic valve
     let err = spec("PD").build(&cfg, &signal).err().unwrap().to_string();
     assert!(err.contains("voltage (V)"), "{err}");
@@ -162,10 +162,10 @@ fn sizes_are_checked_before_anything_is_allocated() {
 struct HoldOpen(f64);
 
 impl Controller for HoldOpen {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "hold-open"
     }
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[]
     }
     fn step(&mut self, _t: f64, _m: &Measurements, _r: &Reference, u: &mut LegVector<f64>) -> servohex::Result<()> {

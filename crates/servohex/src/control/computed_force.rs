@@ -101,14 +101,14 @@ impl ComputedForce {
 }
 
 impl Controller for ComputedForce {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         match self.model {
             Model::Rm => "CF-RM",
             Model::Nm => "CF-NM",
         }
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         RMNP_SENSORS
     }
 

@@ -105,11 +105,11 @@ impl ComputedForceLinear {
 }
 
 impl Controller for ComputedForceLinear {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "CF-LM"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         RMNP_SENSORS
     }
 

@@ -257,11 +257,11 @@ pub(crate) fn rmnp_sensors(measured_acceleration: bool) -> &'static [SensorKind]
 }
 
 impl Controller for FlRmnp {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "FL-RMNP"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         rmnp_sensors(self.measured_acceleration)
     }
 

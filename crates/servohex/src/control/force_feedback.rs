@@ -118,7 +118,7 @@ pub fn leakage_opening(m: &HydraulicModel, p_i: f64, p_ii: f64) -> f64 {
 }
 
 impl Controller for ForceFeedback {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         if self.feedforward {
             "FORCE-FF"
         } else {
@@ -126,7 +126,7 @@ impl Controller for ForceFeedback {
         }
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[SensorKind::TablePose, SensorKind::TableVelocity, SensorKind::ChamberPressure]
     }
 

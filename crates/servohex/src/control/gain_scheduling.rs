@@ -64,11 +64,11 @@ impl GsLmlp {
 }
 
 impl Controller for GsLmlp {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "GS-LMLP"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         self.law.sensors()
     }
 

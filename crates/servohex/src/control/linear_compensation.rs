@@ -137,7 +137,7 @@ impl LmlpLaw {
     }
 
     /// The sensors for the source of v̇0.
-    pub fn sensors(&self) -> &'static [SensorKind] {
+    pub fn sensors(&self) -> &[SensorKind] {
         rmnp_sensors(self.measured_acceleration)
     }
 
@@ -199,11 +199,11 @@ impl FlLmlp {
 }
 
 impl Controller for FlLmlp {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "FL-LMLP"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         self.law.sensors()
     }
 

@@ -103,11 +103,11 @@ impl MultiSensor {
 }
 
 impl Controller for MultiSensor {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "MS"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration]
     }
 

@@ -50,11 +50,11 @@ impl Pd {
 }
 
 impl Controller for Pd {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         self.name
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity]
     }
 

@@ -190,11 +190,11 @@ fn sampled(a: &Matrix2<f64>, b: &Vector2<f64>, dt: f64) -> (Matrix2<f64>, Vector
 }
 
 impl Controller for Pvg {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "PVG"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::SpoolPosition]
     }
 

@@ -1,13 +1,14 @@
 //! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
 //! sensors it reads, the valve command it writes, and how it is built from a configuration.
 
-use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pvg, SlidingMode};
+use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pristine, Pvg, SlidingMode};
 use crate::actuator::{CommandKind, HydraulicValveKind};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
 use crate::plant::{Medium, SensorKind};
 use crate::platform::Platform;
+use std::sync::{Arc, RwLock};
 
 use SensorKind::*;
 
@@ -96,17 +97,89 @@ pub const CONTROLLERS: &[ControllerInfo] = &[
     },
 ];
 
+/// Builds a registered controller for a configuration (and the platform built from it).
+pub type Builder = Arc<dyn Fn(&Config, &Platform) -> Result<Box<dyn Controller>> + Send + Sync>;
+
+/// A controller registered by name ([`register`]).
+#[derive(Clone)]
+struct Registered {
+    info: ControllerInfo,
+    build: Builder,
+}
+
+static REGISTERED: RwLock<Vec<Registered>> = RwLock::new(Vec::new());
+
+fn registered(name: &str) -> Option<Registered> {
+    REGISTERED.read().unwrap_or_else(|e| e.into_inner()).iter().find(|r| r.info.name.eq_ignore_ascii_case(name)).cloned()
+}
+
+/// Longest name of a registered controller (characters).
+pub const MAX_NAME: usize = 32;
+
+/// Registers a controller of your own under `info.name`, for the life of the process: from
+/// then on [`info`], [`build`], [`crate::sim::RunSpec`] and everything that reads the registry
+/// (the CLI, `servohex.controllers()`) find it like a built-in one. The name must be new
+/// (case-insensitive), 1 to [`MAX_NAME`] characters of letters, digits, `-` and `_`.
+///
+/// ```
+/// use servohex::actuator::CommandKind;
+/// use servohex::control::{self, ControllerInfo, Pd, Pristine};
+/// use servohex::plant::SensorKind;
+/// use std::sync::Arc;
+///
+/// let info = ControllerInfo {
+///     name: "PD-SOFT",
+///     model: "PD with half the preset's gains",
+///     sensors: &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity],
+///     command: CommandKind::Voltage,
+/// };
+/// control::register(info, Arc::new(|config, platform| {
+///     let mut gains = config.control.pd.clone();
+///     gains.kp *= 0.5;
+///     gains.kd *= 0.5;
+///     Ok(Box::new(Pristine::new(Pd::new(platform, &gains)?)))
+/// }))
+/// .unwrap();
+/// assert_eq!(control::info("pd-soft").unwrap().name, "PD-SOFT");
+/// ```
+pub fn register(info: ControllerInfo, build: Builder) -> Result<()> {
+    let name = info.name;
+    let chars = name.chars().count();
+    if chars == 0 || chars > MAX_NAME || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
+        return Err(Error::Argument(format!("controller name \"{name}\": expected 1 to {MAX_NAME} characters of letters, digits, '-' and '_'")));
+    }
+    let mut all = REGISTERED.write().unwrap_or_else(|e| e.into_inner());
+    if CONTROLLERS.iter().any(|c| c.name.eq_ignore_ascii_case(name)) || all.iter().any(|r| r.info.name.eq_ignore_ascii_case(name)) {
+        return Err(Error::Argument(format!("controller name \"{name}\" is taken; registered controllers: {}", names(&all).join(", "))));
+    }
+    all.push(Registered { info, build });
+    Ok(())
+}
+
+fn names(registered: &[Registered]) -> Vec<&'static str> {
+    CONTROLLERS.iter().map(|c| c.name).chain(registered.iter().map(|r| r.info.name)).collect()
+}
+
+/// Every controller: the built-in ones ([`CONTROLLERS`]), then those registered, in order.
+pub fn all() -> Vec<ControllerInfo> {
+    let registered = REGISTERED.read().unwrap_or_else(|e| e.into_inner());
+    CONTROLLERS.iter().copied().chain(registered.iter().map(|r| r.info)).collect()
+}
+
 /// The controller named `name` (case-insensitive), or an error listing the names.
-pub fn info(name: &str) -> Result<&'static ControllerInfo> {
-    CONTROLLERS.iter().find(|c| c.name.eq_ignore_ascii_case(name)).ok_or_else(|| {
-        let names: Vec<&str> = CONTROLLERS.iter().map(|c| c.name).collect();
-        Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names.join(", ")))
+pub fn info(name: &str) -> Result<ControllerInfo> {
+    if let Some(c) = CONTROLLERS.iter().find(|c| c.name.eq_ignore_ascii_case(name)) {
+        return Ok(*c);
+    }
+    registered(name).map(|r| r.info).ok_or_else(|| {
+        let all = REGISTERED.read().unwrap_or_else(|e| e.into_inner());
+        Error::Argument(format!("controller \"{name}\" is not available; available controllers: {}", names(&all).join(", ")))
     })
 }
 
 /// The controller a config runs when none is named: PD for pneumatic actuators, Nanua's
 /// RATE (PD on the limb lengths to the servovalve current) for hydraulic ones.
-pub fn default_controller(config: &Config) -> &'static ControllerInfo {
+pub fn default_controller(config: &Config) -> ControllerInfo {
     let name = match Medium::of(config) {
         Medium::Pneumatic => "PD",
         Medium::Hydraulic => "RATE",
@@ -129,29 +202,32 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         )));
     }
     Ok(match info.name {
-        "PD" => Box::new(Pd::new(platform, &config.control.pd)?),
-        "MS" => Box::new(MultiSensor::new(config, platform)?),
-        "PVG" => Box::new(Pvg::new(config, platform)?),
-        "CF-NM" => Box::new(ComputedForce::new(config, platform, Model::Nm)?),
-        "CF-RM" => Box::new(ComputedForce::new(config, platform, Model::Rm)?),
-        "CF-LM" => Box::new(ComputedForceLinear::new(config, platform)?),
-        "FL-RMNP" => Box::new(FlRmnp::new(config, platform)?),
-        "FL-LMLP" => Box::new(FlLmlp::new(config, platform)?),
-        "GS-LMLP" => Box::new(GsLmlp::new(config, platform)?),
-        "SM" => Box::new(SlidingMode::new(config, platform)?),
-        "RATE" => Box::new(Pd::rate(config, platform)?),
-        "FORCE" => Box::new(ForceFeedback::new(config, platform, false)?),
-        "FORCE-FF" => Box::new(ForceFeedback::new(config, platform, true)?),
-        other => unreachable!("controller {other} is in CONTROLLERS but has no constructor"),
+        "PD" => Box::new(Pristine::new(Pd::new(platform, &config.control.pd)?)),
+        "MS" => Box::new(Pristine::new(MultiSensor::new(config, platform)?)),
+        "PVG" => Box::new(Pristine::new(Pvg::new(config, platform)?)),
+        "CF-NM" => Box::new(Pristine::new(ComputedForce::new(config, platform, Model::Nm)?)),
+        "CF-RM" => Box::new(Pristine::new(ComputedForce::new(config, platform, Model::Rm)?)),
+        "CF-LM" => Box::new(Pristine::new(ComputedForceLinear::new(config, platform)?)),
+        "FL-RMNP" => Box::new(Pristine::new(FlRmnp::new(config, platform)?)),
+        "FL-LMLP" => Box::new(Pristine::new(FlLmlp::new(config, platform)?)),
+        "GS-LMLP" => Box::new(Pristine::new(GsLmlp::new(config, platform)?)),
+        "SM" => Box::new(Pristine::new(SlidingMode::new(config, platform)?)),
+        "RATE" => Box::new(Pristine::new(Pd::rate(config, platform)?)),
+        "FORCE" => Box::new(Pristine::new(ForceFeedback::new(config, platform, false)?)),
+        "FORCE-FF" => Box::new(Pristine::new(ForceFeedback::new(config, platform, true)?)),
+        name => match registered(name) {
+            Some(r) => (r.build)(config, platform)?,
+            None => unreachable!("controller {name} is in CONTROLLERS but has no constructor"),
+        },
     })
 }
 
 /// Every controller with whether `config` can host it: `Ok` or the reason it cannot (the
 /// error of building it).
-pub fn hosted(config: &Config) -> Vec<(&'static ControllerInfo, std::result::Result<(), String>)> {
+pub fn hosted(config: &Config) -> Vec<(ControllerInfo, std::result::Result<(), String>)> {
     let platform = Platform::new(config);
-    CONTROLLERS
-        .iter()
+    all()
+        .into_iter()
         .map(|c| {
             let verdict = match &platform {
                 Ok(p) => build(config, p, c.name).map(|_| ()).map_err(|e| e.to_string()),

@@ -213,11 +213,11 @@ fn mass_error_bound(platform: &Platform, home: &Vector6<f64>, delta: f64) -> Res
 }
 
 impl Controller for SlidingMode {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "SM"
     }
 
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         rmnp_sensors(self.measured_acceleration)
     }
 

@@ -92,10 +92,10 @@ struct CommandController<'a> {
 }
 
 impl Controller for CommandController<'_> {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "OPEN-LOOP"
     }
-    fn sensors(&self) -> &'static [SensorKind] {
+    fn sensors(&self) -> &[SensorKind] {
         &[]
     }
     fn step(&mut self, t: f64, _measured: &Measurements, _reference: &Reference, u: &mut LegVector<f64>) -> Result<()> {

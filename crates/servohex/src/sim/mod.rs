@@ -4,9 +4,11 @@ pub mod actuator_bench;
 pub mod batch;
 pub mod integrator;
 pub mod run;
+pub mod simulation;
 pub mod spec;
 
 pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
 pub use run::{simulate, simulate_recording_state, simulate_until, Event, Integrator, Recording, RunOptions, RunResult};
+pub use simulation::{Observation, RunState, Simulation, EXTERNAL};
 pub use spec::{IntegratorKind, Resolved, Run, RunSpec};

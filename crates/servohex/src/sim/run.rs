@@ -10,16 +10,17 @@
 //! loop's rest (e.g. the standing valve opening against piston leakage) instead of the
 //! plant's open-loop equilibrium.
 
-use super::integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
+use super::integrator::{DormandPrince, IntegratorStats};
+use super::simulation::{empty_result, Stepper};
 use crate::actuator::CommandKind;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
-use crate::plant::sensors::{require, SensorChain};
-use crate::plant::{Outputs, Plant, State, MAX_STATES};
+use crate::plant::sensors::SensorChain;
+use crate::plant::{Outputs, Plant, State};
 use crate::signals::{Reference, Signal};
 use nalgebra::Vector6;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Most samples of one run (settle phase and run each): 10⁸, e.g. 27.8 h at T_s = 1 ms.
@@ -67,7 +68,7 @@ impl RunOptions {
 
     /// Checks every option and the sizes derived from them before anything is allocated:
     /// returns (samples of the run, samples of the settle phase).
-    fn validate(&self) -> Result<(usize, usize)> {
+    pub(crate) fn validate(&self) -> Result<(usize, usize)> {
         if !(self.t_end.is_finite() && self.t_end > 0.0) {
             return Err(Error::Argument(format!("t_end = {} s: expected a finite value > 0", self.t_end)));
         }
@@ -157,7 +158,7 @@ pub struct Recording {
 }
 
 impl Recording {
-    fn push(&mut self, t: f64, o: &Outputs, r: &Reference, u: &LegVector<f64>, supply_flow: LegVector<f64>) {
+    pub(crate) fn push(&mut self, t: f64, o: &Outputs, r: &Reference, u: &LegVector<f64>, supply_flow: LegVector<f64>) {
         self.t.push(t);
         self.pose.push(o.pose);
         self.pose_ref.push(r.pose);
@@ -175,7 +176,27 @@ impl Recording {
         self.supply_flow.push(supply_flow);
     }
 
-    fn reserve(&mut self, n: usize) {
+    /// Keeps the first `n` recorded samples.
+    pub(crate) fn truncate(&mut self, n: usize) {
+        self.t.truncate(n);
+        for v in [
+            &mut self.pose,
+            &mut self.pose_ref,
+            &mut self.velocity,
+            &mut self.velocity_ref,
+            &mut self.acceleration,
+            &mut self.acceleration_ref,
+            &mut self.jerk_ref,
+        ] {
+            v.truncate(n);
+        }
+        for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow] {
+            v.truncate(n);
+        }
+        self.state.truncate(n);
+    }
+
+    pub(crate) fn reserve(&mut self, n: usize) {
         self.t.reserve(n);
         for v in [
             &mut self.pose,
@@ -236,117 +257,6 @@ impl RunResult {
     }
 }
 
-struct Held<'a> {
-    plant: &'a dyn Plant,
-    u: LegVector<f64>,
-}
-
-impl Ode<MAX_STATES> for Held<'_> {
-    #[inline]
-    fn rhs(&mut self, _t: f64, x: &State, dx: &mut State) -> Result<()> {
-        self.plant.rhs(x, &self.u, dx)
-    }
-}
-
-/// Which part of a run the loop is in.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Phase {
-    /// Before t = 0, reference held at rest at r(0).pose; nothing recorded or timed.
-    Settle,
-    /// From t = 0 on, following the signal; recorded and timed.
-    Run,
-}
-
-// error => simulation error at `time`; in the settle phase the message says so
-fn at(phase: Phase, time: f64, e: Error) -> Error {
-    let (time, message) = match e {
-        Error::Simulation { time, message } => (time, message),
-        Error::Interrupted { .. } => return e,
-        other => (time, other.to_string()),
-    };
-    match phase {
-        Phase::Run => Error::Simulation { time, message },
-        Phase::Settle => Error::Simulation { time, message: format!("while settling (reference held at its t = 0 pose, before the recorded run): {message}") },
-    }
-}
-
-/// The sampled-data loop: plant, controller and sensors, and the state they carry from
-/// one sample to the next (plant state x, held command u, end-stop contacts, integrator).
-struct Loop<'a> {
-    plant: &'a dyn Plant,
-    controller: &'a mut dyn Controller,
-    sensors: &'a mut SensorChain,
-    options: &'a RunOptions,
-    stop: &'a AtomicBool,
-    dp: Option<DormandPrince>,
-    record_state: bool,
-    x: State,
-    u: LegVector<f64>,
-    contact: [i8; crate::geometry::MAX_LEGS],
-}
-
-impl Loop<'_> {
-    /// Samples t_k = t0 + k T_s for k = 0..n: y_k = sensors(x(t_k)), u_k = controller(t_k, y_k,
-    /// reference(t_k)), end-stop changes pushed to `result.events`; then x is integrated to
-    /// t_{k+1} with u_k held — after the last sample too when `hold_last` (the settle phase
-    /// hands x(t0 + n T_s) to the run). In [`Phase::Run`] every `decimation`-th sample (k
-    /// counted from t = 0) is recorded and the controller CPU time of each step is kept.
-    fn samples(&mut self, phase: Phase, t0: f64, n: usize, hold_last: bool, reference: &dyn Fn(f64) -> Reference, result: &mut RunResult) -> Result<()> {
-        let (plant, ts) = (self.plant, self.options.sample_time);
-        for k in 0..n {
-            let t = t0 + k as f64 * ts;
-            if k % INTERRUPT_INTERVAL == 0 && self.stop.load(Ordering::Relaxed) {
-                return Err(Error::Interrupted { time: t });
-            }
-            let outputs = plant.outputs(&self.x, &self.u).map_err(|e| at(phase, t, e))?;
-            plant.admissible(&outputs).map_err(|e| at(phase, t, e))?;
-            let measured = self.sensors.measure(&outputs).map_err(|e| at(phase, t, e))?;
-            let r = reference(t);
-            let tick = Instant::now();
-            self.controller.step(t, &measured, &r, &mut self.u).map_err(|e| at(phase, t, e))?;
-            if phase == Phase::Run {
-                result.controller_time.push(tick.elapsed().as_secs_f64());
-            }
-            if let Some(i) = (0..plant.n_legs()).find(|&i| !self.u[i].is_finite()) {
-                let message = format!("controller {} gave a non-finite command for leg {i}: {}", self.controller.name(), self.u[i]);
-                return Err(at(phase, t, Error::Simulation { time: t, message }));
-            }
-            for i in 0..plant.n_legs() {
-                if outputs.contact[i] != self.contact[i] {
-                    result.events.push(Event { time: t, leg: i, contact: outputs.contact[i] });
-                    self.contact[i] = outputs.contact[i];
-                }
-            }
-            if phase == Phase::Run && k % self.options.decimation == 0 {
-                result.recording.push(t, &outputs, &r, &self.u, plant.supply_flow(&self.x, &self.u));
-                if self.record_state {
-                    result.recording.state.push(self.x);
-                }
-            }
-            result.t_reached = t;
-            if k + 1 < n || hold_last {
-                self.hold(t, &mut result.integrator).map_err(|e| at(phase, t, e))?;
-            }
-        }
-        Ok(())
-    }
-
-    // x(t) => x(t + T_s) with u held, or the error (non-finite state at t + T_s)
-    fn hold(&mut self, t: f64, stats: &mut IntegratorStats) -> Result<()> {
-        let mut ode = Held { plant: self.plant, u: self.u };
-        let t1 = t + self.options.sample_time;
-        match (&mut self.dp, self.options.integrator) {
-            (Some(dp), _) => dp.integrate(&mut ode, t, t1, &mut self.x, stats),
-            (None, Integrator::Rk4 { substeps }) => Rk4 { substeps }.integrate(&mut ode, t, t1, &mut self.x, stats),
-            (None, _) => unreachable!("Dormand-Prince is built with the loop"),
-        }?;
-        if let Some(j) = (0..self.plant.n_states()).find(|&j| !self.x[j].is_finite()) {
-            return Err(Error::Simulation { time: t1, message: format!("non-finite state {} = {}", self.plant.state_names()[j], self.x[j]) });
-        }
-        Ok(())
-    }
-}
-
 /// Runs `controller` on `plant` following `signal` from the plant's equilibrium at the
 /// signal's start pose. Never panics on bad input: errors come back in [`RunResult::error`].
 ///
@@ -400,46 +310,19 @@ fn run(
     record_state: bool,
 ) -> RunResult {
     let start = Instant::now();
-    let mut result = RunResult {
-        plant: plant.name(),
-        controller: controller.name().to_string(),
-        n_legs: plant.n_legs(),
-        command: plant.command(),
-        recording: Recording::default(),
-        events: Vec::new(),
-        integrator: IntegratorStats::default(),
-        controller_time: Vec::new(),
-        wall_time: 0.0,
-        t_reached: 0.0,
-        settle: 0.0,
-        error: None,
+    let mut stepper = match Stepper::new(plant, Some(&*controller), signal, options, record_state) {
+        Ok(s) => s,
+        Err(e) => {
+            let mut failed = empty_result(plant, controller.name());
+            (failed.error, failed.wall_time) = (Some(e), start.elapsed().as_secs_f64());
+            return failed;
+        }
     };
-    let outcome = (|| -> Result<()> {
-        let (steps, settle_samples) = options.validate()?;
-        require(&plant.name(), plant.sensors(), controller.sensors())?;
-        result.recording.reserve(steps / options.decimation + 1);
-        if record_state {
-            result.recording.state.reserve(steps / options.decimation + 1);
-        }
-        result.controller_time.reserve(steps + 1);
-        let start_pose = signal.sample(0.0).pose;
-        if let Some(k) = (0..6).find(|&k| !start_pose[k].is_finite()) {
-            return Err(Error::Argument(format!("the signal's start pose has a non-finite entry {k}: {}", start_pose[k])));
-        }
-        let dp = match options.integrator {
-            Integrator::DormandPrince { rtol, atol, h_min } => Some(DormandPrince::new(rtol, atol, h_min, options.sample_time)?),
-            Integrator::Rk4 { .. } => None,
-        };
-        // 0.0 − …: no settle phase starts at +0, not −0
-        let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
-        let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
-        let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
-        let mut run = Loop { plant, controller, sensors, options, stop, dp, record_state, x, u: LegVector::zeros(), contact: [0; crate::geometry::MAX_LEGS] };
-        result.settle = -t_settle;
-        run.samples(Phase::Settle, t_settle, settle_samples, true, &|_| Reference::at_rest(start_pose), &mut result)?;
-        run.samples(Phase::Run, 0.0, steps + 1, false, &|t| signal.sample(t), &mut result)
-    })();
-    result.error = outcome.err();
+    let outcome = stepper.advance(plant, Some(controller), sensors, signal, usize::MAX, stop);
+    let mut result = stepper.into_result();
+    if let (Err(e), None) = (outcome, &result.error) {
+        result.error = Some(e);
+    }
     result.wall_time = start.elapsed().as_secs_f64();
     result
 }

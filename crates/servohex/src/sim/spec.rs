@@ -12,15 +12,17 @@
 //! quantities and units ([`crate::actuator::command::check`]).
 
 use super::run::{simulate_until, Integrator, RunOptions, RunResult};
+use super::simulation::Simulation;
 use crate::actuator::{command, CommandKind, HydraulicValveKind};
 use crate::config::Config;
-use crate::control::{self, Controller, ControllerInfo};
+use crate::control::{self, Controller};
 use crate::error::{Error, Result};
 use crate::plant::sensors::{SensorChain, SensorSpec};
 use crate::plant::{self, Medium, Plant, PlantInfo, PlantOptions, ResolvedOptions, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Signal;
 use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// How the plant is integrated between samples, by name: "rk4" (fixed-step RK4) or
 /// "dopri5" (adaptive Dormand–Prince 5(4)).
@@ -87,13 +89,14 @@ impl Default for RunSpec {
 }
 
 /// What a spec resolved to, every default filled in.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Resolved {
     pub plant: &'static PlantInfo,
     pub plant_options: ResolvedOptions,
     /// The valve of a hydraulic plant.
     pub hydraulic_valve: Option<HydraulicValveKind>,
-    pub controller: &'static ControllerInfo,
+    /// The controller's name.
+    pub controller: String,
     /// The command the controller writes and the plant reads.
     pub command: CommandKind,
     pub options: RunOptions,
@@ -111,9 +114,25 @@ impl RunSpec {
     /// Resolves the spec against `config` (and `signal`, whose duration is the default end
     /// time) and builds plant, controller and sensors; the first bad choice is the error.
     pub fn build(&self, config: &Config, signal: &dyn Signal) -> Result<Run> {
-        let controller = match &self.controller {
-            Some(name) => control::info(name)?,
-            None => control::default_controller(config),
+        self.build_with(config, signal, None)
+    }
+
+    /// [`RunSpec::build`] with a controller of your own instead of a named one (`self.controller`
+    /// must then be `None`): its declared command ([`Controller::command`]) is checked against
+    /// the plant's and picks a hydraulic plant's valve; its sensors are checked when it runs.
+    pub fn build_with(&self, config: &Config, signal: &dyn Signal, custom: Option<Box<dyn Controller>>) -> Result<Run> {
+        let named = match (&self.controller, &custom) {
+            (Some(name), Some(c)) => {
+                return Err(Error::Argument(format!("controller \"{name}\" and a controller object ({}) given; expected one of them", c.name())))
+            }
+            (Some(name), None) => Some(control::info(name)?),
+            (None, None) => Some(control::default_controller(config)),
+            (None, Some(_)) => None,
+        };
+        let declared: Option<CommandKind> = match (&named, &custom) {
+            (Some(info), _) => Some(info.command),
+            (None, Some(c)) => c.command(),
+            (None, None) => None,
         };
         let plant_info = match &self.plant {
             Some(name) => plant::registry::info(name)?,
@@ -124,13 +143,24 @@ impl RunSpec {
                 return Err(Error::Argument(format!("hydraulic_valve = \"{}\" applies to hydraulic plants; plant {} is pneumatic", v.name(), plant_info.name)))
             }
             (Medium::Pneumatic, None) => None,
-            (Medium::Hydraulic, chosen) => Some(chosen.or(controller.hydraulic_valve()).unwrap_or_default()),
+            (Medium::Hydraulic, chosen) => Some(chosen.or(declared.and_then(|c| c.hydraulic_valve())).unwrap_or_default()),
         };
         let plant_options = plant_info.resolve(&self.plant_options)?;
         let plant = plant::build_with(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
-        command::check(controller.name, controller.command, &plant.name(), plant.command())?;
         let platform = Platform::new(config)?;
-        let built = control::build(config, &platform, controller.name)?;
+        let controller = match (named, custom) {
+            (Some(info), _) => {
+                command::check(info.name, info.command, &plant.name(), plant.command())?;
+                control::build(config, &platform, info.name)?
+            }
+            (None, Some(c)) => {
+                if let Some(kind) = declared {
+                    command::check(c.name(), kind, &plant.name(), plant.command())?;
+                }
+                c
+            }
+            (None, None) => unreachable!("a run without a named controller has one of its own"),
+        };
         let mut sensors = SensorChain::new(&self.sensors, self.sensor_seed)?;
         if self.pose_from_fk {
             sensors = sensors.with_pose_from_forward_kinematics(&platform);
@@ -147,8 +177,9 @@ impl RunSpec {
             settle: self.settle,
         };
         options.check()?;
-        let resolved = Resolved { plant: plant_info, plant_options, hydraulic_valve, controller, command: plant.command(), options };
-        Ok(Run { plant, controller: built, sensors, resolved })
+        let resolved =
+            Resolved { plant: plant_info, plant_options, hydraulic_valve, controller: controller.name().to_string(), command: plant.command(), options };
+        Ok(Run { plant, controller, sensors, resolved })
     }
 }
 
@@ -156,5 +187,16 @@ impl Run {
     /// Runs to the end, or until `stop` is set ([`crate::Error::Interrupted`]).
     pub fn run(&mut self, signal: &dyn Signal, stop: &AtomicBool) -> RunResult {
         simulate_until(self.plant.as_ref(), self.controller.as_mut(), signal, &mut self.sensors, &self.resolved.options, stop)
+    }
+
+    /// The run as a [`Simulation`] to step yourself, at its first sample.
+    pub fn simulation(self, signal: Arc<dyn Signal>) -> Result<Simulation> {
+        Simulation::new(Arc::from(self.plant), Some(self.controller), self.sensors, signal, &self.resolved.options)
+    }
+
+    /// The run's plant, sensors and options as a [`Simulation`] without its controller: every
+    /// sample needs a command from outside ([`Simulation::step`]).
+    pub fn open_loop(self, signal: Arc<dyn Signal>) -> Result<Simulation> {
+        Simulation::new(Arc::from(self.plant), None, self.sensors, signal, &self.resolved.options)
     }
 }
