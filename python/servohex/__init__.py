@@ -29,8 +29,11 @@ from ._core import (
 from .config import Config, load, presets
 from .platform import Linearization, Platform
 from .quality import Quality, quality
+from .realtime import RealtimeReport, realtime
 from .result import EndStopEvent, Result
 from .simulation import ControllerInfo, PlantInfo, controller_catalogue, controllers, plant_catalogue, plants, simulate, simulate_many
+from .stepping import RunState, Simulation
+from .user_controller import controller
 
 __all__ = [
     "ArgumentError",
@@ -46,10 +49,14 @@ __all__ = [
     "Platform",
     "PoseError",
     "Quality",
+    "RealtimeReport",
     "Result",
+    "RunState",
     "ServohexError",
+    "Simulation",
     "SimulationError",
     "__version__",
+    "controller",
     "controller_catalogue",
     "controllers",
     "load",
@@ -57,6 +64,7 @@ __all__ = [
     "plants",
     "presets",
     "quality",
+    "realtime",
     "signals",
     "simulate",
     "simulate_many",

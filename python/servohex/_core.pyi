@@ -24,9 +24,12 @@ __all__ = [
     "MechanicsError",
     "Platform",
     "PoseError",
+    "RealtimeOptions",
     "RunSpec",
+    "RunState",
     "ServohexError",
     "Signal",
+    "Simulation",
     "SimulationError",
     "__version__",
     "actuator_bench",
@@ -42,6 +45,8 @@ __all__ = [
     "quality",
     "read_at2",
     "read_trajectory_csv",
+    "realtime",
+    "realtime_options",
     "run_spec",
     "signal_ball",
     "signal_circle",
@@ -369,6 +374,43 @@ def signal_defaults() -> dict[str, dict[str, Any]]: ...  # kind -> parameter -> 
 @final
 class RunSpec: ...  # a described run; can be run once
 
+@final
+class RunState:
+    def __new__(cls, time: float, x: _Array, u: _Array, contact: Sequence[int]) -> RunState: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def x(self) -> _Array: ...
+    @property
+    def u(self) -> _Array: ...
+    @property
+    def contact(self) -> list[int]: ...
+
+@final
+class Simulation:
+    def __new__(cls, spec: RunSpec, *, external: bool) -> Simulation: ...
+    def observe(self) -> tuple[float, dict[str, _Array], dict[str, _Array]]: ...
+    def step(self, u: _Array | None = None) -> None: ...
+    def advance(self, n: int) -> int: ...
+    def advance_to(self, t: float) -> int: ...
+    def reset(self, state: RunState | None = None) -> None: ...
+    def state(self) -> RunState: ...
+    def set_state(self, state: RunState) -> None: ...
+    def result(self) -> _RunResult: ...
+    def copy(self) -> Simulation | None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def ended(self) -> bool: ...
+    @property
+    def remaining(self) -> int: ...
+    @property
+    def n_legs(self) -> int: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def sensors(self) -> list[str]: ...
+
 class _Resolved(TypedDict):
     plant: str
     controller: str
@@ -388,6 +430,7 @@ def run_spec(
     *,
     plant: str | None,
     controller: str | None,
+    controller_object: Any | None,  # servohex.user_controller adapter
     t_end: float | None,
     sample_time: float | None,
     integrator: str,  # "rk4" | "dopri5"
@@ -411,6 +454,7 @@ class _RunResult(TypedDict):
     controller: str
     n_legs: int
     command_unit: str
+    supply_unit: str  # "kg/s" | "m^3/s"
     t: _Array  # (N,)
     pose: _Array  # (N, 6), and the next six
     pose_ref: _Array
@@ -461,6 +505,38 @@ class _Hosted(TypedDict):
     controllers: list[tuple[str, str | None]]  # name, None or the reason the config cannot host it
 
 def hosted(config: Config) -> _Hosted: ...
+
+# --- realtime (realtime.rs; documented in servohex.realtime) ---------------------------------
+
+@final
+class RealtimeOptions: ...  # checked options of a paced run
+
+class _RealtimeReport(TypedDict):
+    samples: int
+    sample_time: float  # s, as every time below
+    late: int
+    overruns: int
+    start_error_p50: float
+    start_error_p99: float
+    start_error_max: float
+    compute_p50: float
+    compute_p99: float
+    compute_max: float
+    wall_time: float
+    spin: float
+    udp_local: str | None  # "IP:port"; None (and the counts 0) without a UDP peer
+    udp_peer: str | None
+    command_deadline: float | None
+    packets_sent: int
+    packets_received: int
+    commands_applied: int
+    commands_missing: int
+    commands_stale: int
+    packets_rejected: int
+    first_rejection: str | None
+
+def realtime_options(*, duration: float, spin: float | None, udp_bind: str | None, udp_peer: str | None, command_deadline: float | None) -> RealtimeOptions: ...
+def realtime(spec: RunSpec, options: RealtimeOptions) -> tuple[_RunResult, _RealtimeReport]: ...
 
 # metrics (documented in servohex.quality); N = samples, n = legs
 UNCOMMANDED_TOLERANCE: Final[float]  # an uncommanded reference coordinate stays within it (m, rad, relative)

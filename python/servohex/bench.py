@@ -31,7 +31,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from . import signals
+from . import signals, user_controller
 from ._core import ServohexError
 from .config import load
 from .platform import Platform
@@ -53,6 +53,7 @@ _TARGETS = {
     "CF-NM": 2e-6,
     "FL-RMNP": 2e-6,
     "SM": 2e-6,
+    "Python controller call": 5e-6,
 }
 
 
@@ -251,4 +252,18 @@ def bench(
         medians = [r.controller_time_median for r in runs]
         p99 = statistics.median(r.controller_time_p99 for r in runs)
         rows.append(_row("controller step", name, medians, f"in the {plant} loop (circle); high = median p99", high=p99))
+
+    # what calling Python from the loop costs: a controller that reads z and z_dot and returns
+    # a command it holds, so that the figure is the call (measurements in, command out) alone
+    held = np.zeros(platform.n_legs)
+
+    @user_controller.controller(sensors=("z", "z_dot"), name="PY-CALL")
+    def call_only(t: float, y: user_controller.Measurements, r: user_controller.Reference) -> np.ndarray:
+        return held
+
+    say("Python controller call")
+    runs = [simulate(cfg, signal=circle, plant=plant, controller=call_only, t_end=sim_seconds, hydraulic_valve=hydraulic_valve) for _ in range(repeat)]
+    p99 = statistics.median(r.controller_time_p99 for r in runs)
+    note = f"a Python function returning a held command, in the {plant} loop (circle); high = median p99"
+    rows.append(_row("controller step", "Python controller call", [r.controller_time_median for r in runs], note, high=p99))
     return rows

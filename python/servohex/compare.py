@@ -28,13 +28,13 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from . import _core, figures, files, signals as _signals
+from . import _core, figures, files, signals as _signals, user_controller
 from .config import Config, load
 from .manifest import RESULTS, Manifest, file_name, result_file, signal_spec
 from .quality import Quality, quality
 from .result import Result
 from .signals import Signal
-from .simulation import controller_name, plants, simulate_many
+from .simulation import plants, simulate_many
 
 __all__ = [
     "HAHN_REPRESENTATIVES",
@@ -290,16 +290,27 @@ def cases(
     config: Config,
     *,
     signals: Sequence[str | Signal],
-    controllers: Sequence[str],
+    controllers: Sequence[Any],
     plant: str,
     t_end: float | None = None,
     **options: Any,
 ) -> list[Case]:
     """One :class:`Case` per command input and controller (signal-major order), labelled by
-    the controller name; ``signals`` are names of :data:`SIGNALS` or built signals."""
+    the controller name; ``signals`` are names of :data:`SIGNALS` or built signals,
+    ``controllers`` entries as :func:`servohex.user_controller.per_run` takes them (names,
+    ``'file.py:Name'``, classes, controller objects)."""
     built = [(s.replace("-", "_"), build_signal(s, config)) if isinstance(s, str) else (s.kind, s) for s in signals]
+    # a registered name given twice (in any case) runs once; two controllers of one name are an error
+    entries: dict[str, tuple[Any, Callable[[], Any]]] = {}
+    for c in controllers:
+        label, make = user_controller.per_run(c, config)
+        if label in entries and not (isinstance(c, str) and isinstance(entries[label][0], str) and ":" not in c):
+            raise _core.ArgumentError(f"argument: two controllers are named {label}; give each its own name")
+        entries.setdefault(label, (c, make))
     return [
-        Case(name, c, {"config": config, "signal": sig, "plant": plant, "controller": c, "t_end": t_end, **options}) for name, sig in built for c in controllers
+        Case(name, label, {"config": config, "signal": sig, "plant": plant, "controller": make(), "t_end": t_end, **options})
+        for name, sig in built
+        for label, (_, make) in entries.items()
     ]
 
 
@@ -307,7 +318,7 @@ def compare(
     config: Config | str | os.PathLike[str] = "hahn-map",
     *,
     signals: Sequence[str | Signal] = ("earthquake",),
-    controllers: Sequence[str] = HAHN_REPRESENTATIVES,
+    controllers: Sequence[Any] = HAHN_REPRESENTATIVES,
     plant: str | None = None,
     t_end: float | None = None,
     progress: Progress | None = None,
@@ -321,7 +332,10 @@ def compare(
     Args:
         config: a Config, or a preset name or TOML path.
         signals: names of :data:`SIGNALS` (with their defaults) or built signals.
-        controllers: controller names (:func:`servohex.simulation.controller_name`).
+        controllers: controller names (:func:`servohex.simulation.controller_name`), or
+            controllers of your own beside them (:mod:`servohex.user_controller`): a class
+            (called with the config for every run), an object or function, or
+            ``"file.py:Name"``.
         plant: plant name; default the config's default plant
             (:func:`servohex.simulation.plants`).
         t_end: end time of every run (s); default each signal's duration.
@@ -345,10 +359,10 @@ def compare(
     """
     cfg = config if isinstance(config, Config) else load(config)
     plant = plant or plants(cfg)[0]
-    names = list(dict.fromkeys(controller_name(c) for c in controllers))
-    if not names:
+    if not controllers:
         raise _core.ArgumentError("argument: controllers is empty: expected at least one controller name")
-    planned = cases(cfg, signals=signals, controllers=names, plant=plant, t_end=t_end, **options)
+    planned = cases(cfg, signals=signals, controllers=list(controllers), plant=plant, t_end=t_end, **options)
+    names = list(dict.fromkeys(c.label for c in planned))
     start = time.perf_counter()
     if out is None:
         results = run_cases(planned, progress=progress)

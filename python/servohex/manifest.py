@@ -295,8 +295,10 @@ def _mismatch(result: Result, case: Case) -> str | None:
     args = case.arguments
     config = args["config"] if isinstance(args["config"], Config) else load(args["config"])
     for key in ("controller", "plant"):
-        if args.get(key) is not None and str(getattr(result, key)).upper() != str(args[key]).upper():
-            return f"{key} {getattr(result, key)}, expected {args[key]}"
+        # a controller object of your own is known by its case's label
+        wanted = args.get(key) if key == "plant" or isinstance(args.get(key), str) or args.get(key) is None else case.label
+        if wanted is not None and str(getattr(result, key)).upper() != str(wanted).upper():
+            return f"{key} {getattr(result, key)}, expected {wanted}"
     if hashlib.sha256(result.config_toml.encode("utf-8")).hexdigest() != config_digest(config):
         return "another configuration"
     saved = {k: result.signal.get(k) for k in ("kind", "duration", "params")}

@@ -61,10 +61,14 @@ _POSE_SERIES = {
 }
 # unit per leg series; None: the unit of the command (u) or of the supply (supply_flow)
 _LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N", "supply_flow": None}
-_FORMAT = "servohex.result/2"
-"""Format of the files :meth:`Result.save` writes: /2 adds page checksums and
-``servohex.checksum`` (SHA-256 of the other servohex metadata) to /1, which is still read."""
-_FORMATS = ("servohex.result/1", _FORMAT)
+_FORMAT = "servohex.result/3"
+"""Format of the files :meth:`Result.save` writes: /2 added page checksums and
+``servohex.checksum`` (SHA-256 of the other servohex metadata) to /1; /3 stores the unit of
+the supply flow as the plant gave it (``supply_unit``). /1 and /2 are still read: their supply
+unit is that of the valves their command unit belongs to (V: air, kg/s; A or m: oil, m^3/s)."""
+_FORMATS = ("servohex.result/1", "servohex.result/2", _FORMAT)
+# the supply unit of a file written before /3, from its command unit
+_LEGACY_SUPPLY_UNIT = {"V": "kg/s", "A": "m^3/s", "m": "m^3/s"}
 _KEYS = {
     "config": b"servohex.config",
     "versions": b"servohex.versions",
@@ -73,6 +77,7 @@ _KEYS = {
     "checksum": b"servohex.checksum",
 }
 _COMMAND_UNITS = ("V", "A", "m")
+_SUPPLY_UNITS = ("kg/s", "m^3/s")
 _STATUSES = ("completed", "failed", "interrupted")
 
 
@@ -141,6 +146,9 @@ class Result:
     command_unit: str
     """Unit of ``u``: ``"V"`` (pneumatic valve), ``"A"`` (servovalve), ``"m"`` (proportional
     valve)."""
+    supply_unit: str
+    """Unit of ``supply_flow``: ``"kg/s"`` (air, pneumatic valve) or ``"m^3/s"`` (oil,
+    hydraulic valves), from the plant."""
     controller_time_median: float
     """Median CPU time of one controller step (s)."""
     controller_time_p99: float
@@ -177,12 +185,6 @@ class Result:
     def config(self) -> Config:
         """The parameter set of the run."""
         return Config.from_toml(self.config_toml)
-
-    @property
-    def supply_unit(self) -> str:
-        """Unit of ``supply_flow``: ``"kg/s"`` (air, pneumatic valve) or ``"m^3/s"`` (oil,
-        hydraulic valves)."""
-        return "kg/s" if self.command_unit == "V" else "m^3/s"
 
     @property
     def pose_error(self) -> Array:
@@ -269,6 +271,7 @@ class Result:
             "n_legs": self.n_legs,
             "events": [list(e) for e in self.events],
             "command_unit": self.command_unit,
+            "supply_unit": self.supply_unit,
             "controller_time_median": self.controller_time_median,
             "controller_time_p99": self.controller_time_p99,
             "wall_time": self.wall_time,
@@ -303,7 +306,7 @@ class Result:
                 raise _core.ArgumentError(f"argument: Result.{name} has shape {shape}, expected ({n}, {width}) (samples, columns)")
         fields, arrays = [], []
         for name, values in self.columns().items():
-            fields.append(pa.field(name, pa.float64(), nullable=False, metadata={"unit": _unit(name, self.command_unit)}))
+            fields.append(pa.field(name, pa.float64(), nullable=False, metadata={"unit": _unit(name, self.command_unit, self.supply_unit)}))
             arrays.append(pa.array(np.ascontiguousarray(values), type=pa.float64()))
         metadata = {
             _KEYS["format"]: _FORMAT.encode(),
@@ -372,7 +375,7 @@ class Result:
         return f"<Result {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}: {len(self.t)} samples to t = {self.t_reached:g} s, {state}>"
 
 
-def _unit(column: str, command_unit: str) -> str:
+def _unit(column: str, command_unit: str, supply_unit: str) -> str:
     if column == "t":
         return "s"
     for name, suffix in _POSE_SERIES.items():
@@ -382,7 +385,7 @@ def _unit(column: str, command_unit: str) -> str:
     name = column.rsplit("_", 1)[0]
     unit = _LEG_SERIES.get(name)
     if name == "supply_flow":
-        return "kg/s" if command_unit == "V" else "m^3/s"
+        return supply_unit
     return command_unit if unit is None else unit
 
 
@@ -418,6 +421,7 @@ _INFO: dict[str, tuple[Callable[[Any], bool], str]] = {
     "n_legs": (lambda v: _count(v) and v >= 1, "an integer >= 1"),
     "events": (lambda v: isinstance(v, list), "a list of [time, leg, contact]"),
     "command_unit": (lambda v: v in _COMMAND_UNITS, f"one of {', '.join(_COMMAND_UNITS)}"),
+    "supply_unit": (lambda v: v in _SUPPLY_UNITS, f"one of {', '.join(_SUPPLY_UNITS)}"),
     "controller_time_median": (_number, "a number (s)"),
     "controller_time_p99": (_number, "a number (s)"),
     "wall_time": (_number, "a number (s)"),
@@ -447,12 +451,14 @@ class _Reader:
     def result(self, cls: type[Result]) -> Result:
         table = self.table()
         meta = table.schema.metadata or {}
-        self.format(meta)
+        fmt = self.format(meta)
         config_toml = self.text(meta, "config")
         info = self.json(meta, "result", dict)
         versions = self.json(meta, "versions", dict)
         if not all(isinstance(k, str) and isinstance(v, str) for k, v in versions.items()):
             raise self.error("metadata servohex.versions: expected names -> version strings")
+        if fmt != _FORMAT and "supply_unit" not in info and info.get("command_unit") in _LEGACY_SUPPLY_UNIT:
+            info["supply_unit"] = _LEGACY_SUPPLY_UNIT[info["command_unit"]]
         for key, (ok, expected) in _INFO.items():
             if key not in info:
                 raise self.error(f"metadata servohex.result has no {key!r}")
@@ -469,7 +475,7 @@ class _Reader:
         n = info["n_legs"]
         if config.n_legs != n:
             raise self.error(f"metadata servohex.result n_legs = {n} but its configuration has {config.n_legs} legs")
-        columns = self.columns(table, n, info["command_unit"])
+        columns = self.columns(table, n, info["command_unit"], info["supply_unit"])
         events = []
         for e in info["events"]:
             if not (
@@ -491,6 +497,7 @@ class _Reader:
             n_legs=n,
             events=events,
             command_unit=info["command_unit"],
+            supply_unit=info["supply_unit"],
             controller_time_median=info["controller_time_median"],
             controller_time_p99=info["controller_time_p99"],
             wall_time=info["wall_time"],
@@ -528,7 +535,7 @@ class _Reader:
         fmt = self.text(meta, "format")
         if fmt not in _FORMATS:
             raise self.error(f"format {fmt!r} is not one this version reads ({', '.join(_FORMATS)})")
-        if fmt == _FORMAT:
+        if fmt != "servohex.result/1":
             stored = meta.get(_KEYS["checksum"])
             if stored is None:
                 raise self.error(f"format {fmt} without servohex.checksum: damaged")
@@ -555,7 +562,7 @@ class _Reader:
             raise self.error(f"metadata servohex.{key} is a JSON {type(value).__name__}, expected an object")
         return value
 
-    def columns(self, table: Any, n: int, command_unit: str) -> dict[str, Array]:
+    def columns(self, table: Any, n: int, command_unit: str, supply_unit: str) -> dict[str, Array]:
         import pyarrow as pa
 
         expected = ["t", *(f"{s}_{d}" for s in _POSE_SERIES for d in DOF), *(f"{s}_{i}" for s in _LEG_SERIES for i in range(n))]
@@ -583,7 +590,7 @@ class _Reader:
             if field.type != pa.float64():
                 raise self.error(f"column {name!r} is {field.type}, expected double (float64)")
             unit = (field.metadata or {}).get(b"unit")
-            want = _unit(name, command_unit)
+            want = _unit(name, command_unit, supply_unit)
             if unit != want.encode():
                 raise self.error(f"column {name!r} has unit {unit!r}, expected {want!r}")
             column = table.column(name)

@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core
+from . import _core, user_controller as _controller
 from .config import Config, load
 from .result import EndStopEvent, Result
 from .signals import Signal
@@ -164,7 +164,7 @@ def simulate(
     *,
     signal: Signal,
     plant: str | None = None,
-    controller: str | None = None,
+    controller: str | Any | None = None,
     t_end: float | None = None,
     ts: float | None = None,
     integrator: str = "rk4",
@@ -194,6 +194,10 @@ def simulate(
             NMNPLV for a pneumatic config, NMHY for a hydraulic one.
         controller: controller name (see :func:`controllers`), case-insensitive; default PD
             for a pneumatic config, RATE (Nanua's PD on the limb lengths) for a hydraulic one.
+            Or a controller of your own: an object with ``step(t, measurements, reference)``
+            or a function of those arguments, with its ``sensors`` declared
+            (:mod:`servohex.user_controller`); an exception it raises stops the run with
+            SimulationError, the exception as ``__cause__``.
         t_end: end time (s); default the signal's duration.
         ts: controller sample time (s); default ``simulation.sample_time`` of the config.
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
@@ -303,9 +307,18 @@ def simulate_many(
     if isinstance(runs, (Mapping, str, bytes)):
         raise _core.ArgumentError("argument: runs must be a sequence of dicts of simulate() arguments")
     specs, contexts = [], []
+    owners: dict[int, int] = {}
     for k, run in enumerate(list(runs)):
         kwargs = {**common, **dict(run)}
         try:
+            own = kwargs.get("controller")
+            # a function holds no state of its own (a closure's is the caller's business)
+            if own is not None and not isinstance(own, str) and not inspect.isfunction(own):
+                if id(own) in owners:
+                    raise _core.ArgumentError(
+                        f"argument: runs {owners[id(own)]} and {k} share the controller object {own!r}; the runs are parallel: give each its own instance"
+                    )
+                owners[id(own)] = k
             unknown = sorted(set(kwargs) - _OPTIONS - {"config"})
             if unknown:
                 raise _core.ArgumentError(f"argument: unknown simulate() arguments {unknown}")
@@ -336,7 +349,7 @@ def _describe(
     *,
     signal: Signal,
     plant: str | None,
-    controller: str | None,
+    controller: str | Any | None,
     t_end: float | None,
     ts: float | None,
     integrator: str,
@@ -361,6 +374,7 @@ def _describe(
         raise _core.ArgumentError(f"argument: signal must be a servohex.signals.Signal, got {type(signal).__name__}")
     if signal.home is None:
         signal = signal.at_home(config)
+    own = None if controller is None or isinstance(controller, str) else _controller.adapter(controller, config.n_legs)
     options: dict[str, Any] = {
         "t_end": None if t_end is None else _number(t_end, "t_end"),
         "ts": None if ts is None else _number(ts, "ts"),
@@ -379,7 +393,8 @@ def _describe(
         config._inner,
         signal._inner,
         plant=None if plant is None else str(plant),
-        controller=None if controller is None else str(controller),
+        controller=None if controller is None or own is not None else str(controller),
+        controller_object=own,
         t_end=options["t_end"],
         sample_time=options["ts"],
         integrator=options["integrator"],
@@ -442,6 +457,7 @@ def _result(raw: _RunResult, context: dict[str, Any]) -> tuple[Result, BaseExcep
         supply_flow=raw["supply_flow"],
         events=[EndStopEvent(float(t), int(leg), int(c)) for t, leg, c in raw["events"]],
         command_unit=raw["command_unit"],
+        supply_unit=raw["supply_unit"],
         controller_time_median=float(raw["controller_time_median"]),
         controller_time_p99=float(raw["controller_time_p99"]),
         wall_time=float(raw["wall_time"]),

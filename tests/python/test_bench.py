@@ -27,7 +27,8 @@ def test_bench_measures_every_group_with_finite_positive_figures():
 def test_bench_times_every_controller_the_preset_hosts():
     rows = bench(repeat=1, batch=200, sim_seconds=0.2, controllers=None)
     timed = [r.name for r in rows if r.group == "controller step"]
-    assert timed == sx.controllers("hahn-map")  # Nanua's schemes are not hosted: not listed
+    # Nanua's schemes are not hosted: not listed; then the cost of calling a Python controller
+    assert timed == [*sx.controllers("hahn-map"), "Python controller call"]
     assert all(math.isfinite(r.median) for r in rows if r.group == "controller step")
 
 
@@ -61,7 +62,7 @@ def test_bench_command_writes_markdown_and_json_with_the_cost_order(tmp_path):
     code = main(["bench", "--repeat", "1", "--batch", "200", "--sim-seconds", "0.2", "--controllers", four, "--out", str(tmp_path)])
     assert code == 0
     record = json.loads((tmp_path / "bench.json").read_text())
-    assert [r["name"] for r in record["rows"]][-4:] == four.split(",")
+    assert [r["name"] for r in record["rows"]][-5:] == [*four.split(","), "Python controller call"]
     (check,) = record["checks"]
     assert check["claim"].startswith("controller cost PD < MS < CF-RM < FL-RMNP") and isinstance(check["holds"], bool)
     report = (tmp_path / "bench.md").read_text()

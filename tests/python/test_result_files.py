@@ -170,9 +170,20 @@ def test_every_writer_goes_through_the_atomic_helper(tmp_path, run, monkeypatch)
 def test_files_carry_page_checksums_and_a_metadata_checksum(saved):
     path, _ = saved
     meta = pq.read_schema(path).metadata
-    assert meta[b"servohex.format"] == b"servohex.result/2"
+    assert meta[b"servohex.format"] == b"servohex.result/3"
     assert meta[b"servohex.checksum"] == _checksum(meta).encode()
     assert len(meta[b"servohex.checksum"]) == 64
+
+
+def test_the_supply_unit_is_stored_and_a_file_of_format_2_still_loads(saved, tmp_path, run):
+    path, _ = saved
+    assert run.supply_unit == "kg/s" and sx.Result.load(path).supply_unit == "kg/s"
+    # a /2 file has no supply unit: it is that of the valves of its command unit
+    old = rewrite(path, tmp_path / "old.parquet", info=lambda d: d.pop("supply_unit"), meta=lambda m: m.update({b"servohex.format": b"servohex.result/2"}))
+    assert sx.Result.load(old).supply_unit == "kg/s"
+    # a /3 file must carry it, and one the plants do not give is refused
+    file_error(rewrite(path, tmp_path / "none.parquet", info=lambda d: d.pop("supply_unit")), "no 'supply_unit'")
+    file_error(rewrite(path, tmp_path / "litres.parquet", info=lambda d: d.update(supply_unit="l/min")), "supply_unit = 'l/min'")
 
 
 def test_a_flipped_byte_in_a_data_page_is_a_file_error(saved, tmp_path, run):

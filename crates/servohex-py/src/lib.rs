@@ -11,13 +11,16 @@ macro_rules! add_functions {
 
 mod actuator;
 mod config;
+mod controller;
 mod conv;
 mod errors;
 mod mechanics;
 mod metrics;
 mod platform;
+mod realtime;
 mod signals;
 mod simulation;
+mod stepping;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -29,6 +32,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     signals::register(m)?;
     mechanics::register(m)?;
     simulation::register(m)?;
+    realtime::register(m)?;
+    stepping::register(m)?;
     metrics::register(m)?;
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! a dict of numpy arrays; `python/servohex/simulation.py` and `result.py` document it.
 
 use crate::config::PyConfig;
+use crate::controller::{PyController, Raised};
 use crate::conv;
 use crate::errors::to_py;
 use crate::signals::PySignal;
@@ -25,6 +26,11 @@ use std::time::Duration;
 pub(crate) struct Job {
     pub(crate) run: Run,
     pub(crate) signal: Arc<dyn Signal>,
+    /// The exception of a Python controller that stopped the run.
+    pub(crate) raised: Raised,
+    /// Whether the controller is written in Python: the run then keeps the GIL (the controller
+    /// needs it every sample) and Ctrl-C reaches it as KeyboardInterrupt in its own code.
+    pub(crate) python: bool,
 }
 
 impl Job {
@@ -51,7 +57,7 @@ impl PyRunSpec {
 
 // names and options => (RunSpec, what they resolved to), or the error of the first bad one
 #[pyfunction]
-#[pyo3(signature = (config, signal, *, plant, controller, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
+#[pyo3(signature = (config, signal, *, plant, controller, controller_object, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
     decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec<'py>(
@@ -60,6 +66,7 @@ fn run_spec<'py>(
     signal: &Bound<'py, PySignal>,
     plant: Option<String>,
     controller: Option<String>,
+    controller_object: Option<Bound<'py, PyAny>>,
     t_end: Option<f64>,
     sample_time: Option<f64>,
     integrator: &str,
@@ -104,7 +111,13 @@ fn run_spec<'py>(
         pose_from_fk,
     };
     let signal = signal.get().inner.clone();
-    let run = spec.build(&config.get().inner, signal.as_ref()).map_err(to_py)?;
+    let raised = Raised::default();
+    let python = controller_object.is_some();
+    let custom = match controller_object {
+        Some(adapter) => Some(Box::new(PyController::from_adapter(&adapter, raised.clone())?) as Box<dyn control::Controller>),
+        None => None,
+    };
+    let run = spec.build_with(&config.get().inner, signal.as_ref(), custom).map_err(to_py)?;
     let r = &run.resolved;
     let d = PyDict::new(py);
     d.set_item("plant", r.plant.name)?;
@@ -120,13 +133,13 @@ fn run_spec<'py>(
     if let sim::Integrator::Rk4 { substeps } = r.options.integrator {
         d.set_item("substeps", substeps)?;
     }
-    Ok((PyRunSpec { job: Mutex::new(Some(Job { run, signal })) }, d))
+    Ok((PyRunSpec { job: Mutex::new(Some(Job { run, signal, raised, python })) }, d))
 }
 
 // `work` on a scoped thread while this thread, without the GIL, looks for a pending signal
 // (Ctrl-C) every 20 ms (woken at once when the work ends); when Python's handler raises,
 // `stop` is set and the runs end at their next interrupt check with their partial results
-fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce() -> T + Send) -> T {
+pub(crate) fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce() -> T + Send) -> T {
     py.detach(|| {
         let waiter = std::thread::current();
         std::thread::scope(|s| {
@@ -149,8 +162,9 @@ fn interruptible<T: Send>(py: Python<'_>, stop: &AtomicBool, work: impl FnOnce()
     })
 }
 
-// RunResult => dict of arrays; `error` is the exception the error maps to (or None)
-fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict>> {
+// RunResult => dict of arrays; `error` is the exception the error maps to (or None), with the
+// exception of a Python controller that stopped the run as its __cause__
+pub(crate) fn result_dict<'py>(py: Python<'py>, r: RunResult, raised: &Raised) -> PyResult<Bound<'py, PyDict>> {
     let n = r.n_legs;
     let rec = &r.recording;
     let d = PyDict::new(py);
@@ -158,6 +172,7 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
     d.set_item("controller", r.controller.as_str())?;
     d.set_item("n_legs", n)?;
     d.set_item("command_unit", r.command.unit())?;
+    d.set_item("supply_unit", r.command.supply_unit())?;
     d.set_item("t", numpy::PyArray1::from_slice(py, &rec.t))?;
     for (name, v) in [
         ("pose", &rec.pose),
@@ -187,10 +202,19 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
     d.set_item("accepted_steps", r.integrator.accepted)?;
     d.set_item("rejected_steps", r.integrator.rejected)?;
     match r.error {
-        Some(e) => d.set_item("error", to_py(e).into_value(py))?,
+        Some(e) => d.set_item("error", exception(py, e, raised))?,
         None => d.set_item("error", py.None())?,
     }
     Ok(d)
+}
+
+// the core's error as a Python exception, caused by the controller's exception if it raised one
+pub(crate) fn exception(py: Python<'_>, e: Error, raised: &Raised) -> Py<pyo3::exceptions::PyBaseException> {
+    let err = to_py(e);
+    if let Some(cause) = raised.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        err.set_cause(py, Some(cause));
+    }
+    err.into_value(py)
 }
 
 // RunSpec => dict (GIL released while it runs; Ctrl-C stops it with its partial result)
@@ -198,8 +222,8 @@ fn result_dict<'py>(py: Python<'py>, r: RunResult) -> PyResult<Bound<'py, PyDict
 fn simulate<'py>(py: Python<'py>, spec: &Bound<'py, PyRunSpec>) -> PyResult<Bound<'py, PyDict>> {
     let mut job = spec.get().take()?;
     let stop = AtomicBool::new(false);
-    let r = interruptible(py, &stop, || job.run(&stop));
-    result_dict(py, r)
+    let r = if job.python { job.run(&stop) } else { interruptible(py, &stop, || job.run(&stop)) };
+    result_dict(py, r, &job.raised)
 }
 
 // [RunSpec] => [dict], in order, run in parallel on all cores (GIL released; Ctrl-C stops all)
@@ -208,7 +232,7 @@ fn simulate_many<'py>(py: Python<'py>, specs: Vec<Bound<'py, PyRunSpec>>) -> PyR
     let jobs = specs.iter().map(|s| s.get().take().map(Mutex::new)).collect::<PyResult<Vec<_>>>()?;
     let stop = AtomicBool::new(false);
     let results = interruptible(py, &stop, || sim::simulate_many(jobs.len(), |k| jobs[k].lock().unwrap_or_else(|e| e.into_inner()).run(&stop)));
-    results.into_iter().map(|r| result_dict(py, r)).collect()
+    results.into_iter().zip(&jobs).map(|(r, job)| result_dict(py, r, &job.lock().unwrap_or_else(|e| e.into_inner()).raised)).collect()
 }
 
 // the registries: plants, controllers (with command), valves, integrators, sensors

@@ -121,7 +121,7 @@ fn hydraulic_benches(c: &mut Criterion) {
 fn bench_run_benches(c: &mut Criterion) {
     let hahn = Config::preset("hahn-map").unwrap();
     // the bench plant's right-hand side, as RK4 calls it: one pneumatic leg moving a mass
-    let plant = ActuatorBench::pneumatic(&hahn, &BenchSetup::default()).unwrap();
+    let plant = ActuatorBench::pneumatic(hahn.validated().unwrap(), &BenchSetup::default()).unwrap();
     let mut x = State::zeros();
     x[0] = 0.08;
     x[1] = 0.12;

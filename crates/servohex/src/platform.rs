@@ -2,7 +2,7 @@
 //! all 1 + 2n bodies, built once from a validated [`Config`]. Algorithms take it by
 //! reference (model/data split as in Pinocchio); nothing here changes during a run.
 
-use crate::config::{Config, LegType, RigidBody};
+use crate::config::{Config, LegType, RigidBody, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use nalgebra::{Matrix3, Vector3, Vector6};
@@ -89,9 +89,13 @@ pub struct Platform {
 }
 
 impl Platform {
-    /// Builds the model from a configuration (validated again here).
+    /// Builds the model from a configuration, validated here ([`Config::validated`]).
     pub fn new(cfg: &Config) -> Result<Platform> {
-        cfg.validate()?;
+        Ok(Platform::of(cfg.validated()?))
+    }
+
+    /// Builds the model from a validated configuration.
+    pub fn of(cfg: Valid<'_>) -> Platform {
         let g = &cfg.geometry;
         let n = cfg.n_legs();
         let zero = Vector3::zeros();
@@ -123,7 +127,7 @@ impl Platform {
         if let Some(p) = &cfg.payload {
             table = table.combined(&Body::from_config(p));
         }
-        Ok(Platform {
+        Platform {
             n,
             leg_type: g.leg_type,
             base_joints,
@@ -137,7 +141,7 @@ impl Platform {
             pistons,
             gravity: cfg.gravity,
             home_pose: Vector6::from_column_slice(&g.home_pose),
-        })
+        }
     }
 
     /// A copy whose housings and pistons have zero mass and inertia (Hahn eq. 6a, Hahn eq. 6b).

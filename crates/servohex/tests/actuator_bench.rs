@@ -218,7 +218,7 @@ fn the_bench_is_a_one_leg_plant_of_the_loop() {
     use servohex::plant::{Plant, State};
     let cfg = hahn();
     let setup = BenchSetup { mass: 30.0, inclination: 0.5, zdot0: 0.2, ..BenchSetup::default() };
-    let plant = ActuatorBench::pneumatic(&cfg, &setup).unwrap();
+    let plant = ActuatorBench::pneumatic(cfg.validated().unwrap(), &setup).unwrap();
     assert_eq!((plant.n_legs(), plant.n_states()), (1, 8));
     assert_eq!(plant.state_names(), ["z [m]", "zdot [m/s]", "p_i", "p_ii", "temp_i", "temp_ii", "x_v", "v_v"]);
     // the start ignores the pose: mid-stroke, the given velocity, p_II at the mean of the
@@ -248,7 +248,7 @@ fn the_bench_is_a_one_leg_plant_of_the_loop() {
         servohex::sim::RunOptions { t_end: 0.01, sample_time: 1e-3, integrator: servohex::sim::Integrator::Rk4 { substeps: 1 }, decimation: 1, settle: 0.0 };
     let run = servohex::sim::simulate(&plant, fl.as_mut(), &signal, &mut servohex::plant::sensors::SensorChain::ideal(), &options);
     assert!(matches!(&run.error, Some(Error::Argument(m)) if m.contains("sensor")), "{:?}", run.error);
-    let h = ActuatorBench::hydraulic(&nanua(), &BenchSetup::default()).unwrap();
+    let h = ActuatorBench::hydraulic(nanua().validated().unwrap(), &BenchSetup::default()).unwrap();
     assert_eq!((h.n_states(), h.command().unit()), (6, "A"));
 }
 

@@ -56,7 +56,7 @@ impl Ode<12> for Mechanics<'_> {
 fn excursions(model: Model, dof: usize, a: f64) -> Vector6<f64> {
     let cfg = Config::preset("hahn-map").unwrap();
     let platform = Platform::new(&cfg).unwrap();
-    let cf = ComputedForce::new(&cfg, &platform, model).unwrap();
+    let cf = ComputedForce::new(cfg.validated().unwrap(), &platform, model).unwrap();
     let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
     let signal = OneDof { home, dof, a, w: 2.0 * std::f64::consts::PI * 1.5 };
     let act = Actuation::uniform(&platform, 1.0, cfg.friction.viscous).unwrap();

@@ -27,7 +27,7 @@ fn model_config(measured_acceleration: bool, poles: [f64; 3]) -> Config {
 
 /// Hahn's RMNP (Hahn eq. 18): viscous friction only, Hahn's chambers, TV, no end stops.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
-    ActuatedPlant::rmnp(cfg).unwrap()
+    ActuatedPlant::rmnp(cfg.validated().unwrap()).unwrap()
 }
 
 fn home(cfg: &Config) -> Vector6<f64> {
@@ -38,7 +38,7 @@ fn home(cfg: &Config) -> Vector6<f64> {
 fn alpha_and_beta_match_finite_differences_of_phi3() {
     let cfg = model_config(false, [-20.0, -30.0, -40.0]);
     let plant = rmnp(&cfg);
-    let fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let fl = FlRmnp::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let model = fl.model();
     // a moving state away from rest: pose offset, velocity, unequal pressures
     let mut x = plant.equilibrium(&(home(&cfg) + Vector6::new(0.01, -0.008, 0.015, 0.02, -0.03, 0.04))).unwrap();
@@ -99,7 +99,7 @@ fn tracking_error_decays_at_the_placed_poles_on_rmnp() {
     for measured in [false, true] {
         let cfg = model_config(measured, poles);
         let plant = rmnp(&cfg);
-        let mut fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+        let mut fl = FlRmnp::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
         let offset = Vector6::new(2e-3, -1.5e-3, 3e-3, 4e-3, -3e-3, 5e-3);
         let signal = Offset { home: home(&cfg), offset };
         // the law is designed in continuous time: sample fast (5 kHz) so that the hold adds
@@ -147,7 +147,7 @@ impl Ode<{ servohex::plant::MAX_STATES }> for Loop<'_> {
 /// following `signal`; returns the per-leg pressure sums p_I + p_II at every sample.
 fn pressure_sums(cfg: &Config, dp: f64, signal: &dyn Signal, t_end: f64) -> Vec<[f64; 6]> {
     let plant = rmnp(cfg);
-    let mut fl = FlRmnp::new(cfg, &Platform::new(cfg).unwrap()).unwrap();
+    let mut fl = FlRmnp::new(cfg.validated().unwrap(), &Platform::new(cfg).unwrap()).unwrap();
     let mut x = plant.equilibrium(&home(cfg)).unwrap();
     for i in 0..6 {
         x[12 + 6 * i] += dp;
@@ -222,7 +222,7 @@ fn jerk_feed_forward_gives_tracking_without_lag_on_rmnp() {
     let poles = [-30.0, -45.0, -60.0];
     let cfg = model_config(false, poles);
     let plant = rmnp(&cfg);
-    let mut fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let mut fl = FlRmnp::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let (a, w) = (0.02, 2.0 * std::f64::consts::PI);
     let heave = Heave { home: home(&cfg), a, w };
     let dt = 2e-4;

@@ -55,7 +55,7 @@ fn command(plant: &LinearPlant, c: &mut dyn Controller, x: &State, r: &Reference
 /// K = ∂u/∂x by differences of the law (affine, so exact to round-off).
 fn scaled_closed_loop(cfg: &Config) -> DMatrix<f64> {
     let platform = Platform::new(cfg).unwrap();
-    let plant = LinearPlant::new(cfg).unwrap();
+    let plant = LinearPlant::new(cfg.validated().unwrap()).unwrap();
     let mut fl = control::build(cfg, &platform, "FL-LMLP").unwrap();
     let (n, dim) = (platform.n, 12 + platform.n);
     let x0 = plant.equilibrium(&home(cfg)).unwrap();
@@ -135,7 +135,7 @@ impl Ode<{ servohex::plant::MAX_STATES }> for ContinuousLoop<'_> {
 fn an_offset_in_one_dof_decays_at_its_poles_and_leaves_the_others_at_rest() {
     let cfg = lmlp_config(Config::preset("hahn-map").unwrap(), true);
     let platform = Platform::new(&cfg).unwrap();
-    let plant = LinearPlant::new(&cfg).unwrap();
+    let plant = LinearPlant::new(cfg.validated().unwrap()).unwrap();
     let dt = 1e-3;
     for dof in 0..6 {
         let mut fl = control::build(&cfg, &platform, "FL-LMLP").unwrap();
@@ -160,14 +160,14 @@ fn an_offset_in_one_dof_decays_at_its_poles_and_leaves_the_others_at_rest() {
 
 /// Hahn's RMNP (Hahn eq. 18): the nonlinear model LMLP linearises.
 fn rmnp(cfg: &Config) -> ActuatedPlant<servohex::actuator::PneumaticModel> {
-    ActuatedPlant::rmnp(cfg).unwrap()
+    ActuatedPlant::rmnp(cfg.validated().unwrap()).unwrap()
 }
 
 #[test]
 fn scheduled_model_matches_finite_differences_of_rmnp_away_from_rest() {
     let cfg = Config::preset("hahn-map").unwrap().replace(&[("friction.coulomb", "0.0"), ("friction.static_force", "0.0")]).unwrap();
     let platform = Platform::new(&cfg).unwrap();
-    let lmlp = Lmlp::new(&cfg, &platform).unwrap();
+    let lmlp = Lmlp::new(cfg.validated().unwrap(), &platform).unwrap();
     let plant = rmnp(&cfg);
     // an unbalanced point: pose away from home, load pressures away from the static ones,
     // pressure levels away from p_S + p_R
@@ -226,7 +226,7 @@ fn gs_lmlp_equals_fl_lmlp_at_home_and_differs_away() {
     for measured in [false, true] {
         let cfg = lmlp_config(Config::preset("hahn-map").unwrap(), measured);
         let platform = Platform::new(&cfg).unwrap();
-        let plant = LinearPlant::new(&cfg).unwrap();
+        let plant = LinearPlant::new(cfg.validated().unwrap()).unwrap();
         let mut fl = control::build(&cfg, &platform, "FL-LMLP").unwrap();
         let mut gs = control::build(&cfg, &platform, "GS-LMLP").unwrap();
         let h = home(&cfg);

@@ -54,7 +54,7 @@ fn assert_repeated_poles(a: &nalgebra::DMatrix<f64>, poles: &[f64], n: usize, to
 #[test]
 fn ms_gains_place_the_preset_poles_on_every_leg_space_mode() {
     let cfg = Config::preset("hahn-map").unwrap();
-    let ms = MultiSensor::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let ms = MultiSensor::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let m = ms.model();
     for i in 0..6 {
         // the model: a slow air-spring mode and a valve gain of the expected sign
@@ -70,7 +70,7 @@ fn ms_gains_place_the_preset_poles_on_every_leg_space_mode() {
 #[test]
 fn pvg_gains_place_the_preset_poles_on_every_leg_space_mode_with_the_valve() {
     let cfg = Config::preset("hahn-map").unwrap();
-    let pvg = Pvg::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let pvg = Pvg::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let design = cfg.control.pvg.as_ref().unwrap();
     // the state mixes m and m/s² with spool metres: singular values span 1e-14 … 4e6
     assert_repeated_poles(&pvg.closed_loop_matrix(), &design.poles, 6, 1e-12, "PVG");
@@ -93,7 +93,7 @@ fn cf_and_fl_gains_place_the_preset_poles_on_their_chains() {
     for (dof, p) in cf.poles.iter().enumerate() {
         assert_eq!([k1[dof], k2[dof]], place_chain(p), "CF dof {dof}");
     }
-    let fl = FlRmnp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let fl = FlRmnp::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let (k1, k2, k3) = fl.gains();
     let fl_poles = &cfg.control.fl.as_ref().unwrap().poles;
     for (dof, p) in fl_poles.iter().enumerate() {
@@ -102,7 +102,7 @@ fn cf_and_fl_gains_place_the_preset_poles_on_their_chains() {
     }
     // FL-RMNP and FL-LMLP share one error dynamics: the same chain gains
     assert_eq!([k1, k2, k3], chain_gains(fl_poles));
-    let lmlp = FlLmlp::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let lmlp = FlLmlp::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     assert_eq!(lmlp.law().gains(), (k1, k2, k3));
 }
 

@@ -32,7 +32,7 @@ struct Logged {
 
 impl Logged {
     fn new(cfg: &Config) -> Logged {
-        Logged { sm: SlidingMode::new(cfg, &Platform::new(cfg).unwrap()).unwrap(), log: Vec::new() }
+        Logged { sm: SlidingMode::new(cfg.validated().unwrap(), &Platform::new(cfg).unwrap()).unwrap(), log: Vec::new() }
     }
 
     /// Samples with some DOF outside its boundary layer.
@@ -116,7 +116,7 @@ fn max_command_difference(a: &RunResult, b: &RunResult) -> f64 {
 #[test]
 fn design_numbers_of_the_preset() {
     let cfg = hahn();
-    let sm = SlidingMode::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let sm = SlidingMode::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     // λ_Φ = 1/(3 (2 ζ/ω_v + T_s/2)) = 1/(3 (1.4/628 + 0.5e-3)) s⁻¹
     let want = 1.0 / (3.0 * (1.4 / 628.0 + 0.5e-3));
     assert!((sm.layer_bandwidth() - want).abs() < 1e-9 && (sm.layer_bandwidth() - 122.1).abs() < 0.1, "λ_Φ = {}", sm.layer_bandwidth());
@@ -125,7 +125,7 @@ fn design_numbers_of_the_preset() {
     // RM's leg inertia alone (δ = 0): the pistons and housings add about a tenth to the moved
     // inertia, |E0_jj| = a_j/(1 + a_j) with a_j the legs' share
     let rm_only = cfg.replace(&[("control.sm.mass_uncertainty", "0.0")]).unwrap();
-    let e0 = *SlidingMode::new(&rm_only, &Platform::new(&rm_only).unwrap()).unwrap().coupling();
+    let e0 = *SlidingMode::new(rm_only.validated().unwrap(), &Platform::new(&rm_only).unwrap()).unwrap().coupling();
     println!("|E| = {e:.3}|E| at delta = 0: {e0:.3}G = {g:.3}");
     for j in 0..6 {
         assert!(e0[(j, j)] > 0.05 && e0[(j, j)] < 0.2, "|E0|[{j}][{j}] = {}", e0[(j, j)]);
@@ -144,7 +144,7 @@ fn design_limits_are_named_errors() {
     let cfg = hahn();
     // the reaching pole must be slower than the layer's −122.1 rad/s: a design limit of SM, so
     // the config stays valid for every other controller
-    let design_error = |c: &Config| SlidingMode::new(c, &Platform::new(c).unwrap()).err().map(|e| e.to_string()).unwrap_or_default();
+    let design_error = |c: &Config| SlidingMode::new(c.validated().unwrap(), &Platform::new(c).unwrap()).err().map(|e| e.to_string()).unwrap_or_default();
     let err = design_error(&cfg.replace(&[("control.sm.reaching_pole", "-130.0")]).unwrap());
     assert!(err.contains("control.sm.reaching_pole") && err.contains("-130") && err.contains("122.1"), "{err}");
     // a slower valve lowers the limit: 60 rad/s is then too fast
@@ -154,7 +154,7 @@ fn design_limits_are_named_errors() {
     assert!(err.contains("control.sm.mass_uncertainty") && err.contains("< 1"), "{err}");
     // a mass uncertainty so large that no switching gain covers it
     let wide = cfg.replace(&[("control.sm.mass_uncertainty", "0.7")]).unwrap();
-    let err = SlidingMode::new(&wide, &Platform::new(&wide).unwrap()).unwrap_err().to_string();
+    let err = SlidingMode::new(wide.validated().unwrap(), &Platform::new(&wide).unwrap()).unwrap_err().to_string();
     assert!(err.contains("control.sm.mass_uncertainty") && err.contains("0.7") && err.contains("spectral radius"), "{err}");
 }
 
@@ -176,7 +176,7 @@ fn law_is_fl_with_the_layer_pole_inside_and_fl_plus_the_held_switching_outside()
     // FL-RMNP's with λ1, λ2, −ρ and the reference jerk raised by the switching K sat(σ/Φ)
     let cfg = hahn();
     let m = moving_measurements(&cfg);
-    let mut sm = SlidingMode::new(&cfg, &Platform::new(&cfg).unwrap()).unwrap();
+    let mut sm = SlidingMode::new(cfg.validated().unwrap(), &Platform::new(&cfg).unwrap()).unwrap();
     let mut fl_layer = fl(&fl_with_layer_pole(&cfg));
     let mut fl_rho = {
         let mut c = cfg.clone();

@@ -289,3 +289,89 @@ fn scaled_up_signals_fail_naming_time_leg_and_amount() {
     let msg = check_feasibility(&platform, &low, &limits).unwrap_err().to_string();
     assert!(msg.contains("at t = 0.0000 s") && msg.contains("lower limit"), "{msg}");
 }
+
+mod description {
+    //! Signals described as TOML ([`servohex::signals::description`]): the same signal as its
+    //! constructor, and errors that say what is allowed.
+    use super::*;
+    use servohex::signals::{signal_from_toml, EarthquakeSource, SyntheticParams};
+
+    // bit for bit at times before, inside and after the signal
+    fn same(described: &dyn Signal, direct: &dyn Signal) {
+        assert_eq!(described.duration(), direct.duration());
+        let d = direct.duration();
+        for t in [-1.0, 0.0, 0.013, 0.37, 0.29 * d, 0.5 * d, 0.83 * d, d, d + 2.0] {
+            assert_eq!(described.sample(t), direct.sample(t), "t = {t}");
+        }
+    }
+
+    fn error(text: &str) -> String {
+        signal_from_toml(text, &Vector6::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0)).err().expect("an error").to_string()
+    }
+
+    #[test]
+    fn a_described_signal_is_the_one_its_constructor_builds() {
+        let home = Vector6::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0);
+        let at = |text: &str| signal_from_toml(text, &home).unwrap();
+        let circle = Circle::new(home, CircleParams { radius: 0.03, axis: [1.0, 0.0, 1.0], turns: 1.5, ..Default::default() }).unwrap();
+        same(at("kind = \"circle\"\nradius = 0.03\naxis = [1, 0, 1]\nturns = 1.5").as_ref(), &circle);
+        same(
+            at("kind = 'ball'\nradius = 0.02\nperiod = 2.0").as_ref(),
+            &Ball::new(home, BallParams { radius: 0.02, period: 2.0, ..Default::default() }).unwrap(),
+        );
+        let cylinder = Cylinder::new(home, CylinderParams { height: 0.03, turns: 2.0, ..Default::default() }).unwrap();
+        same(at("kind = 'cylinder'\nheight = 0.03\nturns = 2").as_ref(), &cylinder);
+        let corners = CubeCorners::new(home, CubeCornersParams { edge: 0.04, order: vec![0, 7, 3], ..Default::default() }).unwrap();
+        same(at("kind = 'cube_corners'\nedge = 0.04\norder = [0, 7, 3]").as_ref(), &corners);
+        let sweep = SineSweep::new(home, SineSweepParams { f_end: 4.0, phase: [0.0, 0.5, 0.0, 0.0, 0.0, 1.0], ..Default::default() }).unwrap();
+        same(at("kind = 'sine_sweep'\nf_end = 4.0\nphase = [0, 0.5, 0, 0, 0, 1]").as_ref(), &sweep);
+        same(
+            at("kind = 'step'\ndof = 0\nheight = -0.004\nideal = true").as_ref(),
+            &Step::new(home, StepParams { dof: 0, height: -0.004, ideal: true, ..Default::default() }).unwrap(),
+        );
+        let synthetic = SyntheticParams { seed: 7, length: 8.0, ..Default::default() };
+        let quake =
+            Earthquake::new(home, EarthquakeParams { source: EarthquakeSource::Synthetic(synthetic), duration: 6.0, start: Some(0.5), ..Default::default() })
+                .unwrap();
+        same(at("kind = 'earthquake'\nduration = 6.0\nstart = 0.5\n[source]\nseed = 7\nlength = 8.0").as_ref(), &quake);
+        // the defaults are those of the parameter structs; `home` moves the signal
+        same(at("kind = 'circle'").as_ref(), &Circle::new(home, CircleParams::default()).unwrap());
+        let high = Vector6::new(0.0, 0.0, 0.55, 0.0, 0.0, 0.0);
+        same(at("kind = 'circle'\nhome = [0, 0, 0.55, 0, 0, 0]").as_ref(), &Circle::new(high, CircleParams::default()).unwrap());
+    }
+
+    #[test]
+    fn a_bad_description_says_what_is_allowed() {
+        let e = error("kind = \"spiral\"");
+        assert!(e.contains("\"spiral\"") && e.contains("circle, ball, cylinder, cube_corners, sine_sweep, step, earthquake"), "{e}");
+        let e = error("radius = 0.1");
+        assert!(e.contains("no kind") && e.contains("circle"), "{e}");
+        let e = error("kind = 3");
+        assert!(e.contains("kind = 3") && e.contains("string"), "{e}");
+        let e = error("kind = 'circle'\nradiu = 0.1");
+        assert!(
+            e.contains("unknown field `radiu`") && e.contains("`radius`, `axis`, `turns`, `period`, `ramp`, `approach`") && e.contains("kind, home"),
+            "{e}"
+        );
+        let e = error("kind = 'earthquake'\n[source]\nsed = 7");
+        assert!(e.contains("unknown field `sed`") && e.contains("`seed`"), "{e}");
+        // the constructor's range check, with the field's name
+        let e = error("kind = 'circle'\nradius = -0.01");
+        assert!(e.contains("circle.radius = -0.01") && e.contains("> 0"), "{e}");
+        let e = error("kind = 'step'\ndof = 6");
+        assert!(e.contains("step.dof = 6"), "{e}");
+        // types and lengths
+        let e = error("kind = 'circle'\nradius = 'big'");
+        assert!(e.contains("signal circle") && e.contains("expected f64") && e.contains("radius"), "{e}");
+        let e = error("kind = 'step'\ndof = -1");
+        assert!(e.contains("expected usize") && e.contains("dof"), "{e}");
+        let e = error("kind = 'circle'\naxis = [0, 0, 1, 5]");
+        assert!(e.contains("invalid length 4") && e.contains("axis"), "{e}");
+        let e = error("kind = 'circle'\nhome = [0, 0, 0.5]");
+        assert!(e.contains("signal home = [0, 0, 0.5]") && e.contains("6 numbers"), "{e}");
+        let e = error("kind = 'circle'\nradius = ");
+        assert!(e.contains("line 2"), "{e}");
+        let e = error(&format!("kind = 'circle'\n#{}", "x".repeat(70_000)));
+        assert!(e.contains("70017 bytes") && e.contains("at most 65536"), "{e}");
+    }
+}

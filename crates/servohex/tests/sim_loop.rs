@@ -229,8 +229,8 @@ mod stepping {
     //! The loop stepped sample by sample ([`servohex::sim::Simulation`]): the same result as
     //! `simulate` to the last bit, commands from outside, branching and starting again.
     use super::home;
-    use nalgebra::Vector6;
     use servohex::actuator::CommandKind;
+    use servohex::config::Valid;
     use servohex::control::{self, Controller, ControllerInfo, Pd, Pristine};
     use servohex::kinematics::LegVector;
     use servohex::plant::sensors::SensorSpec;
@@ -419,12 +419,13 @@ mod stepping {
         };
         control::register(
             info,
-            Arc::new(|cfg: &Config, p: &Platform| Ok(Box::new(Pristine::new(Scaled(Pd::new(p, &cfg.control.pd)?, 1.0))) as Box<dyn Controller>)),
+            Arc::new(|cfg: Valid<'_>, p: &Platform| Ok(Box::new(Pristine::new(Scaled(Pd::new(p, &cfg.control.pd)?, 1.0))) as Box<dyn Controller>)),
         )
         .unwrap();
-        let err = control::register(info, Arc::new(|_: &Config, _: &Platform| unreachable!())).unwrap_err().to_string();
+        let err = control::register(info, Arc::new(|_: Valid<'_>, _: &Platform| unreachable!())).unwrap_err().to_string();
         assert!(err.contains("taken"), "{err}");
-        let err = control::register(ControllerInfo { name: "has space", ..info }, Arc::new(|_: &Config, _: &Platform| unreachable!())).unwrap_err().to_string();
+        let err =
+            control::register(ControllerInfo { name: "has space", ..info }, Arc::new(|_: Valid<'_>, _: &Platform| unreachable!())).unwrap_err().to_string();
         assert!(err.contains("has space") && err.contains("letters"), "{err}");
         assert!(control::all().iter().any(|c| c.name == "PD-SCALED"));
         let signal = circle();
@@ -448,6 +449,5 @@ mod stepping {
         let both = Box::new(Scaled(Pd::new(&platform, &cfg.control.pd).unwrap(), 0.5));
         let err = RunSpec { controller: Some("PD".into()), ..spec }.build_with(&cfg, signal.as_ref(), Some(both)).err().unwrap().to_string();
         assert!(err.contains("expected one of them"), "{err}");
-        let _ = Vector6::<f64>::zeros();
     }
 }

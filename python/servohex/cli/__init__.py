@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, bench, compare, info, kinematics, reproduce, run
+from . import actuator, bench, compare, info, kinematics, realtime, reproduce, run
 
-COMMANDS = (info, kinematics, actuator, run, compare, reproduce, bench)
+COMMANDS = (info, kinematics, actuator, run, realtime, compare, reproduce, bench)
 
 PROG = "servohex"
 

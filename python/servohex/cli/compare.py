@@ -44,7 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=_names,
         default=list(HAHN_REPRESENTATIVES),
         metavar="C[,C...]",
-        help=f"controllers, comma-separated, case-insensitive; an unknown name is an error (default: {','.join(HAHN_REPRESENTATIVES)})",
+        help=(
+            "controllers, comma-separated, case-insensitive, or your own as file.py:Name or module:Name (a class called with the config, "
+            f"a controller object or function); an unknown name is an error (default: {','.join(HAHN_REPRESENTATIVES)})"
+        ),
     )
     parser.add_argument("--t-end", type=float, metavar="S", help="end time of every run in s (default: each signal's duration)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the results, figures, table and manifest.json")
@@ -64,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = load(args.preset)
     plant = args.plant or plants(cfg)[0]
     signals = [build_signal(s, cfg) for s in args.signal]  # unknown names fail before any run
-    controllers = [controller_name(c) for c in args.controllers]
+    controllers = [c if ":" in c else controller_name(c) for c in args.controllers]
     command = [
         "servohex",
         "compare",

@@ -30,12 +30,31 @@ impl CommandKind {
         }
     }
 
+    /// The kind whose quantity is `name` ("voltage", "current", "spool position"), or an
+    /// error listing them.
+    pub fn from_quantity(name: &str) -> Result<CommandKind> {
+        CommandKind::ALL.into_iter().find(|k| k.quantity() == name).ok_or_else(|| {
+            let all: Vec<String> = CommandKind::ALL.iter().map(|k| format!("\"{}\" ({})", k.quantity(), k.unit())).collect();
+            Error::Argument(format!("command \"{name}\" is not a valve command; expected one of {}", all.join(", ")))
+        })
+    }
+
     /// The SI unit, e.g. "A".
     pub fn unit(self) -> &'static str {
         match self {
             CommandKind::Voltage => "V",
             CommandKind::Current => "A",
             CommandKind::SpoolPosition => "m",
+        }
+    }
+
+    /// The unit of the supply flow through the valves that read this command: air mass flow
+    /// (kg/s) for the pneumatic valve (Hahn eq. 12), oil volume flow (m³/s) for the hydraulic
+    /// ones (Nanua app. B).
+    pub fn supply_unit(self) -> &'static str {
+        match self {
+            CommandKind::Voltage => "kg/s",
+            CommandKind::Current | CommandKind::SpoolPosition => "m^3/s",
         }
     }
 

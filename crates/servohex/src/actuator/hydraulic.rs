@@ -42,7 +42,7 @@
 //! every flow and the force use p.
 
 use super::servovalve::{spool_acceleration, HydraulicValveKind, SpoolValveModel};
-use crate::config::Config;
+use crate::config::{Config, Hydraulic, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::c;
 use nalgebra::RealField;
@@ -85,8 +85,13 @@ impl HydraulicModel {
     /// `hydraulic.ambient_pressure`. The config is validated ([`Config::validate`]: a positive
     /// dead volume, …), which is the one place of every rule on its values.
     pub fn new(cfg: &Config, valve: HydraulicValveKind) -> Result<HydraulicModel> {
-        let h = cfg.hydraulic.as_ref().ok_or_else(|| Error::config("hydraulic", "absent", "a [hydraulic] section for a hydraulic actuator model"))?;
-        cfg.validate()?;
+        section(cfg)?;
+        HydraulicModel::of(cfg.validated()?, valve)
+    }
+
+    /// Builds the actuator from a validated config with a `[hydraulic]` section.
+    pub fn of(cfg: Valid<'_>, valve: HydraulicValveKind) -> Result<HydraulicModel> {
+        let h = section(&cfg)?;
         let full = PI / 4.0 * h.bore * h.bore;
         Ok(HydraulicModel {
             supply_pressure: h.supply_pressure,
@@ -133,6 +138,11 @@ impl HydraulicModel {
     pub fn rest_state(&self, p_i: f64, p_ii: f64) -> HydraulicState<f64> {
         HydraulicState { p_i, p_ii, x_s: 0.0, v_s: 0.0 }
     }
+}
+
+/// The `[hydraulic]` section of a config, or the error that it is absent.
+fn section(cfg: &Config) -> Result<&Hydraulic> {
+    cfg.hydraulic.as_ref().ok_or_else(|| Error::config("hydraulic", "absent", "a [hydraulic] section for a hydraulic actuator model"))
 }
 
 /// State of one hydraulic actuator. Flat order: π_I, π_II (Pa), x_s (m), ẋ_s (m/s).

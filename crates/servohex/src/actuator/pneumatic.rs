@@ -50,7 +50,7 @@
 //! controller faces. Hahn's form remains selectable for reproducing the paper's plant.
 
 use super::valve::{lv_acceleration, orifice_areas, tv_spool, PneumaticValveModel, SpoolSide, ValveDynamics};
-use crate::config::Config;
+use crate::config::{Config, Pneumatic, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::c;
 use nalgebra::RealField;
@@ -114,8 +114,13 @@ impl PneumaticModel {
     /// validated ([`Config::validate`]: positive dead volumes, κ > 1, …), which is the one
     /// place of every rule on its values.
     pub fn new(cfg: &Config, dynamics: ValveDynamics, formulation: ChamberFormulation) -> Result<PneumaticModel> {
-        let p = cfg.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for a pneumatic actuator model"))?;
-        cfg.validate()?;
+        section(cfg)?;
+        PneumaticModel::of(cfg.validated()?, dynamics, formulation)
+    }
+
+    /// Builds the actuator model from a validated config with a `[pneumatic]` section.
+    pub fn of(cfg: Valid<'_>, dynamics: ValveDynamics, formulation: ChamberFormulation) -> Result<PneumaticModel> {
+        let p = section(&cfg)?;
         let full = PI / 4.0 * p.bore * p.bore;
         Ok(PneumaticModel {
             supply_pressure: p.supply_pressure,
@@ -163,6 +168,11 @@ impl PneumaticModel {
     pub fn cp(&self) -> f64 {
         self.kappa * self.gas_constant / (self.kappa - 1.0)
     }
+}
+
+/// The `[pneumatic]` section of a config, or the error that it is absent.
+fn section(cfg: &Config) -> Result<&Pneumatic> {
+    cfg.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for a pneumatic actuator model"))
 }
 
 /// State of one pneumatic actuator: its part of x_A (Hahn eq. 14b) and the chamber temperatures.

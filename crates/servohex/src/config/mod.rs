@@ -11,7 +11,7 @@ mod presets;
 mod validate;
 
 pub use presets::{preset_names, preset_toml};
-pub use validate::{scalar_rules, ScalarRule};
+pub use validate::{scalar_rules, ScalarRule, Valid};
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};

@@ -9,7 +9,8 @@
 //! one table, [`scalar_rules`]; vectors, matrices and rules between keys follow it in code.
 //!
 //! Validation is the one place for each rule: the actuator, mechanics and controller models
-//! are built from a validated config and do not repeat these checks.
+//! are built from a validated config and do not repeat these checks. They take it as a
+//! [`Valid`], the proof that [`Config::validated`] passed, so a run validates its config once.
 
 use super::{Config, Hydraulic, LegType, Mat3, Pneumatic, RigidBody, Vec3};
 use crate::error::{Error, Result};
@@ -268,7 +269,27 @@ fn pole(field: &str, v: f64) -> Result<()> {
 
 const DOF_NAMES: [&str; 6] = ["x", "y", "z", "phi", "theta", "psi"];
 
+/// A config that passed [`Config::validate`], borrowed: only [`Config::validated`] makes one,
+/// and while it lives the config cannot change. Constructors that take it trust every range
+/// of this module and do not check again; those that take a `&Config` validate it first.
+#[derive(Debug, Clone, Copy)]
+pub struct Valid<'a>(&'a Config);
+
+impl std::ops::Deref for Valid<'_> {
+    type Target = Config;
+
+    fn deref(&self) -> &Config {
+        self.0
+    }
+}
+
 impl Config {
+    /// Checks every value ([`Config::validate`]) and returns the proof that they passed.
+    pub fn validated(&self) -> Result<Valid<'_>> {
+        self.validate()?;
+        Ok(Valid(self))
+    }
+
     /// Checks every value; the first violation is returned.
     pub fn validate(&self) -> Result<()> {
         self.validate_names()?;

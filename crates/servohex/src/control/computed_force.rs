@@ -32,7 +32,7 @@ use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::{t0, velocity_from_pose_rate};
 use crate::kinematics::LegVector;
@@ -59,9 +59,9 @@ pub struct ComputedForce {
 
 impl ComputedForce {
     /// CF on `model` (RM → CF-RM, NM → CF-NM) from `[control.cf]`.
-    pub fn new(config: &Config, platform: &Platform, model: Model) -> Result<ComputedForce> {
+    pub fn new(config: Valid<'_>, platform: &Platform, model: Model) -> Result<ComputedForce> {
         let design = config.control.cf.as_ref().ok_or_else(|| Error::config("control.cf", "absent", "a [control.cf] table with the poles of CF"))?;
-        let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+        let actuator = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let [k1, k2] = chain_gains(&design.poles);
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &actuator, model, &home)?;

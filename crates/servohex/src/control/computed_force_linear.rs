@@ -28,7 +28,7 @@ use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, ValveDynamics};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::geometry::MAX_LEGS;
@@ -62,9 +62,9 @@ pub struct ComputedForceLinear {
 
 impl ComputedForceLinear {
     /// CF-LM from `[control.cf]`, linearised at the home pose.
-    pub fn new(config: &Config, platform: &Platform) -> Result<ComputedForceLinear> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<ComputedForceLinear> {
         let design = config.control.cf.as_ref().ok_or_else(|| Error::config("control.cf", "absent", "a [control.cf] table with the poles of CF"))?;
-        let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+        let actuator = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let p0c = Vector6::from_column_slice(&config.geometry.home_pose);
         let act = Actuation::uniform(platform, 1.0, config.friction.viscous)?;
         let lin = linearize_at_rest(platform, Model::Rm, &p0c, &act)?;

@@ -74,7 +74,7 @@ use super::pole_placement::chain_gains;
 use super::Controller;
 use crate::actuator::pneumatic::{a_ai, a_aii, pressure_force};
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
-use crate::config::{Config, FlDesign};
+use crate::config::{FlDesign, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::{c, t0, velocity_from_pose_rate};
 use crate::kinematics::{LegMatrix, LegVector};
@@ -123,8 +123,8 @@ pub struct RmnpTerms {
 
 impl RmnpModel {
     /// The design model for a pneumatic configuration.
-    pub fn new(config: &Config, platform: &Platform) -> Result<RmnpModel> {
-        let actuator = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<RmnpModel> {
+        let actuator = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let mut m = RmnpModel { platform: platform.clone(), actuator, damping: config.friction.viscous, rest_gain: [[0.0; 2]; crate::geometry::MAX_LEGS] };
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &m.actuator, Model::Rm, &home)?;
@@ -222,7 +222,7 @@ pub struct FlRmnp {
 
 impl FlRmnp {
     /// FL-RMNP from the `[control.fl]` poles of a pneumatic configuration.
-    pub fn new(config: &Config, platform: &Platform) -> Result<FlRmnp> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<FlRmnp> {
         let design: &FlDesign =
             config.control.fl.as_ref().ok_or_else(|| Error::config("control.fl", "absent", "a [control.fl] table with the poles of FL-RMNP"))?;
         let model = RmnpModel::new(config, platform)?;

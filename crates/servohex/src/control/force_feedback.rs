@@ -51,7 +51,7 @@
 use super::Controller;
 use crate::actuator::hydraulic::{self, regularised_sqrt};
 use crate::actuator::{HydraulicModel, HydraulicValveKind};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::kinematics::{inverse_kinematics, jacobian, LegVector};
@@ -74,10 +74,10 @@ pub struct ForceFeedback {
 
 impl ForceFeedback {
     /// FORCE (`feedforward = false`) or FORCE-FF from `[control.force]`.
-    pub fn new(config: &Config, platform: &Platform, feedforward: bool) -> Result<ForceFeedback> {
+    pub fn new(config: Valid<'_>, platform: &Platform, feedforward: bool) -> Result<ForceFeedback> {
         let design =
             config.control.force.as_ref().ok_or_else(|| Error::config("control.force", "absent", "a [control.force] table (hydraulic configurations)"))?;
-        let cylinder = HydraulicModel::new(config, HydraulicValveKind::Proportional)?;
+        let cylinder = HydraulicModel::of(config, HydraulicValveKind::Proportional)?;
         let home = platform.home_pose;
         let m = mechanics::mass_matrix(platform, Model::Nm, &home)?;
         let (w, z) = (design.natural_frequency, design.damping);
@@ -156,6 +156,7 @@ impl Controller for ForceFeedback {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
 
     #[test]
     fn leakage_opening_cancels_the_leakage_into_chamber_i() {

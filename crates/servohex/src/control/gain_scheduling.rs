@@ -40,7 +40,7 @@
 
 use super::linear_compensation::{design_model, input_matrices, LmlpLaw};
 use super::Controller;
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::Result;
 use crate::kinematics::LegVector;
 use crate::plant::{Lmlp, Measurements, SensorKind};
@@ -56,7 +56,7 @@ pub struct GsLmlp {
 
 impl GsLmlp {
     /// GS-LMLP with the `[control.fl]` poles.
-    pub fn new(config: &Config, platform: &Platform) -> Result<GsLmlp> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<GsLmlp> {
         let lmlp = design_model(config, platform, "GS-LMLP")?;
         let law = LmlpLaw::new(config, &lmlp, "GS-LMLP")?;
         Ok(GsLmlp { lmlp, law })

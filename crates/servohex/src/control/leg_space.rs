@@ -30,7 +30,7 @@
 
 use crate::actuator::pneumatic::{b_ai, b_aii, rest_pressures as actuator_rest_pressures};
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::kinematics::{inverse_kinematics, LegVector};
 use crate::mechanics::{dynamics, static_leg_forces, Model};
@@ -80,8 +80,8 @@ pub struct LegSpaceModel {
 
 impl LegSpaceModel {
     /// The model of a pneumatic configuration at its home pose.
-    pub fn new(config: &Config, platform: &Platform) -> Result<LegSpaceModel> {
-        let a = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<LegSpaceModel> {
+        let a = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &a, Model::Nm, &home)?;
         let d = dynamics(platform, Model::Nm, &home, &Vector6::zeros())?;

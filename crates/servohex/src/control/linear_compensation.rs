@@ -55,7 +55,7 @@
 use super::feedback_linearization::rmnp_sensors;
 use super::pole_placement::chain_gains;
 use super::Controller;
-use crate::config::{Config, FlDesign};
+use crate::config::{FlDesign, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
@@ -66,7 +66,7 @@ use nalgebra::{SMatrix, Vector6};
 
 /// The design model LMLP of the controller `name`; a hydraulic configuration is an error that
 /// says so.
-pub fn design_model(config: &Config, platform: &Platform, name: &str) -> Result<Lmlp> {
+pub fn design_model(config: Valid<'_>, platform: &Platform, name: &str) -> Result<Lmlp> {
     if config.pneumatic.is_none() {
         return Err(Error::config(
             "pneumatic",
@@ -121,7 +121,7 @@ pub struct LmlpLaw {
 
 impl LmlpLaw {
     /// The law of the controller `name` from `[control.fl]` of a pneumatic configuration.
-    pub fn new(config: &Config, lmlp: &Lmlp, name: &str) -> Result<LmlpLaw> {
+    pub fn new(config: Valid<'_>, lmlp: &Lmlp, name: &str) -> Result<LmlpLaw> {
         let design: &FlDesign = config
             .control
             .fl
@@ -179,7 +179,7 @@ pub struct FlLmlp {
 
 impl FlLmlp {
     /// FL-LMLP about rest in the home pose, with the `[control.fl]` poles.
-    pub fn new(config: &Config, platform: &Platform) -> Result<FlLmlp> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<FlLmlp> {
         let lmlp = design_model(config, platform, "FL-LMLP")?;
         let law = LmlpLaw::new(config, &lmlp, "FL-LMLP")?;
         let model = lmlp.at_rest(&platform.home_pose)?;

@@ -42,7 +42,7 @@
 use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::characteristic;
 use super::{kinematic_prefilter, Controller};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::plant::{Measurements, SensorKind};
@@ -61,7 +61,7 @@ pub struct MultiSensor {
 
 impl MultiSensor {
     /// MS from the `[control.ms]` poles of a pneumatic configuration.
-    pub fn new(config: &Config, platform: &Platform) -> Result<MultiSensor> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<MultiSensor> {
         let design = config.control.ms.as_ref().ok_or_else(|| Error::config("control.ms", "absent", "a [control.ms] table with the poles of MS"))?;
         let model = LegSpaceModel::new(config, platform)?;
         let c = characteristic(&design.poles);

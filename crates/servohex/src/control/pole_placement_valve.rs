@@ -43,7 +43,7 @@
 use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
 use super::pole_placement::{ackermann, characteristic};
 use super::{kinematic_prefilter, Controller};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
@@ -74,7 +74,7 @@ pub struct Pvg {
 
 impl Pvg {
     /// PVG from `[control.pvg]` of a pneumatic configuration.
-    pub fn new(config: &Config, platform: &Platform) -> Result<Pvg> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<Pvg> {
         let design = config.control.pvg.as_ref().ok_or_else(|| Error::config("control.pvg", "absent", "a [control.pvg] table with the poles of PVG"))?;
         let valve = &config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for PVG"))?.valve;
         let (w, zeta, kv) = (valve.natural_frequency, valve.damping, valve.gain);

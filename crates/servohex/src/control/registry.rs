@@ -3,7 +3,7 @@
 
 use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pristine, Pvg, SlidingMode};
 use crate::actuator::{CommandKind, HydraulicValveKind};
-use crate::config::Config;
+use crate::config::{Config, Valid};
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
 use crate::plant::{Medium, SensorKind};
@@ -97,8 +97,9 @@ pub const CONTROLLERS: &[ControllerInfo] = &[
     },
 ];
 
-/// Builds a registered controller for a configuration (and the platform built from it).
-pub type Builder = Arc<dyn Fn(&Config, &Platform) -> Result<Box<dyn Controller>> + Send + Sync>;
+/// Builds a registered controller for a validated configuration (and the platform built from
+/// it): the built-in constructors it may call take the same [`Valid`] token.
+pub type Builder = Arc<dyn Fn(Valid<'_>, &Platform) -> Result<Box<dyn Controller>> + Send + Sync>;
 
 /// A controller registered by name ([`register`]).
 #[derive(Clone)]
@@ -187,8 +188,21 @@ pub fn default_controller(config: &Config) -> ControllerInfo {
     info(name).expect("the default controllers are in CONTROLLERS")
 }
 
-/// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration.
+/// Builds the controller `name` (as in [`CONTROLLERS`], case-insensitive) for a configuration,
+/// validated once the name is checked.
 pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
+    let info = hosted_info(config, name)?;
+    construct(config.validated()?, platform, info)
+}
+
+/// [`build`] for a validated configuration.
+pub(crate) fn build_valid(config: Valid<'_>, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
+    let info = hosted_info(&config, name)?;
+    construct(config, platform, info)
+}
+
+/// The controller `name`, if its valves are those of `config`'s medium.
+fn hosted_info(config: &Config, name: &str) -> Result<ControllerInfo> {
     let info = info(name)?;
     let medium = Medium::of(config);
     if info.medium() != medium {
@@ -201,6 +215,10 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
             medium.name()
         )));
     }
+    Ok(info)
+}
+
+fn construct(config: Valid<'_>, platform: &Platform, info: ControllerInfo) -> Result<Box<dyn Controller>> {
     Ok(match info.name {
         "PD" => Box::new(Pristine::new(Pd::new(platform, &config.control.pd)?)),
         "MS" => Box::new(Pristine::new(MultiSensor::new(config, platform)?)),
@@ -212,7 +230,7 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
         "FL-LMLP" => Box::new(Pristine::new(FlLmlp::new(config, platform)?)),
         "GS-LMLP" => Box::new(Pristine::new(GsLmlp::new(config, platform)?)),
         "SM" => Box::new(Pristine::new(SlidingMode::new(config, platform)?)),
-        "RATE" => Box::new(Pristine::new(Pd::rate(config, platform)?)),
+        "RATE" => Box::new(Pristine::new(Pd::rate(&config, platform)?)),
         "FORCE" => Box::new(Pristine::new(ForceFeedback::new(config, platform, false)?)),
         "FORCE-FF" => Box::new(Pristine::new(ForceFeedback::new(config, platform, true)?)),
         name => match registered(name) {
@@ -225,12 +243,12 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
 /// Every controller with whether `config` can host it: `Ok` or the reason it cannot (the
 /// error of building it).
 pub fn hosted(config: &Config) -> Vec<(ControllerInfo, std::result::Result<(), String>)> {
-    let platform = Platform::new(config);
+    let valid = config.validated().map(|v| (v, Platform::of(v)));
     all()
         .into_iter()
         .map(|c| {
-            let verdict = match &platform {
-                Ok(p) => build(config, p, c.name).map(|_| ()).map_err(|e| e.to_string()),
+            let verdict = match &valid {
+                Ok((v, p)) => build_valid(*v, p, c.name).map(|_| ()).map_err(|e| e.to_string()),
                 Err(e) => Err(e.to_string()),
             };
             (c, verdict)

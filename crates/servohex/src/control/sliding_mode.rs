@@ -68,7 +68,7 @@
 use super::feedback_linearization::{rmnp_sensors, RmnpModel};
 use super::pole_placement::chain_gains;
 use super::Controller;
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::kinematics::LegVector;
@@ -127,7 +127,7 @@ pub struct SlidingMode {
 impl SlidingMode {
     /// SM from `[control.sm]` of a pneumatic configuration, with the gain bound of the
     /// configured masses and the layer of the configured valve and sample time.
-    pub fn new(config: &Config, platform: &Platform) -> Result<SlidingMode> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<SlidingMode> {
         let design = config.control.sm.as_ref().ok_or_else(|| Error::config("control.sm", "absent", "a [control.sm] table with the SM design"))?;
         let pn = config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section: SM is designed on RMNP"))?;
         let model = RmnpModel::new(config, platform)?;

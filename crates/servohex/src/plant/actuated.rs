@@ -17,7 +17,7 @@ use crate::actuator::{
     end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind,
     PneumaticModel, PneumaticState, ValveDynamics,
 };
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::kinematics::{inverse_kinematics, jacobian_dot_v, InverseKinematics, LegVector};
@@ -112,14 +112,14 @@ pub struct ActuatedPlant<A: RestActuator> {
 impl ActuatedPlant<PneumaticModel> {
     /// A pneumatic plant of [`super::PLANTS`] (NMNPLV, NMNPTV, RMNPLV, RMNPTV, RMNP) for a
     /// pneumatic configuration, with resolved options.
-    pub fn pneumatic(config: &Config, info: &PlantInfo, valve: ValveDynamics, options: &ResolvedOptions) -> Result<Self> {
+    pub fn pneumatic(config: Valid<'_>, info: &PlantInfo, valve: ValveDynamics, options: &ResolvedOptions) -> Result<Self> {
         let formulation = options.chambers.unwrap_or(ChamberFormulation::Thermal);
-        Self::with(config, info, PneumaticModel::new(config, valve, formulation)?, options)
+        Self::with(config, info, PneumaticModel::of(config, valve, formulation)?, options)
     }
 
     /// Hahn's RMNP (Hahn eq. 18) with its default options, as a typed plant: the registry's
     /// `RMNP`, the design model of FL-RMNP.
-    pub fn rmnp(config: &Config) -> Result<Self> {
+    pub fn rmnp(config: Valid<'_>) -> Result<Self> {
         let info = super::registry::info("RMNP")?;
         Self::pneumatic(config, info, ValveDynamics::Tv, &info.defaults)
     }
@@ -127,13 +127,13 @@ impl ActuatedPlant<PneumaticModel> {
 
 impl ActuatedPlant<HydraulicModel> {
     /// NMHY or RMHY for a hydraulic configuration, with resolved options.
-    pub fn hydraulic(config: &Config, info: &PlantInfo, valve: HydraulicValveKind, options: &ResolvedOptions) -> Result<Self> {
-        Self::with(config, info, HydraulicModel::new(config, valve)?, options)
+    pub fn hydraulic(config: Valid<'_>, info: &PlantInfo, valve: HydraulicValveKind, options: &ResolvedOptions) -> Result<Self> {
+        Self::with(config, info, HydraulicModel::of(config, valve)?, options)
     }
 }
 
 impl<A: RestActuator> ActuatedPlant<A> {
-    fn with(config: &Config, info: &PlantInfo, actuator: A, options: &ResolvedOptions) -> Result<Self> {
+    fn with(config: Valid<'_>, info: &PlantInfo, actuator: A, options: &ResolvedOptions) -> Result<Self> {
         let mut end_stop = EndStopModel::new(&config.end_stops, config.leg.stroke);
         if !options.end_stops {
             (end_stop.stiffness, end_stop.damping) = (0.0, 0.0);
@@ -141,7 +141,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
         Ok(ActuatedPlant {
             name: info.name,
             options: *options,
-            platform: Platform::new(config)?,
+            platform: Platform::of(config),
             mechanics: info.mechanics,
             actuator,
             friction: FrictionModel::new(&config.friction).with_law(options.friction),

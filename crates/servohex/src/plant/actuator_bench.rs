@@ -27,7 +27,7 @@ use super::{Medium, Outputs, Plant, SensorKind, State, STROKE_MARGIN};
 use crate::actuator::{
     end_stop, friction, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind, PneumaticModel, ValveDynamics,
 };
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
@@ -186,20 +186,20 @@ pub struct ActuatorBench<A: BenchActuator> {
 
 impl ActuatorBench<PneumaticModel> {
     /// The bench with the pneumatic actuator of a config with a `[pneumatic]` section.
-    pub fn pneumatic(cfg: &Config, setup: &BenchSetup) -> Result<Self> {
-        Self::new(cfg, PneumaticModel::new(cfg, setup.valve_dynamics, setup.formulation)?, setup)
+    pub fn pneumatic(cfg: Valid<'_>, setup: &BenchSetup) -> Result<Self> {
+        Self::new(cfg, PneumaticModel::of(cfg, setup.valve_dynamics, setup.formulation)?, setup)
     }
 }
 
 impl ActuatorBench<HydraulicModel> {
     /// The bench with the hydraulic actuator of a config with a `[hydraulic]` section.
-    pub fn hydraulic(cfg: &Config, setup: &BenchSetup) -> Result<Self> {
-        Self::new(cfg, HydraulicModel::new(cfg, setup.hydraulic_valve)?, setup)
+    pub fn hydraulic(cfg: Valid<'_>, setup: &BenchSetup) -> Result<Self> {
+        Self::new(cfg, HydraulicModel::of(cfg, setup.hydraulic_valve)?, setup)
     }
 }
 
 impl<A: BenchActuator> ActuatorBench<A> {
-    fn new(cfg: &Config, actuator: A, s: &BenchSetup) -> Result<Self> {
+    fn new(cfg: Valid<'_>, actuator: A, s: &BenchSetup) -> Result<Self> {
         let n = cfg.n_legs();
         if s.leg >= n {
             return Err(Error::Argument(format!("leg = {}: expected a leg index 0..{}", s.leg, n - 1)));
@@ -211,7 +211,7 @@ impl<A: BenchActuator> ActuatorBench<A> {
             return Err(Error::Argument(format!("inclination = {} rad: expected |inclination| <= pi/2", s.inclination)));
         }
         // > 0: the config's piston masses are (Config::validate)
-        let mass = s.mass + Platform::new(cfg)?.pistons[s.leg].mass;
+        let mass = s.mass + Platform::of(cfg).pistons[s.leg].mass;
         let stroke = cfg.leg.stroke;
         let z0 = s.z0.unwrap_or(0.5 * stroke);
         if !(z0.is_finite() && (0.0..=stroke).contains(&z0)) {

@@ -26,7 +26,7 @@ use super::sensors::ALL_SENSORS;
 use super::{Outputs, Plant, SensorKind, State};
 use crate::actuator::linear_pneumatics::lp_actuator;
 use crate::actuator::{self, pneumatic, ChamberFormulation, LpOperatingPoint, PneumaticModel, SpoolSide, ValveDynamics};
-use crate::config::Config;
+use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
@@ -84,11 +84,11 @@ impl LinearModel {
 
 impl Lmlp {
     /// LMLP's fixed parts for a pneumatic configuration with equal piston areas.
-    pub fn new(config: &Config, platform: &Platform) -> Result<Lmlp> {
+    pub fn new(config: Valid<'_>, platform: &Platform) -> Result<Lmlp> {
         if config.pneumatic.is_none() {
             return Err(Error::Argument(format!("LMLP needs a [pneumatic] section; config \"{}\" has hydraulic actuators", config.name)));
         }
-        let m = PneumaticModel::new(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
+        let m = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         if (m.area_i - m.area_ii).abs() > 1e-12 * m.area_i {
             return Err(Error::Argument(format!(
                 "LMLP needs equal piston areas (u_M = p_L, Hahn eq. 19a); the config has A_I = {} m², A_II = {} m²",
@@ -175,8 +175,8 @@ pub struct LinearPlant {
 
 impl LinearPlant {
     /// LMLP about the home pose of `config` (pneumatic configurations with equal piston areas).
-    pub fn new(config: &Config) -> Result<LinearPlant> {
-        let platform = Platform::new(config)?;
+    pub fn new(config: Valid<'_>) -> Result<LinearPlant> {
+        let platform = Platform::of(config);
         let lmlp = Lmlp::new(config, &platform)?;
         let model = lmlp.at_rest(&platform.home_pose)?;
         Ok(LinearPlant { lmlp, model })

@@ -11,7 +11,7 @@
 
 use super::{ActuatedPlant, LinearPlant, Plant};
 use crate::actuator::{ChamberFormulation, FrictionLaw, HydraulicValveKind, ValveDynamics};
-use crate::config::Config;
+use crate::config::{Config, Valid};
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
 
@@ -205,8 +205,21 @@ pub fn build(config: &Config, name: &str, hydraulic_valve: HydraulicValveKind) -
     build_with(config, name, hydraulic_valve, &PlantOptions::default())
 }
 
-/// Builds the plant `name` for a config with `options` over the plant's defaults.
+/// Builds the plant `name` for a config with `options` over the plant's defaults; the config
+/// is validated once the name and the options are checked.
 pub fn build_with(config: &Config, name: &str, hydraulic_valve: HydraulicValveKind, options: &PlantOptions) -> Result<Box<dyn Plant>> {
+    let (info, resolved) = hosted_info(config, name, options)?;
+    construct(config.validated()?, info, hydraulic_valve, &resolved)
+}
+
+/// [`build_with`] for a validated config.
+pub(crate) fn build_valid(config: Valid<'_>, name: &str, hydraulic_valve: HydraulicValveKind, options: &PlantOptions) -> Result<Box<dyn Plant>> {
+    let (info, resolved) = hosted_info(&config, name, options)?;
+    construct(config, info, hydraulic_valve, &resolved)
+}
+
+/// The plant `name` with `options` resolved, if `config`'s medium is the plant's.
+fn hosted_info(config: &Config, name: &str, options: &PlantOptions) -> Result<(&'static PlantInfo, ResolvedOptions)> {
     let info = info(name)?;
     let resolved = info.resolve(options)?;
     let medium = Medium::of(config);
@@ -220,11 +233,15 @@ pub fn build_with(config: &Config, name: &str, hydraulic_valve: HydraulicValveKi
             hosted(config).join(", ")
         )));
     }
+    Ok((info, resolved))
+}
+
+fn construct(config: Valid<'_>, info: &'static PlantInfo, hydraulic_valve: HydraulicValveKind, resolved: &ResolvedOptions) -> Result<Box<dyn Plant>> {
     if info.linear {
         return Ok(Box::new(LinearPlant::new(config)?));
     }
     Ok(match info.valve {
-        Some(valve) => Box::new(ActuatedPlant::pneumatic(config, info, valve, &resolved)?),
-        None => Box::new(ActuatedPlant::hydraulic(config, info, hydraulic_valve, &resolved)?),
+        Some(valve) => Box::new(ActuatedPlant::pneumatic(config, info, valve, resolved)?),
+        None => Box::new(ActuatedPlant::hydraulic(config, info, hydraulic_valve, resolved)?),
     })
 }

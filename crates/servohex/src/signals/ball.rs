@@ -19,7 +19,8 @@ use nalgebra::{Vector3, Vector6};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Parameters of [`Ball`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BallParams {
     /// Ball radius R (m). Default 0.04.
     pub radius: f64,

@@ -22,7 +22,8 @@ use nalgebra::{Vector3, Vector6};
 pub const MAX_VISITS: usize = 10_000;
 
 /// Parameters of [`CubeCorners`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CubeCornersParams {
     /// Edge length a of the cube (m). Default 0.06 (corners at ±30 mm).
     pub edge: f64,

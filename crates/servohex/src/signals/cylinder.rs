@@ -19,7 +19,8 @@ use nalgebra::{Vector3, Vector6};
 use std::f64::consts::TAU;
 
 /// Parameters of [`Cylinder`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct CylinderParams {
     /// Cylinder radius R (m). Default 0.04.
     pub radius: f64,

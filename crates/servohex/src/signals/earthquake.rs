@@ -71,7 +71,8 @@ pub const MAX_DAMPING: f64 = 100.0;
 /// by one FFT. Envelope (Jennings type): e = (t/t₁)² for t < t₁, 1 up to t₂, e^{−c(t−t₂)} after.
 /// The record is finally scaled to the peak `peak_acceleration`. The envelope's kinks do not
 /// reach the table command: steps 4–6 of the earthquake processing make it C³ regardless.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SyntheticParams {
     /// Seed of the phases; components x, y, z use independent streams derived from it.
     /// Default 2005.
@@ -233,7 +234,8 @@ impl Default for EarthquakeSource {
 }
 
 /// Parameters of [`Earthquake`]; the steps they control are in the module documentation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct EarthquakeParams {
     /// The ground acceleration. Default synthetic.
     pub source: EarthquakeSource,

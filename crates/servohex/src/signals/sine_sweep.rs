@@ -31,7 +31,8 @@ use std::f64::consts::TAU;
 pub const MIN_AMPLITUDE: f64 = 1e-9;
 
 /// Parameters of [`SineSweep`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SineSweepParams {
     /// Start frequency f₀ (Hz, ≥ 0). Default 0.
     pub f_start: f64,

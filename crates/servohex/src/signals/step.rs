@@ -20,7 +20,8 @@ use crate::error::Result;
 use nalgebra::Vector6;
 
 /// Parameters of [`Step`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct StepParams {
     /// Step height h (m, or rad for a rotational DOF); may be negative. Default 0.002 (Nanua's
     /// 140.0 → 140.2, read as cm).

@@ -205,14 +205,14 @@ pub struct BenchResult {
 
 /// Runs the bench.
 pub fn run(cfg: &Config, spec: &BenchSpec) -> Result<BenchResult> {
-    cfg.validate()?;
+    let cfg = cfg.validated()?;
     spec.command.validate()?;
     if !(spec.t_end.is_finite() && spec.t_end > 0.0) {
         return Err(Error::Argument(format!("t_end = {} s: expected a finite value > 0", spec.t_end)));
     }
-    match Medium::of(cfg) {
-        Medium::Pneumatic => run_on(cfg, spec, &ActuatorBench::pneumatic(cfg, &spec.bench)?),
-        Medium::Hydraulic => run_on(cfg, spec, &ActuatorBench::hydraulic(cfg, &spec.bench)?),
+    match Medium::of(&cfg) {
+        Medium::Pneumatic => run_on(&cfg, spec, &ActuatorBench::pneumatic(cfg, &spec.bench)?),
+        Medium::Hydraulic => run_on(&cfg, spec, &ActuatorBench::hydraulic(cfg, &spec.bench)?),
     }
 }
 

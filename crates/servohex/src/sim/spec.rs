@@ -146,12 +146,14 @@ impl RunSpec {
             (Medium::Hydraulic, chosen) => Some(chosen.or(declared.and_then(|c| c.hydraulic_valve())).unwrap_or_default()),
         };
         let plant_options = plant_info.resolve(&self.plant_options)?;
-        let plant = plant::build_with(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
-        let platform = Platform::new(config)?;
+        // the run's one validation: plant, platform and controller are built from its proof
+        let config = config.validated()?;
+        let plant = plant::registry::build_valid(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
+        let platform = Platform::of(config);
         let controller = match (named, custom) {
             (Some(info), _) => {
                 command::check(info.name, info.command, &plant.name(), plant.command())?;
-                control::build(config, &platform, info.name)?
+                control::registry::build_valid(config, &platform, info.name)?
             }
             (None, Some(c)) => {
                 if let Some(kind) = declared {
