@@ -31,7 +31,7 @@ from .platform import Linearization, Platform
 from .quality import Quality, quality
 from .realtime import RealtimeReport, realtime
 from .result import EndStopEvent, Result
-from .simulation import ControllerInfo, PlantInfo, controller_catalogue, controllers, plant_catalogue, plants, simulate, simulate_many
+from .simulation import ControllerInfo, PlantInfo, controller_catalogue, controllers, load_plugin, plant_catalogue, plants, simulate, simulate_many
 from .stepping import RunState, Simulation
 from .user_controller import controller
 
@@ -60,6 +60,7 @@ __all__ = [
     "controller_catalogue",
     "controllers",
     "load",
+    "load_plugin",
     "plant_catalogue",
     "plants",
     "presets",

@@ -40,6 +40,7 @@ __all__ = [
     "joint_forces",
     "linearize",
     "linearize_at_rest",
+    "load_plugin",
     "mass_matrix",
     "preset_names",
     "quality",
@@ -448,6 +449,8 @@ def run_spec(
     sensor_seed: int,
     pose_from_fk: bool,
 ) -> tuple[RunSpec, _Resolved]: ...
+
+def load_plugin(path: str) -> tuple[str, str, list[str], str, str]: ...  # (name, model, sensors, command, unit)
 
 class _RunResult(TypedDict):
     plant: str

@@ -64,6 +64,7 @@ __all__ = [
     "controller_catalogue",
     "controller_name",
     "controllers",
+    "load_plugin",
     "plant_catalogue",
     "plants",
     "simulate",
@@ -142,6 +143,20 @@ def controllers(config: Config | str | os.PathLike[str] | None = None) -> list[s
         return names
     default = _core.hosted(_config(config)._inner)["default_controller"]
     return [default] + [n for n in names if n != default]
+
+
+def load_plugin(path: str | os.PathLike[str]) -> ControllerInfo:
+    """Loads a controller plugin (a shared library exporting ``servohex_controller_plugin_v1``,
+    written in C or in Rust: docs/c-api.md, docs/controllers.md) and registers its controller
+    by name for this process: from then on :func:`simulate`, :func:`compare.compare` and the
+    command line (``servohex --plugin PATH ...``) run it like a built-in one.
+
+    Raises:
+        FileError: the library cannot be opened, has no entry symbol, or another ABI version.
+        ArgumentError: its controller's name is taken.
+    """
+    name, model, sensors, command, unit = _core.load_plugin(os.fspath(path))
+    return ControllerInfo(name, model, tuple(sensors), command, unit, "pneumatic" if unit == "V" else "hydraulic")
 
 
 def controller_name(name: str) -> str:

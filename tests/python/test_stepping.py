@@ -210,3 +210,31 @@ def test_a_python_controller_runs_in_compare_beside_the_built_in_ones(hahn, tmp_
     assert main([*args, "--resume"]) == 0
     with pytest.raises(sx.ArgumentError, match="has no Missing"):
         compare.compare(hahn, signals=["circle"], controllers=[f"{EXAMPLES / 'pd_numpy.py'}:Missing"], t_end=0.1)
+
+
+def test_a_c_plugin_controller_runs_by_name_from_python_and_the_command_line(hahn, tmp_path):
+    import shutil
+    import subprocess
+
+    root = Path(__file__).resolve().parents[2] / "crates" / "servohex-c"
+    compiler = shutil.which("cc") or shutil.which("gcc")
+    assert compiler is not None, "a C compiler is part of the test environment"
+    library = tmp_path / "libhold_plugin.so"
+    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-I", str(root / "include"), str(root / "tests" / "c" / "hold_plugin.c"), "-o", str(library)], check=True)
+    info = sx.load_plugin(library)
+    assert (info.name, info.sensors, info.unit) == ("HOLD-C", ("z", "z_dot"), "V")
+    assert "HOLD-C" in sx.controllers(hahn)
+    assert sx.load_plugin(library) == info, "loading the same library again changes nothing"
+    held = sx.simulate(hahn, signal=sx.signals.circle(), controller="hold-c", t_end=1.0)
+    assert held.controller == "HOLD-C" and held.status == "completed"
+    platform = sx.Platform(hahn)
+    drift = np.abs(held.pose - platform.home_pose).max()
+    moving = np.abs(held.pose_ref - platform.home_pose).max()
+    assert drift < 1e-3 < moving, (drift, moving)
+    from servohex.cli import main
+
+    out = tmp_path / "cli"
+    assert main(["--plugin", str(library), "compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "PD,HOLD-C", "--t-end", "0.3", "--out", str(out)]) == 0
+    assert "HOLD-C" in (out / "manifest.json").read_text()
+    with pytest.raises(sx.FileError, match="nothing.so"):
+        sx.load_plugin(tmp_path / "nothing.so")

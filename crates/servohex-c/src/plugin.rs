@@ -210,13 +210,22 @@ fn static_text(ptr: *const c_char, what: &str, path: &str) -> Result<&'static st
     Ok(Box::leak(text.to_string().into_boxed_str()))
 }
 
+/// The libraries loaded so far (canonical paths) and what each registered.
+static LOADED: std::sync::Mutex<Vec<(std::path::PathBuf, ControllerInfo)>> = std::sync::Mutex::new(Vec::new());
+
 /// Loads the plugin at `path` and registers its controller by its name (for the life of the
-/// process); returns what was registered. A library that cannot be opened, has no
+/// process); returns what was registered. Loading the same file again returns the same and
+/// changes nothing. A library that cannot be opened, has no
 /// [`ENTRY`] symbol, another ABI version, a missing function or an unknown sensor bit or command
 /// is an [`Error::File`] naming the path; a name that is taken is the registry's error.
 pub fn load(path: impl AsRef<Path>) -> Result<ControllerInfo> {
     let path = path.as_ref();
     let shown = path.display().to_string();
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    let mut loaded = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, info)) = loaded.iter().find(|(p, _)| *p == canonical) {
+        return Ok(*info);
+    }
     // SAFETY: loading runs the library's initialisers; a plugin is code the caller chose to trust
     let library = unsafe { libloading::Library::new(path) }.map_err(|e| Error::file(&shown, format!("cannot be loaded as a shared library: {e}")))?;
     // SAFETY: the entry's signature is the plugin contract
@@ -251,6 +260,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<ControllerInfo> {
     };
     let plugin = Arc::new(Plugin { table, create, step, reset, destroy, info, _library: library });
     control::register(info, Arc::new(move |config: Valid<'_>, platform: &Platform| PluginController::build(&plugin, &config, platform)))?;
+    loaded.push((canonical, info));
     Ok(info)
 }
 

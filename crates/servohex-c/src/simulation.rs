@@ -95,6 +95,7 @@ pub unsafe extern "C" fn sx_simulation_new(
         let cfg = if config.contains(['=', '\n']) { Config::from_toml(config)? } else { Config::preset(config)? };
         let signal = signal_from_toml(signal, &cfg.geometry.home_pose.into())?;
         let external = controller.is_some_and(|c| c.eq_ignore_ascii_case(EXTERNAL));
+        // a NaN time is passed on: the core's check names it
         let spec = RunSpec {
             plant: plant.map(str::to_string),
             controller: if external { None } else { controller.map(str::to_string) },

@@ -439,3 +439,52 @@ mod plugins {
         assert_eq!([CommandKind::Voltage, CommandKind::Current, CommandKind::SpoolPosition].map(plugin::command_code), [0, 1, 2]);
     }
 }
+
+mod arbitrary_input {
+    //! Whatever C passes, a call returns a status and a message, never an internal error.
+    use super::*;
+    use proptest::prelude::*;
+
+    fn refused_with_a_message(status: i32) -> bool {
+        status != Status::Internal as i32 && (status == Status::Ok as i32 || !last_error().is_empty())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+        #[test]
+        fn any_config_text(config in "[a-z =\\[\\]\\n.0-9\"-]{0,60}") {
+            let (status, sim) = new(&config, None, None, SIGNAL, 0.01);
+            prop_assert!(refused_with_a_message(status), "status {status}: {}", last_error());
+            prop_assert_eq!(sim.is_null(), status != Status::Ok as i32);
+            // SAFETY: NULL or a simulation from sx_simulation_new
+            unsafe { sx_simulation_free(sim) };
+        }
+
+        #[test]
+        fn any_signal_description(kind in "(circle|ball|cylinder|cube_corners|sine_sweep|step|earthquake|spiral)",
+                                  key in "(radius|turns|period|height|dof|edge|order|rate|duration|home|axis)",
+                                  value in "(-?[0-9]{1,4}(\\.[0-9]{1,3})?|\\[[0-9, .]{0,12}\\]|\"x\"|true)") {
+            let text = format!("kind = \"{kind}\"\n{key} = {value}");
+            let (status, sim) = new("hahn-map", None, None, &text, 0.01);
+            prop_assert!(refused_with_a_message(status), "{text}: status {status}: {}", last_error());
+            // SAFETY: as above
+            unsafe { sx_simulation_free(sim) };
+        }
+
+        #[test]
+        fn any_commands(u in proptest::collection::vec(prop_oneof![-10.0..10.0, Just(f64::NAN), Just(f64::INFINITY), Just(1e300)], 0..9)) {
+            let (status, sim) = new("hahn-map", None, Some("external"), SIGNAL, 0.005);
+            prop_assert_eq!(status, Status::Ok as i32);
+            for _ in 0..8 {
+                // SAFETY: a live simulation and u.len() doubles
+                let status = unsafe { sx_simulation_step(sim, u.as_ptr(), u.len()) };
+                prop_assert!(refused_with_a_message(status), "u = {u:?}: status {status}: {}", last_error());
+                let finite = u.len() == 6 && u.iter().all(|v| v.is_finite());
+                prop_assert!(finite || status != Status::Ok as i32, "u = {u:?} accepted");
+            }
+            // SAFETY: a simulation from sx_simulation_new
+            unsafe { sx_simulation_free(sim) };
+        }
+    }
+}

@@ -17,6 +17,7 @@ mod errors;
 mod mechanics;
 mod metrics;
 mod platform;
+mod plugin;
 mod realtime;
 mod signals;
 mod simulation;
@@ -32,6 +33,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     signals::register(m)?;
     mechanics::register(m)?;
     simulation::register(m)?;
+    plugin::register(m)?;
     realtime::register(m)?;
     stepping::register(m)?;
     metrics::register(m)?;

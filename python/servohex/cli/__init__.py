@@ -38,6 +38,13 @@ def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="load a controller plugin (shared library, docs/controllers.md) before the command; its controller is then known by name; repeatable",
+    )
     sub = parser.add_subparsers(title="commands", dest="command", required=True, metavar="COMMAND")
     for command in COMMANDS:
         p = sub.add_parser(
@@ -56,6 +63,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Runs the command line; returns the exit status (0 ok, 1 error, 2 usage error)."""
     args = build_parser().parse_args(argv)
     try:
+        from ..simulation import load_plugin
+
+        for path in args.plugin:
+            load_plugin(path)
         return int(args.run(args) or 0)
     except (ServohexError, OSError, ValueError) as exc:
         fail(exc)

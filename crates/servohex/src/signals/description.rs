@@ -44,7 +44,7 @@ pub const MAX_DESCRIPTION_BYTES: usize = 64 * 1024;
 /// let home = Vector6::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0);
 /// let circle = signal_from_toml("kind = \"circle\"\nturns = 1.0", &home).unwrap();
 /// assert!((circle.duration() - 4.5).abs() < 1e-12);
-/// let err = signal_from_toml("kind = \"circle\"\nradiu = 0.1", &home).unwrap_err().to_string();
+/// let err = signal_from_toml("kind = \"circle\"\nradiu = 0.1", &home).err().unwrap().to_string();
 /// assert!(err.contains("unknown field `radiu`, expected one of `radius`"), "{err}");
 /// ```
 pub fn signal_from_toml(text: &str, home: &Vector6<f64>) -> Result<Arc<dyn Signal>> {
