@@ -449,7 +449,6 @@ def run_spec(
     sensor_seed: int,
     pose_from_fk: bool,
 ) -> tuple[RunSpec, _Resolved]: ...
-
 def load_plugin(path: str) -> tuple[str, str, list[str], str, str]: ...  # (name, model, sensors, command, unit)
 
 class _RunResult(TypedDict):

@@ -220,7 +220,9 @@ def test_a_c_plugin_controller_runs_by_name_from_python_and_the_command_line(hah
     compiler = shutil.which("cc") or shutil.which("gcc")
     assert compiler is not None, "a C compiler is part of the test environment"
     library = tmp_path / "libhold_plugin.so"
-    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-I", str(root / "include"), str(root / "tests" / "c" / "hold_plugin.c"), "-o", str(library)], check=True)
+    subprocess.run(
+        [compiler, "-shared", "-fPIC", "-O2", "-I", str(root / "include"), str(root / "tests" / "c" / "hold_plugin.c"), "-o", str(library)], check=True
+    )
     info = sx.load_plugin(library)
     assert (info.name, info.sensors, info.unit) == ("HOLD-C", ("z", "z_dot"), "V")
     assert "HOLD-C" in sx.controllers(hahn)
@@ -234,7 +236,8 @@ def test_a_c_plugin_controller_runs_by_name_from_python_and_the_command_line(hah
     from servohex.cli import main
 
     out = tmp_path / "cli"
-    assert main(["--plugin", str(library), "compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "PD,HOLD-C", "--t-end", "0.3", "--out", str(out)]) == 0
+    args = ["compare", "--preset", "hahn-map", "--signal", "circle", "--controllers", "PD,HOLD-C", "--t-end", "0.3", "--out", str(out)]
+    assert main(["--plugin", str(library), *args]) == 0
     assert "HOLD-C" in (out / "manifest.json").read_text()
-    with pytest.raises(sx.FileError, match="nothing.so"):
+    with pytest.raises(sx.FileError, match=r"nothing\.so"):
         sx.load_plugin(tmp_path / "nothing.so")

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import shlex
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
@@ -14,6 +16,25 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn
 
 INTERRUPTED = 130
 """Exit status after Ctrl-C (128 + SIGINT)."""
+
+
+@contextmanager
+def elapsed_status(console: Console, initial: str, line: Callable[[float], str], every: float = 0.1) -> Iterator[None]:
+    """A status line that says ``line(seconds elapsed)`` every ``every`` s while the block runs
+    (the core runs without the GIL, so a thread can update it)."""
+    done = threading.Event()
+    start = time.perf_counter()
+    with console.status(initial) as status:
+
+        def tick() -> None:
+            while not done.wait(every):
+                status.update(line(time.perf_counter() - start))
+
+        threading.Thread(target=tick, name="servohex-progress", daemon=True).start()
+        try:
+            yield
+        finally:
+            done.set()
 
 
 @contextmanager

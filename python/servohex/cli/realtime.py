@@ -10,8 +10,6 @@ one with status "interrupted".
 from __future__ import annotations
 
 import argparse
-import threading
-import time
 from pathlib import Path
 
 from rich.console import Console
@@ -19,6 +17,7 @@ from rich.table import Table
 
 from ..realtime import UDP, RealtimeReport, realtime
 from ._arguments import add_hydraulic_valve, add_preset
+from ._progress import elapsed_status
 from .run import SIGNALS, _signal
 
 NAME = "realtime"
@@ -85,16 +84,8 @@ def run(args: argparse.Namespace) -> int:
     source = f"commands from {args.udp_peer}" if controller == UDP else (controller or "the preset's controller")
     console.print(f"{cfg.name}: {args.signal} for {args.duration:g} s paced to the wall clock, {source}", soft_wrap=True)
 
-    done = threading.Event()
     error: BaseException | None = None
-    start = time.perf_counter()
-    with console.status(f"running {args.duration:g} s") as status:
-
-        def tick() -> None:
-            while not done.wait(0.2):
-                status.update(f"running {args.duration:g} s in real time: {time.perf_counter() - start:.1f} s elapsed")
-
-        threading.Thread(target=tick, name="servohex-progress", daemon=True).start()
+    with elapsed_status(console, f"running {args.duration:g} s", lambda s: f"running {args.duration:g} s in real time: {s:.1f} s elapsed", every=0.2):
         try:
             result, report = realtime(
                 cfg,
@@ -114,8 +105,6 @@ def run(args: argparse.Namespace) -> int:
             if getattr(exc, "report", None) is None:
                 raise
             error, result, report = exc, exc.result, exc.report  # type: ignore[union-attr]
-        finally:
-            done.set()
 
     console.print(f"{result.plant} + {result.controller}, {report.samples} samples of {report.sample_time * 1e3:g} ms in {report.wall_time:.3f} s")
     console.print(timing_table(report))

@@ -14,14 +14,13 @@ import ast
 import inspect
 import json
 import math
-import threading
-import time
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 
 from ._arguments import add_hydraulic_valve, add_preset
+from ._progress import elapsed_status
 
 NAME = "run"
 HELP = "simulate a controller on a plant following a command input; write result, summary and figure"
@@ -119,16 +118,8 @@ def run(args: argparse.Namespace) -> int:
     console = Console(highlight=False)
     console.print(f"{cfg.name}: {plant} + {controller}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True)
 
-    done = threading.Event()
     error: BaseException | None = None
-    start = time.perf_counter()
-    with console.status(f"simulating {t_end:g} s") as status:
-
-        def tick() -> None:
-            while not done.wait(0.1):
-                status.update(f"simulating {t_end:g} s of {label} on {plant} + {controller}: {time.perf_counter() - start:.1f} s elapsed")
-
-        threading.Thread(target=tick, name="servohex-progress", daemon=True).start()
+    with elapsed_status(console, f"simulating {t_end:g} s", lambda s: f"simulating {t_end:g} s of {label} on {plant} + {controller}: {s:.1f} s elapsed"):
         try:
             result = simulate(
                 cfg,
@@ -153,8 +144,6 @@ def run(args: argparse.Namespace) -> int:
             if getattr(exc, "result", None) is None:
                 raise
             error, result = exc, exc.result  # type: ignore[union-attr]
-        finally:
-            done.set()
 
     summary = result.summary()
     for line in _console_lines(summary):

@@ -157,6 +157,9 @@ pub struct Recording {
     pub state: Vec<State>,
 }
 
+/// The pose-like and the per-leg series of a recording.
+type Series<'a> = ([&'a mut Vec<Vector6<f64>>; 7], [&'a mut Vec<LegVector<f64>>; 7]);
+
 impl Recording {
     pub(crate) fn push(&mut self, t: f64, o: &Outputs, r: &Reference, u: &LegVector<f64>, supply_flow: LegVector<f64>) {
         self.t.push(t);
@@ -176,42 +179,28 @@ impl Recording {
         self.supply_flow.push(supply_flow);
     }
 
+    // every recorded series but t and state
+    fn series(&mut self) -> Series<'_> {
+        (
+            [&mut self.pose, &mut self.pose_ref, &mut self.velocity, &mut self.velocity_ref, &mut self.acceleration, &mut self.acceleration_ref, &mut self.jerk_ref],
+            [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow],
+        )
+    }
+
     /// Keeps the first `n` recorded samples.
     pub(crate) fn truncate(&mut self, n: usize) {
         self.t.truncate(n);
-        for v in [
-            &mut self.pose,
-            &mut self.pose_ref,
-            &mut self.velocity,
-            &mut self.velocity_ref,
-            &mut self.acceleration,
-            &mut self.acceleration_ref,
-            &mut self.jerk_ref,
-        ] {
-            v.truncate(n);
-        }
-        for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow] {
-            v.truncate(n);
-        }
         self.state.truncate(n);
+        let (poses, legs) = self.series();
+        poses.into_iter().for_each(|v| v.truncate(n));
+        legs.into_iter().for_each(|v| v.truncate(n));
     }
 
     pub(crate) fn reserve(&mut self, n: usize) {
         self.t.reserve(n);
-        for v in [
-            &mut self.pose,
-            &mut self.pose_ref,
-            &mut self.velocity,
-            &mut self.velocity_ref,
-            &mut self.acceleration,
-            &mut self.acceleration_ref,
-            &mut self.jerk_ref,
-        ] {
-            v.reserve(n);
-        }
-        for v in [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow] {
-            v.reserve(n);
-        }
+        let (poses, legs) = self.series();
+        poses.into_iter().for_each(|v| v.reserve(n));
+        legs.into_iter().for_each(|v| v.reserve(n));
     }
 }
 
