@@ -83,7 +83,7 @@ def hahn2005(
     config: Config | str | os.PathLike[str] = "hahn-map",
     plant: str = "NMNPLV",
     signals: Sequence[str] = SIGNALS,
-    controllers: Sequence[str] = HAHN_CONTROLLERS,
+    controllers: Sequence[Any] = HAHN_CONTROLLERS,
     figure_controllers: Sequence[str] = HAHN_REPRESENTATIVES,
     sweep_scales: Sequence[float] = SWEEP_POLE_SCALES,
     t_end: float | None = None,
@@ -119,9 +119,9 @@ def hahn2005(
     begin = time.perf_counter()
     out = Path(out)
     cfg = config if isinstance(config, Config) else load(config)
-    names = _controllers(controllers)
     shown = [controller_name(c) for c in figure_controllers]
-    planned = cases(cfg, signals=signals, controllers=names, plant=plant, t_end=t_end)
+    planned = cases(cfg, signals=signals, controllers=_controllers(controllers), plant=plant, t_end=t_end)
+    names = list(dict.fromkeys(c.label for c in planned))
     signal_names = list(dict.fromkeys(c.signal for c in planned))
     tuning = "sine_sweep" in signal_names and "FL-RMNP" in names
     scan: dict[str, float] = {}
@@ -158,11 +158,12 @@ def hahn2005(
     return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)
 
 
-def _controllers(wanted: Sequence[str]) -> list[str]:
-    names = list(dict.fromkeys(controller_name(c) for c in wanted))
-    if not names:
+def _controllers(wanted: Sequence[Any]) -> list[Any]:
+    # registered names as registered (case-insensitive, once each); controllers of your own as given
+    entries = list(dict.fromkeys(controller_name(c) if isinstance(c, str) and ":" not in c else c for c in wanted))
+    if not entries:
         raise _core.ArgumentError("argument: controllers is empty: expected at least one controller name")
-    return names
+    return entries
 
 
 def _sweep_tuning(

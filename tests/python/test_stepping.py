@@ -241,3 +241,13 @@ def test_a_c_plugin_controller_runs_by_name_from_python_and_the_command_line(hah
     assert "HOLD-C" in (out / "manifest.json").read_text()
     with pytest.raises(sx.FileError, match=r"nothing\.so"):
         sx.load_plugin(tmp_path / "nothing.so")
+
+
+def test_a_python_controller_takes_part_in_the_hahn2005_reproduction(tmp_path):
+    from servohex import reproduce
+
+    numpy_pd = _example("pd_numpy").NumpyPD
+    study = reproduce.hahn2005(tmp_path, signals=["circle"], controllers=["PD", numpy_pd], figure_controllers=["PD"], t_end=0.5)
+    rows = {r["controller"]: r for r in study.rows}
+    assert set(rows) == {"PD", "PD-NUMPY"} and rows["PD-NUMPY"]["status"] == "completed"
+    assert rows["PD-NUMPY"]["q_x"] == pytest.approx(rows["PD"]["q_x"], rel=1e-9)

@@ -22,7 +22,10 @@ fn mean_error(r: &RunResult) -> f64 {
 }
 
 fn main() -> servohex::Result<()> {
-    control::register(LegPid::INFO, Arc::new(|config, platform: &Platform| Ok(Box::new(Pristine::new(LegPid::new(&config, platform)?)) as Box<dyn Controller>)))?;
+    control::register(
+        LegPid::INFO,
+        Arc::new(|config, platform: &Platform| Ok(Box::new(Pristine::new(LegPid::new(&config, platform)?)) as Box<dyn Controller>)),
+    )?;
     let config = Config::preset("hahn-map")?;
     let home = Vector6::from_column_slice(&config.geometry.home_pose);
     let step = Step::new(home, StepParams { height: 0.01, dof: 2, time: 0.2, rise_time: 0.3, ideal: false, duration: 3.0 })?;

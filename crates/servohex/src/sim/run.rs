@@ -182,7 +182,15 @@ impl Recording {
     // every recorded series but t and state
     fn series(&mut self) -> Series<'_> {
         (
-            [&mut self.pose, &mut self.pose_ref, &mut self.velocity, &mut self.velocity_ref, &mut self.acceleration, &mut self.acceleration_ref, &mut self.jerk_ref],
+            [
+                &mut self.pose,
+                &mut self.pose_ref,
+                &mut self.velocity,
+                &mut self.velocity_ref,
+                &mut self.acceleration,
+                &mut self.acceleration_ref,
+                &mut self.jerk_ref,
+            ],
             [&mut self.u, &mut self.z, &mut self.p_i, &mut self.p_ii, &mut self.spool, &mut self.force, &mut self.supply_flow],
         )
     }
