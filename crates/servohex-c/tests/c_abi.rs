@@ -414,10 +414,15 @@ mod plugins {
         assert!(e.contains("has no symbol servohex_controller_plugin_v1"), "{e}");
         let e = plugin::load(c_plugin("hold_plugin_abi2", &["-DHOLD_ABI_VERSION=2"])).unwrap_err().to_string();
         assert!(e.contains("plugin ABI version 2: expected 1"), "{e}");
-        // a name taken: the plugin loaded a second time
+        // the same file again: the same controller, nothing new registered
         leg_pid();
-        let again = library_dir().join(format!("{}plugin_leg_pid{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
-        let e = plugin::load(again).unwrap_err().to_string();
+        let first = library_dir().join(format!("{}plugin_leg_pid{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+        assert_eq!(plugin::load(&first).unwrap().name, "LEG-PID");
+        // another file with a controller of the same name: the name is taken
+        let copy = std::env::temp_dir().join(format!("servohex-c-test-{}-{}", std::process::id(), first.file_name().unwrap().to_string_lossy()));
+        std::fs::copy(&first, &copy).unwrap();
+        let e = plugin::load(&copy).unwrap_err().to_string();
+        std::fs::remove_file(&copy).unwrap();
         assert!(e.contains("\"LEG-PID\" is taken"), "{e}");
         // through C
         let missing = c("/nonexistent/libnothing.so");
