@@ -14,7 +14,7 @@ All numerics run in the Rust core (``servohex._core``); this package adds the Py
 the ``servohex`` command line, figures and result files. SI units throughout.
 """
 
-from . import signals
+from . import fmu, signals, study
 from ._core import (
     ArgumentError,
     ConfigError,
@@ -27,6 +27,7 @@ from ._core import (
     __version__,
 )
 from .config import Config, load, presets
+from .linear import FrequencyResponse, LinearModel, frequency_response, linearize
 from .platform import Linearization, Platform
 from .quality import Quality, quality
 from .realtime import RealtimeReport, realtime
@@ -43,6 +44,8 @@ __all__ = [
     "EndStopEvent",
     "FileError",
     "ForwardKinematicsError",
+    "FrequencyResponse",
+    "LinearModel",
     "Linearization",
     "MechanicsError",
     "PlantInfo",
@@ -59,6 +62,9 @@ __all__ = [
     "controller",
     "controller_catalogue",
     "controllers",
+    "fmu",
+    "frequency_response",
+    "linearize",
     "load",
     "load_plugin",
     "plant_catalogue",
@@ -69,4 +75,5 @@ __all__ = [
     "signals",
     "simulate",
     "simulate_many",
+    "study",
 ]

@@ -34,10 +34,12 @@ __all__ = [
     "__version__",
     "actuator_bench",
     "equilibrium_input",
+    "fmu_files",
     "forward_dynamics",
     "geometry",
     "hosted",
     "joint_forces",
+    "linear_model",
     "linearize",
     "linearize_at_rest",
     "load_plugin",
@@ -197,6 +199,42 @@ def linearize(
     damping: Sequence[float],
 ) -> _Linearization: ...
 def equilibrium_input(platform: Platform, pose: _Array, *, model: str, gain: Sequence[float], damping: Sequence[float]) -> _Array: ...  # (n,)
+
+# --- linear (linear.rs; documented in servohex.linear) ---------------------------------------
+
+class _LinearModel(TypedDict):
+    plant: str
+    controller: str | None
+    dt: float | None  # None: continuous time; the sample time of a closed loop
+    a: _Array  # (nx, nx)
+    b: _Array  # (nx, nu)
+    c: _Array  # (ny, nx)
+    d: _Array  # (ny, nu)
+    leg_map: _Array  # (n, 6)
+    states: list[tuple[str, str]]  # (name, unit)
+    inputs: list[tuple[str, str]]
+    outputs: list[tuple[str, str]]
+    x_c: _Array  # (nx,)
+    u_c: _Array  # (nu,)
+    y_c: _Array  # (ny,)
+    f_c: _Array  # (nx,)
+    pose: _Array  # (6,)
+    slope: str  # "mean" | "extend" | "retract"
+    kink: bool
+
+def linear_model(
+    config: Config,
+    *,
+    plant: str | None,
+    controller: str | None,
+    pose: _Array | None,  # (6,)
+    slope: str,
+    sample_time: float | None,
+    hydraulic_valve: str | None,
+    chambers: str | None,
+    friction: str | None,
+    end_stops: bool | None,
+) -> _LinearModel: ...
 
 class _Body(TypedDict):
     mass: float
@@ -497,6 +535,9 @@ class _Names(TypedDict):
     friction: list[str]
     sensors: list[str]
     commands: list[tuple[str, str]]  # quantity, unit
+    # controller, name, key, kind ("value"/"factor"/"switch"), entries of a factor ("all"/"row"/"column"/""),
+    # row or column index, (lo, hi), scale ("lin"/"log"), unit, meaning (control/tunable.rs)
+    tunable: list[tuple[str, str, str, str, str, int, tuple[float, float], str, str, str]]
 
 def simulation_names() -> _Names: ...
 
@@ -603,3 +644,22 @@ class _StepMetrics(_StepInfo):
     coupling_y: float
 
 def step_metrics(t: _Array, pose: _Array, pose_ref: _Array, *, dof: int, height: float, time: float, band: float) -> _StepMetrics: ...
+
+# --- FMU export (fmu.rs): (model identifier, GUID, [(path in the archive, content)]) ---------
+
+def fmu_files(
+    config: Config,
+    *,
+    kind: str,
+    name: str,
+    hydraulic_valve: str | None,
+    chambers: str | None,
+    friction: str | None,
+    end_stops: bool | None,
+    sample_time: float | None,
+    integrator: str,
+    substeps: int | None,
+    rtol: float,
+    atol: float,
+    h_min: float,
+) -> tuple[str, str, list[tuple[str, bytes]]]: ...

@@ -36,9 +36,22 @@ from .config import Config, load
 from .manifest import Manifest
 from .quality import quality, step_metrics
 from .result import Result
-from .simulation import controller_name
+from .simulation import controller_name, controllers as hosted_controllers
 
-__all__ = ["HAHN_CONTROLLERS", "NANUA_CONTROLLERS", "NANUA_SETTLE", "SWEEP_POLE_SCALES", "Study", "hahn2005", "nanua"]
+__all__ = [
+    "FAIR_BUDGET",
+    "FAIR_OBJECTIVE",
+    "HAHN_CONTROLLERS",
+    "NANUA_CONTROLLERS",
+    "NANUA_SETTLE",
+    "NANUA_VALVE_FREQUENCIES",
+    "SWEEP_POLE_SCALES",
+    "Fair",
+    "Study",
+    "hahn2005",
+    "nanua",
+    "nanua_fair",
+]
 
 HAHN_CONTROLLERS = ("PD", "MS", "PVG", "CF-LM", "CF-RM", "CF-NM", "FL-LMLP", "GS-LMLP", "FL-RMNP", "SM")
 """The controllers of :func:`hahn2005`: those of Hahn Table 2 plus PD, MS, PVG and SM
@@ -59,6 +72,35 @@ t = 0, so that the step starts from the closed loop's rest. On nanua-hydraulic R
 creep towards the standing error that opens the servovalves against the piston leakage
 (+0.28 mm) is then 0.03 µm per 0.1 s (0.6 µm at 0.5 s, 0.1 µm at 2 s), FORCE's sag under
 the weight (-0.20 mm) 0.004 µm: far below 1 % of the 2 mm step (20 µm)."""
+
+
+FAIR_BUDGET = 40
+"""Trials per controller and command input of a fair comparison (``--fair``): each is tuned
+by the same optimiser (:func:`servohex.study.tuning.tune`, TPE, seed 1) with this budget."""
+
+FAIR_OBJECTIVE = "sqrt(q_x*q_xdd)"
+"""Objective of the fair comparison of :func:`hahn2005`: trajectory and acceleration
+tracking weighted alike, as the Fig. 9 scan chooses."""
+
+NANUA_VALVE_FREQUENCIES = (628.0, 942.0, 1257.0, 1571.0)
+"""Natural frequencies of the proportional valve (rad/s) over which :func:`nanua` compares
+the tuned schemes (``--fair``): the plausible range of the preset's estimate, 100–250 Hz."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Fair:
+    """How a fair comparison tunes: the same budget, objective, direction and constraints
+    for every controller, on its own tunable parameters (:mod:`servohex.study.tunables`)."""
+
+    budget: int = FAIR_BUDGET
+    objective: str = FAIR_OBJECTIVE
+    direction: str = "maximize"
+    constraints: tuple[str, ...] = ()
+    seed: int = 1
+    cluster: Any = None
+
+    def arguments(self) -> dict[str, Any]:
+        return {"budget": self.budget, "objective": self.objective, "direction": self.direction, "constraints": list(self.constraints), "seed": self.seed}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +131,7 @@ def hahn2005(
     t_end: float | None = None,
     progress: Progress | None = None,
     resume: bool = False,
+    fair: Fair | None = None,
 ) -> Study:
     """Hahn sec. 4 on ``plant`` of ``config``, written under ``out``.
 
@@ -107,6 +150,12 @@ def hahn2005(
     ``out`` is a study folder (:mod:`servohex.manifest`): each run is saved to
     ``out/results`` as its batch returns; ``resume=True`` finishes an interrupted study
     with the same arguments, running only the runs it has not saved.
+
+    With ``fair`` (:class:`Fair`) every controller is also tuned for every command input by
+    the same optimiser with the same budget and objective (``out/fair/<signal>/<controller>``,
+    each a tuning catalogue with its ``best.toml``, resumed by running again), and
+    ``fair.csv``/``fair.md`` rank the controllers per input by the objective with the preset
+    designs and with the tuned ones.
 
     Raises:
         ArgumentError: an unknown controller or signal name; ``resume`` without a study in
@@ -136,7 +185,9 @@ def hahn2005(
             scan[label] = float(scale)
             tuned = cfg.replace({"control.fl.poles": (poles * scale).tolist()})
             planned.append(Case("sine_sweep", label, {"config": tuned, "signal": sweep, "plant": plant, "controller": "FL-RMNP", "t_end": t_end}))
-    arguments = {"signals": signal_names, "controllers": names, "plant": plant, "t_end": t_end, "sweep_scales": list(scan.values())}
+    arguments: dict[str, Any] = {"signals": signal_names, "controllers": names, "plant": plant, "t_end": t_end, "sweep_scales": list(scan.values())}
+    if fair is not None:
+        arguments["fair"] = fair.arguments()
     manifest = Manifest.open(out, study="hahn2005", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
     try:
         results = run_cases(planned, progress=progress, manifest=manifest)
@@ -148,6 +199,13 @@ def hahn2005(
         if tuning:
             steps += _sweep_tuning(cfg.name, plant, out, results, scan, poles, rows, notes)
         notes.append(f"{len(results)} runs, complete; wall time of the runs {time.perf_counter() - begin:.1f} s")
+        if fair is not None:
+            from .study.tunables import tunable
+
+            own = [n for n in names if n in hosted_controllers(cfg) and tunable(n)]
+            pairs = [(sig, cfg, name, {"plant": plant, "t_end": t_end}) for sig in signal_names for name in own]
+            fair_rows = _fair(out, pairs, fair, progress)
+            steps.append(_fair_table(out / "fair", fair_rows, title=f"{cfg.name}, {plant}: preset against tuned designs, {fair.budget} trials each", fair=fair))
         summary = out / "summary"
         steps.append(Write(table_paths(summary), lambda: write_table(rows, summary, title=f"{cfg.name}, {plant}: Hahn 2005 sec. 4 reproduced", notes=notes)))
         paths = write_all(steps, progress=progress, manifest=manifest)
@@ -248,6 +306,8 @@ def nanua(
     band: float = 0.02,
     progress: Progress | None = None,
     resume: bool = False,
+    fair: Fair | None = None,
+    valve_frequencies: Sequence[float] = NANUA_VALVE_FREQUENCIES,
 ) -> Study:
     """Nanua's step of the table height (:func:`servohex.signals.step` with its defaults:
     +2 mm at 0.1 s) on ``plant`` of ``config``, RK4 with ``substeps`` steps per 1 ms sample
@@ -265,6 +325,12 @@ def nanua(
     offset at t_s, overshoot, steady-state error (command − z at the end) and the largest
     motion in x and y (see :func:`servohex.quality.step_metrics`).
 
+    With ``fair`` (:class:`Fair`; :func:`nanua_fair` gives Nanua's objective) each scheme is
+    also tuned by the same optimiser with the same budget, the force-based ones at every
+    proportional-valve natural frequency of ``valve_frequencies`` (rad/s) and RATE, whose
+    servovalve does not change with them, once; ``fair.csv``/``fair.md`` list the reach
+    times of the preset and the tuned designs.
+
     Raises:
         ArgumentError: a scheme of :data:`NANUA_CONTROLLERS` is not registered; ``resume``
             without a study in ``out`` or of one with other arguments; a new study into a
@@ -280,7 +346,9 @@ def nanua(
     planned = [
         Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve, **options}) for name, valve in wanted
     ]
-    arguments = {"controllers": wanted, "plant": plant, **options}
+    arguments: dict[str, Any] = {"controllers": wanted, "plant": plant, **options}
+    if fair is not None:
+        arguments["fair"] = {**fair.arguments(), "valve_frequencies": list(map(float, valve_frequencies))}
     manifest = Manifest.open(out, study="nanua", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
     try:
         results = run_cases(planned, progress=progress, manifest=manifest)
@@ -313,16 +381,107 @@ def nanua(
         ]
         table = out / "step"
         title = f"{cfg.name}, {plant}: Nanua's step, rate- against force-based control"
-        paths = write_all(
-            [
-                Write((figure,), lambda: figures.step_responses(runs, step_time=float(step.params["time"]), path=figure)),
-                Write(table_paths(table), lambda: write_table(rows, table, title=title, columns=columns, notes=notes)),
-            ],
-            progress=progress,
-            manifest=manifest,
-        )
+        steps = [
+            Write((figure,), lambda: figures.step_responses(runs, step_time=float(step.params["time"]), path=figure)),
+            Write(table_paths(table), lambda: write_table(rows, table, title=title, columns=columns, notes=notes)),
+        ]
+        if fair is not None:
+            settings = {"plant": plant, "signal_params": {}, "options": options}
+            pairs = [("step", cfg, "RATE", {**settings, "options": {**options, "hydraulic_valve": "servovalve"}})]
+            for f in valve_frequencies:
+                at = cfg.replace({"hydraulic.proportional_valve.natural_frequency": float(f)})
+                pairs += [(f"step@{f:g}", at, name, {**settings, "options": {**options, "hydraulic_valve": "proportional"}}) for name in ("FORCE", "FORCE-FF")]
+            fair_rows = _fair(out, pairs, fair, progress)
+            steps.append(
+                _fair_table(
+                    out / "fair", fair_rows, title=f"{cfg.name}, {plant}: Nanua's step, preset against tuned schemes, {fair.budget} trials each", fair=fair
+                )
+            )
+        paths = write_all(steps, progress=progress, manifest=manifest)
         manifest.finish()
     except KeyboardInterrupt as exc:
         raise manifest.interrupted(exc) from None
     saved = [manifest.result_path(k) for k in results]
     return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)
+
+
+def nanua_fair(budget: int = FAIR_BUDGET, *, band: float = 0.02, height: float = 0.002, cluster: Any = None) -> Fair:
+    """The fair comparison of Nanua's schemes: the reach time of their own final height
+    (``reach_final_time``) minimised, subject to the table having settled by the end of the
+    run (``step_swing``, the peak-to-peak height over the last 0.1 s, within ``band`` of the
+    ``height`` of the step)."""
+    return Fair(budget=budget, objective="reach_final_time", direction="minimize", constraints=(f"step_swing <= {band * height!r}",), cluster=cluster)
+
+
+def _fair(out: Path, pairs: Sequence[tuple[str, Config, str, dict[str, Any]]], fair: Fair, progress: Progress | None) -> list[dict[str, Any]]:
+    """Tunes each (tag, config, controller, run settings) of ``pairs`` with ``fair`` into
+    ``out/fair/<tag>/<controller>``; one row per pair with the preset design (trial 0) and
+    the tuned one."""
+    from .manifest import file_name
+    from .study import tuning
+    from .study.metrics import column
+
+    rows = []
+    total = len(pairs) * fair.budget
+    for k, (tag, cfg, name, settings) in enumerate(pairs):
+        signal = tag.split("@")[0]
+        done_before = k * fair.budget
+
+        def report(p: Any, done_before: int = done_before) -> None:
+            if progress is not None:
+                progress(done_before + p.done, total, "runs")
+
+        t = tuning.tune(
+            cfg,
+            controller=name,
+            out=out / "fair" / file_name(tag) / file_name(name),
+            signal=signal,
+            signal_params=settings.get("signal_params"),
+            plant=settings.get("plant"),
+            t_end=settings.get("t_end", settings.get("options", {}).get("t_end")),
+            options={k: v for k, v in settings.get("options", {}).items() if k != "t_end"},
+            objective=fair.objective,
+            direction=fair.direction,
+            constraints=fair.constraints,
+            budget=fair.budget,
+            seed=fair.seed,
+            cluster=fair.cluster,
+            progress=report,
+        )
+        metric = [column(m) for m in t.objective.metrics]
+        row: dict[str, Any] = {"signal": tag, "controller": name}
+        for label, r in (("preset", t.design), ("tuned", t.best or {})):
+            row[f"{label}_objective"] = r.get("objective", math.nan) if r.get("feasible", False) else math.nan
+            row.update({f"{label}_{m}": r.get(m, math.nan) for m in dict.fromkeys(["q_x", "q_xdd", *metric]) if m != fair.objective})
+        row["trial"] = "—" if t.best is None else t.best["trial"]
+        row["best"] = "no feasible trial" if t.fragment_path is None else t.fragment_path.relative_to(out).as_posix()
+        rows.append(row)
+    for label in ("preset", "tuned"):
+        for tag in dict.fromkeys(r["signal"] for r in rows):
+            same = [r for r in rows if r["signal"] == tag or (tag.startswith("step@") and r["signal"] == "step")]
+            ranked = sorted(
+                (r for r in same if math.isfinite(r[f"{label}_objective"])), key=lambda r: r[f"{label}_objective"], reverse=fair.direction == "maximize"
+            )
+            for place, r in enumerate(ranked, start=1):
+                if r["signal"] == tag:
+                    r[f"{label}_rank"] = place
+    for r in rows:
+        r.setdefault("preset_rank", 0)
+        r.setdefault("tuned_rank", 0)
+    return rows
+
+
+def _fair_table(stem: Path, rows: list[dict[str, Any]], *, title: str, fair: Fair) -> Write:
+    """The step that writes ``fair.csv``/``fair.md``."""
+    columns = [("signal", "command input", "{}"), ("controller", "controller", "{}")]
+    for label in ("preset", "tuned"):
+        columns += [(f"{label}_objective", f"{label}: {fair.objective}", "{:.4g}"), (f"{label}_rank", f"{label}: rank", "{}")]
+        columns += [
+            (k, f"{label}: {k.removeprefix(label + '_')}", "{:.4g}")
+            for k in rows[0]
+            if k.startswith(label + "_") and k not in (f"{label}_objective", f"{label}_rank")
+        ]
+    columns += [("trial", "best trial", "{}"), ("best", "tuned design", "{}")]
+    goal = f"{fair.direction} {fair.objective}" + (f" subject to {', '.join(fair.constraints)}" if fair.constraints else "")
+    notes = [f"every controller tuned by TPE (seed {fair.seed}) with {fair.budget} trials, the preset's design the first: {goal}; rank 0: infeasible"]
+    return Write(table_paths(stem), lambda: write_table(rows, stem, title=title, columns=tuple(columns), notes=notes))

@@ -14,6 +14,8 @@ mod config;
 mod controller;
 mod conv;
 mod errors;
+mod fmu;
+mod linear;
 mod mechanics;
 mod metrics;
 mod platform;
@@ -32,10 +34,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     actuator::register(m)?;
     signals::register(m)?;
     mechanics::register(m)?;
+    linear::register(m)?;
     simulation::register(m)?;
     plugin::register(m)?;
     realtime::register(m)?;
     stepping::register(m)?;
     metrics::register(m)?;
+    fmu::register(m)?;
     Ok(())
 }

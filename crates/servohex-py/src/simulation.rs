@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::actuator::{ChamberFormulation, CommandKind, FrictionLaw, HydraulicValveKind};
 use servohex::control;
+use servohex::control::tunable::{Entries, TunableKind};
 use servohex::plant::sensors::SensorSpec;
 use servohex::plant::{self, PlantOptions, SensorKind};
 use servohex::signals::Signal;
@@ -252,6 +253,20 @@ fn simulation_names(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         .map(|c| (c.name, c.model, c.sensors.iter().map(|s| s.name()).collect::<Vec<_>>(), c.command.quantity(), c.command.unit(), c.medium().name()))
         .collect::<Vec<_>>();
     d.set_item("controller_catalogue", catalogue)?;
+    let tunable = control::tunable::TUNABLE
+        .iter()
+        .flat_map(|(c, params)| params.iter().map(move |p| (c, p)))
+        .map(|(c, p)| {
+            let (entries, index) = match p.kind {
+                TunableKind::Factor(Entries::All) => ("all", 0),
+                TunableKind::Factor(Entries::Row(d)) => ("row", d),
+                TunableKind::Factor(Entries::Column(k)) => ("column", k),
+                TunableKind::Value | TunableKind::Switch => ("", 0),
+            };
+            (*c, p.name, p.key, p.kind.name(), entries, index, (p.lo, p.hi), p.scale.name(), p.unit, p.meaning)
+        })
+        .collect::<Vec<_>>();
+    d.set_item("tunable", tunable)?;
     d.set_item("integrators", IntegratorKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
     d.set_item("hydraulic_valves", HydraulicValveKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;
     d.set_item("chambers", ChamberFormulation::ALL.iter().map(|k| k.name()).collect::<Vec<_>>())?;

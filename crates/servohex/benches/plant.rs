@@ -1,11 +1,13 @@
 //! Plant right-hand sides (NMNPLV target ≤ 2.5 µs) and one simulated second under PD
-//! (target ≤ 20 ms wall, ≥ 50× real time) for every plant.
+//! (target ≤ 20 ms wall, ≥ 50× real time) for every plant; the full-plant linearisation by
+//! forward-mode AD (`servohex::linear`), open loop and closed with a controller.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
-use servohex::control::Pd;
+use servohex::control::{self, Pd};
 use servohex::kinematics::LegVector;
+use servohex::linear::{self, SpoolSlope};
 use servohex::plant::sensors::SensorChain;
 use servohex::plant::{self, State};
 use servohex::signals::{Circle, CircleParams};
@@ -44,5 +46,30 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(plant_benches, benches);
+// A, B, C, D at the operating point (the plant built once); the closed loop adds the
+// controller's gains by central differences and the zero-order hold
+fn linearisation(c: &mut Criterion) {
+    let mut group = c.benchmark_group("linear");
+    group.sample_size(20);
+    for (preset, name, controller) in [("hahn-map", "NMNPLV", "PD"), ("hahn-map", "NMNPLV", "FL-RMNP"), ("nanua-hydraulic", "NMHY", "RATE")] {
+        let cfg = Config::preset(preset).unwrap();
+        let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
+        let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
+        let (x, u) = p.operating_point(&home).unwrap();
+        if controller != "FL-RMNP" {
+            group.bench_function(format!("open_{name}"), |b| {
+                b.iter(|| linear::linearize_plant(p.as_ref(), black_box(&x), black_box(&u), SpoolSlope::Mean).unwrap())
+            });
+        }
+        let platform = Platform::new(&cfg).unwrap();
+        let mut k = control::build(&cfg, &platform, controller).unwrap();
+        let ts = cfg.simulation.sample_time;
+        group.bench_function(format!("closed_{name}_{controller}"), |b| {
+            b.iter(|| linear::close_loop(p.as_ref(), k.as_mut(), ts, black_box(&x), black_box(&u), SpoolSlope::Mean).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(plant_benches, benches, linearisation);
 criterion_main!(plant_benches);

@@ -14,6 +14,7 @@ pub mod control;
 pub mod error;
 pub mod geometry;
 pub mod kinematics;
+pub mod linear;
 pub mod mechanics;
 pub mod metrics;
 mod names;

@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, bench, compare, info, kinematics, realtime, reproduce, run
+from . import actuator, bench, compare, fmu, info, kinematics, linear, realtime, reproduce, run, study, tune
 
-COMMANDS = (info, kinematics, actuator, run, realtime, compare, reproduce, bench)
+COMMANDS = (info, kinematics, actuator, run, realtime, compare, reproduce, study, tune, bench, fmu, linear)
 
 PROG = "servohex"
 
@@ -32,7 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
         "  servohex actuator --preset nanua-hydraulic --step 0.5 --out out/bench\n"
         "  servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/\n"
         "  servohex compare --preset hahn-map --signal earthquake --controllers PD,MS,CF-RM,FL-RMNP --out out/compare\n"
-        "  servohex reproduce hahn2005 --out out/hahn2005",
+        "  servohex reproduce hahn2005 --out out/hahn2005\n"
+        "  servohex fmu export --preset hahn-map --plant NMNPLV --out plant.fmu",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from .. import __version__

@@ -53,6 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="finish an interrupted study in --out (same arguments): load the runs it saved, run only the rest",
     )
+    parser.add_argument(
+        "--fair",
+        action="store_true",
+        help="also tune every controller (hahn2005: per command input, sqrt(q_x q_xdd); nanua: per proportional-valve bandwidth, the reach time) "
+        "with the same optimiser and budget, and rank preset and tuned designs (fair.md)",
+    )
+    parser.add_argument("--budget", type=int, metavar="N", help="trials per tuned controller with --fair (default: 40)")
+    parser.add_argument("--cluster", metavar="C", help="with --fair: run the trials on a Dask cluster (local, local:N, tcp://HOST:PORT)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -68,12 +76,19 @@ def run(args: argparse.Namespace) -> int:
         raise ArgumentError("argument: --signals and --controllers apply to hahn2005 only (nanua runs Nanua's three schemes on the step)")
     if args.t_end is not None:
         options["t_end"] = args.t_end
+    if (args.budget is not None or args.cluster is not None) and not args.fair:
+        raise ArgumentError("argument: --budget and --cluster apply to --fair")
+    if args.fair:
+        budget = reproduce.FAIR_BUDGET if args.budget is None else args.budget
+        options["fair"] = reproduce.nanua_fair(budget, cluster=args.cluster) if args.study == "nanua" else reproduce.Fair(budget=budget, cluster=args.cluster)
     command = ["servohex", "reproduce", args.study, "--out", args.out]
     for flag, key in (("--signals", "signals"), ("--controllers", "controllers")):
         if key in options:
             command += [flag, ",".join(options[key])]
     if "t_end" in options:
         command += ["--t-end", repr(options["t_end"])]
+    if args.fair:
+        command += ["--fair", "--budget", str(options["fair"].budget), *(["--cluster", args.cluster] if args.cluster else [])]
     console = Console(highlight=False)
     start = time.perf_counter()
     try:
@@ -83,6 +98,6 @@ def run(args: argparse.Namespace) -> int:
         return interrupted(exc, command)
     for note in study.notes:
         console.print(f"note: {note}", soft_wrap=True)
-    table = "summary.md" if args.study == "hahn2005" else "step.md"
+    table = "fair.md" if args.fair else "summary.md" if args.study == "hahn2005" else "step.md"
     console.print(f"wrote {len(study.paths)} files under {args.out} (table: {args.out / table}) in {time.perf_counter() - start:.1f} s", soft_wrap=True)
     return 0

@@ -42,6 +42,7 @@
 //! every flow and the force use p.
 
 use super::servovalve::{spool_acceleration, HydraulicValveKind, SpoolValveModel};
+use super::valve::SpoolSide;
 use crate::config::{Config, Hydraulic, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::c;
@@ -161,6 +162,8 @@ pub struct HydraulicState<T> {
 pub const HYDRAULIC_STATES: usize = 4;
 /// Names of the flat state entries, in order.
 pub const HYDRAULIC_STATE_NAMES: [&str; HYDRAULIC_STATES] = ["p_i", "p_ii", "x_s", "v_s"];
+/// Units of the flat state entries, in order.
+pub const HYDRAULIC_STATE_UNITS: [&str; HYDRAULIC_STATES] = ["Pa", "Pa", "m", "m/s"];
 
 impl<T: Copy> HydraulicState<T> {
     /// [π_I, π_II, x_s, ẋ_s].
@@ -217,10 +220,20 @@ pub struct HydraulicFlows<T> {
 /// their x_s < 0 counterparts in Nanua eq. b8, Nanua eq. b9).
 #[inline(always)]
 pub fn chamber_flows<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x_s: T) -> HydraulicFlows<T> {
+    chamber_flows_on_side(m, p_i, p_ii, x_s, SpoolSide::Extend)
+}
+
+/// [`chamber_flows`] with the branch at a centred spool chosen: at x = 0 the flows of
+/// Nanua eq. b2 and Nanua eq. b8 are both zero, their slopes in x (K_s r(p_s − p_I) against
+/// K_s r(p_I − p_r) for chamber I) differ unless p_I is midway between supply and return, so
+/// forward-mode derivatives follow `side_at_zero` there ([`SpoolSide`]).
+#[inline(always)]
+pub fn chamber_flows_on_side<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x_s: T, side_at_zero: SpoolSide) -> HydraulicFlows<T> {
     let x = opening(m, x_s);
     let p_s: T = c(m.supply_pressure);
     let p_r: T = c(m.return_pressure);
-    let (q_i, q_ii) = if x >= T::zero() {
+    let extend = x > T::zero() || (x == T::zero() && side_at_zero == SpoolSide::Extend);
+    let (q_i, q_ii) = if extend {
         // supply → I, II → return
         (orifice_flow(m, x, p_s - p_i), -orifice_flow(m, x, p_ii - p_r))
     } else {
@@ -237,9 +250,22 @@ pub fn chamber_flows<T: RealField + Copy>(m: &HydraulicModel, p_i: T, p_ii: T, x
 /// (x_s < 0). `(state, z, ż, command) => state rates`.
 #[inline(always)]
 pub fn derivatives<T: RealField + Copy>(m: &HydraulicModel, s: &HydraulicState<T>, z: T, zdot: T, command: T) -> HydraulicState<T> {
+    derivatives_on_side(m, s, z, zdot, command, SpoolSide::Extend)
+}
+
+/// [`derivatives`] with the edge branch at a centred spool chosen ([`chamber_flows_on_side`]).
+#[inline(always)]
+pub fn derivatives_on_side<T: RealField + Copy>(
+    m: &HydraulicModel,
+    s: &HydraulicState<T>,
+    z: T,
+    zdot: T,
+    command: T,
+    side_at_zero: SpoolSide,
+) -> HydraulicState<T> {
     let p_i = chamber_pressure(m, s.p_i);
     let p_ii = chamber_pressure(m, s.p_ii);
-    let q = chamber_flows(m, p_i, p_ii, s.x_s);
+    let q = chamber_flows_on_side(m, p_i, p_ii, s.x_s, side_at_zero);
     let beta: T = c(m.bulk_modulus);
     // the chambers follow the piston between the stops only (see super::stroke_position)
     let zdot_in = if super::stroke_position(z, m.stroke).1 { zdot } else { T::zero() };

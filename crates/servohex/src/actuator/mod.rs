@@ -76,10 +76,20 @@ pub trait Actuator {
     const N_STATES: usize;
     /// Names of the flat state entries.
     const STATE_NAMES: &'static [&'static str];
+    /// SI units of the flat state entries, in the order of [`Actuator::STATE_NAMES`].
+    const STATE_UNITS: &'static [&'static str];
     /// The command that opens the valve fully (V, A or m).
     fn full_command(&self) -> f64;
-    /// `(x, z, ż, command) => ẋ`.
-    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]);
+    /// `(x, z, ż, command) => ẋ`, the valve edges on the extend branch at a centred spool.
+    #[inline]
+    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]) {
+        self.rates_on_side(x, z, zdot, command, SpoolSide::Extend, dx);
+    }
+    /// [`Actuator::rates`] with the branch of the edge switching at a centred spool chosen: the
+    /// flows of a zero-overlap valve have a kink at zero opening (pneumatic: Hahn eq. 12c,
+    /// Hahn eq. 12d; hydraulic: Nanua eq. b2, Nanua eq. b8), where the values agree and the
+    /// forward-mode derivatives follow `side_at_zero` ([`SpoolSide`]).
+    fn rates_on_side<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, side_at_zero: SpoolSide, dx: &mut [T]);
     /// Pressure force along the leg, positive extending (N).
     fn pressure_force<T: RealField + Copy>(&self, x: &[T]) -> T;
     /// Chamber pressures (p_I, p_II) (Pa).
@@ -93,15 +103,16 @@ pub trait Actuator {
 impl Actuator for PneumaticModel {
     const N_STATES: usize = pneumatic::PNEUMATIC_STATES;
     const STATE_NAMES: &'static [&'static str] = &pneumatic::PNEUMATIC_STATE_NAMES;
+    const STATE_UNITS: &'static [&'static str] = &pneumatic::PNEUMATIC_STATE_UNITS;
 
     fn full_command(&self) -> f64 {
         self.valve.command_max
     }
 
     #[inline]
-    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]) {
+    fn rates_on_side<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, side_at_zero: SpoolSide, dx: &mut [T]) {
         let s = PneumaticState { p_i: x[0], p_ii: x[1], temp_i: x[2], temp_ii: x[3], x_v: x[4], v_v: x[5] };
-        let d = pneumatic::derivatives(self, &s, z, zdot, command);
+        let d = pneumatic::derivatives_on_side(self, &s, z, zdot, command, side_at_zero);
         dx[..Self::N_STATES].copy_from_slice(&d.to_array());
     }
 
@@ -132,15 +143,16 @@ impl Actuator for PneumaticModel {
 impl Actuator for HydraulicModel {
     const N_STATES: usize = hydraulic::HYDRAULIC_STATES;
     const STATE_NAMES: &'static [&'static str] = &hydraulic::HYDRAULIC_STATE_NAMES;
+    const STATE_UNITS: &'static [&'static str] = &hydraulic::HYDRAULIC_STATE_UNITS;
 
     fn full_command(&self) -> f64 {
         self.valve.full_command
     }
 
     #[inline]
-    fn rates<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, dx: &mut [T]) {
+    fn rates_on_side<T: RealField + Copy>(&self, x: &[T], z: T, zdot: T, command: T, side_at_zero: SpoolSide, dx: &mut [T]) {
         let s = HydraulicState { p_i: x[0], p_ii: x[1], x_s: x[2], v_s: x[3] };
-        let d = hydraulic::derivatives(self, &s, z, zdot, command);
+        let d = hydraulic::derivatives_on_side(self, &s, z, zdot, command, side_at_zero);
         dx[..Self::N_STATES].copy_from_slice(&d.to_array());
     }
 

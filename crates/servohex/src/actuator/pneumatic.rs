@@ -194,6 +194,8 @@ pub struct PneumaticState<T> {
 pub const PNEUMATIC_STATES: usize = 6;
 /// Names of the flat state entries, in order.
 pub const PNEUMATIC_STATE_NAMES: [&str; PNEUMATIC_STATES] = ["p_i", "p_ii", "temp_i", "temp_ii", "x_v", "v_v"];
+/// Units of the flat state entries, in order.
+pub const PNEUMATIC_STATE_UNITS: [&str; PNEUMATIC_STATES] = ["Pa", "Pa", "K", "K", "m", "m/s"];
 
 impl<T: Copy> PneumaticState<T> {
     /// [p_I, p_II, T_I, T_II, x_v, ẋ_v].

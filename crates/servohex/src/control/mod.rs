@@ -15,6 +15,7 @@ pub mod pole_placement_valve;
 pub mod prefilter;
 pub mod registry;
 pub mod sliding_mode;
+pub mod tunable;
 
 pub use computed_force::ComputedForce;
 pub use computed_force_linear::ComputedForceLinear;

@@ -12,24 +12,27 @@
 
 use super::registry::{PlantInfo, ResolvedOptions};
 use super::sensors::ALL_SENSORS;
-use super::{Outputs, Plant, SensorKind, State, PRESSURE_MARGIN, STROKE_MARGIN};
+use super::{DualState, Outputs, Plant, PlantScalar, SensorKind, State, MAX_STATES, MECHANICS_STATE_UNITS, PRESSURE_MARGIN, STROKE_MARGIN};
 use crate::actuator::{
-    end_stop, friction, hydraulic, pneumatic, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel, HydraulicValveKind,
-    PneumaticModel, PneumaticState, ValveDynamics,
+    end_stop, friction, hydraulic, pneumatic, servovalve, valve, Actuator, ChamberFormulation, CommandKind, EndStopModel, FrictionModel, HydraulicModel,
+    HydraulicValveKind, PneumaticModel, PneumaticState, SpoolSide, ValveDynamics,
 };
 use crate::config::Valid;
 use crate::error::{Error, Result};
-use crate::geometry::t0;
+use crate::geometry::{t0, to_f64};
 use crate::kinematics::{inverse_kinematics, jacobian_dot_v, InverseKinematics, LegVector};
 use crate::mechanics::{self, Model};
 use crate::platform::Platform;
-use nalgebra::Vector6;
+use nalgebra::{SVector, Vector6};
 use num_dual::Dual64;
 
 /// What the plant needs of an actuator beyond [`Actuator`]: a rest state at given pressures.
 pub trait RestActuator: Actuator + Send + Sync {
     /// Flat rest state at chamber pressures (p_I, p_II), valve centred.
     fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]);
+    /// Sets the spool states of the flat state `x` to their rest under a held `command`
+    /// (nothing for a static valve).
+    fn set_command(&self, x: &mut [f64], command: f64);
     /// The sum p_I + p_II held at an equilibrium (Pa): supply plus return pressure.
     fn pressure_sum(&self) -> f64;
     /// The chamber pressures (p_I, p_II) with p_I + p_II = `sum` that give the pressure force
@@ -49,6 +52,12 @@ pub trait RestActuator: Actuator + Send + Sync {
 impl RestActuator for PneumaticModel {
     fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]) {
         out[..Self::N_STATES].copy_from_slice(&self.rest_state(p_i, p_ii).to_array());
+    }
+    fn set_command(&self, x: &mut [f64], command: f64) {
+        // LV at rest: x_v = k_v sat(u), ẋ_v = 0 (Hahn eq. 10b)
+        if self.dynamics == ValveDynamics::Lv {
+            (x[4], x[5]) = (valve::tv_spool(&self.valve, command), 0.0);
+        }
     }
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.exhaust_pressure
@@ -71,6 +80,10 @@ impl RestActuator for PneumaticModel {
 impl RestActuator for HydraulicModel {
     fn rest(&self, p_i: f64, p_ii: f64, out: &mut [f64]) {
         out[..Self::N_STATES].copy_from_slice(&self.rest_state(p_i, p_ii).to_array());
+    }
+    fn set_command(&self, x: &mut [f64], command: f64) {
+        // either valve at rest: x_s = x_s,max sat(u)/u_full, ẋ_s = 0 (Nanua app. B)
+        (x[2], x[3]) = (servovalve::spool_reference(&self.valve, command), 0.0);
     }
     fn pressure_sum(&self) -> f64 {
         self.supply_pressure + self.return_pressure
@@ -157,15 +170,17 @@ impl<A: RestActuator> ActuatedPlant<A> {
     /// Stages 2–4 of the right-hand side at the inverse kinematics `ik` of x's pose (stage 1,
     /// computed once by the caller, who reuses it for the outputs): returns the dynamics terms,
     /// the leg forces and v̇0. Mechanics and actuators meet as in Hahn eq. 16: each actuator sees
-    /// z = t_t(p0) and ż, the mechanics the leg forces of the chamber pressures.
+    /// z = t_t(p0) and ż, the mechanics the leg forces of the chamber pressures. Generic over
+    /// the scalar: f64 simulates, [`Dual64`] differentiates ([`Plant::rhs_dual`]).
     #[inline]
-    fn evaluate(
+    fn evaluate<T: PlantScalar>(
         &self,
-        x: &State,
-        ik: &InverseKinematics<f64>,
-        u: &LegVector<f64>,
-        dx: Option<&mut State>,
-    ) -> Result<(mechanics::Dynamics<f64>, LegVector<f64>, Vector6<f64>)> {
+        x: &SVector<T, MAX_STATES>,
+        ik: &InverseKinematics<T>,
+        u: &LegVector<T>,
+        side_at_zero: SpoolSide,
+        dx: Option<&mut SVector<T, MAX_STATES>>,
+    ) -> Result<(mechanics::Dynamics<T>, LegVector<T>, Vector6<T>)> {
         let v0 = x.fixed_rows::<6>(6).into_owned();
         // mechanics terms at (p0, v0)
         let d = mechanics::dynamics_at(&self.platform, self.mechanics, ik, &v0)?;
@@ -176,11 +191,15 @@ impl<A: RestActuator> ActuatedPlant<A> {
             let xa = &x.as_slice()[o..o + A::N_STATES];
             // actuator state rates
             if let Some(dx) = dx.as_deref_mut() {
-                self.actuator.rates(xa, d.z[i], d.z_dot[i], u[i], &mut dx.as_mut_slice()[o..o + A::N_STATES]);
+                self.actuator.rates_on_side(xa, d.z[i], d.z_dot[i], u[i], side_at_zero, &mut dx.as_mut_slice()[o..o + A::N_STATES]);
             }
             let (p_i, p_ii) = self.actuator.pressures(xa);
-            if !(p_i > 0.0 && p_ii > 0.0) {
-                return Err(Error::Argument(format!("leg {i}: chamber pressure outside physical bounds: p_I = {p_i} Pa, p_II = {p_ii} Pa")));
+            if !(p_i > T::zero() && p_ii > T::zero()) {
+                return Err(Error::Argument(format!(
+                    "leg {i}: chamber pressure outside physical bounds: p_I = {} Pa, p_II = {} Pa",
+                    to_f64(p_i),
+                    to_f64(p_ii)
+                )));
             }
             // leg forces: pressure − friction + end stop
             force[i] = self.actuator.pressure_force(xa) - friction::force(&self.friction, d.z_dot[i]) + end_stop::force(&self.end_stop, d.z[i], d.z_dot[i]);
@@ -188,6 +207,98 @@ impl<A: RestActuator> ActuatedPlant<A> {
         // mechanics: M v̇0 = −q_G − q_W + J_t6ᵀ F
         let v0_dot = d.acceleration(&force)?;
         Ok((d, force, v0_dot))
+    }
+
+    /// ẋ = f(x, u) in the scalar `T` ([`Plant::rhs`], [`Plant::rhs_dual`]).
+    #[inline]
+    fn rate<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>, side_at_zero: SpoolSide, dx: &mut SVector<T, MAX_STATES>) -> Result<()> {
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let (_, _, v0_dot) = self.evaluate(x, &inverse_kinematics(&self.platform, &p0)?, u, side_at_zero, Some(dx))?;
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
+        dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
+        Ok(())
+    }
+
+    /// The outputs at (x, u) in the scalar `T` ([`Plant::outputs`], [`Plant::outputs_dual`]).
+    fn outputs_at<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>) -> Result<Outputs<T>> {
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let ik = inverse_kinematics(&self.platform, &p0)?;
+        let (d, force, v0_dot) = self.evaluate(x, &ik, u, SpoolSide::Extend, None)?;
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        let t = t0(&p0)?;
+        let pose_rate = t * v0;
+        // p̈0 = Ṫ0 v0 + T0 v̇0
+        let pose_acceleration = T::t0_rate_times(&p0, &pose_rate, &v0)? + t * v0_dot;
+        let z_ddot = d.jacobian * v0_dot + jacobian_dot_v(&ik, &v0);
+        let mut out = Outputs {
+            pose: p0,
+            pose_rate,
+            pose_acceleration,
+            velocity: v0,
+            velocity_rate: v0_dot,
+            z: d.z,
+            z_dot: d.z_dot,
+            z_ddot,
+            p_i: LegVector::zeros(),
+            p_ii: LegVector::zeros(),
+            spool: LegVector::zeros(),
+            force,
+            contact: [0; crate::geometry::MAX_LEGS],
+        };
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            let xa = &x.as_slice()[o..o + A::N_STATES];
+            (out.p_i[i], out.p_ii[i]) = self.actuator.pressures(xa);
+            out.spool[i] = self.actuator.spool(xa, u[i]);
+            out.contact[i] = match end_stop::contact(&self.end_stop, to_f64(d.z[i])) {
+                end_stop::Contact::Lower => -1,
+                end_stop::Contact::Upper => 1,
+                end_stop::Contact::Free => 0,
+            };
+        }
+        Ok(out)
+    }
+
+    /// The valve command that holds leg `i`'s chamber pressures in the rest state `xa` at the
+    /// piston position z: the root of the leg's force rate A_I ṗ_I − A_II ṗ_II in the command
+    /// (it rises with the command), by bisection over the full command range, with the spool
+    /// states at rest under it. Zero where the centred valve holds (a zero-overlap pneumatic
+    /// valve); for a hydraulic piston with leakage the opening that feeds the leak flow, at which
+    /// both chamber flows vanish when p_I + p_II = p_s + p_r (Nanua eq. b2, Nanua eq. b3).
+    fn holding_command(&self, i: usize, xa: &mut [f64], z: f64) -> Result<f64> {
+        let n = A::N_STATES;
+        let force_rate = |xa: &mut [f64], u: f64| {
+            self.actuator.set_command(xa, u);
+            let mut dx = [0.0; 8];
+            self.actuator.rates(xa, z, 0.0, u, &mut dx[..n]);
+            let jet: [Dual64; 8] = std::array::from_fn(|k| if k < n { Dual64::new(xa[k], dx[k]) } else { Dual64::from_re(0.0) });
+            self.actuator.pressure_force(&jet[..n]).eps
+        };
+        if force_rate(xa, 0.0) == 0.0 {
+            return Ok(0.0);
+        }
+        let full = self.actuator.full_command();
+        let (mut lo, mut hi) = (-full, full);
+        let (g_lo, g_hi) = (force_rate(xa, lo), force_rate(xa, hi));
+        if !(g_lo < 0.0 && g_hi > 0.0) {
+            return Err(Error::Pose(format!(
+                "leg {i}: no valve command within ±{full} {} holds the rest pressures (force rate {g_lo:.3e} N/s at −{full}, {g_hi:.3e} N/s at +{full})",
+                self.actuator.command().unit()
+            )));
+        }
+        // halves the bracket down to the resolution of f64
+        while hi - lo > f64::EPSILON * full {
+            let mid = 0.5 * (lo + hi);
+            if force_rate(xa, mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let u = 0.5 * (lo + hi);
+        self.actuator.set_command(xa, u);
+        Ok(u)
     }
 }
 
@@ -202,6 +313,14 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
 
     fn n_states(&self) -> usize {
         12 + self.platform.n * A::N_STATES
+    }
+
+    fn state_units(&self) -> Vec<&'static str> {
+        let mut units = MECHANICS_STATE_UNITS.to_vec();
+        for _ in 0..self.platform.n {
+            units.extend_from_slice(A::STATE_UNITS);
+        }
+        units
     }
 
     fn state_names(&self) -> Vec<String> {
@@ -238,54 +357,31 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         Ok(x)
     }
 
+    fn operating_point(&self, pose: &Vector6<f64>) -> Result<(State, LegVector<f64>)> {
+        let mut x = self.equilibrium(pose)?;
+        let z = inverse_kinematics(&self.platform, pose)?.z;
+        let mut u = LegVector::zeros();
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            u[i] = self.holding_command(i, &mut x.as_mut_slice()[o..o + A::N_STATES], z[i])?;
+        }
+        Ok((x, u))
+    }
+
     fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()> {
-        let p0 = x.fixed_rows::<6>(0).into_owned();
-        let (_, _, v0_dot) = self.evaluate(x, &inverse_kinematics(&self.platform, &p0)?, u, Some(dx))?;
-        let v0 = x.fixed_rows::<6>(6).into_owned();
-        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
-        dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
-        Ok(())
+        self.rate(x, u, SpoolSide::Extend, dx)
     }
 
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
-        let p0 = x.fixed_rows::<6>(0).into_owned();
-        let ik = inverse_kinematics(&self.platform, &p0)?;
-        let (d, force, v0_dot) = self.evaluate(x, &ik, u, None)?;
-        let v0 = x.fixed_rows::<6>(6).into_owned();
-        let t = t0(&p0)?;
-        let pose_rate = t * v0;
-        // p̈0 = Ṫ0 v0 + T0 v̇0, Ṫ0 v0 by one dual evaluation along ṗ0
-        let p_dual = Vector6::from_fn(|k, _| Dual64::new(p0[k], pose_rate[k]));
-        let t_dot_v = t0(&p_dual)? * v0.map(Dual64::from);
-        let pose_acceleration = Vector6::from_fn(|k, _| t_dot_v[k].eps) + t * v0_dot;
-        let z_ddot = d.jacobian * v0_dot + jacobian_dot_v(&ik, &v0);
-        let mut out = Outputs {
-            pose: p0,
-            pose_rate,
-            pose_acceleration,
-            velocity: v0,
-            velocity_rate: v0_dot,
-            z: d.z,
-            z_dot: d.z_dot,
-            z_ddot,
-            p_i: LegVector::zeros(),
-            p_ii: LegVector::zeros(),
-            spool: LegVector::zeros(),
-            force,
-            contact: [0; crate::geometry::MAX_LEGS],
-        };
-        for i in 0..self.platform.n {
-            let o = Self::offset(i);
-            let xa = &x.as_slice()[o..o + A::N_STATES];
-            (out.p_i[i], out.p_ii[i]) = self.actuator.pressures(xa);
-            out.spool[i] = self.actuator.spool(xa, u[i]);
-            out.contact[i] = match end_stop::contact(&self.end_stop, d.z[i]) {
-                end_stop::Contact::Lower => -1,
-                end_stop::Contact::Upper => 1,
-                end_stop::Contact::Free => 0,
-            };
-        }
-        Ok(out)
+        self.outputs_at(x, u)
+    }
+
+    fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
+        self.rate(x, u, side_at_zero, dx)
+    }
+
+    fn outputs_dual(&self, x: &DualState, u: &LegVector<Dual64>) -> Result<Outputs<Dual64>> {
+        self.outputs_at(x, u)
     }
 
     fn supply_flow(&self, x: &State, u: &LegVector<f64>) -> LegVector<f64> {

@@ -318,6 +318,10 @@ impl<A: BenchActuator> Plant for ActuatorBench<A> {
         ["z [m]", "zdot [m/s]"].iter().chain(A::STATE_NAMES).map(|s| s.to_string()).collect()
     }
 
+    fn state_units(&self) -> Vec<&'static str> {
+        ["m", "m/s"].iter().chain(A::STATE_UNITS).copied().collect()
+    }
+
     fn command(&self) -> CommandKind {
         self.actuator.command()
     }

@@ -23,17 +23,18 @@
 //! one point; [`LinearPlant`] integrates the model about the home pose.
 
 use super::sensors::ALL_SENSORS;
-use super::{Outputs, Plant, SensorKind, State};
+use super::{DualState, Outputs, Plant, PlantScalar, SensorKind, State, MAX_STATES, MECHANICS_STATE_UNITS};
 use crate::actuator::linear_pneumatics::lp_actuator;
 use crate::actuator::{self, pneumatic, ChamberFormulation, LpOperatingPoint, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::Valid;
 use crate::error::{Error, Result};
-use crate::geometry::MAX_LEGS;
+use crate::geometry::{c, MAX_LEGS};
 use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
 use crate::mechanics::linear::linearize_at_standstill;
 use crate::mechanics::{static_leg_forces, Actuation, Model};
 use crate::platform::Platform;
 use nalgebra::{SMatrix, SVector, Vector6};
+use num_dual::Dual64;
 
 /// Largest LMLP state: 12 + MAX_LEGS.
 pub const LMLP_DIM: usize = 12 + MAX_LEGS;
@@ -192,12 +193,54 @@ impl LinearPlant {
         &self.model
     }
 
-    /// ẋ = f_c + A (x − x_c) + B ū with ū the command after the TV saturation.
-    fn rate(&self, x: &State, u: &LegVector<f64>) -> LmlpVector {
+    /// ẋ = f_c + A (x − x_c) + B ū with ū the command after the TV saturation, in the scalar
+    /// `T` (f64 to simulate, [`Dual64`] to differentiate).
+    fn rate<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>) -> SVector<T, LMLP_DIM> {
         let valve = &self.lmlp.actuator().valve;
-        let n = self.model.n;
-        let u_sat = LegVector::from_fn(|i, _| if i < n { actuator::valve::tv_spool(valve, u[i]) / valve.gain } else { 0.0 });
-        self.model.rate(&x.fixed_rows::<LMLP_DIM>(0).into_owned(), &u_sat)
+        let m = &self.model;
+        let u_sat = LegVector::from_fn(|i, _| if i < m.n { actuator::valve::tv_spool(valve, u[i]) / c::<T>(valve.gain) } else { T::zero() });
+        m.f_c.map(c::<T>) + m.a.map(c::<T>) * (x.fixed_rows::<LMLP_DIM>(0) - m.x_c.map(c::<T>)) + m.b.map(c::<T>) * u_sat
+    }
+
+    /// The outputs at (x, u) in the scalar `T`.
+    fn outputs_at<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>) -> Outputs<T> {
+        let m = &self.model;
+        let dx = self.rate(x, u);
+        let pose = x.fixed_rows::<6>(0).into_owned();
+        let velocity = x.fixed_rows::<6>(6).into_owned();
+        let v_dot = dx.fixed_rows::<6>(6).into_owned();
+        let dp = pose - m.x_c.fixed_rows::<6>(0).map(c::<T>);
+        let mut out = Outputs {
+            pose,
+            pose_rate: dx.fixed_rows::<6>(0).into_owned(),
+            // d/dt of ṗ0 = T0c v0 (the kinematic rows of A times ẋ)
+            pose_acceleration: (m.a.map(c::<T>) * dx).fixed_rows::<6>(0).into_owned(),
+            velocity,
+            velocity_rate: v_dot,
+            z: LegVector::zeros(),
+            z_dot: LegVector::zeros(),
+            z_ddot: LegVector::zeros(),
+            p_i: LegVector::zeros(),
+            p_ii: LegVector::zeros(),
+            spool: LegVector::zeros(),
+            force: LegVector::zeros(),
+            contact: [0; MAX_LEGS],
+        };
+        let (j_pose, j_vel) = (m.j_pose.map(c::<T>), m.j_vel.map(c::<T>));
+        let (z, z_dot, z_ddot) = (j_pose * dp, j_vel * velocity, j_vel * v_dot);
+        let half: T = c(0.5);
+        for i in 0..m.n {
+            out.z[i] = c::<T>(m.z_c[i]) + z[i];
+            out.z_dot[i] = z_dot[i];
+            out.z_ddot[i] = z_ddot[i];
+            let p_l = x[12 + i];
+            let sum: T = c(m.pressure_sum[i]);
+            out.p_i[i] = half * (sum + p_l);
+            out.p_ii[i] = half * (sum - p_l);
+            out.spool[i] = actuator::valve::tv_spool(&self.lmlp.actuator().valve, u[i]);
+            out.force[i] = c::<T>(self.lmlp.actuation.gain[i]) * p_l - c::<T>(self.lmlp.actuation.damping[i]) * out.z_dot[i];
+        }
+        out
     }
 }
 
@@ -232,6 +275,11 @@ impl Plant for LinearPlant {
         names.extend((0..self.model.n).map(|i| format!("leg{i}.p_L [Pa]")));
         names
     }
+    fn state_units(&self) -> Vec<&'static str> {
+        let mut units = MECHANICS_STATE_UNITS.to_vec();
+        units.extend(std::iter::repeat_n("Pa", self.model.n));
+        units
+    }
     fn command(&self) -> crate::actuator::CommandKind {
         crate::actuator::CommandKind::Voltage
     }
@@ -251,39 +299,14 @@ impl Plant for LinearPlant {
         Ok(())
     }
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
-        let dx = self.rate(x, u);
-        let pose = x.fixed_rows::<6>(0).into_owned();
-        let velocity = x.fixed_rows::<6>(6).into_owned();
-        let v_dot = dx.fixed_rows::<6>(6).into_owned();
-        let dp = pose - self.model.x_c.fixed_rows::<6>(0);
-        let mut out = Outputs {
-            pose,
-            pose_rate: dx.fixed_rows::<6>(0).into_owned(),
-            // d/dt of ṗ0 = T0c v0 (the kinematic rows of A times ẋ)
-            pose_acceleration: (self.model.a * dx).fixed_rows::<6>(0).into_owned(),
-            velocity,
-            velocity_rate: v_dot,
-            z: LegVector::zeros(),
-            z_dot: LegVector::zeros(),
-            z_ddot: LegVector::zeros(),
-            p_i: LegVector::zeros(),
-            p_ii: LegVector::zeros(),
-            spool: LegVector::zeros(),
-            force: LegVector::zeros(),
-            contact: [0; MAX_LEGS],
-        };
-        let (z, z_dot, z_ddot) = (self.model.j_pose * dp, self.model.j_vel * velocity, self.model.j_vel * v_dot);
-        for i in 0..self.model.n {
-            out.z[i] = self.model.z_c[i] + z[i];
-            out.z_dot[i] = z_dot[i];
-            out.z_ddot[i] = z_ddot[i];
-            let p_l = x[12 + i];
-            out.p_i[i] = 0.5 * (self.model.pressure_sum[i] + p_l);
-            out.p_ii[i] = 0.5 * (self.model.pressure_sum[i] - p_l);
-            out.spool[i] = actuator::valve::tv_spool(&self.lmlp.actuator().valve, u[i]);
-            out.force[i] = self.lmlp.actuation.gain[i] * p_l - self.lmlp.actuation.damping[i] * out.z_dot[i];
-        }
-        Ok(out)
+        Ok(self.outputs_at(x, u))
+    }
+    fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, _side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
+        dx.fixed_rows_mut::<LMLP_DIM>(0).copy_from(&self.rate(x, u));
+        Ok(())
+    }
+    fn outputs_dual(&self, x: &DualState, u: &LegVector<Dual64>) -> Result<Outputs<Dual64>> {
+        Ok(self.outputs_at(x, u))
     }
     fn sensors(&self) -> &'static [SensorKind] {
         ALL_SENSORS
