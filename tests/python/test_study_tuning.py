@@ -18,7 +18,12 @@ from servohex.study import tuning  # noqa: E402
 
 
 def test_every_builtin_controller_declares_tunable_parameters_inside_the_config_ranges():
-    for name in sx.controllers():
+    from servohex.reproduce import HAHN_CONTROLLERS, NANUA_CONTROLLERS
+
+    # the built-in ones (a plugin another test loaded into this process declares none)
+    builtin = [*HAHN_CONTROLLERS, *(name for name, _ in NANUA_CONTROLLERS)]
+    assert set(builtin) <= set(sx.controllers()) and len(builtin) == 13
+    for name in builtin:
         params = tun.tunable(name)
         assert params, name
         hosting = sx.load("nanua-hydraulic" if name in ("RATE", "FORCE", "FORCE-FF") else "hahn-map")
