@@ -116,3 +116,17 @@ pub fn vectors3<'py>(py: Python<'py>, v: &[Vec<Vector3<f64>>]) -> Out3<'py> {
 pub fn block<'py, const R: usize, const C: usize>(py: Python<'py>, m: &SMatrix<f64, R, C>, rows: usize, cols: usize) -> Out2<'py> {
     Array2::from_shape_fn((rows, cols), |(r, c)| m[(r, c)]).into_pyarray(py)
 }
+
+// plant options and valve by name (None: the plant's default), or ArgumentError listing the names
+pub fn plant_options(chambers: Option<&str>, friction: Option<&str>, end_stops: Option<bool>) -> PyResult<servohex::plant::PlantOptions> {
+    use servohex::actuator::{ChamberFormulation, FrictionLaw};
+    Ok(servohex::plant::PlantOptions {
+        chambers: chambers.map(ChamberFormulation::from_name).transpose().map_err(to_py)?,
+        friction: friction.map(FrictionLaw::from_name).transpose().map_err(to_py)?,
+        end_stops,
+    })
+}
+
+pub fn hydraulic_valve(name: Option<&str>) -> PyResult<Option<servohex::actuator::HydraulicValveKind>> {
+    name.map(servohex::actuator::HydraulicValveKind::from_name).transpose().map_err(to_py)
+}

@@ -3,11 +3,10 @@
 //! them and documents the arguments.
 
 use crate::config::PyConfig;
+use crate::conv;
 use crate::errors::to_py;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
-use servohex::actuator::{ChamberFormulation, FrictionLaw, HydraulicValveKind};
-use servohex::plant::PlantOptions;
 use servohex::sim::IntegratorKind;
 use servohex::Error;
 use servohex_fmi::{Kind, Spec};
@@ -45,12 +44,8 @@ fn fmu_files<'py>(
         other => return Err(to_py(Error::Argument(format!("kind \"{other}\": expected \"plant\" or \"controller\"")))),
     };
     let spec = Spec {
-        hydraulic_valve: hydraulic_valve.map(HydraulicValveKind::from_name).transpose().map_err(to_py)?,
-        plant_options: PlantOptions {
-            chambers: chambers.map(ChamberFormulation::from_name).transpose().map_err(to_py)?,
-            friction: friction.map(FrictionLaw::from_name).transpose().map_err(to_py)?,
-            end_stops,
-        },
+        hydraulic_valve: conv::hydraulic_valve(hydraulic_valve)?,
+        plant_options: conv::plant_options(chambers, friction, end_stops)?,
         sample_time,
         integrator: IntegratorKind::from_name(integrator).map_err(to_py)?,
         substeps,

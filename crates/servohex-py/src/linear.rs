@@ -9,9 +9,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray1, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use servohex::actuator::{ChamberFormulation, FrictionLaw, HydraulicValveKind};
 use servohex::linear::{self, Channel, LinearSpec, SpoolSlope};
-use servohex::plant::PlantOptions;
 
 // a DMatrix => (rows, cols) array
 fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> conv::Out2<'py> {
@@ -41,12 +39,8 @@ fn linear_model<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = LinearSpec {
         plant,
-        plant_options: PlantOptions {
-            chambers: chambers.map(ChamberFormulation::from_name).transpose().map_err(to_py)?,
-            friction: friction.map(FrictionLaw::from_name).transpose().map_err(to_py)?,
-            end_stops,
-        },
-        hydraulic_valve: hydraulic_valve.map(HydraulicValveKind::from_name).transpose().map_err(to_py)?,
+        plant_options: conv::plant_options(chambers, friction, end_stops)?,
+        hydraulic_valve: conv::hydraulic_valve(hydraulic_valve)?,
         controller,
         pose: pose.map(|p| conv::pose(&p, "at")).transpose()?,
         slope: SpoolSlope::from_name(slope).map_err(to_py)?,

@@ -15,7 +15,7 @@ use servohex::actuator::{ChamberFormulation, CommandKind, FrictionLaw, Hydraulic
 use servohex::control;
 use servohex::control::tunable::{Entries, TunableKind};
 use servohex::plant::sensors::SensorSpec;
-use servohex::plant::{self, PlantOptions, SensorKind};
+use servohex::plant::{self, SensorKind};
 use servohex::signals::Signal;
 use servohex::sim::{self, IntegratorKind, Run, RunResult, RunSpec};
 use servohex::Error;
@@ -87,12 +87,8 @@ fn run_spec<'py>(
 ) -> PyResult<(PyRunSpec, Bound<'py, PyDict>)> {
     let spec = RunSpec {
         plant,
-        plant_options: PlantOptions {
-            chambers: chambers.map(ChamberFormulation::from_name).transpose().map_err(to_py)?,
-            friction: friction.map(FrictionLaw::from_name).transpose().map_err(to_py)?,
-            end_stops,
-        },
-        hydraulic_valve: hydraulic_valve.map(HydraulicValveKind::from_name).transpose().map_err(to_py)?,
+        plant_options: conv::plant_options(chambers, friction, end_stops)?,
+        hydraulic_valve: conv::hydraulic_valve(hydraulic_valve)?,
         controller,
         t_end,
         sample_time,
