@@ -467,6 +467,7 @@ def run_spec(
     config: Config,
     signal: Signal,
     *,
+    design: Config | None,
     plant: str | None,
     controller: str | None,
     controller_object: Any | None,  # servohex.user_controller adapter

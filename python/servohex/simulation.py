@@ -180,6 +180,7 @@ def simulate(
     signal: Signal,
     plant: str | None = None,
     controller: str | Any | None = None,
+    design: Config | str | os.PathLike[str] | None = None,
     t_end: float | None = None,
     ts: float | None = None,
     integrator: str = "rk4",
@@ -213,6 +214,11 @@ def simulate(
             or a function of those arguments, with its ``sensors`` declared
             (:mod:`servohex.user_controller`); an exception it raises stops the run with
             SimulationError, the exception as ``__cause__``.
+        design: a model error: the config (or preset name or TOML path) the named controller
+            is designed on, while the plant is the machine of ``config`` (e.g. the nominal
+            preset as the design, a heavier specimen as the machine). The same number of
+            legs, actuator medium and sample time as ``config``; not for a controller object
+            of your own. Recorded in the result as ``options["design_toml"]``.
         t_end: end time (s); default the signal's duration.
         ts: controller sample time (s); default ``simulation.sample_time`` of the config.
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
@@ -264,6 +270,7 @@ def simulate(
         signal=signal,
         plant=plant,
         controller=controller,
+        design=design,
         t_end=t_end,
         ts=ts,
         integrator=integrator,
@@ -365,6 +372,7 @@ def _describe(
     signal: Signal,
     plant: str | None,
     controller: str | Any | None,
+    design: Config | str | os.PathLike[str] | None,
     t_end: float | None,
     ts: float | None,
     integrator: str,
@@ -404,9 +412,11 @@ def _describe(
         "sensor_seed": _count(sensor_seed, "sensor_seed", low=0),
         "pose_from_fk": bool(pose_from_fk),
     }
+    design_config = None if design is None else _config(design)
     spec, resolved = _core.run_spec(
         config._inner,
         signal._inner,
+        design=None if design_config is None else design_config._inner,
         plant=None if plant is None else str(plant),
         controller=None if controller is None or own is not None else str(controller),
         controller_object=own,
@@ -438,6 +448,7 @@ def _describe(
         friction=resolved["friction"],
         end_stops=resolved["end_stops"],
         command=resolved["command_quantity"],
+        design_toml=None if design_config is None else design_config.to_toml(),
     )
     context = {
         "config_toml": config.to_toml(),

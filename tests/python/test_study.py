@@ -119,6 +119,26 @@ def test_sampled_designs_fill_the_ranges_and_cross_the_levels(design):
     assert designs.points(s) == points  # same seed, same points
 
 
+def test_a_normal_factor_is_sampled_truncated_to_its_range():
+    factor = {"key": "payload.mass", "range": [14.0, 26.0], "scale": "normal", "mean": 19.0, "sd": 2.0}
+    s = specs.parse(spec_of(design="lhs", samples=2000, factors=[factor]))
+    values = np.array([p["payload.mass"] for p in designs.points(s)])
+    assert values.min() >= 14.0 and values.max() <= 26.0
+    # the truncation at -2.5 sigma and +3.5 sigma moves the mean by +0.034 and the sd by -2.4 %
+    assert values.mean() == pytest.approx(19.0335, abs=0.005)
+    assert values.std() == pytest.approx(1.952, rel=0.005)
+    for fields, field in [
+        ({"sd": 0.0}, "factors[0].sd"),
+        ({"mean": 30.0}, "factors[0].mean"),
+        ({"scale": "lin", "sd": 1.0}, "factors[0]"),
+    ]:
+        with pytest.raises(SpecError) as err:
+            specs.parse(spec_of(design="lhs", samples=2, factors=[{**factor, **fields}]))
+        assert err.value.field == field
+    with pytest.raises(SpecError, match="a normal factor is sampled"):
+        specs.parse(spec_of(factors=[{**factor, "points": 3}]))
+
+
 def test_relative_factors_multiply_the_base_and_move_the_scaled_keys():
     cfg = sx.load("hahn-map").to_dict()
     s = specs.parse(spec_of(factors=[{"key": "payload.mass", "levels": [0.8, 1.2], "relative": True, "scaled": ["payload.inertia"]}]))
@@ -138,6 +158,59 @@ def test_entries_are_plain_data_and_their_ids_follow_what_they_run():
     assert runs.plan(s)[0].run_id == a.run_id
     other = specs.parse(spec_of(t_end=0.3, factors=[{"key": "control.pd.kp", "levels": [5.0, 10.0]}]))
     assert runs.plan(other)[0].run_id != a.run_id
+
+
+# --- model errors: the machine and the model the controllers are designed on -------------------
+
+
+def test_a_model_error_factor_moves_the_machine_and_leaves_the_design_at_the_base():
+    payload = {"key": "payload.mass", "levels": [1.0, 1.4], "relative": True, "scaled": ["payload.inertia"]}
+    s = specs.parse(spec_of(controller="CF-RM", factors=[{**payload, "model_error": True}, {"key": "control.cf.pressure_pole", "levels": [-200.0]}]))
+    nominal, heavy = runs.plan(s)
+    base = sx.load("hahn-map").to_dict()["payload"]["mass"]
+    assert sx.Config.from_toml(heavy.config_toml).to_dict()["payload"]["mass"] == pytest.approx(1.4 * base)
+    assert sx.Config.from_toml(heavy.design_toml).to_dict()["payload"]["mass"] == pytest.approx(base)
+    assert sx.Config.from_toml(nominal.design_toml).to_dict() == sx.Config.from_toml(nominal.config_toml).to_dict()
+    # a factor that is not a model error reaches the design too
+    assert sx.Config.from_toml(heavy.design_toml).to_dict()["control"]["cf"]["pressure_pole"] == -200.0
+    assert runs.RunEntry.from_dict(heavy.to_dict()) == heavy
+    # without model errors the design is the run's config, and the ids are those of before
+    plain = runs.plan(specs.parse(spec_of(controller="CF-RM", factors=[payload, {"key": "control.cf.pressure_pole", "levels": [-200.0]}])))
+    assert all(e.design_toml is None for e in plain)
+    assert plain[1].run_id != heavy.run_id
+    # designed_on = "base": every config factor is a model error
+    every = runs.plan(specs.parse(spec_of(controller="CF-RM", designed_on="base", factors=[payload])))
+    assert sx.Config.from_toml(every[1].design_toml).to_dict() == sx.load("hahn-map").to_dict()
+
+
+def test_a_model_error_costs_the_model_based_controller_tracking_and_the_row_is_simulate_with_design(tmp_path):
+    s = spec_of(controller="CF-RM", t_end=3.0, factors=[{"key": "payload.mass", "levels": [1.4], "relative": True, "model_error": True}])
+    study.run(s, tmp_path / "s")
+    (row,) = Catalogue(tmp_path / "s").rows()
+    nominal = sx.load("hahn-map")
+    heavy = nominal.replace({"payload.mass": 1.4 * nominal.to_dict()["payload"]["mass"]})
+    told = sx.quality(sx.simulate(heavy, controller="CF-RM", signal=sx.signals.circle(home=heavy), t_end=3.0)).q_x
+    untold = sx.simulate(heavy, controller="CF-RM", design=nominal, signal=sx.signals.circle(home=heavy), t_end=3.0)
+    assert row["q_x"] == sx.quality(untold).q_x
+    assert row["q_x"] < 0.97 * told  # CF-RM compensates 20 kg of payload, the machine carries 28 kg
+    assert sx.Config.from_toml(untold.options["design_toml"]).to_dict() == nominal.to_dict()
+
+
+def test_a_design_config_is_refused_for_a_controller_object_and_another_kind_of_machine():
+    nominal = sx.load("hahn-map")
+
+    @sx.controller(sensors=("z",))
+    def zero(t, m, r):
+        return np.zeros(6)
+
+    with pytest.raises(sx.ArgumentError, match="design config applies to the named controllers"):
+        sx.simulate(nominal, controller=zero, design=nominal, signal=sx.signals.circle(), t_end=0.01)
+    with pytest.raises(sx.ArgumentError, match="actuator medium"):
+        sx.simulate(nominal, controller="PD", design="nanua-hydraulic", signal=sx.signals.circle(), t_end=0.01)
+    with pytest.raises(SpecError, match="model error is a config value"):
+        specs.parse(spec_of(factors=[{"key": "controller", "levels": ["PD"], "model_error": True}]))
+    with pytest.raises(SpecError, match="one of machine, base"):
+        specs.parse(spec_of(designed_on="plant"))
 
 
 # --- running, the catalogue, resuming ---------------------------------------------------------

@@ -58,13 +58,14 @@ impl PyRunSpec {
 
 // names and options => (RunSpec, what they resolved to), or the error of the first bad one
 #[pyfunction]
-#[pyo3(signature = (config, signal, *, plant, controller, controller_object, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
+#[pyo3(signature = (config, signal, *, design, plant, controller, controller_object, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
     decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyConfig>,
     signal: &Bound<'py, PySignal>,
+    design: Option<&Bound<'py, PyConfig>>,
     plant: Option<String>,
     controller: Option<String>,
     controller_object: Option<Bound<'py, PyAny>>,
@@ -114,7 +115,11 @@ fn run_spec<'py>(
         Some(adapter) => Some(Box::new(PyController::from_adapter(&adapter, raised.clone())?) as Box<dyn control::Controller>),
         None => None,
     };
-    let run = spec.build_with(&config.get().inner, signal.as_ref(), custom).map_err(to_py)?;
+    let run = match design {
+        Some(design) => spec.build_designed(&config.get().inner, &design.get().inner, signal.as_ref(), custom),
+        None => spec.build_with(&config.get().inner, signal.as_ref(), custom),
+    }
+    .map_err(to_py)?;
     let r = &run.resolved;
     let d = PyDict::new(py);
     d.set_item("plant", r.plant.name)?;

@@ -227,3 +227,47 @@ fn a_set_interrupt_flag_stops_the_run_with_what_it_recorded() {
     assert!(r.recording.t.is_empty());
     let _ = circle.duration();
 }
+
+fn q_x(run: &mut servohex::sim::Run, signal: &dyn Signal) -> f64 {
+    let r = run.run(signal, &AtomicBool::new(false));
+    assert!(r.error.is_none(), "{:?}", r.error);
+    servohex::metrics::quality(&servohex::metrics::Samples::of(&r), None, None).unwrap().q_x
+}
+
+#[test]
+fn a_design_config_builds_the_controller_and_the_run_config_the_machine() {
+    let nominal = Config::preset("hahn-map").unwrap();
+    // the machine carries a specimen 40 % heavier than the model the controller is designed on
+    let heavy = nominal.replace(&[("payload.mass", "28.0")]).unwrap();
+    let signal = Circle::new(home(&nominal), CircleParams::default()).unwrap();
+    let cf = RunSpec { t_end: Some(2.0), ..spec("CF-RM") };
+    // designed on the machine itself: the same run as without a design config, to the bit
+    let same = cf.build_designed(&heavy, &heavy, &signal, None).unwrap().run(&signal, &AtomicBool::new(false));
+    let plain = cf.build(&heavy, &signal).unwrap().run(&signal, &AtomicBool::new(false));
+    assert_eq!(same.recording.pose, plain.recording.pose);
+    // CF-RM compensates the inertia its model holds: the 8 kg it does not know cost tracking
+    let informed = q_x(&mut cf.build(&heavy, &signal).unwrap(), &signal);
+    let misinformed = q_x(&mut cf.build_designed(&heavy, &nominal, &signal, None).unwrap(), &signal);
+    assert!(misinformed < 0.97 * informed, "q_x designed on the nominal payload {misinformed:.1}, on the true one {informed:.1}");
+    // and the model error is the controller's alone: the plant still carries 28 kg
+    let on_nominal = q_x(&mut cf.build(&nominal, &signal).unwrap(), &signal);
+    assert!((misinformed - on_nominal).abs() > 1e-6 * on_nominal, "the plant followed the design config");
+}
+
+#[test]
+fn a_design_config_of_another_kind_of_machine_is_refused_naming_the_difference() {
+    let nominal = Config::preset("hahn-map").unwrap();
+    let signal = step(&nominal);
+    let err = spec("PD").build_designed(&nominal, &redundant_hahn_config(7), &signal, None).err().unwrap().to_string();
+    assert!(err.contains("number of legs = 7") && err.contains("run config's 6"), "{err}");
+    let slow = nominal.replace(&[("simulation.sample_time", "0.002")]).unwrap();
+    let err = spec("PD").build_designed(&nominal, &slow, &signal, None).err().unwrap().to_string();
+    assert!(err.contains("simulation.sample_time = 0.002 s") && err.contains("0.001 s"), "{err}");
+    let hydraulic = Config::preset("nanua-hydraulic").unwrap();
+    let err = spec("PD").build_designed(&nominal, &hydraulic, &signal, None).err().unwrap().to_string();
+    assert!(err.contains("design config"), "{err}");
+    // an invalid design config is the config's error, not a run
+    let mut broken = nominal.clone();
+    broken.table.mass = -1.0;
+    assert!(matches!(spec("PD").build_designed(&nominal, &broken, &signal, None), Err(Error::Config { .. })));
+}

@@ -45,6 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     plot.add_argument("folder", type=Path, metavar="DIR", help="the study folder")
     plot.add_argument("--metric", default=None, metavar="M", help="the metric column to plot (default: the study's first metric)")
     plot.add_argument("--out", type=Path, metavar="DIR", help="where the PNG files go (default: DIR/figures)")
+    plot.add_argument(
+        "--against", type=Path, action="append", default=[], metavar="DIR", help="another study whose distributions are drawn beside this one's; repeatable"
+    )
 
 
 @contextlib.contextmanager
@@ -112,7 +115,7 @@ def _query(args: argparse.Namespace) -> int:
 def _plot(args: argparse.Namespace) -> int:
     from ..study import plots
 
-    paths = plots.plot_study(args.folder, metric=args.metric, out=args.out)
+    paths = plots.plot_study(args.folder, metric=args.metric, out=args.out, against=args.against)
     for p in paths:
         print(p)
     return 0

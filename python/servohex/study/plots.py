@@ -9,7 +9,8 @@ atomically as :mod:`servohex.figures` does).
   mean) or over two (a filled contour of the points, Delaunay-interpolated), one line or
   panel per level of a discrete factor if there is one.
 - :func:`distribution` — box plots of the metric per level of a discrete factor (the
-  robustness of each controller over a Monte Carlo).
+  robustness of each controller over a Monte Carlo), several studies side by side (e.g. the
+  controllers designed on each machine against designed on the nominal one).
 - :func:`convergence` — a tuning's objective per trial and the best feasible one so far.
 
 Runs that did not complete, or whose metric is not finite, are left out. :func:`plot_study`
@@ -163,18 +164,45 @@ def response_surface(
     return _save(fig, path)
 
 
-def distribution(rows: Sequence[Mapping[str, Any]], factor: str, metric: str, *, title: str = "", path: str | os.PathLike[str] | None = None) -> Any:
-    """Box plots of ``metric`` per level of ``factor`` (whiskers 5–95 %, the runs as dots)."""
-    rows = _usable(rows, metric)
-    labels = list(dict.fromkeys(str(r[factor]) for r in rows))
-    data = [np.asarray([r[metric] for r in rows if str(r[factor]) == g], dtype=np.float64) for g in labels]
-    fig = _figure(1, 1, (max(4.0, 1.2 * len(labels)), 3.6))
+def distribution(
+    rows: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]],
+    factor: str,
+    metric: str,
+    *,
+    title: str = "",
+    path: str | os.PathLike[str] | None = None,
+) -> Any:
+    """Box plots of ``metric`` per level of ``factor`` (whiskers 5–95 %, the runs as dots);
+    ``rows`` a study's rows, or several studies' rows by label, drawn side by side per level.
+    A metric that spreads over more than a decade is drawn on a log axis."""
+    studies = {"": rows} if not isinstance(rows, Mapping) else dict(rows)
+    usable = {label: _usable(r, metric) for label, r in studies.items()}
+    labels = list(dict.fromkeys(str(r.get(factor)) for rs in usable.values() for r in rs))
+    fig = _figure(1, 1, (max(4.0, 1.2 * len(labels) * max(1, len(studies)) ** 0.5), 3.6))
     ax = fig.subplots()
-    if data:
-        ax.boxplot(data, whis=(5, 95), showfliers=False)
-        for k, d in enumerate(data, start=1):
-            ax.plot(np.full(len(d), k) + np.linspace(-0.15, 0.15, len(d)), d, ".", color="C1", markersize=3)
-        ax.set_xticks(range(1, len(labels) + 1), labels)
+    width = 0.8 / len(studies)
+    values = []
+    for j, (study, rs) in enumerate(usable.items()):
+        data = [np.asarray([r[metric] for r in rs if str(r.get(factor)) == g], dtype=np.float64) for g in labels]
+        at = np.arange(1, len(labels) + 1) + (j - (len(studies) - 1) / 2) * width
+        shown = [(x, d) for x, d in zip(at, data, strict=True) if d.size]
+        if not shown:
+            continue
+        boxes = ax.boxplot([d for _, d in shown], positions=[x for x, _ in shown], widths=0.8 * width, whis=(5, 95), showfliers=False, patch_artist=True)
+        for box in boxes["boxes"]:
+            box.set_facecolor(f"C{j}" if study else "white")
+            box.set_alpha(0.35 if study else 1.0)
+        for x, d in shown:
+            ax.plot(np.full(d.size, x) + np.linspace(-0.3, 0.3, d.size) * width, d, ".", color=f"C{j}" if study else "C1", markersize=3)
+            values.append(d)
+        if study:
+            ax.plot([], [], "s", color=f"C{j}", alpha=0.5, label=study)
+    ax.set_xticks(range(1, len(labels) + 1), labels)
+    every = np.concatenate(values) if values else np.zeros(0)
+    if every.size and every.min() > 0 and every.max() > 10 * every.min():
+        ax.set_yscale("log")
+    if len(studies) > 1:
+        ax.legend(fontsize=7)
     ax.set_xlabel(factor)
     ax.set_ylabel(metric)
     fig.suptitle(title or f"{metric} per {factor}")
@@ -208,11 +236,18 @@ def convergence(rows: Sequence[Mapping[str, Any]], *, direction: str = "maximize
     return _save(fig, path)
 
 
-def plot_study(folder: str | os.PathLike[str], *, metric: str | None = None, out: str | os.PathLike[str] | None = None) -> list[Path]:
+def plot_study(
+    folder: str | os.PathLike[str],
+    *,
+    metric: str | None = None,
+    out: str | os.PathLike[str] | None = None,
+    against: Sequence[str | os.PathLike[str]] = (),
+) -> list[Path]:
     """Draws the figures of the study in ``folder`` into ``out`` (default ``folder/figures``):
     for a tuning ``convergence.png``; for a study ``main_effects.png``; ``interactions.png`` with two or more factors; ``surface.png``
     for the first one or two continuous factors; ``distribution_<factor>.png`` for a discrete
-    controller or plant factor. Returns the paths.
+    controller or plant factor, with the same factor of the studies in ``against`` side by
+    side (labelled by their names). Returns the paths.
 
     Raises:
         FileError: the folder holds no study.
@@ -252,8 +287,10 @@ def plot_study(folder: str | os.PathLike[str], *, metric: str | None = None, out
         paths.append(target / "surface.png")
         by = discrete[0] if discrete else None
         response_surface(rows, continuous[0], chosen, y=continuous[1] if len(continuous) > 1 else None, by=by, path=paths[-1])
+    others = {Catalogue(o).describe()["spec"].get("name", str(o)): Catalogue(o).rows() for o in against}
     for key in discrete:
         if key in ("controller", "plant"):
             paths.append(target / f"distribution_{key}.png")
-            distribution(rows, key, chosen, title=f"{name}: {chosen} per {key}", path=paths[-1])
+            shown: Sequence[Mapping[str, Any]] | dict[str, Sequence[Mapping[str, Any]]] = {name: rows, **others} if others else rows
+            distribution(shown, key, chosen, title=f"{', '.join([name, *others])}: {chosen} per {key}", path=paths[-1])
     return paths

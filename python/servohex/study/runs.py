@@ -55,6 +55,9 @@ class RunEntry:
     signal_params: Mapping[str, Any]
     t_end: float | None
     options: Mapping[str, Any]
+    design_toml: str | None = None
+    """The configuration the named controller is designed on, where it is not ``config_toml``
+    (a model error: :func:`servohex.simulate`'s ``design``)."""
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self) | {"factors": dict(self.factors), "signal_params": dict(self.signal_params), "options": dict(self.options)}
@@ -68,6 +71,8 @@ class RunEntry:
         config = Config.from_toml(self.config_toml)
         signal = getattr(_signals, self.signal)(home=config, **self.signal_params)
         args: dict[str, Any] = {"config": config, "signal": signal, **self.options}
+        if self.design_toml is not None:
+            args["design"] = Config.from_toml(self.design_toml)
         for key in ("plant", "controller", "t_end"):
             if getattr(self, key) is not None:
                 args[key] = getattr(self, key)
@@ -94,6 +99,7 @@ def plan(spec: Spec, base: Config | None = None) -> list[RunEntry]:
     entries = []
     for index, point in enumerate(designs.points(spec)):
         overrides: dict[str, Any] = {}
+        modelled: dict[str, Any] = {}  # the overrides the controllers' design follows
         names = {"plant": spec.plant, "controller": spec.controller, "signal": spec.signal}
         params = dict(spec.signal_params)
         for f in spec.factors:
@@ -105,11 +111,15 @@ def plan(spec: Spec, base: Config | None = None) -> list[RunEntry]:
             else:
                 base_value = _at(tree, f.key)
                 new = _times(base_value, value) if f.relative else value
-                overrides[f.key] = new
+                moved = {f.key: new}
                 for key in f.scaled:
-                    overrides[key] = _times(_at(tree, key), float(value) if f.relative else float(value) / float(base_value))
+                    moved[key] = _times(_at(tree, key), float(value) if f.relative else float(value) / float(base_value))
+                overrides.update(moved)
+                if not (f.model_error or spec.designed_on == "base"):
+                    modelled.update(moved)
         try:
             run_config = config.replace(overrides) if overrides else config
+            design = None if modelled == overrides else config.replace(modelled) if modelled else config
         except _core.ConfigError as exc:
             err = SpecError(f"study spec: run {index} ({_shown(point)}): {exc}")
             err.field, err.value = getattr(exc, "field", "config"), getattr(exc, "value", "")
@@ -125,6 +135,7 @@ def plan(spec: Spec, base: Config | None = None) -> list[RunEntry]:
                 signal_params=params,
                 t_end=spec.t_end,
                 options=spec.options,
+                design=design,
             )
         )
     return entries
@@ -141,10 +152,13 @@ def entry(
     signal_params: Mapping[str, Any],
     t_end: float | None,
     options: Mapping[str, Any],
+    design: Config | None = None,
 ) -> RunEntry:
-    """The entry of run ``index`` with the factor values ``factors`` on ``config``; its id
-    digests everything the run depends on."""
+    """The entry of run ``index`` with the factor values ``factors`` on ``config`` (its
+    controller designed on ``design`` where given); its id digests everything the run depends
+    on."""
     toml = config.to_toml()
+    design_toml = None if design is None else design.to_toml()
     described = {
         "config": hashlib.sha256(toml.encode("utf-8")).hexdigest(),
         "plant": plant,
@@ -154,6 +168,8 @@ def entry(
         "t_end": t_end,
         "options": dict(options),
     }
+    if design_toml is not None:
+        described["design"] = hashlib.sha256(design_toml.encode("utf-8")).hexdigest()
     digest = hashlib.sha256(json.dumps(_plain(described), sort_keys=True).encode("utf-8")).hexdigest()[:12]
     return RunEntry(
         index=index,
@@ -166,6 +182,7 @@ def entry(
         signal_params=_plain(dict(signal_params)),
         t_end=t_end,
         options=_plain(dict(options)),
+        design_toml=design_toml,
     )
 
 

@@ -27,13 +27,22 @@ A spec is a TOML file or the same structure as a dict::
     [[factors]]
     key = "payload.mass"
     range = [0.8, 1.2]           # continuous: sampled, or `points` levels in a grid
-    relative = true              # the range multiplies the base value (a model error)
+    scale = "normal"             # lin (uniform) | log (log-uniform) | normal (truncated to the range)
+    sd = 0.1                     # of a normal factor; its mean defaults to the range's middle
+    relative = true              # the range multiplies the base value
     scaled = ["payload.inertia"] # keys moved in proportion
+    model_error = true           # the machine carries it; the controllers are designed on the base value
 
 A factor's ``key`` is a dotted config key, ``controller``, ``plant``, ``signal``, or
 ``signal.<parameter>``. ``estimates = "all"`` (or a list of keys) adds a continuous factor for
 each value the base preset marks ``estimate:`` with a ``range a–b``
 (:func:`servohex.sensitivity.preset_values`), controller design tables excepted.
+
+Model errors: a run's plant is the machine of its configuration; by default its named
+controller is designed on the same configuration. A config factor with ``model_error = true``
+changes the machine only: the controllers are designed on the base value
+(:func:`servohex.simulate`'s ``design``). ``designed_on = "base"`` makes every config factor
+(the estimates included) a model error: every controller is designed on the base config.
 
 Designs: ``grid`` crosses all levels (a range needs ``points``); ``random``, ``lhs`` (Latin
 hypercube) and ``sobol`` (scrambled, :mod:`scipy.stats.qmc`) draw ``samples`` points of the
@@ -90,8 +99,14 @@ _TOP = {
     "decimation",
     "factors",
     "estimates",
+    "designed_on",
 }
-_FACTOR = {"key", "levels", "range", "points", "scale", "relative", "scaled"}
+_FACTOR = {"key", "levels", "range", "points", "scale", "mean", "sd", "relative", "scaled", "model_error"}
+SCALES = ("lin", "log", "normal")
+"""How a range is sampled: uniform, log-uniform, or a normal distribution truncated to it."""
+DESIGNED_ON = ("machine", "base")
+"""What the named controllers are designed on: each run's config (except its model-error
+factors), or the base config."""
 # simulate() arguments that a study sets itself
 _OWN = {"plant", "controller", "signal", "t_end"}
 
@@ -122,11 +137,17 @@ class Factor:
     points: int | None = None
     """Levels of a range in a grid design (evenly spaced on its scale)."""
     scale: str = "lin"
-    """``"lin"`` or ``"log"``: how a range is sampled."""
+    """How a range is sampled (:data:`SCALES`): ``"lin"`` uniform, ``"log"`` log-uniform,
+    ``"normal"`` normal with ``mean`` and ``sd``, truncated to the range."""
+    mean: float | None = None
+    sd: float | None = None
+    """Mean and standard deviation of a ``"normal"`` factor (before truncation)."""
     relative: bool = False
     """The values multiply the base value (a factor), instead of replacing it."""
     scaled: tuple[str, ...] = ()
     """Config keys moved in proportion to this one (value / base)."""
+    model_error: bool = False
+    """The machine carries the value, the controllers are designed on the base value."""
 
     @property
     def kind(self) -> str:
@@ -150,6 +171,12 @@ class Factor:
         """The value at the fraction ``u`` in [0, 1] of the range, on its scale."""
         assert self.range is not None
         lo, hi = self.range
+        if self.scale == "normal":
+            from scipy.stats import truncnorm
+
+            assert self.mean is not None and self.sd is not None
+            a, b = (lo - self.mean) / self.sd, (hi - self.mean) / self.sd
+            return float(truncnorm.ppf(min(max(u, 0.0), 1.0), a, b, loc=self.mean, scale=self.sd))
         if self.scale == "log":
             sign = -1.0 if lo < 0 else 1.0
             a, b = math.log(abs(lo)), math.log(abs(hi))
@@ -163,12 +190,16 @@ class Factor:
         if self.range is not None:
             out["range"] = list(self.range)
             out["scale"] = self.scale
+        if self.scale == "normal":
+            out["mean"], out["sd"] = self.mean, self.sd
         if self.points is not None:
             out["points"] = self.points
         if self.relative:
             out["relative"] = True
         if self.scaled:
             out["scaled"] = list(self.scaled)
+        if self.model_error:
+            out["model_error"] = True
         return out
 
 
@@ -192,6 +223,7 @@ class Spec:
     keep: str = "metrics"
     decimation: int = 1
     description: str = ""
+    designed_on: str = "machine"
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain data (what ``study.json`` of a study folder records)."""
@@ -209,6 +241,8 @@ class Spec:
             "decimation": self.decimation,
             "factors": [f.to_dict() for f in self.factors],
         }
+        if self.designed_on != "machine":
+            out["designed_on"] = self.designed_on
         for key in ("samples", "plant", "controller", "t_end"):
             if getattr(self, key) is not None:
                 out[key] = getattr(self, key)
@@ -303,6 +337,7 @@ def parse(data: Mapping[str, Any]) -> Spec:
     decimation = _count(data.get("decimation", 1), "decimation", 10**6)
     factors = _factors(data.get("factors", []), tree, known_plants, known_controllers, signal, design)
     factors += _estimates(data.get("estimates"), base, tree, factors, design)
+    designed_on = _choice(data.get("designed_on", "machine"), DESIGNED_ON, "designed_on")
     if len(factors) > MAX_FACTORS:
         raise _error("factors", f"{len(factors)} factors", f"at most {MAX_FACTORS}")
     spec = Spec(
@@ -322,6 +357,7 @@ def parse(data: Mapping[str, Any]) -> Spec:
         metrics=tuple(str(m) for m in metrics),
         keep=keep,
         decimation=decimation,
+        designed_on=designed_on,
     )
     count = planned_count(spec)
     if count > MAX_RUNS:
@@ -367,6 +403,11 @@ def _factors(raw: Any, tree: Mapping[str, Any], plants: Sequence[str], controlle
         factor_kind = Factor(key).kind
         if factor_kind != "config" and (relative or scaled):
             raise _error(f"{where}.key", key, "relative and scaled apply to config keys only")
+        model_error = entry.get("model_error", False)
+        if not isinstance(model_error, bool):
+            raise _error(f"{where}.model_error", model_error, "true or false")
+        if factor_kind != "config" and model_error:
+            raise _error(f"{where}.model_error", model_error, "a model error is a config value the machine carries (a config key), not a name")
         if factor_kind == "signal_param":
             _signal_parameter(signal, key.removeprefix("signal."), f"{where}.key")
         base_value = _config_value(tree, key, f"{where}.key") if factor_kind == "config" else None
@@ -388,11 +429,12 @@ def _factors(raw: Any, tree: Mapping[str, Any], plants: Sequence[str], controlle
                 _check_level(factor_kind, level, f"{where}.levels[{j}]", plants, controllers, relative)
             if len(set(map(repr, parsed_levels))) != len(parsed_levels):
                 raise _error(f"{where}.levels", list(levels), "each level once")
-            if entry.get("points") is not None or entry.get("scale") is not None:
-                raise _error(where, key, "points and scale apply to a range, not to levels")
+            if any(entry.get(k) is not None for k in ("points", "scale", "mean", "sd")):
+                raise _error(where, key, "points, scale, mean and sd apply to a range, not to levels")
         parsed_range = None
         points = None
         scale = "lin"
+        mean = sd = None
         if rng is not None:
             if factor_kind in ("controller", "plant", "signal"):
                 raise _error(f"{where}.range", rng, f"levels: the {factor_kind} is a name")
@@ -401,15 +443,25 @@ def _factors(raw: Any, tree: Mapping[str, Any], plants: Sequence[str], controlle
             lo, hi = float(rng[0]), float(rng[1])
             if not lo < hi:
                 raise _error(f"{where}.range", rng, "lo < hi")
-            scale = _choice(entry.get("scale", "lin"), ("lin", "log"), f"{where}.scale")
+            scale = _choice(entry.get("scale", "lin"), SCALES, f"{where}.scale")
             if scale == "log" and lo * hi <= 0:
                 raise _error(f"{where}.range", rng, "ends of one sign, neither 0, on a log scale")
+            if scale == "normal":
+                if design == "grid":
+                    raise _error(f"{where}.scale", scale, "lin or log in a grid design: a normal factor is sampled (random, lhs or sobol)")
+                sd = _positive(entry.get("sd"), f"{where}.sd")
+                raw_mean = entry.get("mean", 0.5 * (lo + hi))
+                if not (_is_number(raw_mean) and lo <= float(raw_mean) <= hi):
+                    raise _error(f"{where}.mean", raw_mean, f"a number in the range [{lo}, {hi}]")
+                mean = float(raw_mean)
+            elif entry.get("mean") is not None or entry.get("sd") is not None:
+                raise _error(where, key, "mean and sd apply to scale = 'normal'")
             parsed_range = (lo, hi)
             if entry.get("points") is not None:
                 points = _count(entry["points"], f"{where}.points", MAX_RUNS)
             elif design == "grid":
                 raise _error(f"{where}.points", None, "the number of levels of the range in a grid design")
-        out.append(Factor(key, parsed_levels, parsed_range, points, scale, relative, tuple(str(s) for s in scaled)))
+        out.append(Factor(key, parsed_levels, parsed_range, points, scale, mean, sd, relative, tuple(str(s) for s in scaled), model_error))
     return out
 
 

@@ -121,6 +121,26 @@ impl RunSpec {
     /// must then be `None`): its declared command ([`Controller::command`]) is checked against
     /// the plant's and picks a hydraulic plant's valve; its sensors are checked when it runs.
     pub fn build_with(&self, config: &Config, signal: &dyn Signal, custom: Option<Box<dyn Controller>>) -> Result<Run> {
+        self.assemble(config, None, signal, custom)
+    }
+
+    /// [`RunSpec::build`] with a model error: the plant is the machine of `config`, the named
+    /// controller is designed on `design` (the model its designer holds: nominal masses,
+    /// friction, valve), and so is the forward kinematics of `pose_from_fk`. Both configs are
+    /// validated; they must describe the same number of legs with the same actuator medium
+    /// and the same controller sample time. A controller of your own (`custom`) holds its own
+    /// model and is refused here.
+    pub fn build_designed(&self, config: &Config, design: &Config, signal: &dyn Signal, custom: Option<Box<dyn Controller>>) -> Result<Run> {
+        if let Some(c) = custom {
+            return Err(Error::Argument(format!(
+                "a design config applies to the named controllers, which are built from it; the controller object {} holds its own model",
+                c.name()
+            )));
+        }
+        self.assemble(config, Some(design), signal, None)
+    }
+
+    fn assemble(&self, config: &Config, design: Option<&Config>, signal: &dyn Signal, custom: Option<Box<dyn Controller>>) -> Result<Run> {
         let named = match (&self.controller, &custom) {
             (Some(name), Some(c)) => {
                 return Err(Error::Argument(format!("controller \"{name}\" and a controller object ({}) given; expected one of them", c.name())))
@@ -148,12 +168,20 @@ impl RunSpec {
         let plant_options = plant_info.resolve(&self.plant_options)?;
         // the run's one validation: plant, platform and controller are built from its proof
         let config = config.validated()?;
+        let design = match design {
+            Some(d) => {
+                let d = d.validated()?;
+                same_machine_class(&config, &d)?;
+                d
+            }
+            None => config,
+        };
         let plant = plant::registry::build_valid(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
-        let platform = Platform::of(config);
+        let platform = Platform::of(design);
         let controller = match (named, custom) {
             (Some(info), _) => {
                 command::check(info.name, info.command, &plant.name(), plant.command())?;
-                control::registry::build_valid(config, &platform, info.name)?
+                control::registry::build_valid(design, &platform, info.name)?
             }
             (None, Some(c)) => {
                 if let Some(kind) = declared {
@@ -183,6 +211,24 @@ impl RunSpec {
             Resolved { plant: plant_info, plant_options, hydraulic_valve, controller: controller.name().to_string(), command: plant.command(), options };
         Ok(Run { plant, controller, sensors, resolved })
     }
+}
+
+// a controller designed on `design` can run the machine of `config`: same legs, same medium,
+// same sample time (the controllers' discrete laws are designed for it)
+fn same_machine_class(config: &Config, design: &Config) -> Result<()> {
+    let rule = |field: &str, machine: String, model: String| {
+        Error::Argument(format!("design config: {field} = {model} differs from the run config's {machine}; a design config may differ in values, not in kind"))
+    };
+    if config.n_legs() != design.n_legs() {
+        return Err(rule("number of legs", config.n_legs().to_string(), design.n_legs().to_string()));
+    }
+    if Medium::of(config) != Medium::of(design) {
+        return Err(rule("actuator medium", format!("{:?}", Medium::of(config)), format!("{:?}", Medium::of(design))));
+    }
+    if config.simulation.sample_time != design.simulation.sample_time {
+        return Err(rule("simulation.sample_time", format!("{} s", config.simulation.sample_time), format!("{} s", design.simulation.sample_time)));
+    }
+    Ok(())
 }
 
 impl Run {
