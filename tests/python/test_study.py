@@ -241,6 +241,38 @@ def test_a_study_writes_one_row_per_run_equal_to_simulate_and_resumes(tmp_path):
         study.run(spec_of(t_end=0.3), tmp_path / "s")
 
 
+def test_a_finished_study_is_compacted_and_reads_back_the_same(tmp_path, monkeypatch):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from servohex.study import runner
+
+    s = spec_of(factors=[{"key": "control.pd.kp", "levels": [5.0, 10.0, 20.0, 40.0]}])
+    study.run(s, tmp_path / "loose")
+    loose = Catalogue(tmp_path / "loose")
+    assert len(loose.row_files()) == 4 and not loose.parts()  # below COMPACT_FILES
+    monkeypatch.setattr(runner, "COMPACT_FILES", 3)
+    study.run(s, tmp_path / "s")
+    cat = Catalogue(tmp_path / "s")
+    assert not cat.row_files() and len(cat.parts()) == 1
+    keep = ["run_id", "control.pd.kp", "q_x", "status"]
+    assert [{k: r[k] for k in keep} for r in cat.rows()] == [{k: r[k] for k in keep} for r in loose.rows()]
+    assert cat.done() == loose.done()
+    assert cat.query("SELECT count(*), sum(q_x) FROM runs")[1] == loose.query("SELECT count(*), sum(q_x) FROM runs")[1]
+    again = study.run(s, tmp_path / "s")
+    assert (again.ran, again.loaded) == (0, 4)
+    # a row file beside the part that holds the same run (a crash between writing the part and
+    # removing the files, or a run recorded again) is that run's row, read once
+    first = cat.rows()[0]
+    path = cat.rows_folder / f"{first['run_id']}.parquet"
+    pq.write_table(pa.Table.from_pylist([{**first, "q_x": -1.0}]), path)
+    assert cat.rows()[0]["q_x"] == -1.0 and len(cat.rows()) == 4
+    assert cat.query("SELECT count(*), min(q_x) FROM runs")[1] == [(4, -1.0)]
+    # compacting again merges the part and the file
+    assert cat.compact() is not None and len(cat.parts()) == 1 and not cat.row_files()
+    assert cat.rows()[0]["q_x"] == -1.0 and len(cat.rows()) == 4
+
+
 def test_failed_and_rejected_runs_are_rows_with_their_error(tmp_path):
     # one RK4 step per 50 ms sample drives the chamber pressures out of bounds; FORCE cannot run
     # on a pneumatic config

@@ -10,7 +10,10 @@ A study folder holds::
 The folder ``catalogue/`` is the dataset: ``pyarrow.dataset``, DuckDB's ``read_parquet`` and
 polars read it whole. A file per run makes each row durable the moment its run is finished:
 a study that is interrupted, or whose worker dies, leaves every finished row and no partial
-one, and running it again runs only the runs without a row. :meth:`Catalogue.query` runs SQL
+one, and running it again runs only the runs without a row. A finished study of many runs is
+compacted (:meth:`Catalogue.compact`): its row files become one ``part-<n>.parquet`` file
+(written before the row files go, so a crash in between leaves rows twice, never none; a
+run's row is read once, a row file's before a part's). :meth:`Catalogue.query` runs SQL
 on the rows with DuckDB, the table named ``runs``:
 
 >>> from servohex.study import Catalogue
@@ -39,6 +42,10 @@ ROWS = "catalogue"
 RESULTS = "results"
 """Full results, where kept."""
 FORMAT = "servohex.catalogue/1"
+PART = "part-"
+"""Name prefix of a compacted file of many rows."""
+COMPACT_FILES = 100
+"""A study that finishes with at least this many row files is compacted."""
 
 
 class Catalogue:
@@ -100,11 +107,40 @@ class Catalogue:
 
     # --- rows ------------------------------------------------------------------------------
 
+    def row_files(self) -> list[Path]:
+        """The files of one row each (not yet compacted)."""
+        return sorted(p for p in self.rows_folder.glob("[0-9]*.parquet") if not files.is_temporary(p)) if self.rows_folder.is_dir() else []
+
+    def parts(self) -> list[Path]:
+        """The compacted files of many rows."""
+        return sorted(p for p in self.rows_folder.glob(f"{PART}*.parquet") if not files.is_temporary(p)) if self.rows_folder.is_dir() else []
+
     def done(self) -> set[str]:
         """Run ids that have a row (finished: completed, failed or rejected)."""
-        if not self.rows_folder.is_dir():
-            return set()
-        return {p.stem for p in self.rows_folder.glob("*.parquet") if not files.is_temporary(p)}
+        import pyarrow.parquet as pq
+
+        ids = {p.stem for p in self.row_files()}
+        for part in self.parts():
+            ids.update(str(v) for v in pq.read_table(part, columns=["run_id"]).column("run_id").to_pylist())
+        return ids
+
+    def compact(self) -> Path | None:
+        """Merges every row file (and earlier parts) into one new part file, then removes
+        them; returns the part's path, or None when there is nothing to merge. The rows read
+        back the same."""
+        import pyarrow.parquet as pq
+
+        singles, parts = self.row_files(), self.parts()
+        if len(singles) + len(parts) < 2:
+            return None
+        table = self.table()
+        number = 1 + max((int(p.stem.removeprefix(PART)) for p in parts if p.stem.removeprefix(PART).isdigit()), default=0)
+        path = self.rows_folder / f"{PART}{number:06d}.parquet"
+        with files.atomic(path) as f:
+            pq.write_table(table, f)
+        for old in singles + parts:
+            old.unlink(missing_ok=True)
+        return path
 
     def record(self, outcome: Outcome) -> Path:
         """Writes the row (and the result, where kept) of a finished run, atomically; returns
@@ -124,15 +160,22 @@ class Catalogue:
         return path
 
     def table(self) -> Any:
-        """Every row as one ``pyarrow.Table`` (columns unified over the files), in run order."""
+        """Every row as one ``pyarrow.Table`` (columns unified over the files), in run order,
+        each run once."""
         import pyarrow as pa
+        import pyarrow.compute as pc
         import pyarrow.parquet as pq
 
-        paths = sorted(self.rows_folder.glob("*.parquet")) if self.rows_folder.is_dir() else []
-        tables = [pq.read_table(p) for p in paths if not files.is_temporary(p)]
+        # parts first: a run's row file, where it also has one, is the later record and wins
+        tables = [pq.read_table(p) for p in [*self.parts(), *self.row_files()]]
         if not tables:
             return pa.table({})
-        return pa.concat_tables(tables, promote_options="permissive")
+        table = pa.concat_tables(tables, promote_options="permissive")
+        ids = table.column("run_id").to_pylist()
+        last = {run_id: k for k, run_id in enumerate(ids)}
+        if len(last) < len(ids):
+            table = table.take(sorted(last.values()))
+        return table.take(pc.sort_indices(table, [("index", "ascending")])) if "index" in table.column_names else table
 
     def rows(self) -> list[dict[str, Any]]:
         """Every row as a dict, in run order."""
@@ -152,9 +195,15 @@ class Catalogue:
             raise _core.ArgumentError("argument: study query needs duckdb: pip install 'servohex[study]'") from None
         con = duckdb.connect()
         try:
-            if self.done():
-                pattern = str(self.rows_folder / "[0-9]*.parquet").replace("'", "''")
-                con.execute(f"CREATE VIEW runs AS SELECT * FROM read_parquet('{pattern}', union_by_name = true)")
+            globs = [(f"{PART}*.parquet", self.parts()), ("[0-9]*.parquet", self.row_files())]
+            sources = [str(self.rows_folder / pattern).replace("'", "''") for pattern, found in globs if found]
+            if sources:
+                listed = ", ".join(f"'{p}'" for p in sources)
+                # each run once: its row file before a part that also holds it
+                con.execute(
+                    f"CREATE VIEW runs AS SELECT * EXCLUDE (filename) FROM read_parquet([{listed}], union_by_name = true, filename = true) "
+                    f"QUALIFY row_number() OVER (PARTITION BY run_id ORDER BY position('{PART}' IN filename) > 0) = 1"
+                )
             else:
                 con.execute("CREATE VIEW runs AS SELECT NULL AS run_id WHERE false")
             try:

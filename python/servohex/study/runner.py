@@ -21,7 +21,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from .catalogue import Catalogue
+from .catalogue import COMPACT_FILES, Catalogue
 from .executors import Executor, executor
 from .runs import Outcome, plan
 from .spec import Spec, load
@@ -124,6 +124,8 @@ def run(
     finally:
         if own:
             runner.close()
+    if not lost and len(catalogue.done() & planned_ids) == len(entries) and len(catalogue.row_files()) >= COMPACT_FILES:
+        catalogue.compact()
     return Study(
         folder=Path(out),
         spec=spec,
