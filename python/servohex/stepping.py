@@ -119,6 +119,22 @@ class Simulation:
         command unit) held while the plant is integrated to the next sample."""
         self._inner.step(None if u is None else np.ascontiguousarray(u, dtype=np.float64))
 
+    def play(self, u: ArrayLike) -> int:
+        """One sample per row of ``u`` (samples x legs, in the plant's command unit), each
+        command held over its sample: an open-loop run from a tabulated command (measured
+        valve inputs), looped in the core; returns the samples run. More rows than samples
+        remain is an ArgumentError before any is run.
+
+        >>> import numpy as np, servohex as sx
+        >>> sim = sx.Simulation("hahn-map", controller=None, signal=sx.signals.circle(), t_end=0.05)
+        >>> sim.play(np.full((50, 6), 0.2))  # 0.2 V on every valve for 50 ms
+        50
+        """
+        a = np.asarray(u, dtype=np.float64)
+        if a.ndim != 2:
+            raise _core.ArgumentError(f"argument: u has shape {a.shape}; expected (samples, legs)")
+        return self._inner.play(np.ascontiguousarray(a))
+
     def advance(self, n: int) -> int:
         """``n`` samples under the controller (more than remain is an ArgumentError); Ctrl-C
         raises KeyboardInterrupt and the run can go on."""

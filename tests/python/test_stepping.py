@@ -73,6 +73,21 @@ def test_measurements_reference_and_commands_from_outside(hahn):
     np.testing.assert_array_equal(result.pose, pd.pose)
 
 
+def test_a_tabulated_command_plays_in_the_core_as_stepped_from_python(hahn):
+    pd = sx.simulate(hahn, signal=sx.signals.circle(), controller="PD", t_end=0.2)
+    sim = sx.Simulation(hahn, signal=sx.signals.circle(), t_end=0.2)
+    for bad, says in [(np.zeros((5, 5)), "5 columns; expected 6"), (np.zeros(6), "expected \\(samples, legs\\)"), (np.zeros((202, 6)), "202 rows")]:
+        with pytest.raises(sx.ArgumentError, match=says):
+            sim.play(bad)
+    assert sim.time == 0.0
+    assert sim.play(pd.u[:50]) == 50 and sim.play(pd.u[50:]) == len(pd.t) - 50
+    assert sim.ended
+    np.testing.assert_array_equal(sim.result().pose, pd.pose)
+    sim.reset()
+    with pytest.raises(sx.ArgumentError, match=r"u\[3\]"):
+        sim.play(np.where(np.arange(6) == 3, np.inf, pd.u[:4]))
+
+
 def test_a_run_branches_by_state_and_by_copy(hahn):
     sim = sx.Simulation(hahn, signal=sx.signals.circle(), controller="PVG", t_end=0.3)
     sim.advance_to(0.1)

@@ -4,7 +4,7 @@
 use crate::controller::Raised;
 use crate::errors::to_py;
 use crate::simulation::{exception, interruptible, result_dict, PyRunSpec};
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use servohex::kinematics::LegVector;
@@ -102,6 +102,38 @@ impl PySimulation {
             None => None,
         };
         let r = sim.step(command.as_ref());
+        drop(sim);
+        r.map_err(|e| self.fail(py, e))
+    }
+
+    /// One sample per row of `u` (samples × legs), each command held over its sample (GIL
+    /// released; Ctrl-C raises KeyboardInterrupt and the run can go on).
+    fn play(&self, py: Python<'_>, u: PyReadonlyArray2<'_, f64>) -> PyResult<usize> {
+        let mut sim = self.sim();
+        let n = sim.plant().n_legs();
+        let view = u.as_array();
+        let (rows, columns) = view.dim();
+        if columns != n {
+            return Err(to_py(Error::Argument(format!("u has {columns} columns; expected {n} (one per leg, in {})", sim.plant().command()))));
+        }
+        let left = sim.remaining();
+        if rows > left {
+            return Err(to_py(Error::Argument(format!("u has {rows} rows; expected at most the {left} samples left"))));
+        }
+        let commands: Vec<LegVector<f64>> = view
+            .rows()
+            .into_iter()
+            .map(|row| {
+                let mut c = LegVector::zeros();
+                for (slot, v) in c.iter_mut().zip(row.iter()) {
+                    *slot = *v;
+                }
+                c
+            })
+            .collect();
+        let stop = AtomicBool::new(false);
+        let s: &mut Simulation = &mut sim;
+        let r = interruptible(py, &stop, || s.play(&commands, &stop));
         drop(sim);
         r.map_err(|e| self.fail(py, e))
     }

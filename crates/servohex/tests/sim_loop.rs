@@ -328,6 +328,28 @@ mod stepping {
     }
 
     #[test]
+    fn playing_a_tabulated_command_is_stepping_it_sample_by_sample() {
+        let signal = circle();
+        let spec = RunSpec { controller: Some("PD".into()), t_end: Some(0.2), ..RunSpec::default() };
+        let cfg = Config::preset("hahn-map").unwrap();
+        // a recorded closed-loop command, played open loop, gives the closed loop's run back
+        let reference = whole(&spec, &signal);
+        let commands = &reference.recording.u;
+        let mut sim = spec.build(&cfg, signal.as_ref()).unwrap().open_loop(signal.clone()).unwrap();
+        let too_many = vec![LegVector::zeros(); sim.remaining() + 1];
+        let err = sim.play(&too_many, &AtomicBool::new(false)).unwrap_err().to_string();
+        assert!(err.contains(&format!("{} commands", too_many.len())) && err.contains("201 samples left"), "{err}");
+        assert_eq!(sim.time(), 0.0, "nothing ran");
+        assert_eq!(sim.play(&commands[..120], &AtomicBool::new(false)).unwrap(), 120);
+        assert_eq!(sim.play(&commands[120..], &AtomicBool::new(false)).unwrap(), 81);
+        same_recording(&sim.result(), &reference);
+        // a set stop flag ends it at once, at the time reached
+        sim.reset(None).unwrap();
+        let err = sim.play(commands, &AtomicBool::new(true)).unwrap_err();
+        assert!(matches!(err, Error::Interrupted { time } if time == 0.0), "{err}");
+    }
+
+    #[test]
     fn a_bad_command_is_refused_and_the_run_goes_on() {
         let signal = circle();
         let mut sim = simulation(&RunSpec { controller: Some("PD".into()), t_end: Some(0.1), ..RunSpec::default() }, &signal);

@@ -471,6 +471,28 @@ impl Simulation {
         r
     }
 
+    /// One sample per entry of `commands`, each command held over its sample (an open-loop
+    /// run from a tabulated command, e.g. measured valve inputs); more commands than samples
+    /// remain is an error before any is run. Stops early with [`Error::Interrupted`] once
+    /// `stop` is set; returns the samples run.
+    pub fn play(&mut self, commands: &[LegVector<f64>], stop: &AtomicBool) -> Result<usize> {
+        let left = self.remaining();
+        if commands.len() > left {
+            return Err(Error::Argument(format!(
+                "play: {} commands; expected at most the {left} samples left until t_end = {} s",
+                commands.len(),
+                self.stepper.options.t_end
+            )));
+        }
+        for (k, u) in commands.iter().enumerate() {
+            if k % INTERRUPT_INTERVAL == 0 && stop.load(Ordering::Relaxed) {
+                return Err(Error::Interrupted { time: self.time() });
+            }
+            self.step(Some(u))?;
+        }
+        Ok(commands.len())
+    }
+
     /// `n` samples under the controller; more than remain is an error before any is run.
     /// Stops early with [`Error::Interrupted`] once `stop` is set (the run can go on).
     pub fn advance(&mut self, n: usize, stop: &AtomicBool) -> Result<usize> {
