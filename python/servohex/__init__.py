@@ -14,7 +14,7 @@ All numerics run in the Rust core (``servohex._core``); this package adds the Py
 the ``servohex`` command line, figures and result files. SI units throughout.
 """
 
-from . import fmu, signals, study
+from . import compare, figures, fmu, quality, reproduce, signals, study
 from ._core import (
     ArgumentError,
     ConfigError,
@@ -27,9 +27,10 @@ from ._core import (
     __version__,
 )
 from .config import Config, load, presets
+from .identification import Identification, identify
 from .linear import FrequencyResponse, LinearModel, frequency_response, linearize
 from .platform import Linearization, Platform
-from .quality import Quality, quality
+from .quality import Quality
 from .realtime import RealtimeReport, realtime
 from .result import EndStopEvent, Result
 from .simulation import ControllerInfo, PlantInfo, controller_catalogue, controllers, load_plugin, plant_catalogue, plants, simulate, simulate_many
@@ -45,6 +46,7 @@ __all__ = [
     "FileError",
     "ForwardKinematicsError",
     "FrequencyResponse",
+    "Identification",
     "LinearModel",
     "Linearization",
     "MechanicsError",
@@ -59,11 +61,14 @@ __all__ = [
     "Simulation",
     "SimulationError",
     "__version__",
+    "compare",
     "controller",
     "controller_catalogue",
     "controllers",
+    "figures",
     "fmu",
     "frequency_response",
+    "identify",
     "linearize",
     "load",
     "load_plugin",
@@ -72,6 +77,7 @@ __all__ = [
     "presets",
     "quality",
     "realtime",
+    "reproduce",
     "signals",
     "simulate",
     "simulate_many",

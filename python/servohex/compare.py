@@ -22,7 +22,9 @@ import csv
 import dataclasses
 import functools
 import math
+import multiprocessing
 import os
+import signal
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -41,11 +43,13 @@ __all__ = [
     "SIGNALS",
     "Case",
     "Comparison",
+    "Timings",
     "Write",
     "build_signal",
     "cases",
     "compare",
     "run_cases",
+    "saved_results",
     "table_paths",
     "write_all",
     "write_table",
@@ -76,6 +80,23 @@ def build_signal(name: str, config: Config) -> Signal:
     return build(home=config)
 
 
+@dataclasses.dataclass
+class Timings:
+    """Where the wall-clock time of a study went (s): running the simulations, saving their
+    results, drawing the figures, writing the tables."""
+
+    simulate: float = 0.0
+    results: float = 0.0
+    figures: float = 0.0
+    tables: float = 0.0
+
+    def line(self) -> str:
+        """The timings in words, for a command's summary."""
+        return (
+            f"simulating {self.simulate:.1f} s, saving results {self.results:.1f} s, drawing figures {self.figures:.1f} s, writing tables {self.tables:.1f} s"
+        )
+
+
 @dataclasses.dataclass(frozen=True)
 class Case:
     """One run of a comparison: the ``signal`` name, the ``label`` it is shown under
@@ -92,6 +113,7 @@ def run_cases(
     progress: Progress | None = None,
     batch: int | None = None,
     manifest: Manifest | None = None,
+    timings: Timings | None = None,
 ) -> dict[tuple[str, str], Result]:
     """Runs all ``cases`` with :func:`servohex.simulate_many`, ``batch`` at a time (default:
     one per core), calling ``progress`` after each batch. A run that stops early comes back
@@ -99,7 +121,7 @@ def run_cases(
 
     With a ``manifest`` (:class:`servohex.manifest.Manifest`) the runs it lists as finished
     are loaded from the study folder instead of run, and each batch's results are saved as
-    soon as the batch returns.
+    soon as the batch returns. ``timings`` adds the time spent simulating and saving.
 
     Returns the results keyed by (signal, label), in the order of ``cases``.
 
@@ -114,10 +136,12 @@ def run_cases(
     results: dict[tuple[str, str], Result] = {} if manifest is None else manifest.finished(cases)
     todo = [c for c in cases if (c.signal, c.label) not in results]
     size = max(1, batch or os.cpu_count() or 1)
+    clock = Timings() if timings is None else timings
     if progress is not None:
         progress(len(results), len(cases), "runs")
     for start in range(0, len(todo), size):
         chunk = todo[start : start + size]
+        begin = time.perf_counter()
         try:
             batch_results = simulate_many([dict(c.arguments) for c in chunk], raise_on_error=False)
         except KeyboardInterrupt as exc:
@@ -125,9 +149,12 @@ def run_cases(
             done = getattr(exc, "results", None) or []
             _keep([(c, r) for c, r in zip(chunk, done, strict=False) if r.status != "interrupted"], results, manifest)
             raise
+        saving = time.perf_counter()
+        clock.simulate += saving - begin
         try:
             _keep(list(zip(chunk, batch_results, strict=True)), results, manifest)
         finally:
+            clock.results += time.perf_counter() - saving
             if progress is not None:
                 progress(len(results), len(cases), "runs")
     return {k: results[k] for k in keys}
@@ -162,19 +189,65 @@ class Write:
     make: Callable[[], object]
 
 
-def write_all(writes: Sequence[Write], *, progress: Progress | None = None, manifest: Manifest | None = None) -> list[Path]:
-    """Runs ``writes`` in order, calling ``progress(done, in all, "files")`` after each and
-    listing each in ``manifest``; returns the paths written."""
-    done: list[Path] = []
+def write_all(
+    writes: Sequence[Write], *, progress: Progress | None = None, manifest: Manifest | None = None, timings: Timings | None = None, workers: int | None = None
+) -> list[Path]:
+    """Runs ``writes``, calling ``progress(done, in all, "files")`` after each and listing
+    each in ``manifest``; returns the paths written, in the order of ``writes``.
+
+    The figures (steps that write PNG files) are drawn by ``workers`` processes at once
+    (default: one per core; forked, so they share the results in memory; one at a time
+    where processes cannot be forked), the tables by this process after them. ``timings``
+    adds the wall-clock time of each part."""
     total = sum(len(w.paths) for w in writes)
-    for w in writes:
-        w.make()
-        done += w.paths
+    drawn = [w for w in writes if any(p.suffix == ".png" for p in w.paths)]
+    rest = [w for w in writes if w not in drawn]
+    count = 0
+
+    def finished(w: Write) -> None:
+        nonlocal count
+        count += len(w.paths)
         if manifest is not None:
             manifest.wrote(w.paths)
         if progress is not None:
-            progress(len(done), total, "files")
-    return done
+            progress(count, total, "files")
+
+    begin = time.perf_counter()
+    n = min(len(drawn), max(1, workers or os.cpu_count() or 1))
+    if n > 1 and "fork" in multiprocessing.get_all_start_methods():
+        _PENDING[:] = drawn
+        try:
+            with multiprocessing.get_context("fork").Pool(n, initializer=_ignore_interrupts) as pool:
+                for k in pool.imap(_make, range(len(drawn))):
+                    finished(drawn[k])
+        finally:
+            _PENDING.clear()
+    else:
+        for w in drawn:
+            w.make()
+            finished(w)
+    middle = time.perf_counter()
+    for w in rest:
+        w.make()
+        finished(w)
+    if timings is not None:
+        timings.figures += middle - begin
+        timings.tables += time.perf_counter() - middle
+    return [p for w in writes for p in w.paths]
+
+
+_PENDING: list[Write] = []
+"""The figures :func:`write_all` has its forked workers draw, by index."""
+
+
+def _make(k: int) -> int:
+    _PENDING[k].make()
+    return k
+
+
+def _ignore_interrupts() -> None:
+    # Ctrl-C reaches the whole process group: this process stops the workers (Pool.terminate)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -198,9 +271,13 @@ class Comparison:
     """Files written under ``out`` of :func:`compare` (none without it)."""
     notes: tuple[str, ...] = ()
     """What the study folder showed, in words (runs loaded on resume)."""
+    timings: Timings = dataclasses.field(default_factory=Timings)
+    """Where the time went (simulating, saving results, figures, tables)."""
 
     @classmethod
-    def of(cls, config: str, plant: str, results: Mapping[tuple[str, str], Result], *, wall_time: float = math.nan) -> Comparison:
+    def of(
+        cls, config: str, plant: str, results: Mapping[tuple[str, str], Result], *, wall_time: float = math.nan, timings: Timings | None = None
+    ) -> Comparison:
         """The comparison of ``results`` keyed by (signal, label), rated with
         :func:`servohex.quality`."""
         return cls(
@@ -211,6 +288,7 @@ class Comparison:
             results=dict(results),
             qualities={k: _quality_or_none(r) for k, r in results.items()},
             wall_time=wall_time,
+            timings=Timings() if timings is None else timings,
         )
 
     def rows(self) -> list[dict[str, Any]]:
@@ -259,9 +337,11 @@ class Comparison:
     ) -> list[Write]:
         """The figures and tables under ``out`` as :class:`Write` steps: per signal
         ``<signal>_tracking.png`` (Hahn Figs. 6a/7a/8b), ``<signal>_errors.png`` (Figs.
-        6b/7b/8a) and ``<signal>_spatial.png`` (Fig. 10) for ``figure_labels`` (default: all
-        labels); ``<stem>.png`` (Fig. 11) and the table ``<stem>.csv`` and ``<stem>.md`` over
-        all runs, with ``notes``."""
+        6b/7b/8a, each run on its own scale) and ``<signal>_spatial.png`` (Fig. 10) for
+        ``figure_labels`` (default: all labels), and for the sine sweep
+        ``sine_sweep_frequency_response.png`` (magnitude and phase per DOF,
+        :func:`servohex.figures.frequency_responses`); ``<stem>.png`` (Fig. 11) and the table
+        ``<stem>.csv`` and ``<stem>.md`` over all runs, with ``notes``."""
         out = Path(out)
         steps = []
         shown = list(self.labels if figure_labels is None else [lb for lb in figure_labels if lb in self.labels])
@@ -270,11 +350,14 @@ class Comparison:
             if not runs:
                 continue
             base = out / file_name(sig)
-            for suffix, draw in (
+            drawings: list[tuple[str, Callable[..., Any]]] = [
                 ("tracking", functools.partial(figures.tracking, runs)),
                 ("errors", functools.partial(figures.tracking, runs, errors=True)),
                 ("spatial", functools.partial(figures.spatial, runs)),
-            ):
+            ]
+            if sig == "sine_sweep":
+                drawings.append(("frequency_response", functools.partial(figures.frequency_responses, runs)))
+            for suffix, draw in drawings:
                 path = Path(f"{base}_{suffix}.png")
                 steps.append(Write((path,), functools.partial(draw, path=path)))
         rows = self.rows()
@@ -324,6 +407,7 @@ def compare(
     progress: Progress | None = None,
     out: str | os.PathLike[str] | None = None,
     resume: bool = False,
+    no_results: bool = False,
     **options: Any,
 ) -> Comparison:
     """Runs every controller on ``plant`` of ``config`` for every command input, in
@@ -347,7 +431,10 @@ def compare(
             it nothing is written (see :meth:`Comparison.write`).
         resume: with ``out``, finish an interrupted comparison: load the runs it saved, run
             the rest.
-        **options: further :func:`servohex.simulate` arguments for every run.
+        no_results: with ``out``, write the figures and tables only, no result files (a
+            comparison stopped then resumes from nothing).
+        **options: further :func:`servohex.simulate` arguments for every run (e.g.
+            ``decimation=N``: record every N-th sample).
 
     Raises:
         ArgumentError: an unknown controller or signal name, a bad simulate argument;
@@ -364,27 +451,40 @@ def compare(
     planned = cases(cfg, signals=signals, controllers=list(controllers), plant=plant, t_end=t_end, **options)
     names = list(dict.fromkeys(c.label for c in planned))
     start = time.perf_counter()
+    timings = Timings()
     if out is None:
-        results = run_cases(planned, progress=progress)
-        return Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start)
+        results = run_cases(planned, progress=progress, timings=timings)
+        return Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start, timings=timings)
     arguments = {
         "signals": [signal_spec(c.arguments["signal"]) for c in planned[:: len(names)]],
         "controllers": names,
         "plant": plant,
         "t_end": t_end,
         "options": options,
+        **({"results": False} if no_results else {}),
     }
     manifest = Manifest.open(out, study="compare", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
     try:
-        results = run_cases(planned, progress=progress, manifest=manifest)
-        comparison = Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start)
-        notes = [*manifest.notes, f"{len(results)} runs, {_state(manifest)}"]
-        paths = write_all(comparison.writes(out, notes=notes), progress=progress, manifest=manifest)
+        results = run_cases(planned, progress=progress, manifest=None if no_results else manifest, timings=timings)
+        comparison = Comparison.of(cfg.name, plant, results, wall_time=time.perf_counter() - start, timings=timings)
+        notes = [*manifest.notes, f"{len(results)} runs, {_state(manifest)}" + ("; results not kept" if no_results else "")]
+        paths = write_all(comparison.writes(out, notes=notes), progress=progress, manifest=manifest, timings=timings)
         manifest.finish()
     except KeyboardInterrupt as exc:
         raise manifest.interrupted(exc) from None
-    saved = [manifest.result_path(k) for k in results]
+    saved = saved_results(manifest, results, no_results)
     return dataclasses.replace(comparison, paths=tuple(saved + paths), notes=tuple(manifest.notes))
+
+
+def saved_results(manifest: Manifest, results: Mapping[tuple[str, str], Result], no_results: bool) -> list[Path]:
+    """The result files of a finished study: those the manifest lists, or none with
+    ``no_results`` (its empty ``results`` folder removed)."""
+    if no_results:
+        folder = manifest.folder / RESULTS
+        if folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()
+        return []
+    return [manifest.result_path(k) for k in results]
 
 
 def _state(manifest: Manifest) -> str:

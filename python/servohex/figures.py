@@ -3,47 +3,125 @@ Agg, no display needed).
 
 - :func:`tracking` — Hahn Figs. 6a, 7a, 8b: column 1 the desired signals, then one column
   per run; rows the six DOF and their six accelerations; ``errors=True`` gives the layout of
-  Figs. 6b, 7b, 8a with desired minus actual in the run columns.
+  Figs. 6b, 7b, 8a: desired minus actual, one column per run, each on its own scale with
+  its largest error written in the panel.
 - :func:`spatial` — Hahn Fig. 10: the 3-D path of the table point P0, desired and actual,
-  one panel per run.
+  one panel per run, the same x, y, z ranges in every panel.
+- :func:`frequency_responses` — a sine sweep read against frequency: magnitude and phase
+  per DOF of :func:`servohex.frequency_response`, one colour per run.
 - :func:`quality_bars` — Hahn Fig. 11: q_x and q_xdd per signal and controller.
 - :func:`step_responses` — Nanua Figs. 5–10: x, y, z of the table after a step command,
   one column per run.
 
 Every function takes runs as an ordered mapping label -> :class:`servohex.Result`, returns
-the matplotlib Figure and saves it to ``path`` when given (atomically:
-:func:`servohex.files.save_figure`).
+the matplotlib Figure and saves it to ``path`` when given (atomically, PNG with a palette:
+:func:`save`).
+
+Units: translations in mm, rotations in mrad, their accelerations in m/s² and rad/s², as in
+the terminal output and tables of the commands. A DOF that the command input leaves at rest
+(:data:`servohex.quality.UNCOMMANDED_TOLERANCE`) is said to be at rest rather than drawn as
+a flat line, and a motion or error below :data:`TINY` (round-off of the exact kinematics) is
+written as "< 1e-9 m" rather than drawn as if it were motion. Long series are thinned for
+drawing to a min/max envelope of :data:`MAX_POINTS` samples (every peak kept).
 """
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import files
-from .result import DOF, Result
+from .quality import UNCOMMANDED_TOLERANCE
+from .result import DOF, DOF_UNITS, Result
 
-__all__ = ["quality_bars", "spatial", "step_responses", "tracking"]
+__all__ = ["MAX_POINTS", "PNG_COLOURS", "TINY", "frequency_responses", "quality_bars", "save", "spatial", "step_responses", "tracking"]
 
 # pose shown in mm and mrad, accelerations in SI
 _POSE_SCALE = 1e3
 _POSE_UNITS = ("mm", "mm", "mm", "mrad", "mrad", "mrad")
 _ACC_UNITS = ("m/s²", "m/s²", "m/s²", "rad/s²", "rad/s²", "rad/s²")
 _SYMBOLS = ("x", "y", "z", "φ", "θ", "ψ")
-_MAX_POINTS = 3000  # samples drawn per line; longer series are thinned evenly
+MAX_POINTS = 1600
+"""Samples drawn per line at most: longer series are thinned to the minimum and maximum of
+each of MAX_POINTS / 2 equal stretches (a panel is a few hundred pixels wide)."""
+PNG_COLOURS = 128
+"""Colours of the palette PNG figures are written with (:func:`save`)."""
+TINY = 1e-9
+"""Motions and errors below this (m, rad; m/s², rad/s² for accelerations) are round-off: they
+are written as "< 1e-9 m", not drawn."""
 
 
-def _stride(n: int) -> int:
-    return max(1, math.ceil(n / _MAX_POINTS))
+def _thin(t: Any, y: Any) -> tuple[Any, Any]:
+    """``t``, ``y`` thinned to the min/max envelope of :data:`MAX_POINTS` samples."""
+    n = len(t)
+    if n <= MAX_POINTS:
+        return t, y
+    buckets = MAX_POINTS // 2
+    size = n // buckets
+    block = np.asarray(y[: buckets * size]).reshape(buckets, size)
+    base = np.arange(buckets) * size
+    index = np.sort(np.stack([base + np.argmin(block, axis=1), base + np.argmax(block, axis=1)], axis=1), axis=1).reshape(-1)
+    index = np.concatenate([index, [n - 1]])
+    return t[index], y[index]
 
 
-def _save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
-    if path is not None:
+def _peaks(t: Any, y: Any, buckets: int = 400) -> tuple[Any, Any]:
+    """The envelope of |y|: its largest value in each of ``buckets`` equal stretches, at the
+    stretch's middle time (for a log scale, where the zero crossings of y would be spikes)."""
+    n = len(t)
+    if n < 2 * buckets:
+        return t, np.abs(y)
+    size = n // buckets
+    block = np.abs(np.asarray(y[: buckets * size])).reshape(buckets, size)
+    return np.asarray(t[: buckets * size]).reshape(buckets, size).mean(axis=1), block.max(axis=1)
+
+
+def _at_rest(series: Any) -> bool:
+    """Whether a reference coordinate stays at its initial value (as the quality indices
+    count a DOF uncommanded)."""
+    return len(series) == 0 or float(np.ptp(series)) <= UNCOMMANDED_TOLERANCE * max(1.0, abs(float(series[0])))
+
+
+def _below(unit: str) -> str:
+    """The text written instead of a round-off motion: "< 1e-9 m"."""
+    return f"< {TINY:.0e}".replace("e-0", "e-") + f" {unit}"
+
+
+_BOX = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.8}
+
+
+def _note(ax: Any, text: str) -> None:
+    """``text`` in the middle of an empty panel, whose y axis then has no ticks."""
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize="small", color="0.35")
+    ax.set_yticks([])
+
+
+def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
+    """Saves ``fig`` to ``path`` atomically (none: not saved) and returns it. A PNG is
+    written with a palette of :data:`PNG_COLOURS` colours (Pillow's fast octree), a third
+    of the size of the full-colour image for line figures; other formats as matplotlib
+    writes them (:func:`servohex.files.save_figure`)."""
+    if path is None:
+        return fig
+    path = Path(path)
+    if path.suffix.lower() != ".png":
         files.save_figure(fig, path)
+        return fig
+    from PIL import Image
+
+    image = io.BytesIO()
+    fig.savefig(image, format="png")
+    image.seek(0)
+    with Image.open(image) as full:
+        palette = full.convert("RGB").quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
+    with files.atomic(path) as f:
+        palette.save(f, format="png")
     return fig
 
 
@@ -54,65 +132,102 @@ def tracking(
     title: str | None = None,
     path: str | os.PathLike[str] | None = None,
 ) -> Any:
-    """Hahn Figs. 6a/7a/8b (``errors=False``: actual outputs, the desired ones drawn faintly
-    behind) or Figs. 6b/7b/8a (``errors=True``: desired minus actual). Column 1 shows the
-    desired signals of the first run; all runs should follow the same command input.
-    Rows 1–6: x, y, z (mm), φ, θ, ψ (mrad); rows 7–12: their second time derivatives (m/s²,
-    rad/s²). One time axis for all; one y scale per row across the run columns."""
+    """Hahn Figs. 6a/7a/8b (``errors=False``: column 1 the desired signals of the first run,
+    then per run its actual outputs with the desired ones drawn faintly behind, one y scale
+    per row across the run columns) or Figs. 6b/7b/8a (``errors=True``: one column per run
+    of desired minus actual, each panel on its own scale with its largest error written in
+    it, so that the errors of the good controllers are seen beside the bad ones). All runs
+    should follow the same command input. Rows 1–6: x, y, z (mm), φ, θ, ψ (mrad); rows 7–12:
+    their second time derivatives (m/s², rad/s²). The tracking figure leaves out the DOFs the
+    input leaves at rest (their motion is their error, in the errors figure) and says so in
+    its title; the errors figure marks them in the row label. A motion or error below
+    :data:`TINY` is written, not drawn."""
     from matplotlib.figure import Figure
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullFormatter
 
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
     labels = list(runs)
     first = runs[labels[0]]
-    cols = 1 + len(labels)
-    # a fixed grid: 12 x (1 + runs) axes make the constrained layout engine slow
-    width = 1.2 + 2.2 * cols
-    fig = Figure(figsize=(width, 15.0))
-    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.04, top=0.94, hspace=0.25, wspace=0.45)
-    axes = fig.subplots(12, cols, sharex=True, squeeze=False)
-    for r in range(12):
-        for c in range(2, cols):
-            axes[r, c].sharey(axes[r, 1])
-            axes[r, c].tick_params(labelleft=False)
-    s = _stride(len(first.t))
-    for r in range(12):
-        k, acc = r % 6, r >= 6
+    lead = 0 if errors else 1  # the desired column
+    cols = lead + len(labels)
+    # a fixed grid (the constrained layout engine is slow for 12 x columns axes), 80 dpi, and
+    # time ticks computed once: most of the cost of this figure is matplotlib's axes and ticks
+    resting = [k for k in range(6) if _at_rest(first.pose_ref[:, k])]
+    # the tracking figure leaves out the DOFs the input leaves at rest: what they do anyway is
+    # their error, drawn in the errors figure
+    shown = [r for r in range(12) if errors or r % 6 not in resting] or list(range(12))
+    rows = len(shown)
+    width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * rows
+    fig = Figure(figsize=(width, height), dpi=80)
+    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, hspace=0.3, wspace=0.45)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
+    # few ticks: creating a tick is most of the cost of drawing this figure
+    ticks = FixedLocator([x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]])
+    for r in range(rows):
+        for c in range(cols):
+            ax = axes[r, c]
+            ax.set_xlim(*span)
+            ax.xaxis.set_major_locator(ticks)
+            ax.yaxis.set_major_locator(MaxNLocator(nbins=2))
+            ax.grid(True, lw=0.5, color="0.85")
+            ax.tick_params(labelsize="x-small")
+            if r < rows - 1:
+                ax.xaxis.set_major_formatter(NullFormatter())
+            if not errors and c > 1:
+                ax.sharey(axes[r, 1])
+                ax.tick_params(labelleft=False)
+    for r, row in enumerate(shown):
+        k, acc = row % 6, row >= 6
         scale = 1.0 if acc else _POSE_SCALE
         unit = _ACC_UNITS[k] if acc else _POSE_UNITS[k]
+        si = _ACC_UNITS[k] if acc else DOF_UNITS[k]
         sym = _SYMBOLS[k] + ("̈" if acc else "")
-        desired = (first.acceleration_ref if acc else first.pose_ref)[:, k] * scale
-        axes[r, 0].plot(first.t[::s], desired[::s], color="0.2", lw=0.8)
-        axes[r, 0].set_ylabel(f"{sym}_d ({unit})")
-        for c, label in enumerate(labels, start=1):
-            run = runs[label]
-            rs = _stride(len(run.t))
-            ref = (run.acceleration_ref if acc else run.pose_ref)[:, k] * scale
-            act = (run.acceleration if acc else run.pose)[:, k] * scale
-            ax = axes[r, c]
-            if errors:
-                ax.plot(run.t[::rs], (ref - act)[::rs], color="C3", lw=0.8)
+        rest = k in resting
+        if not errors:
+            if rest:
+                _note(axes[r, 0], "at rest")
             else:
-                ax.plot(run.t[::rs], ref[::rs], color="0.75", lw=0.8)
-                ax.plot(run.t[::rs], act[::rs], color="C0", lw=0.8)
+                desired = (first.acceleration_ref if acc else first.pose_ref)[:, k]
+                axes[r, 0].plot(*_thin(first.t, desired * scale), color="0.2", lw=0.8)
+            axes[r, 0].set_ylabel(f"{sym}_d ({unit})")
+        for c, label in enumerate(labels, start=lead):
+            run = runs[label]
+            ref = (run.acceleration_ref if acc else run.pose_ref)[:, k]
+            act = (run.acceleration if acc else run.pose)[:, k]
+            ax = axes[r, c]
+            error = ref - act
+            largest = float(np.max(np.abs(error))) if len(error) else 0.0
+            if errors:
+                if largest < TINY:
+                    _note(ax, _below(si))
+                    continue
+                ax.plot(*_thin(run.t, error * scale), color="C3", lw=0.8)
+                ax.text(0.02, 0.95, f"max {largest * scale:.3g} {unit}", transform=ax.transAxes, ha="left", va="top", fontsize="x-small", bbox=_BOX)
+            elif rest and largest < TINY:
+                _note(ax, _below(si))
+            else:
+                if not rest:
+                    ax.plot(*_thin(run.t, ref * scale), color="0.75", lw=0.8)
+                ax.plot(*_thin(run.t, act * scale), color="C0", lw=0.8)
         what = f"{sym}_d − {sym}" if errors else sym
-        axes[r, 1].set_ylabel(f"{what} ({unit})", fontsize="small")
-    for ax in axes.reshape(-1):
-        ax.grid(True, lw=0.3)
-        ax.tick_params(labelsize="x-small")
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=3))
-    axes[0, 0].set_title("desired")
-    for c, label in enumerate(labels, start=1):
+        axes[r, lead].set_ylabel(f"{what} ({unit})" + ("\nat rest" if errors and rest else ""), fontsize="small")
+    if not errors:
+        axes[0, 0].set_title("desired")
+    for c, label in enumerate(labels, start=lead):
         run = runs[label]
         note = "" if run.status == "completed" else f"\n(stopped at {run.error_time:.3g} s)"
         axes[0, c].set_title(label + note)
     for c in range(cols):
         axes[-1, c].set_xlabel("time t (s)")
     kind = first.signal.get("kind", "signal")
-    what = "control errors (desired − actual)" if errors else "tracking and decoupling"
-    fig.suptitle(title or f"{first.config.name}, {first.plant}: {what}, {kind}")
-    return _save(fig, path)
+    what = "control errors (desired − actual), each run on its own scale" if errors else "tracking and decoupling"
+    heading = title or f"{first.config.name}, {first.plant}: {what}, {kind}"
+    if not errors and len(shown) < 12:
+        heading += f"\n{', '.join(_SYMBOLS[k] for k in resting)} at rest in the input, not shown (what they do anyway: the errors figure)"
+    fig.suptitle(heading)
+    return save(fig, path)
 
 
 def spatial(
@@ -122,7 +237,9 @@ def spatial(
     path: str | os.PathLike[str] | None = None,
 ) -> Any:
     """Hahn Fig. 10: the path of the table point P0 (x, y, z offsets from the home pose, mm)
-    per run, desired (grey, dashed) and actual (colour)."""
+    per run, desired (grey, dashed) and actual (colour), every panel with the same ranges
+    (those of all runs together); an axis the input leaves at rest and no run moves more
+    than :data:`TINY` along is labelled so."""
     from matplotlib.figure import Figure
 
     if not runs:
@@ -132,25 +249,94 @@ def spatial(
     ncols = min(n, 4)
     nrows = math.ceil(n / ncols)
     fig = Figure(figsize=(3.6 * ncols, 3.6 * nrows + 0.6), layout="constrained")
-    for j, label in enumerate(labels):
+    paths = {}
+    for label in labels:
         run = runs[label]
         home = np.asarray(run.signal.get("home") or np.zeros(6), dtype=np.float64)[:3]
-        s = _stride(len(run.t))
-        ref = (run.pose_ref[::s, :3] - home) * _POSE_SCALE
-        act = (run.pose[::s, :3] - home) * _POSE_SCALE
+        paths[label] = ((run.pose_ref[:, :3] - home) * _POSE_SCALE, (run.pose[:, :3] - home) * _POSE_SCALE)
+    every = np.vstack([np.vstack(p) for p in paths.values()]) if paths else np.zeros((1, 3))
+    low, high = every.min(axis=0), every.max(axis=0)
+    still = (high - low) < TINY * _POSE_SCALE
+    middle, half = (low + high) / 2, np.maximum((high - low) / 2 * 1.05, 0.5)
+    names = [f"{d} (mm{', at rest' if still[k] else ''})" for k, d in enumerate("xyz")]
+    for j, label in enumerate(labels):
+        ref, act = paths[label]
+        step = max(1, math.ceil(len(ref) / MAX_POINTS))
         ax = fig.add_subplot(nrows, ncols, j + 1, projection="3d")
-        ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], color="0.5", ls="--", lw=0.7, label="desired")
-        ax.plot(act[:, 0], act[:, 1], act[:, 2], color=f"C{j % 10}", lw=0.8, label="actual")
-        ax.set_xlabel("x (mm)", fontsize="small")
-        ax.set_ylabel("y (mm)", fontsize="small")
-        ax.set_zlabel("z (mm)", fontsize="small")
+        ax.plot(ref[::step, 0], ref[::step, 1], ref[::step, 2], color="0.5", ls="--", lw=0.7, label="desired")
+        ax.plot(act[::step, 0], act[::step, 1], act[::step, 2], color=f"C{j % 10}", lw=0.8, label="actual")
+        ax.set_xlim(middle[0] - half[0], middle[0] + half[0])
+        ax.set_ylim(middle[1] - half[1], middle[1] + half[1])
+        ax.set_zlim(middle[2] - half[2], middle[2] + half[2])
+        ax.set_xlabel(names[0], fontsize="small")
+        ax.set_ylabel(names[1], fontsize="small")
+        ax.set_zlabel(names[2], fontsize="small")
         ax.tick_params(labelsize="x-small")
         ax.set_title(label, fontsize="medium")
         if j == 0:
             ax.legend(loc="upper left", fontsize="x-small")
     first = runs[labels[0]]
     fig.suptitle(title or f"{first.config.name}, {first.plant}: spatial motion of the table, {first.signal.get('kind', 'signal')}")
-    return _save(fig, path)
+    return save(fig, path)
+
+
+def frequency_responses(
+    runs: Mapping[str, Result],
+    *,
+    threshold: float = 0.9,
+    title: str | None = None,
+    path: str | os.PathLike[str] | None = None,
+) -> Any:
+    """A sine sweep (or a noise run) read against frequency: magnitude (dB) and phase (deg)
+    of the closed loop from the reference pose to the pose, per DOF, one colour per run, from
+    :func:`servohex.frequency_response` (H1 estimate, drawn where the coherence is at least
+    ``threshold``). A DOF the input does not move is said to be at rest."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import LogLocator
+
+    from .linear import frequency_response
+
+    if not runs:
+        raise ValueError("runs is empty: expected at least one Result to draw")
+    labels = list(runs)
+    fig = Figure(figsize=(16.0, 6.5), layout="constrained")
+    axes = fig.subplots(2, 6, sharex=True, squeeze=False)
+    excited = np.zeros(6, dtype=bool)
+    for j, label in enumerate(labels):
+        run = runs[label]
+        if len(run.t) < 16:
+            continue
+        fr = frequency_response(run, threshold=threshold)
+        keep = fr.band & (fr.frequency[:, None] > 0)
+        with np.errstate(divide="ignore"):
+            magnitude = np.where(keep, 20.0 * np.log10(fr.magnitude), np.nan)
+        phase = np.where(keep, fr.phase, np.nan)
+        for k in range(6):
+            if not keep[:, k].any():
+                continue
+            excited[k] = True
+            axes[0, k].semilogx(fr.frequency[1:], magnitude[1:, k], color=f"C{j % 10}", lw=1.0, label=label)
+            axes[1, k].semilogx(fr.frequency[1:], phase[1:, k], color=f"C{j % 10}", lw=1.0)
+    for k, d in enumerate(_SYMBOLS):
+        axes[0, k].set_title(d)
+        if not excited[k]:
+            _note(axes[0, k], "at rest")
+        axes[-1, k].set_xlabel("frequency (Hz)")
+        for ax in axes[:, k]:
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # few minor ticks: each costs
+            ax.grid(True, which="both", lw=0.3)
+            ax.tick_params(labelsize="x-small")
+    axes[0, 0].set_ylabel("|pose / reference| (dB)")
+    axes[1, 0].set_ylabel("phase (deg)")
+    handles, names = next(((ax.get_legend_handles_labels()) for ax in axes[0] if ax.get_legend_handles_labels()[0]), ([], []))
+    if handles:
+        fig.legend(handles, names, ncols=min(len(labels), 8), fontsize="small", loc="outside lower center")
+    first = runs[labels[0]]
+    fig.suptitle(
+        title or f"{first.config.name}, {first.plant}: closed-loop frequency response per DOF, {first.signal.get('kind', 'signal')} (coherence ≥ {threshold:g})"
+    )
+    return save(fig, path)
 
 
 def quality_bars(
@@ -190,7 +376,7 @@ def quality_bars(
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, ncols=min(len(labels), 10), fontsize="small", loc="outside lower center")
     fig.suptitle(title or "quality indices (Hahn eq. 25a, Hahn eq. 25b); larger is better")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def step_responses(
@@ -215,8 +401,8 @@ def step_responses(
         start = run.pose_ref[0]
         for k in range(3):
             ax = axes[k, c]
-            ax.plot(run.t, (run.pose_ref[:, k] - start[k]) * _POSE_SCALE, color="0.5", ls="--", lw=0.8, label="command")
-            ax.plot(run.t, (run.pose[:, k] - start[k]) * _POSE_SCALE, color=f"C{c}", lw=1.0, label="table")
+            ax.plot(*_thin(run.t, (run.pose_ref[:, k] - start[k]) * _POSE_SCALE), color="0.5", ls="--", lw=0.8, label="command")
+            ax.plot(*_thin(run.t, (run.pose[:, k] - start[k]) * _POSE_SCALE), color=f"C{c}", lw=1.0, label="table")
             ax.axvline(step_time, color="0.7", lw=0.5, ls=":")
             ax.grid(True, lw=0.3)
             if c == 0:
@@ -226,4 +412,4 @@ def step_responses(
     axes[0, 0].legend(loc="best", fontsize="small")
     first = runs[labels[0]]
     fig.suptitle(title or f"{first.config.name}, {first.plant}: step response")
-    return _save(fig, path)
+    return save(fig, path)

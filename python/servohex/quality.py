@@ -8,6 +8,8 @@ and what the actuators drew from their supply.
 >>> q.q_x > 0 and q.q_xdd > 0
 True
 >>> row = q.to_dict()
+>>> sx.quality.quality(result) == q  # the module is callable as its function quality
+True
 
 Hahn eq. 25a and Hahn eq. 25b judge a run by the inverse mean integral absolute error of the six pose
 coordinates x = (x, y, z, phi, theta, psi) (Hahn eq. 25c) and of their second time derivatives
@@ -30,6 +32,8 @@ Step responses are characterised as python-control's ``step_info`` does (:func:`
 from __future__ import annotations
 
 import dataclasses
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -385,3 +389,14 @@ def step_metrics(result: Result, *, band: float = 0.02) -> StepMetrics:
         band=float(band),
     )
     return StepMetrics(dof=DOF[int(params["dof"])], step=float(params["height"]), band=float(band), **m)
+
+
+class _Module(types.ModuleType):
+    """This module, callable as :func:`quality`: ``sx.quality(result)`` rates a run and
+    ``sx.quality.step_metrics``, ``sx.quality.Quality`` ... are the module's names."""
+
+    def __call__(self, result: Result, *, t_start: float | None = None, t_end: float | None = None) -> Quality:
+        return quality(result, t_start=t_start, t_end=t_end)
+
+
+sys.modules[__name__].__class__ = _Module

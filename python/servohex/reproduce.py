@@ -31,7 +31,21 @@ from typing import Any
 import numpy as np
 
 from . import _core, figures, signals as _signals
-from .compare import HAHN_REPRESENTATIVES, SIGNALS, Case, Comparison, Progress, Write, cases, run_cases, table_paths, write_all, write_table
+from .compare import (
+    HAHN_REPRESENTATIVES,
+    SIGNALS,
+    Case,
+    Comparison,
+    Progress,
+    Timings,
+    Write,
+    cases,
+    run_cases,
+    saved_results,
+    table_paths,
+    write_all,
+    write_table,
+)
 from .config import Config, load
 from .manifest import Manifest
 from .quality import quality, step_metrics
@@ -42,6 +56,7 @@ __all__ = [
     "FAIR_BUDGET",
     "FAIR_OBJECTIVE",
     "HAHN_CONTROLLERS",
+    "HAHN_DECIMATION",
     "NANUA_CONTROLLERS",
     "NANUA_SETTLE",
     "NANUA_VALVE_FREQUENCIES",
@@ -61,6 +76,12 @@ SWEEP_POLE_SCALES = (0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 3.0)
 """Factors on all ``[control.fl] poles`` of the preset scanned for the tuned sine sweep
 (Hahn Fig. 9), mostly towards faster error dynamics for the fast command; even x3 keeps the
 fastest pole (-180 rad/s) well below the 628 rad/s valve mode that FL-RMNP neglects."""
+
+HAHN_DECIMATION = 2
+"""Samples recorded by :func:`hahn2005` by default: every 2nd of the 1 ms controller samples
+(500 Hz, far above the 16 Hz of the sine sweep), which halves the result files (about 200 MB
+for the whole study). The quality indices move by less than 0.2 % (q_x in the fifth digit)
+against recording every sample (``decimation=1``)."""
 
 NANUA_CONTROLLERS = (("RATE", "servovalve"), ("FORCE", "proportional"), ("FORCE-FF", "proportional"))
 """Nanua's schemes and the hydraulic valve each drives: the rate-based scheme the two-stage
@@ -117,6 +138,8 @@ class Study:
     """Files written (results first)."""
     wall_time: float
     """Wall-clock time of the study, runs and files (s)."""
+    timings: Timings = dataclasses.field(default_factory=Timings)
+    """Where the time went (simulating, saving results, figures, tables)."""
 
 
 def hahn2005(
@@ -132,6 +155,8 @@ def hahn2005(
     progress: Progress | None = None,
     resume: bool = False,
     fair: Fair | None = None,
+    decimation: int = HAHN_DECIMATION,
+    no_results: bool = False,
 ) -> Study:
     """Hahn sec. 4 on ``plant`` of ``config``, written under ``out``.
 
@@ -145,7 +170,9 @@ def hahn2005(
     (trajectory and acceleration tracking weighted alike: a factor gained in one index
     counts as much as the same factor lost in the other) (``sweep_tuning.csv``/``.md``, and
     ``sine_sweep_tuned_tracking.png`` in the layout of Fig. 9). ``t_end`` (s) shortens every
-    run (for quick checks).
+    run (for quick checks). Every run records every ``decimation``-th sample
+    (:data:`HAHN_DECIMATION`); ``no_results=True`` keeps no result files, only the figures
+    and tables (an interrupted study then resumes from nothing).
 
     ``out`` is a study folder (:mod:`servohex.manifest`): each run is saved to
     ``out/results`` as its batch returns; ``resume=True`` finishes an interrupted study
@@ -169,7 +196,7 @@ def hahn2005(
     out = Path(out)
     cfg = config if isinstance(config, Config) else load(config)
     shown = [controller_name(c) for c in figure_controllers]
-    planned = cases(cfg, signals=signals, controllers=_controllers(controllers), plant=plant, t_end=t_end)
+    planned = cases(cfg, signals=signals, controllers=_controllers(controllers), plant=plant, t_end=t_end, decimation=decimation)
     names = list(dict.fromkeys(c.label for c in planned))
     signal_names = list(dict.fromkeys(c.signal for c in planned))
     tuning = "sine_sweep" in signal_names and "FL-RMNP" in names
@@ -184,13 +211,20 @@ def hahn2005(
             label = f"FL-RMNP poles x{scale:g}"
             scan[label] = float(scale)
             tuned = cfg.replace({"control.fl.poles": (poles * scale).tolist()})
-            planned.append(Case("sine_sweep", label, {"config": tuned, "signal": sweep, "plant": plant, "controller": "FL-RMNP", "t_end": t_end}))
+            planned.append(
+                Case("sine_sweep", label, {"config": tuned, "signal": sweep, "plant": plant, "controller": "FL-RMNP", "t_end": t_end, "decimation": decimation})
+            )
     arguments: dict[str, Any] = {"signals": signal_names, "controllers": names, "plant": plant, "t_end": t_end, "sweep_scales": list(scan.values())}
+    if decimation != 1:
+        arguments["decimation"] = decimation
+    if no_results:
+        arguments["results"] = False
     if fair is not None:
         arguments["fair"] = fair.arguments()
     manifest = Manifest.open(out, study="hahn2005", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
+    timings = Timings()
     try:
-        results = run_cases(planned, progress=progress, manifest=manifest)
+        results = run_cases(planned, progress=progress, manifest=None if no_results else manifest, timings=timings)
         main = {k: r for k, r in results.items() if k[1] in names}
         comparison = Comparison.of(cfg.name, plant, main, wall_time=time.perf_counter() - begin)
         steps = comparison.writes(out, figure_labels=shown, stem="quality")
@@ -198,22 +232,28 @@ def hahn2005(
         notes = list(manifest.notes)
         if tuning:
             steps += _sweep_tuning(cfg.name, plant, out, results, scan, poles, rows, notes)
-        notes.append(f"{len(results)} runs, complete; wall time of the runs {time.perf_counter() - begin:.1f} s")
+        notes.append(
+            f"{len(results)} runs, complete; wall time of the runs {time.perf_counter() - begin:.1f} s"
+            + (f"; one sample in {decimation} recorded" if decimation != 1 else "")
+            + ("; results not kept" if no_results else "")
+        )
         if fair is not None:
             from .study.tunables import tunable
 
             own = [n for n in names if n in hosted_controllers(cfg) and tunable(n)]
-            pairs = [(sig, cfg, name, {"plant": plant, "t_end": t_end}) for sig in signal_names for name in own]
+            # the tunings record as the main table does, so that their trial 0 is its run
+            recorded = {"options": {"decimation": decimation}} if decimation != 1 else {}
+            pairs = [(sig, cfg, name, {"plant": plant, "t_end": t_end, **recorded}) for sig in signal_names for name in own]
             fair_rows = _fair(out, pairs, fair, progress)
             steps.append(_fair_table(out / "fair", fair_rows, title=f"{cfg.name}, {plant}: preset against tuned designs, {fair.budget} trials each", fair=fair))
         summary = out / "summary"
         steps.append(Write(table_paths(summary), lambda: write_table(rows, summary, title=f"{cfg.name}, {plant}: Hahn 2005 sec. 4 reproduced", notes=notes)))
-        paths = write_all(steps, progress=progress, manifest=manifest)
+        paths = write_all(steps, progress=progress, manifest=manifest, timings=timings)
         manifest.finish()
     except KeyboardInterrupt as exc:
         raise manifest.interrupted(exc) from None
-    saved = [manifest.result_path(k) for k in results]
-    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)
+    saved = saved_results(manifest, results, no_results)
+    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin, timings=timings)
 
 
 def _controllers(wanted: Sequence[Any]) -> list[Any]:
@@ -264,8 +304,12 @@ def _sweep_tuning(
         tuned_row = Comparison.of(config, plant, {("sine_sweep", best_label): results[("sine_sweep", best_label)]}).rows()[0]
         tuned_row["controller"] = f"FL-RMNP tuned (poles x{best['scale']:g})"
         rows.append(tuned_row)
-        # Hahn Figs. 8b and 9 side by side: the preset run and every scanned scale
-        fig9 = {(f"poles x{sc:g}" + (" (chosen)" if lb == best_label else "")): results[("sine_sweep", lb)] for lb, sc in scan.items()}
+        # Hahn Figs. 8b and 9 side by side: the preset run and the chosen scale (the table has them all)
+        fig9 = {
+            (f"poles x{sc:g}" + (" (chosen)" if lb == best_label else " (preset)")): results[("sine_sweep", lb)]
+            for lb, sc in scan.items()
+            if lb == best_label or sc == 1.0
+        }
         path = out / "sine_sweep_tuned_tracking.png"
         title = f"{config}, {plant}: FL-RMNP on the sine sweep, [control.fl] poles scaled (Hahn Fig. 9)"
         steps.append(Write((path,), lambda: figures.tracking(fig9, title=title, path=path)))
@@ -308,6 +352,8 @@ def nanua(
     resume: bool = False,
     fair: Fair | None = None,
     valve_frequencies: Sequence[float] = NANUA_VALVE_FREQUENCIES,
+    decimation: int = 1,
+    no_results: bool = False,
 ) -> Study:
     """Nanua's step of the table height (:func:`servohex.signals.step` with its defaults:
     +2 mm at 0.1 s) on ``plant`` of ``config``, RK4 with ``substeps`` steps per 1 ms sample
@@ -331,6 +377,9 @@ def nanua(
     servovalve does not change with them, once; ``fair.csv``/``fair.md`` list the reach
     times of the preset and the tuned designs.
 
+    ``decimation`` and ``no_results`` as for :func:`hahn2005` (here every sample is recorded
+    by default).
+
     Raises:
         ArgumentError: a scheme of :data:`NANUA_CONTROLLERS` is not registered; ``resume``
             without a study in ``out`` or of one with other arguments; a new study into a
@@ -342,16 +391,19 @@ def nanua(
     cfg = config if isinstance(config, Config) else load(config)
     wanted = [(controller_name(name), valve) for name, valve in NANUA_CONTROLLERS]
     step = _signals.step(home=cfg)
-    options = {"t_end": t_end, "substeps": substeps, "settle": settle}
+    options: dict[str, Any] = {"t_end": t_end, "substeps": substeps, "settle": settle}
+    if decimation != 1:
+        options["decimation"] = decimation
     planned = [
         Case("step", name, {"config": cfg, "signal": step, "plant": plant, "controller": name, "hydraulic_valve": valve, **options}) for name, valve in wanted
     ]
-    arguments: dict[str, Any] = {"controllers": wanted, "plant": plant, **options}
+    arguments: dict[str, Any] = {"controllers": wanted, "plant": plant, **options, **({"results": False} if no_results else {})}
     if fair is not None:
         arguments["fair"] = {**fair.arguments(), "valve_frequencies": list(map(float, valve_frequencies))}
     manifest = Manifest.open(out, study="nanua", arguments=arguments, config=cfg, planned=len(planned), resume=resume)
+    timings = Timings()
     try:
-        results = run_cases(planned, progress=progress, manifest=manifest)
+        results = run_cases(planned, progress=progress, manifest=None if no_results else manifest, timings=timings)
         rows = []
         for (_, label), r in results.items():
             m = step_metrics(r, band=band)
@@ -397,12 +449,12 @@ def nanua(
                     out / "fair", fair_rows, title=f"{cfg.name}, {plant}: Nanua's step, preset against tuned schemes, {fair.budget} trials each", fair=fair
                 )
             )
-        paths = write_all(steps, progress=progress, manifest=manifest)
+        paths = write_all(steps, progress=progress, manifest=manifest, timings=timings)
         manifest.finish()
     except KeyboardInterrupt as exc:
         raise manifest.interrupted(exc) from None
-    saved = [manifest.result_path(k) for k in results]
-    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin)
+    saved = saved_results(manifest, results, no_results)
+    return Study(rows=rows, results=results, notes=notes, paths=saved + paths, wall_time=time.perf_counter() - begin, timings=timings)
 
 
 def nanua_fair(budget: int = FAIR_BUDGET, *, band: float = 0.02, height: float = 0.002, cluster: Any = None) -> Fair:

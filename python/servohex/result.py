@@ -8,6 +8,8 @@ went, and exact storage as Parquet.
 ((3001, 6), (3001, 6))
 >>> path = result.save("circle.parquet")
 >>> again = sx.Result.load(path)
+>>> again.labels()["controller"], again.units()["p_i_0"]
+('PD', 'Pa')
 
 Shapes: N recorded samples (every ``decimation``-th controller sample, t = 0 included),
 n legs. Pose-like series have the six columns (x, y, z, phi, theta, psi) in m and rad; the
@@ -16,7 +18,9 @@ velocity, acceleration and jerk series are time derivatives of those pose coordi
 
 The Parquet file has one float64 column per series and component (``t``, ``pose_x`` ...
 ``pose_psi``, ``pose_ref_x`` ..., ``u_0`` ... ``u_{n-1}``, ``p_i_0`` ...), each with its unit
-in the field metadata; the schema metadata holds the configuration (``servohex.config``,
+in the field metadata and byte-stream-split, and the string columns of :data:`LABELS`
+(``preset``, ``plant``, ``controller``, ``signal``), so that a folder of results reads as one
+table (``read_parquet('results/*.parquet')`` in DuckDB or polars); the schema metadata holds the configuration (``servohex.config``,
 TOML), the versions (``servohex.versions``: servohex, numpy, pyarrow, python) and everything
 else about the run (``servohex.result``, JSON). :meth:`Result.load` reads it back exactly:
 the arrays bit for bit, the metadata equal. Files are written atomically (complete under the
@@ -42,7 +46,7 @@ from numpy.typing import NDArray
 from . import _core, files
 from .config import Config
 
-__all__ = ["EndStopEvent", "Result"]
+__all__ = ["LABELS", "EndStopEvent", "Result"]
 
 Array = NDArray[np.float64]
 
@@ -61,12 +65,20 @@ _POSE_SERIES = {
 }
 # unit per leg series; None: the unit of the command (u) or of the supply (supply_flow)
 _LEG_SERIES = {"u": None, "z": "m", "p_i": "Pa", "p_ii": "Pa", "spool": "m", "force": "N", "supply_flow": None}
-_FORMAT = "servohex.result/3"
+_FORMAT = "servohex.result/4"
 """Format of the files :meth:`Result.save` writes: /2 added page checksums and
 ``servohex.checksum`` (SHA-256 of the other servohex metadata) to /1; /3 stores the unit of
-the supply flow as the plant gave it (``supply_unit``). /1 and /2 are still read: their supply
-unit is that of the valves their command unit belongs to (V: air, kg/s; A or m: oil, m^3/s)."""
-_FORMATS = ("servohex.result/1", "servohex.result/2", _FORMAT)
+the supply flow as the plant gave it (``supply_unit``); /4 adds the string columns of
+:data:`LABELS` (the same value in every row, dictionary-encoded) so that a folder of results
+can be queried as one table, and writes the float columns byte-stream-split (a third smaller,
+read back bit for bit). /1, /2 and /3 are still read: the supply unit of /1 and /2 is that of
+the valves their command unit belongs to (V: air, kg/s; A or m: oil, m^3/s)."""
+_FORMATS = ("servohex.result/1", "servohex.result/2", "servohex.result/3", _FORMAT)
+LABELS = ("preset", "plant", "controller", "signal")
+"""String columns of every result file (format /4): the configuration's name, the plant, the
+controller and the command input's kind, so that
+``SELECT controller, max(abs(pose_x - pose_ref_x)) FROM read_parquet('results/*.parquet') GROUP BY ALL``
+works across a folder (DuckDB, polars)."""
 # the supply unit of a file written before /3, from its command unit
 _LEGACY_SUPPLY_UNIT = {"V": "kg/s", "A": "m^3/s", "m": "m^3/s"}
 _KEYS = {
@@ -200,7 +212,8 @@ class Result:
         over the recorded samples, in ``units`` (m, rad); ``end_stop_events`` (list of
         dicts) and ``end_stop_entries`` (how many entered a stop); ``wall_time`` (s),
         ``real_time_factor``, ``controller_time_median`` and ``controller_time_p99`` (s);
-        ``integrator_stats``.
+        ``integrator_stats``; ``command_unit``, ``valve_limit`` (:meth:`valve_limit`) and
+        ``valve_saturation_time`` (:meth:`saturation_time`, s).
         """
         err = self.pose_error
         empty = len(self.t) == 0
@@ -227,7 +240,29 @@ class Result:
             "controller_time_median": self.controller_time_median,
             "controller_time_p99": self.controller_time_p99,
             "integrator_stats": dict(self.integrator_stats),
+            "command_unit": self.command_unit,
+            "valve_limit": self.valve_limit(),
+            "valve_saturation_time": self.saturation_time(),
         }
+
+    def valve_limit(self) -> float:
+        """The largest valve command the valves follow (``command_unit``): the pneumatic
+        valve's ``command_max`` (V), the servovalve's ``rated_current`` (A) or the
+        proportional valve's ``spool_max`` (m) of the configuration."""
+        d = self.config.to_dict()
+        if self.command_unit == "V":
+            return float(d["pneumatic"]["valve"]["command_max"])
+        if self.command_unit == "A":
+            return float(d["hydraulic"]["servovalve"]["rated_current"])
+        return float(d["hydraulic"]["spool_max"])
+
+    def saturation_time(self) -> float:
+        """How long (s) at least one leg's valve command was at or beyond :meth:`valve_limit`:
+        the recorded samples where it was, times the sample spacing."""
+        if len(self.t) < 2:
+            return 0.0
+        saturated = np.any(np.abs(self.u) >= self.valve_limit() * (1.0 - 1e-12), axis=1)
+        return float(np.count_nonzero(saturated) * np.median(np.diff(self.t)))
 
     # --- tables ----------------------------------------------------------------------
 
@@ -247,20 +282,93 @@ class Result:
                 out[f"{name}_{i}"] = a[:, i]
         return out
 
-    def to_dataframe(self) -> Any:
-        """The :meth:`columns` as a pandas DataFrame indexed by ``t``.
+    def units(self) -> dict[str, str]:
+        """The unit of every column of :meth:`columns` (as in the Parquet field metadata):
+        ``t`` s, ``pose_x`` m, ``pose_phi`` rad, ``velocity_x`` m/s, ``u_0`` the command unit,
+        ``p_i_0`` Pa, ``supply_flow_0`` the supply unit ..."""
+        return {name: _unit(name, self.command_unit, self.supply_unit) for name in self.columns()}
+
+    def labels(self) -> dict[str, str]:
+        """What the run was, by the names of :data:`LABELS`: ``preset`` (the configuration's
+        name), ``plant``, ``controller``, ``signal`` (the command input's kind)."""
+        return {"preset": self.config.name, "plant": self.plant, "controller": self.controller, "signal": str(self.signal.get("kind", ""))}
+
+    def to_pandas(self) -> Any:
+        """The :meth:`columns` as a pandas DataFrame indexed by ``t`` (s), with
+        ``attrs["units"]`` (column -> unit, :meth:`units`) and the :meth:`labels` in ``attrs``.
 
         Raises:
             ImportError: pandas is not installed (``pip install pandas``); :meth:`columns`
                 gives the same data as a dict of numpy arrays without it.
         """
-        try:
-            import pandas as pd
-        except ImportError as exc:
-            raise ImportError("Result.to_dataframe needs pandas: pip install pandas (Result.columns() gives a dict of numpy arrays without it)") from exc
+        pd = _optional("pandas", "pandas", "Result.to_pandas")
         cols = self.columns()
         t = cols.pop("t")
-        return pd.DataFrame(cols, index=pd.Index(t, name="t"))
+        frame = pd.DataFrame(cols, index=pd.Index(t, name="t"))
+        frame.attrs.update(self.labels())
+        frame.attrs["units"] = self.units()
+        return frame
+
+    def to_dataframe(self) -> Any:
+        """The same as :meth:`to_pandas`."""
+        return self.to_pandas()
+
+    def to_polars(self) -> Any:
+        """The :meth:`columns` (``t`` first) and the :meth:`labels` as string columns, as a
+        polars DataFrame; polars keeps no units: :meth:`units` has them.
+
+        Raises:
+            ImportError: polars is not installed (``pip install polars``).
+        """
+        pl = _optional("polars", "polars", "Result.to_polars")
+        n = len(self.t)
+        return pl.DataFrame({**self.columns(), **{k: [v] * n for k, v in self.labels().items()}})
+
+    def to_xarray(self) -> Any:
+        """The run as an xarray Dataset: time ``t`` (s) as the coordinate, one variable per
+        series (``pose``, ``pose_ref`` ... over ``dof`` = x ... psi; ``u``, ``z``, ``p_i`` ...
+        over ``leg`` = 0 ... n-1), each with its unit in ``attrs["units"]`` (pose-like series:
+        per DOF in ``attrs["dof_units"]``, the first three m-based, the rest rad-based); the
+        :meth:`labels` and ``command_unit`` in the Dataset's ``attrs``.
+
+        Raises:
+            ImportError: xarray is not installed (``pip install xarray``).
+        """
+        xr = _optional("xarray", "xarray", "Result.to_xarray")
+        data: dict[str, Any] = {}
+        for name, suffix in _POSE_SERIES.items():
+            units = [base + suffix for base in DOF_UNITS]
+            data[name] = (("t", "dof"), getattr(self, name), {"units": f"{units[0]} or {units[3]}", "dof_units": units})
+        for name in _LEG_SERIES:
+            data[name] = (("t", "leg"), getattr(self, name), {"units": _unit(f"{name}_0", self.command_unit, self.supply_unit)})
+        coords = {"t": ("t", self.t, {"units": "s", "long_name": "time"}), "dof": list(DOF), "leg": np.arange(self.n_legs)}
+        return xr.Dataset(data, coords=coords, attrs={**self.labels(), "command_unit": self.command_unit, "supply_unit": self.supply_unit})
+
+    def to_control(self) -> Any:
+        """The run as a python-control ``TimeResponseData``: inputs the reference pose
+        (``x_ref`` ... ``psi_ref``), outputs the pose (``x`` ... ``psi``), m and rad, over ``t``
+        (s); ``control.timeplot`` and the like take it.
+
+        Raises:
+            ImportError: python-control is not installed (``pip install control``).
+        """
+        ct = _optional("control", "control", "Result.to_control")
+        return ct.TimeResponseData(
+            self.t,
+            self.pose.T,
+            inputs=self.pose_ref.T,
+            output_labels=list(DOF),
+            input_labels=[f"{d}_ref" for d in DOF],
+            title=f"{self.config.name}: {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}",
+            sysname=f"{self.plant}+{self.controller}",
+        )
+
+    def report(self, path: str | os.PathLike[str]) -> Path:
+        """The interactive 3-D report of this run as one self-contained HTML file
+        (:func:`servohex.report.write`); returns its path."""
+        from .report import write
+
+        return write(self, path)
 
     # --- files -----------------------------------------------------------------------
 
@@ -308,6 +416,10 @@ class Result:
         for name, values in self.columns().items():
             fields.append(pa.field(name, pa.float64(), nullable=False, metadata={"unit": _unit(name, self.command_unit, self.supply_unit)}))
             arrays.append(pa.array(np.ascontiguousarray(values), type=pa.float64()))
+        floats = [f.name for f in fields]
+        for name, value in self.labels().items():
+            fields.append(pa.field(name, pa.string(), nullable=False))
+            arrays.append(pa.array([value] * n, type=pa.string()))
         metadata = {
             _KEYS["format"]: _FORMAT.encode(),
             _KEYS["config"]: self.config_toml.encode("utf-8"),
@@ -317,7 +429,9 @@ class Result:
         metadata[_KEYS["checksum"]] = _checksum(metadata).encode()
         table = pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata=metadata))
         with files.atomic(path) as f:
-            pq.write_table(table, f, compression="zstd", write_page_checksum=True)
+            # byte-stream-split floats: zstd then finds the exponent and high mantissa bytes of
+            # neighbouring samples side by side (a third smaller, about 4x faster to write)
+            pq.write_table(table, f, compression="zstd", write_page_checksum=True, use_dictionary=list(LABELS), use_byte_stream_split=floats)
         return path
 
     @classmethod
@@ -341,34 +455,71 @@ class Result:
 
     # --- figures ---------------------------------------------------------------------
 
-    def plot(self, path: str | os.PathLike[str] | None = None) -> Any:
-        """A figure of the six DOF against their references (translations in mm, rotations
-        in degrees), end-stop entries marked; saved to ``path`` when given (format from the
+    def plot(self, path: str | os.PathLike[str] | None = None, *, versus: Result | None = None) -> Any:
+        """A figure of the run: the six DOF against their references (translations in mm,
+        rotations in mrad), their errors (pose − reference), the valve commands with their
+        limit and the chamber pressures (bar) per leg; end-stop entries marked. With
+        ``versus`` (another run of the same command input, e.g. PD beside the controller
+        under test) the errors of both are drawn as the envelope of |pose − reference| (its
+        peak in each 1/400 of the run) on a log scale, so that both are seen whatever their size. Saved to ``path`` when given (format from the
         suffix). Returns the matplotlib Figure. Needs matplotlib (no pyplot, no display)."""
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(11.0, 7.5), layout="constrained")
-        axes = fig.subplots(3, 2, sharex=True).T.reshape(-1)
-        scale = (1e3, 1e3, 1e3, 180.0 / np.pi, 180.0 / np.pi, 180.0 / np.pi)
-        units = ("mm", "mm", "mm", "deg", "deg", "deg")
-        for k, ax in enumerate(axes):
-            ax.plot(self.t, self.pose_ref[:, k] * scale[k], color="0.35", ls="--", lw=1.0, label="reference")
-            ax.plot(self.t, self.pose[:, k] * scale[k], color="C0", lw=1.0, label="table")
+        from .figures import TINY, _peaks, _thin, save
+
+        fig = Figure(figsize=(15.0, 9.0), layout="constrained")
+        grid = fig.add_gridspec(6, 3)
+        units = ("mm", "mm", "mm", "mrad", "mrad", "mrad")
+        pose_axes = [fig.add_subplot(grid[k, 0]) for k in range(6)]
+        error_axes = [fig.add_subplot(grid[k, 1], sharex=pose_axes[0]) for k in range(6)]
+        u_ax = fig.add_subplot(grid[0:2, 2], sharex=pose_axes[0])
+        pi_ax = fig.add_subplot(grid[2:4, 2], sharex=pose_axes[0])
+        pii_ax = fig.add_subplot(grid[4:6, 2], sharex=pose_axes[0])
+        runs = [self] if versus is None else [self, versus]
+        for k in range(6):
+            ax, eax = pose_axes[k], error_axes[k]
+            ax.plot(*_thin(self.t, self.pose_ref[:, k] * 1e3), color="0.35", ls="--", lw=1.0, label="reference")
+            ax.plot(*_thin(self.t, self.pose[:, k] * 1e3), color="C0", lw=1.0, label=f"table, {self.controller}")
             ax.set_ylabel(f"{DOF[k]} ({units[k]})")
-            ax.grid(True, lw=0.3)
+            for j, run in enumerate(runs):
+                err = run.pose_error[:, k] * 1e3
+                if versus is None:
+                    eax.plot(*_thin(run.t, err), color="C3", lw=0.8)
+                else:
+                    t, peak = _peaks(run.t, err)
+                    eax.semilogy(t, np.maximum(peak, TINY * 1e3), color=("C0", "C1")[j], lw=0.9, label=run.controller)
+            eax.set_ylabel(f"{'|error|' if versus is not None else 'error'} ({units[k]})")
             for e in self.events:
                 if e.contact != 0:
                     ax.axvline(e.time, color="C3", lw=0.6, ls=":")
-        axes[2].set_xlabel("time t (s)")
-        axes[5].set_xlabel("time t (s)")
-        axes[0].legend(loc="best", fontsize="small")
-        title = f"{self.config.name}: {self.plant} + {self.controller}, {self.signal.get('kind', 'signal')}"
+        limit = self.valve_limit()
+        for i in range(self.n_legs):
+            u_ax.plot(*_thin(self.t, self.u[:, i]), lw=0.7, color=f"C{i % 10}", label=f"leg {i}")
+            pi_ax.plot(*_thin(self.t, self.p_i[:, i] * 1e-5), lw=0.7, color=f"C{i % 10}")
+            pii_ax.plot(*_thin(self.t, self.p_ii[:, i] * 1e-5), lw=0.7, color=f"C{i % 10}")
+        for sign in (-1.0, 1.0):
+            u_ax.axhline(sign * limit, color="0.3", lw=0.6, ls="--")
+        u_ax.set_ylabel(f"valve command ({self.command_unit})")
+        u_ax.set_title(f"valve commands, limit ±{limit:g} {self.command_unit} (saturated {self.saturation_time():.3g} s)", fontsize="small")
+        pi_ax.set_ylabel("p_I (bar, abs.)")
+        pii_ax.set_ylabel("p_II (bar, abs.)")
+        u_ax.legend(loc="upper right", fontsize="x-small", ncols=3)
+        for ax in [*pose_axes, *error_axes, u_ax, pi_ax, pii_ax]:
+            ax.grid(True, lw=0.3)
+            ax.tick_params(labelsize="x-small")
+        for ax in (pose_axes[-1], error_axes[-1], pii_ax):
+            ax.set_xlabel("time t (s)")
+        pose_axes[0].legend(loc="best", fontsize="x-small")
+        pose_axes[0].set_title("pose and reference", fontsize="small")
+        error_axes[0].set_title("tracking error, pose − reference" if versus is None else "peak |pose − reference|, log scale", fontsize="small")
+        if versus is not None:
+            error_axes[0].legend(loc="best", fontsize="x-small")
+        title = f"{self.config.name}: {self.plant} + {self.controller}" + ("" if versus is None else f" (beside {versus.controller})")
+        title += f", {self.signal.get('kind', 'signal')}"
         if self.status != "completed":
             title += f" (stopped at t = {self.error_time:.4g} s)"
         fig.suptitle(title)
-        if path is not None:
-            files.save_figure(fig, path)
-        return fig
+        return save(fig, path)
 
     def __repr__(self) -> str:
         state = self.status if self.error is None else f"{self.status} at t = {self.error_time:g} s"
@@ -393,6 +544,16 @@ def _stack(cols: list[Array], width: int) -> Array:
     if not cols:
         return np.zeros((0, width))
     return np.ascontiguousarray(np.column_stack(cols), dtype=np.float64)
+
+
+def _optional(module: str, package: str, what: str) -> Any:
+    """``import module``, or an ImportError naming the pip package that provides it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise ImportError(f"{what} needs {module}: pip install {package}") from exc
 
 
 def _checksum(metadata: dict[bytes, bytes]) -> str:
@@ -457,7 +618,7 @@ class _Reader:
         versions = self.json(meta, "versions", dict)
         if not all(isinstance(k, str) and isinstance(v, str) for k, v in versions.items()):
             raise self.error("metadata servohex.versions: expected names -> version strings")
-        if fmt != _FORMAT and "supply_unit" not in info and info.get("command_unit") in _LEGACY_SUPPLY_UNIT:
+        if fmt in _FORMATS[:2] and "supply_unit" not in info and info.get("command_unit") in _LEGACY_SUPPLY_UNIT:
             info["supply_unit"] = _LEGACY_SUPPLY_UNIT[info["command_unit"]]
         for key, (ok, expected) in _INFO.items():
             if key not in info:
@@ -475,7 +636,10 @@ class _Reader:
         n = info["n_legs"]
         if config.n_legs != n:
             raise self.error(f"metadata servohex.result n_legs = {n} but its configuration has {config.n_legs} legs")
-        columns = self.columns(table, n, info["command_unit"], info["supply_unit"])
+        labels = {"preset": config.name, "plant": info["plant"], "controller": info["controller"], "signal": str(info["signal"]["kind"])}
+        if fmt != _FORMAT:  # written before the label columns; a copy relabelled since may hold them
+            labels = {k: v for k, v in labels.items() if k in table.column_names}
+        columns = self.columns(table, n, info["command_unit"], info["supply_unit"], labels)
         events = []
         for e in info["events"]:
             if not (
@@ -562,16 +726,19 @@ class _Reader:
             raise self.error(f"metadata servohex.{key} is a JSON {type(value).__name__}, expected an object")
         return value
 
-    def columns(self, table: Any, n: int, command_unit: str, supply_unit: str) -> dict[str, Array]:
+    def columns(self, table: Any, n: int, command_unit: str, supply_unit: str, labels: dict[str, str]) -> dict[str, Array]:
+        """The float columns by name, checked; ``labels``: the string columns the file must
+        hold (:data:`LABELS`, format /4) and their value in every row."""
         import pyarrow as pa
+        import pyarrow.compute as pc
 
         expected = ["t", *(f"{s}_{d}" for s in _POSE_SERIES for d in DOF), *(f"{s}_{i}" for s in _LEG_SERIES for i in range(n))]
         names = table.column_names
         if len(set(names)) != len(names):
             twice = sorted({c for c in names if names.count(c) > 1})
             raise self.error(f"columns {twice} appear more than once")
-        missing = [c for c in expected if c not in names]
-        extra = [c for c in names if c not in set(expected)]
+        missing = [c for c in [*expected, *labels] if c not in names]
+        extra = [c for c in names if c not in {*expected, *labels}]
         if missing or extra:
             legs = sorted({int(c[2:]) for c in names if c.startswith("u_") and c[2:].isdigit()})
             found = f"leg columns u_0 ... u_{legs[-1]} ({len(legs)} legs)" if legs else "no leg columns"
@@ -584,6 +751,12 @@ class _Reader:
                 if p
             )
             raise self.error(f"columns do not match the metadata n_legs = {n} ({what}; the file has {found})")
+        for name, value in labels.items():
+            column = table.column(name)
+            if table.schema.field(name).type != pa.string():
+                raise self.error(f"column {name!r} is {table.schema.field(name).type}, expected string")
+            if column.null_count or (len(column) and not pc.all(pc.equal(column, value)).as_py()):
+                raise self.error(f"column {name!r} does not hold {value!r} (the metadata's) in every row")
         out: dict[str, Array] = {}
         for name in expected:
             field = table.schema.field(name)

@@ -31,6 +31,32 @@ def test_run_writes_result_summary_and_figure(tmp_path):
     report = (out / "summary.md").read_text()
     assert "| x |" in report and "real-time factor" in report and "End-stop events" in report
     assert "max error" in done.stdout and "real-time factor" in done.stdout
+    q = sx.quality(result)
+    lines = done.stdout.splitlines()
+    assert f"quality            q_x {q.q_x:.4g} 1/(m s), q_ẍ {q.q_xdd:.4g} 1/(m/s)" in done.stdout
+    worst = max("xyz", key=lambda d: summary["max_error"][d])
+    assert next(line for line in lines if line.startswith("largest error")).split()[2:5] == [f"{summary['max_error'][worst] * 1e3:.3g}", "mm", f"({worst}),"]
+    assert summary["valve_saturation_time"] == result.saturation_time() and summary["valve_limit"] == 5.0
+    assert any(line.startswith("valve saturation") and "at ±5 V" in line for line in lines)
+    assert any(line.startswith("end-stop entries   0") for line in lines)
+    assert f"| x | {summary['max_error']['x'] * 1e3:.4g} |" in report and "| mm |" in report and "| mrad |" in report
+
+
+def test_run_versus_prints_both_and_draws_both_errors(tmp_path):
+    out = tmp_path / "out"
+    done = servohex("run", "--controller", "FL-RMNP", "--versus", "PD", "--signal", "earthquake", "--t-end", "1", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[0] == "hahn-map: NMNPLV + FL-RMNP, beside PD, earthquake for 1 s, rk4"
+    assert sorted(p.name for p in out.iterdir()) == ["pose.png", "result.parquet", "summary.json", "summary.md", "versus.parquet"]
+    main, beside = sx.Result.load(out / "result.parquet"), sx.Result.load(out / "versus.parquet")
+    assert (main.controller, beside.controller) == ("FL-RMNP", "PD")
+    np.testing.assert_array_equal(main.pose_ref, beside.pose_ref)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["q_x"] == sx.quality(main).q_x and summary["versus"]["q_x"] == sx.quality(beside).q_x
+    assert summary["q_x"] > 5 * summary["versus"]["q_x"]  # the feedback-linearising controller beside PD
+    shown = [line.split()[2] for line in done.stdout.splitlines() if line.strip().startswith("quality")]
+    assert shown == [f"{summary['q_x']:.4g}", f"{summary['versus']['q_x']:.4g}"]
+    assert "beside it, PD:" in done.stdout and "- beside it, PD: completed" in (out / "summary.md").read_text()
 
 
 def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
@@ -96,4 +122,4 @@ def test_run_errors_are_one_line(args, message):
 def test_run_help_has_the_example():
     done = servohex("run", "--help")
     assert done.returncode == 0
-    assert "servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/" in done.stdout
+    assert "servohex run --preset hahn-map --controller FL-RMNP --versus PD --signal earthquake --out out/" in done.stdout

@@ -24,7 +24,7 @@ def test_compare_writes_figures_table_and_results(tmp_path):
     assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json", "quality.csv", "quality.md", "quality.png", "results"]
     for name in names:
         if name.endswith(".png"):
-            assert (out / name).stat().st_size > 20_000
+            assert (out / name).stat().st_size > 10_000  # palette PNGs (figures.save)
     assert sorted(p.name for p in (out / "results").iterdir()) == ["circle__FL-RMNP.parquet", "circle__PD.parquet"]
     with (out / "quality.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -38,6 +38,24 @@ def test_compare_writes_figures_table_and_results(tmp_path):
     assert manifest["state"] == "complete" and manifest["study"] == "compare"
     assert [(r["label"], r["file"]) for r in manifest["runs"]] == [("PD", "results/circle__PD.parquet"), ("FL-RMNP", "results/circle__FL-RMNP.parquet")]
     assert sorted(manifest["files"]) == sorted(n for n in names if n not in ("manifest.json", "results"))
+
+
+def test_no_results_and_decimation(tmp_path):
+    out = tmp_path / "cmp"
+    args = ("compare", "--signal", "circle", "--controllers", "PD,MS", "--t-end", "0.6", "--decimation", "3", "--no-results", "--out", str(out))
+    done = servohex(*args)
+    assert done.returncode == 0, done.stderr
+    assert "results" not in {p.name for p in out.iterdir()} and (out / "circle_errors.png").is_file()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["runs"] == [] and manifest["arguments"]["results"] is False and manifest["arguments"]["options"] == {"decimation": 3}
+    assert "- 2 runs, complete; results not kept" in (out / "quality.md").read_text()
+    line = next(line for line in done.stdout.splitlines() if line.startswith("time: "))
+    assert "simulating" in line and "drawing figures" in line
+    c = compare.compare("hahn-map", signals=["circle"], controllers=["PD"], t_end=0.6, decimation=3)
+    assert len(c.results[("circle", "PD")].t) == 201 and c.timings.simulate > 0 and c.timings.figures == 0
+    with (out / "quality.csv").open() as f:
+        (row, _) = list(csv.DictReader(f))
+    assert float(row["q_x"]) == c.rows()[0]["q_x"]
 
 
 def test_failed_runs_are_kept_in_the_table_with_their_error():

@@ -5,6 +5,7 @@ the recorded supply flow follows the orifice laws."""
 
 import dataclasses
 import math
+import types
 
 import control
 import numpy as np
@@ -203,3 +204,16 @@ def test_supply_flow_survives_saving(tmp_path, circle_run):
     again = sx.Result.load(circle_run.save(tmp_path / "r.parquet"))
     np.testing.assert_array_equal(again.supply_flow, circle_run.supply_flow)
     assert sx.quality(again) == sx.quality(circle_run)
+
+
+def test_sx_quality_is_the_module_and_rates_a_run_when_called(circle_run):
+    import servohex.quality as module
+
+    assert sx.quality is module and isinstance(sx.quality, types.ModuleType)
+    assert sx.quality.step_metrics is step_metrics and sx.quality.Quality is sx.Quality
+    q = sx.quality(circle_run, t_start=0.5)
+    assert q == module.quality(circle_run, t_start=0.5) and q.t_start >= 0.5
+    assert q != sx.quality(circle_run)
+    # the submodules the README names are attributes of the package
+    assert sx.compare.compare.__module__ == "servohex.compare" and sx.reproduce.hahn2005.__module__ == "servohex.reproduce"
+    assert sx.figures.tracking.__module__ == "servohex.figures"

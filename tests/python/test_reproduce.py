@@ -81,6 +81,7 @@ def test_hahn2005_short_run_writes_all_parts(tmp_path):
         "sine_sweep_tracking.png",
         "sine_sweep_errors.png",
         "sine_sweep_spatial.png",
+        "sine_sweep_frequency_response.png",
         "sine_sweep_tuned_tracking.png",
         "results",
         "manifest.json",
@@ -100,8 +101,48 @@ def test_hahn2005_short_run_writes_all_parts(tmp_path):
     assert study.wall_time > 0
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     assert manifest["state"] == "complete" and manifest["planned"] == 3 and len(manifest["runs"]) == 3
-    assert manifest["arguments"] == {"signals": ["sine_sweep"], "controllers": ["PD", "FL-RMNP"], "plant": "NMNPLV", "t_end": 0.6, "sweep_scales": [1.0, 1.5]}
+    assert manifest["arguments"] == {
+        "signals": ["sine_sweep"],
+        "controllers": ["PD", "FL-RMNP"],
+        "plant": "NMNPLV",
+        "t_end": 0.6,
+        "sweep_scales": [1.0, 1.5],
+        "decimation": reproduce.HAHN_DECIMATION,
+    }
+    # every 2nd sample recorded by default; the table's indices are those of the saved runs
+    saved = sx.Result.load(tmp_path / "results" / "sine_sweep__PD.parquet")
+    assert len(saved.t) == 301 and saved.options["decimation"] == 2
+    assert study.rows[0]["q_x"] == sx.quality(saved).q_x
+    assert study.timings.simulate > 0 and study.timings.results > 0 and study.timings.figures > 0
     assert {tmp_path / f for f in manifest["files"]} | {tmp_path / r["file"] for r in manifest["runs"]} == set(study.paths)
+
+
+def test_hahn2005_without_results_writes_figures_and_tables_only(tmp_path):
+    args = ["hahn2005", "--signals", "circle", "--controllers", "PD", "--t-end", "0.3", "--no-results", "--decimation", "1", "--out", str(tmp_path)]
+    done = subprocess.run(
+        [sys.executable, "-m", "servohex.cli", "reproduce", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "circle_errors.png",
+        "circle_spatial.png",
+        "circle_tracking.png",
+        "manifest.json",
+        "quality.csv",
+        "quality.md",
+        "quality.png",
+        "summary.csv",
+        "summary.md",
+    ]
+    assert "results not kept" in (tmp_path / "summary.md").read_text()
+    assert "time: simulating" in done.stdout
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["state"] == "complete" and manifest["runs"] == [] and manifest["arguments"]["results"] is False
+    assert "decimation" not in manifest["arguments"]  # every sample, as asked
 
 
 def test_a_controller_hahn2005_does_not_know_is_an_error_before_anything_is_written(tmp_path):

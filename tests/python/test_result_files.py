@@ -170,18 +170,59 @@ def test_every_writer_goes_through_the_atomic_helper(tmp_path, run, monkeypatch)
 def test_files_carry_page_checksums_and_a_metadata_checksum(saved):
     path, _ = saved
     meta = pq.read_schema(path).metadata
-    assert meta[b"servohex.format"] == b"servohex.result/3"
+    assert meta[b"servohex.format"] == b"servohex.result/4"
     assert meta[b"servohex.checksum"] == _checksum(meta).encode()
     assert len(meta[b"servohex.checksum"]) == 64
+
+
+def test_float_columns_are_byte_stream_split_and_read_back_bit_for_bit(saved, run, tmp_path):
+    path, _ = saved
+    chunks = pq.ParquetFile(path).metadata.row_group(0)
+    encodings = {chunks.column(k).path_in_schema: chunks.column(k).encodings for k in range(chunks.num_columns)}
+    assert "BYTE_STREAM_SPLIT" in encodings["pose_x"] and "BYTE_STREAM_SPLIT" in encodings["p_i_0"]
+    assert "BYTE_STREAM_SPLIT" not in encodings["controller"]
+    assert identical(sx.Result.load(path), run)
+    # the same table written as before (dictionary, then plain): byte-stream-split is smaller
+    plain = tmp_path / "plain.parquet"
+    pq.write_table(pq.read_table(path), plain, compression="zstd")
+    assert path.stat().st_size < 0.9 * plain.stat().st_size
+
+
+def test_label_columns_name_the_run_and_a_file_of_format_3_still_loads(saved, tmp_path, run):
+    path, _ = saved
+    table = pq.read_table(path)
+    assert {name: table.column(name).unique().to_pylist() for name in sx.result.LABELS} == {
+        "preset": ["hahn-map"],
+        "plant": ["NMNPLV"],
+        "controller": ["PD"],
+        "signal": ["circle"],
+    }
+    old = rewrite(
+        path, tmp_path / "old.parquet", table=table.drop_columns(list(sx.result.LABELS)), meta=lambda m: m.update({b"servohex.format": b"servohex.result/3"})
+    )
+    assert identical(sx.Result.load(old), run)
+    # a /3 file has no supply-unit default: it must carry it
+    file_error(rewrite(old, tmp_path / "none.parquet", info=lambda d: d.pop("supply_unit")), "no 'supply_unit'")
+    # a /4 file must carry its labels, and they must agree with the metadata
+    file_error(rewrite(path, tmp_path / "x.parquet", table=table.drop_columns(["controller"])), "missing ['controller']")
+    k = table.column_names.index("plant")
+    other = table.set_column(k, table.schema.field("plant"), pa.array(["RMNP"] * len(run.t)))
+    file_error(rewrite(path, tmp_path / "y.parquet", table=other), "column 'plant' does not hold 'NMNPLV'")
 
 
 def test_the_supply_unit_is_stored_and_a_file_of_format_2_still_loads(saved, tmp_path, run):
     path, _ = saved
     assert run.supply_unit == "kg/s" and sx.Result.load(path).supply_unit == "kg/s"
     # a /2 file has no supply unit: it is that of the valves of its command unit
-    old = rewrite(path, tmp_path / "old.parquet", info=lambda d: d.pop("supply_unit"), meta=lambda m: m.update({b"servohex.format": b"servohex.result/2"}))
+    old = rewrite(
+        path,
+        tmp_path / "old.parquet",
+        info=lambda d: d.pop("supply_unit"),
+        meta=lambda m: m.update({b"servohex.format": b"servohex.result/2"}),
+        table=pq.read_table(path).drop_columns(list(sx.result.LABELS)),
+    )
     assert sx.Result.load(old).supply_unit == "kg/s"
-    # a /3 file must carry it, and one the plants do not give is refused
+    # a /4 file must carry it, and one the plants do not give is refused
     file_error(rewrite(path, tmp_path / "none.parquet", info=lambda d: d.pop("supply_unit")), "no 'supply_unit'")
     file_error(rewrite(path, tmp_path / "litres.parquet", info=lambda d: d.update(supply_unit="l/min")), "supply_unit = 'l/min'")
 
@@ -190,7 +231,7 @@ def test_a_flipped_byte_in_a_data_page_is_a_file_error(saved, tmp_path, run):
     path, data = saved
     column = pq.ParquetFile(path).metadata.row_group(0).column(1)
     assert column.path_in_schema == "pose_x"
-    start = column.dictionary_page_offset
+    start = column.data_page_offset  # byte-stream-split floats: no dictionary page
     bad = tmp_path / "bad.parquet"
     # the first bit in pose_x's pages that changes its values when read without the page check
     for k in range(start + column.total_compressed_size - 1, start, -1):

@@ -118,7 +118,7 @@ def test_save_load_round_trip_is_exact(circle_run, tmp_path):
     schema = pq.read_schema(path)
     assert b"servohex.config" in schema.metadata and b"servohex.versions" in schema.metadata
     assert schema.field("p_i_0").metadata == {b"unit": b"Pa"} and schema.field("u_0").metadata == {b"unit": b"V"}
-    assert set(circle_run.columns()) == set(schema.names)
+    assert set(circle_run.columns()) | set(sx.result.LABELS) == set(schema.names)
 
 
 def test_round_trip_of_a_failed_run_and_bad_files(hahn, tmp_path):

@@ -45,6 +45,10 @@ fn leg_array<'py>(py: Python<'py>, v: &LegVector<f64>, n: usize) -> Bound<'py, P
     PyArray1::from_slice(py, &v.as_slice()[..n])
 }
 
+/// Samples [`PySimulation::play`] runs between two looks for Ctrl-C (about 10–50 ms of a
+/// full plant).
+const PLAY_CHUNK: usize = 2048;
+
 #[pymethods]
 impl PySimulation {
     #[new]
@@ -131,11 +135,26 @@ impl PySimulation {
                 c
             })
             .collect();
+        // in chunks on this thread, the GIL released while each runs and Ctrl-C looked for
+        // between them: no hand-over to another thread, whose wake-up latency under load
+        // costs more than a short play
         let stop = AtomicBool::new(false);
         let s: &mut Simulation = &mut sim;
-        let r = interruptible(py, &stop, || s.play(&commands, &stop));
-        drop(sim);
-        r.map_err(|e| self.fail(py, e))
+        let mut played = 0;
+        for chunk in commands.chunks(PLAY_CHUNK) {
+            let r = py.detach(|| s.play(chunk, &stop));
+            match r {
+                Ok(n) => played += n,
+                Err(e) => {
+                    drop(sim);
+                    return Err(self.fail(py, e));
+                }
+            }
+            if played < commands.len() {
+                py.check_signals()?;
+            }
+        }
+        Ok(played)
     }
 
     /// `n` samples (GIL released; Ctrl-C raises KeyboardInterrupt and the run can go on).

@@ -9,9 +9,9 @@ import sys
 from collections.abc import Sequence
 
 from .._core import ServohexError
-from . import actuator, bench, compare, fmu, info, kinematics, linear, realtime, reproduce, run, study, tune
+from . import actuator, bench, compare, fmu, identify, info, kinematics, linear, realtime, report, reproduce, run, study, tune
 
-COMMANDS = (info, kinematics, actuator, run, realtime, compare, reproduce, study, tune, bench, fmu, linear)
+COMMANDS = (info, kinematics, actuator, run, realtime, compare, reproduce, report, study, tune, bench, fmu, linear, identify)
 
 PROG = "servohex"
 

@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--t-end", type=float, metavar="S", help="end time of every run in s (default: each signal's duration)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory for the results, figures, table and manifest.json")
+    parser.add_argument("--decimation", type=int, default=1, metavar="N", help="record every N-th controller sample (default: %(default)s)")
+    parser.add_argument("--no-results", action="store_true", help="keep no result files, only the figures and tables (--resume then reruns everything)")
     parser.add_argument(
         "--resume",
         action="store_true",
@@ -80,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
         "--controllers",
         ",".join(controllers),
         *(["--t-end", f"{args.t_end!r}"] if args.t_end is not None else []),
+        *(["--decimation", str(args.decimation)] if args.decimation != 1 else []),
+        *(["--no-results"] if args.no_results else []),
         "--out",
         args.out,
     ]
@@ -87,7 +91,16 @@ def run(args: argparse.Namespace) -> int:
     try:
         with run_progress(console, f"{cfg.name}: {plant}") as progress:
             comparison = compare(
-                cfg, signals=signals, controllers=controllers, plant=plant, t_end=args.t_end, progress=progress, out=args.out, resume=args.resume
+                cfg,
+                signals=signals,
+                controllers=controllers,
+                plant=plant,
+                t_end=args.t_end,
+                progress=progress,
+                out=args.out,
+                resume=args.resume,
+                no_results=args.no_results,
+                **({"decimation": args.decimation} if args.decimation != 1 else {}),
             )
     except KeyboardInterrupt as exc:
         return interrupted(exc, command)
@@ -100,6 +113,7 @@ def run(args: argparse.Namespace) -> int:
             soft_wrap=True,
         )
     console.print(f"{len(comparison.results)} runs in {comparison.wall_time:.1f} s; wrote {len(comparison.paths)} files under {args.out}", soft_wrap=True)
+    console.print(f"time: {comparison.timings.line()}", soft_wrap=True)
     failed = [f"{sig} + {label}" for (sig, label), r in comparison.results.items() if r.status != "completed"]
     if failed:
         fail(f"{len(failed)} of {len(comparison.results)} runs stopped early ({', '.join(failed)}); see {args.out / 'quality.md'}")

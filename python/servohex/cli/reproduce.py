@@ -59,6 +59,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also tune every controller (hahn2005: per command input, sqrt(q_x q_xdd); nanua: per proportional-valve bandwidth, the reach time) "
         "with the same optimiser and budget, and rank preset and tuned designs (fair.md)",
     )
+    parser.add_argument(
+        "--decimation",
+        type=int,
+        metavar="N",
+        help="record every N-th controller sample (default: hahn2005 2, which halves the result files, nanua 1)",
+    )
+    parser.add_argument("--no-results", action="store_true", help="keep no result files, only the figures and tables (--resume then reruns everything)")
     parser.add_argument("--budget", type=int, metavar="N", help="trials per tuned controller with --fair (default: 40)")
     parser.add_argument("--cluster", metavar="C", help="with --fair: run the trials on a Dask cluster (local, local:N, tcp://HOST:PORT)")
 
@@ -76,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
         raise ArgumentError("argument: --signals and --controllers apply to hahn2005 only (nanua runs Nanua's three schemes on the step)")
     if args.t_end is not None:
         options["t_end"] = args.t_end
+    if args.decimation is not None:
+        options["decimation"] = args.decimation
+    if args.no_results:
+        options["no_results"] = True
     if (args.budget is not None or args.cluster is not None) and not args.fair:
         raise ArgumentError("argument: --budget and --cluster apply to --fair")
     if args.fair:
@@ -87,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
             command += [flag, ",".join(options[key])]
     if "t_end" in options:
         command += ["--t-end", repr(options["t_end"])]
+    if "decimation" in options:
+        command += ["--decimation", str(options["decimation"])]
+    if args.no_results:
+        command += ["--no-results"]
     if args.fair:
         command += ["--fair", "--budget", str(options["fair"].budget), *(["--cluster", args.cluster] if args.cluster else [])]
     console = Console(highlight=False)
@@ -100,4 +115,5 @@ def run(args: argparse.Namespace) -> int:
         console.print(f"note: {note}", soft_wrap=True)
     table = "fair.md" if args.fair else "summary.md" if args.study == "hahn2005" else "step.md"
     console.print(f"wrote {len(study.paths)} files under {args.out} (table: {args.out / table}) in {time.perf_counter() - start:.1f} s", soft_wrap=True)
+    console.print(f"time: {study.timings.line()}", soft_wrap=True)
     return 0

@@ -1,5 +1,9 @@
 """``servohex run``: one simulation run of a preset (plant, controller, command input), with
-the result, a summary and a figure written under ``--out``.
+the result, a summary and a figure written under ``--out``; ``--versus NAME`` runs a second
+controller on the same plant and input beside it (for scale) and draws both errors.
+
+The terminal, ``summary.md`` and ``pose.png`` show translations in mm and rotations in mrad;
+``summary.json`` and the result file keep SI units (m, rad).
 
 Progress: the Rust loop runs a whole simulation in one call on this (the main) thread, so
 that Ctrl-C reaches it (the core stops within a few hundred samples and hands back what it
@@ -24,11 +28,10 @@ from ._progress import elapsed_status
 
 NAME = "run"
 HELP = "simulate a controller on a plant following a command input; write result, summary and figure"
-EXAMPLE = "servohex run --preset hahn-map --plant NMNPLV --controller PD --signal earthquake --t-end 16 --out out/"
+EXAMPLE = "servohex run --preset hahn-map --controller FL-RMNP --versus PD --signal earthquake --out out/"
 
 SIGNALS = ("earthquake", "sine_sweep", "circle", "ball", "cylinder", "cube_corners", "step")
 
-_UNITS = ("m", "m", "m", "rad", "rad", "rad")
 _SHOWN = ((1e3, "mm"), (1e3, "mm"), (1e3, "mm"), (1e3, "mrad"), (1e3, "mrad"), (1e3, "mrad"))
 
 
@@ -53,6 +56,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         + "; for a ".join(f"{medium} preset {', '.join(names)}" for medium, names in by_medium.items())
         + " ('servohex info --preset P' says which P can host, and why not the others) (default: PD for a "
         "pneumatic preset, RATE for a hydraulic one)",
+    )
+    parser.add_argument(
+        "--versus",
+        metavar="NAME",
+        help="also run controller NAME on the same plant and command input, print both and draw both errors in pose.png (e.g. PD, for scale)",
     )
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--signal", choices=SIGNALS, default="earthquake", help="command input, with its defaults (default: %(default)s)")
@@ -96,7 +104,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out",
         type=Path,
         metavar="DIR",
-        help="write result.parquet, summary.json, summary.md and pose.png into DIR (default: write nothing)",
+        help="write result.parquet (with --versus also versus.parquet), summary.json, summary.md and pose.png into DIR (default: write nothing)",
     )
 
 
@@ -116,40 +124,42 @@ def run(args: argparse.Namespace) -> int:
         signals.feasibility(cfg, signal)
     t_end = signal.duration if args.t_end is None else args.t_end
     console = Console(highlight=False)
-    console.print(f"{cfg.name}: {plant} + {controller}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True)
+    beside = "" if args.versus is None else f", beside {args.versus}"
+    console.print(f"{cfg.name}: {plant} + {controller}{beside}, {label} for {t_end:g} s, {args.integrator}", soft_wrap=True)
 
-    error: BaseException | None = None
-    with elapsed_status(console, f"simulating {t_end:g} s", lambda s: f"simulating {t_end:g} s of {label} on {plant} + {controller}: {s:.1f} s elapsed"):
-        try:
-            result = simulate(
-                cfg,
-                plant=plant,
-                controller=controller,
-                signal=signal,
-                t_end=t_end,
-                ts=args.ts,
-                integrator=args.integrator,
-                substeps=args.substeps,
-                rtol=args.rtol,
-                atol=args.atol,
-                h_min=args.h_min,
-                decimation=args.decimation,
-                settle=args.settle,
-                hydraulic_valve=args.hydraulic_valve,
-                chambers=args.chambers,
-                friction=args.friction,
-                end_stops=None if args.end_stops is None else args.end_stops == "on",
-            )
-        except (SimulationError, KeyboardInterrupt) as exc:
-            if getattr(exc, "result", None) is None:
-                raise
-            error, result = exc, exc.result  # type: ignore[union-attr]
+    options = {
+        "plant": plant,
+        "signal": signal,
+        "t_end": t_end,
+        "ts": args.ts,
+        "integrator": args.integrator,
+        "substeps": args.substeps,
+        "rtol": args.rtol,
+        "atol": args.atol,
+        "h_min": args.h_min,
+        "decimation": args.decimation,
+        "settle": args.settle,
+        "hydraulic_valve": args.hydraulic_valve,
+        "chambers": args.chambers,
+        "friction": args.friction,
+        "end_stops": None if args.end_stops is None else args.end_stops == "on",
+    }
+    error, result = _simulate(console, simulate, SimulationError, cfg, controller, label, options)
+    versus = None
+    if args.versus is not None and not isinstance(error, KeyboardInterrupt):
+        # a failed beside run is reported, not raised: the main run is the one asked about
+        _, versus = _simulate(console, simulate, SimulationError, cfg, args.versus, label, options)
 
-    summary = result.summary()
+    summary = _summary(result)
     for line in _console_lines(summary):
         console.print(line, soft_wrap=True)
+    if versus is not None:
+        summary["versus"] = _summary(versus)
+        console.print(f"beside it, {versus.controller}:", soft_wrap=True)
+        for line in _console_lines(summary["versus"])[:5]:
+            console.print("  " + line, soft_wrap=True)
     if args.out is not None:
-        written = write_outputs(result, summary, args.out)
+        written = write_outputs(result, summary, args.out, versus=versus)
         console.print("wrote " + ", ".join(str(p) for p in written), soft_wrap=True)
     if isinstance(error, KeyboardInterrupt):
         console.print(f'interrupted at t = {result.t_reached:g} s; the partial result is marked status "interrupted"')
@@ -158,6 +168,30 @@ def run(args: argparse.Namespace) -> int:
         fail(error)
         return 1
     return 0
+
+
+def _simulate(console: Console, simulate: Any, failure: type[BaseException], cfg: Any, controller: str, label: str, options: dict[str, Any]) -> tuple[Any, Any]:
+    """One run with the spinner: (the error it stopped with or None, the result)."""
+    what = f"simulating {options['t_end']:g} s of {label} on {options['plant']} + {controller}"
+    with elapsed_status(console, f"simulating {options['t_end']:g} s", lambda s: f"{what}: {s:.1f} s elapsed"):
+        try:
+            return None, simulate(cfg, controller=controller, **options)
+        except (failure, KeyboardInterrupt) as exc:
+            if getattr(exc, "result", None) is None:
+                raise
+            return exc, exc.result  # type: ignore[attr-defined]
+
+
+def _summary(result: Any) -> dict[str, Any]:
+    """:meth:`servohex.Result.summary` with Hahn's quality indices ``q_x`` (1/(m s)) and
+    ``q_xdd`` (1/(m/s)) (NaN for a run of fewer than two samples)."""
+    from ..quality import quality
+
+    s: dict[str, Any] = result.summary()
+    q = quality(result) if len(result.t) >= 2 else None
+    s["q_x"] = math.nan if q is None else q.q_x
+    s["q_xdd"] = math.nan if q is None else q.q_xdd
+    return s
 
 
 def _signal(signals: Any, name: str, params: list[str], cfg: Any, **given: Any) -> Any:
@@ -178,28 +212,45 @@ def _signal(signals: Any, name: str, params: list[str], cfg: Any, **given: Any) 
     return build(home=cfg, **given, **kwargs)
 
 
+def _largest(s: dict[str, Any]) -> str:
+    """The largest tracking error of the translations and of the rotations, in mm and mrad."""
+    parts = []
+    for dofs, unit in ((("x", "y", "z"), "mm"), (("phi", "theta", "psi"), "mrad")):
+        worst = max(dofs, key=lambda d: -1.0 if math.isnan(s["max_error"][d]) else s["max_error"][d])
+        parts.append(f"{s['max_error'][worst] * 1e3:.3g} {unit} ({worst})")
+    return ", ".join(parts)
+
+
 def _console_lines(s: dict[str, Any]) -> list[str]:
     errors = ", ".join(f"{dof} {s['max_error'][dof] * scale:.3g} {unit}" for dof, (scale, unit) in zip(s["max_error"], _SHOWN, strict=True))
+    stops = [e for e in s["end_stop_events"] if e["contact"] != 0]
+    first = "" if not stops else f" (first: leg {stops[0]['leg']} at t = {stops[0]['time']:.3f} s, {'lower' if stops[0]['contact'] < 0 else 'upper'} stop)"
+    share = s["valve_saturation_time"] / s["t_reached"] if s["t_reached"] > 0 else 0.0
     return [
         f"status             {s['status']}" + ("" if s["error"] is None else f" at t = {s['error_time']:g} s"),
+        f"quality            q_x {s['q_x']:.4g} 1/(m s), q_ẍ {s['q_xdd']:.4g} 1/(m/s) (Hahn eq. 25a, 25b; larger is better)",
+        f"largest error      {_largest(s)}",
+        f"valve saturation   {s['valve_saturation_time']:.3g} s ({100 * share:.2g} % of the run) at ±{s['valve_limit']:g} {s['command_unit']}",
+        f"end-stop entries   {s['end_stop_entries']}{first}",
         f"max error          {errors}",
-        f"end-stop entries   {s['end_stop_entries']}",
         f"wall time          {s['wall_time']:.3f} s (real-time factor {s['real_time_factor']:.3g})",
         f"controller time    median {s['controller_time_median'] * 1e6:.3g} us, p99 {s['controller_time_p99'] * 1e6:.3g} us",
     ]
 
 
-def write_outputs(result: Any, summary: dict[str, Any], out: Path) -> list[Path]:
-    """Writes result.parquet, summary.json, summary.md and pose.png into ``out``, each
-    atomically (:func:`servohex.files.atomic`)."""
+def write_outputs(result: Any, summary: dict[str, Any], out: Path, *, versus: Any = None) -> list[Path]:
+    """Writes result.parquet (and versus.parquet, the run beside it), summary.json,
+    summary.md and pose.png into ``out``, each atomically (:func:`servohex.files.atomic`)."""
     from .. import files
 
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "result.parquet", out / "summary.json", out / "summary.md", out / "pose.png"]
     result.save(paths[0])
-    files.write_text(paths[1], json.dumps(_finite_or_null(summary), indent=2, allow_nan=False) + "\n")
-    files.write_text(paths[2], summary_markdown(summary))
-    result.plot(paths[3])
+    if versus is not None:
+        paths.insert(1, versus.save(out / "versus.parquet"))
+    files.write_text(out / "summary.json", json.dumps(_finite_or_null(summary), indent=2, allow_nan=False) + "\n")
+    files.write_text(out / "summary.md", summary_markdown(summary))
+    result.plot(out / "pose.png", versus=versus)
     return paths
 
 
@@ -215,23 +266,31 @@ def _finite_or_null(x: Any) -> Any:
 
 
 def summary_markdown(s: dict[str, Any]) -> str:
-    """The summary as a short Markdown report."""
+    """The summary as a short Markdown report (errors in mm and mrad)."""
     lines = [
         f"# {s['config']}: {s['plant']} + {s['controller']}, {s['signal']}",
         "",
         f"- status: {s['status']}" + ("" if s["error"] is None else f" — {s['error']}"),
         f"- simulated: {s['t_reached']:g} s of {s['t_end']:g} s, {s['samples']} samples",
+        f"- quality: q_x {s['q_x']:.4g} 1/(m s), q_ẍ {s['q_xdd']:.4g} 1/(m/s) (Hahn eq. 25a, Hahn eq. 25b)",
+        f"- largest tracking error: {_largest(s)}",
+        f"- valve saturation: {s['valve_saturation_time']:.3g} s at ±{s['valve_limit']:g} {s['command_unit']}",
         f"- wall time: {s['wall_time']:.3f} s, real-time factor {s['real_time_factor']:.3g}",
         f"- controller CPU time per step: median {s['controller_time_median'] * 1e6:.3g} µs, p99 {s['controller_time_p99'] * 1e6:.3g} µs",
         f"- plant right-hand-side evaluations: {s['integrator_stats']['evaluations']}",
+    ]
+    if "versus" in s:
+        v = s["versus"]
+        lines.append(f"- beside it, {v['controller']}: {v['status']}, q_x {v['q_x']:.4g} 1/(m s), q_ẍ {v['q_xdd']:.4g} 1/(m/s), largest error {_largest(v)}")
+    lines += [
         "",
         "## Tracking error (pose − reference)",
         "",
         "| DOF | max abs | RMS | unit |",
         "|---|---:|---:|---|",
     ]
-    for dof, unit in zip(s["max_error"], _UNITS, strict=True):
-        lines.append(f"| {dof} | {s['max_error'][dof]:.4g} | {s['rms_error'][dof]:.4g} | {unit} |")
+    for dof, (scale, unit) in zip(s["max_error"], _SHOWN, strict=True):
+        lines.append(f"| {dof} | {s['max_error'][dof] * scale:.4g} | {s['rms_error'][dof] * scale:.4g} | {unit} |")
     lines += ["", "## End-stop events", ""]
     if s["end_stop_events"]:
         lines += ["| time (s) | leg | contact |", "|---:|---:|---|"]

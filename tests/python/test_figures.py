@@ -1,0 +1,128 @@
+"""Figures that answer the question: each run's errors on its own scale, DOFs at rest said to
+be at rest, round-off written as "< 1e-9 m", equal ranges in the spatial panels, the sweep
+against frequency from sx.frequency_response, and the run figure with errors, valve commands
+and pressures."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import servohex as sx
+from servohex import figures
+
+CFG = sx.load("hahn-map")
+
+
+@pytest.fixture(scope="module")
+def circles():
+    circle = sx.signals.circle(home=CFG)
+    return {c: sx.simulate(CFG, controller=c, signal=circle, t_end=2.5) for c in ("PD", "FL-RMNP")}  # approach, then the circle
+
+
+def texts(ax):
+    return [t.get_text() for t in ax.texts]
+
+
+def test_errors_have_a_scale_per_run_and_say_what_is_at_rest(circles):
+    fig = figures.tracking(circles, errors=True)
+    axes = np.array(fig.axes).reshape(12, 2)  # one column per run
+    circle = circles["PD"]
+    moving = [k for k in range(6) if np.ptp(circle.pose_ref[:, k]) > 1e-6]
+    assert moving == [0, 1]  # the circle lies in the x-y plane
+    for r in range(12):
+        assert axes[r, 0].get_ylabel().endswith("\nat rest") == (r % 6 not in moving), r
+    # x: PD's error is several times FL-RMNP's, and each column is scaled to its own
+    pd_error = np.abs(circles["PD"].pose_error[:, 0]).max() * 1e3
+    fl_error = np.abs(circles["FL-RMNP"].pose_error[:, 0]).max() * 1e3
+    assert pd_error > 3 * fl_error
+    pd_span, fl_span = (np.ptp(axes[0, c].get_ylim()) for c in (0, 1))
+    assert pd_span > 2.5 * fl_span and fl_span < 3 * fl_error
+    assert texts(axes[0, 0]) == [f"max {pd_error:.3g} mm"] and texts(axes[0, 1]) == [f"max {fl_error:.3g} mm"]
+    # the tracking figure leaves them out and says so; each row has one scale across the runs
+    fig = figures.tracking(circles)
+    axes = np.array(fig.axes).reshape(4, 3)
+    assert [ax.get_ylabel() for ax in axes[:, 0]] == ["x_d (mm)", "y_d (mm)", "x\u0308_d (m/s²)", "y\u0308_d (m/s²)"]
+    assert "z, φ, θ, ψ at rest in the input, not shown" in fig.texts[0].get_text()
+    assert axes[0, 1].get_ylim() == axes[0, 2].get_ylim()
+
+
+def test_round_off_is_written_not_drawn(circles):
+    run = circles["FL-RMNP"]
+    # an exact tracker of z and the angles, off by round-off only
+    pose = run.pose.copy()
+    pose[:, 2:] = run.pose_ref[:, 2:] + 1e-14
+    exact = dataclasses.replace(run, pose=pose)
+    axes = figures.tracking({"exact": exact}, errors=True).axes
+    assert texts(axes[2]) == ["< 1e-9 m"] and texts(axes[3]) == ["< 1e-9 rad"] and not axes[3].lines
+    assert texts(axes[0])[0].startswith("max ") and axes[0].lines
+    # a table held at its start pose to round-off: every DOF at rest, said so, nothing drawn
+    still = np.repeat(run.pose_ref[:1], len(run.t), axis=0)
+    held = dataclasses.replace(run, pose_ref=still, pose=still + 1e-14, acceleration_ref=0 * still, acceleration=0 * still + 1e-12)
+    axes = np.array(figures.tracking({"held": held}).axes).reshape(12, 2)
+    assert all(texts(ax) == ["at rest"] for ax in axes[:, 0])
+    assert texts(axes[0, 1]) == ["< 1e-9 m"] and texts(axes[4, 1]) == ["< 1e-9 rad"] and texts(axes[6, 1]) == ["< 1e-9 m/s²"]
+    assert not any(ax.lines for ax in axes.reshape(-1))
+
+
+def test_spatial_panels_have_three_labels_and_the_same_ranges(circles):
+    fig = figures.spatial(circles)
+    panels = fig.axes
+    assert len(panels) == 2
+    for ax in panels:
+        assert ax.get_xlabel() == "x (mm)" and ax.get_ylabel() == "y (mm)" and ax.get_zlabel() == "z (mm)"
+        assert ax.get_xlim() == panels[0].get_xlim() and ax.get_ylim() == panels[0].get_ylim() and ax.get_zlim() == panels[0].get_zlim()
+    # the ranges cover both runs' paths
+    home = np.asarray(circles["PD"].signal["home"])[:3]
+    for r in circles.values():
+        x = (r.pose[:, 0] - home[0]) * 1e3
+        low, high = panels[0].get_xlim()
+        assert low <= x.min() and x.max() <= high
+
+
+def test_the_sweep_is_read_against_frequency():
+    # x swept alone, 0 to 8 Hz in 2 s: x has a response, the other DOF are at rest
+    sweep = sx.signals.sine_sweep(home=CFG, f_end=8.0, rate=4.0, displacement=(0.005, 0, 0, 0, 0, 0), acceleration=(5.0, 0, 0, 0, 0, 0))
+    runs = {c: sx.simulate(CFG, controller=c, signal=sweep) for c in ("PD", "FL-RMNP")}
+    fig = figures.frequency_responses(runs)
+    axes = np.array(fig.axes).reshape(2, 6)
+    assert axes[0, 0].get_xscale() == "log" and axes[1, 0].get_xlabel() == "frequency (Hz)"
+    assert [line.get_label() for line in axes[0, 0].lines] == ["PD", "FL-RMNP"]
+    for k in range(1, 6):
+        assert texts(axes[0, k]) == ["at rest"] and not axes[0, k].lines
+    fr = sx.frequency_response(runs["PD"], threshold=0.9)
+    f, db = axes[0, 0].lines[0].get_data()
+    keep = fr.band[1:, 0]
+    np.testing.assert_allclose(f, fr.frequency[1:])
+    np.testing.assert_allclose(db[keep], 20 * np.log10(fr.magnitude[1:, 0][keep]))
+    assert keep.sum() >= 3 and np.isnan(db[~keep]).all()
+
+
+def test_run_figure_shows_errors_commands_and_pressures(circles, tmp_path):
+    pd, fl = circles["PD"], circles["FL-RMNP"]
+    fig = fl.plot(tmp_path / "pose.png", versus=pd)
+    assert (tmp_path / "pose.png").stat().st_size > 50_000
+    assert len(fig.axes) == 15
+    errors = fig.axes[6:12]
+    assert errors[0].get_yscale() == "log" and [line.get_label() for line in errors[0].lines] == ["FL-RMNP", "PD"]
+    # the envelope keeps the peak: its largest value is the largest error (mm)
+    assert max(errors[0].lines[1].get_ydata()) == pytest.approx(np.abs(pd.pose_error[:, 0]).max() * 1e3)
+    commands, p_i, p_ii = fig.axes[12:]
+    assert len(commands.lines) == 6 + 2 and commands.get_ylabel() == "valve command (V)"
+    assert len(p_i.lines) == 6 and p_ii.get_ylabel() == "p_II (bar, abs.)"
+    # thinned to a min/max envelope for drawing: the extremes are kept
+    drawn = p_i.lines[0].get_ydata()
+    assert len(drawn) <= figures.MAX_POINTS + 1 < len(fl.t)
+    assert (drawn.min(), drawn.max()) == (fl.p_i[:, 0].min() * 1e-5, fl.p_i[:, 0].max() * 1e-5)
+    alone = fl.plot()
+    assert alone.axes[6].get_yscale() == "linear" and alone.axes[0].get_ylabel() == "x (mm)" and alone.axes[3].get_ylabel() == "phi (mrad)"
+
+
+def test_saturation_time_counts_the_samples_at_the_limit(circles):
+    run = circles["PD"]
+    u = np.zeros_like(run.u)
+    u[100:150, 2] = 5.0  # at the +-5 V of hahn-map's valves for 50 samples of 1 ms
+    u[300:310, 4] = -7.0
+    assert run.valve_limit() == 5.0
+    assert dataclasses.replace(run, u=u).saturation_time() == pytest.approx(0.060)
+    assert dataclasses.replace(run, u=u * 0.99).saturation_time() == pytest.approx(0.010)
