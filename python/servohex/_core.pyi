@@ -38,6 +38,8 @@ __all__ = [
     "forward_dynamics",
     "geometry",
     "hosted",
+    "internal_force_modes",
+    "internal_forces",
     "joint_forces",
     "linear_model",
     "linearize",
@@ -488,7 +490,11 @@ def run_spec(
     sensors: Sequence[tuple[str, float, float, int]],  # (name, noise, quantum, hold)
     sensor_seed: int,
     pose_from_fk: bool,
+    prestress: tuple[Sequence[float], Sequence[Sequence[float]]] | None = None,  # (times, values per mode)
+    failure: tuple[int, float, str, bool] | None = None,  # (leg, time, mode, told)
 ) -> tuple[RunSpec, _Resolved]: ...
+def internal_forces(config: Config, poses: _Array, p_i: _Array, p_ii: _Array) -> _Array: ...  # (B, n - 6)
+def internal_force_modes(config: Config, pose: _Array) -> tuple[_Array, list[int]]: ...  # N (n, n - 6), naming legs
 def load_plugin(path: str) -> tuple[str, str, list[str], str, str]: ...  # (name, model, sensors, command, unit)
 
 class _RunResult(TypedDict):

@@ -44,13 +44,13 @@ import inspect
 import json
 import os
 import platform as _python
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core, user_controller as _controller
+from . import _core, redundancy as _redundancy, user_controller as _controller
 from .config import Config, load
 from .result import EndStopEvent, Result
 from .signals import Signal
@@ -197,6 +197,8 @@ def simulate(
     sensors: Mapping[str, Mapping[str, float]] | None = None,
     sensor_seed: int = 1,
     pose_from_fk: bool = False,
+    prestress: float | Sequence[float] | Mapping[str, Any] | None = None,
+    failure: Mapping[str, Any] | None = None,
     raise_on_error: bool = True,
 ) -> Result:
     """Runs ``controller`` on ``plant`` of ``config`` following ``signal``.
@@ -250,6 +252,17 @@ def simulate(
         pose_from_fk: the controller reads the table pose and velocity from the forward
             kinematics of the measured leg displacements and velocities instead of a direct
             measurement; a failing forward kinematics stops the run with SimulationError.
+        prestress: internal forces (N) for a redundant platform (7 or 8 legs) to hold, one
+            per internal-force mode (n - 6 of them, :mod:`servohex.redundancy`): a number or a
+            list for a constant prestress, or ``{"t": [...], "values": [[...], ...]}`` for a
+            history, piecewise linear through the samples and held outside them. Recorded
+            as ``options["prestress"]``; :func:`servohex.redundancy.prestress_error` is its
+            tracking error.
+        failure: a failed leg, ``{"leg": i, "time": t, "mode": m, "told": b}``: leg i
+            (0-based) fails at t (s) in mode ``"stuck"`` (valve held at its last command),
+            ``"closed"`` (valve centred, chambers sealed) or ``"vented"`` (both chambers dumped
+            to the exhaust); ``told`` (default False): the controller reconfigures to the
+            remaining legs (7 or 8 legs only). Recorded as ``options["failure"]``.
         raise_on_error: raise :class:`servohex.SimulationError` when the run stops early
             (default), or return the partial result with ``status == "failed"``.
 
@@ -287,6 +300,8 @@ def simulate(
         sensors=sensors,
         sensor_seed=sensor_seed,
         pose_from_fk=pose_from_fk,
+        prestress=prestress,
+        failure=failure,
     )
     result, error = _result(_core.simulate(spec), context)
     if error is not None and (raise_on_error or not isinstance(error, _core.SimulationError)):
@@ -389,6 +404,8 @@ def _describe(
     sensors: Mapping[str, Mapping[str, float]] | None,
     sensor_seed: int,
     pose_from_fk: bool,
+    prestress: float | Sequence[float] | Mapping[str, Any] | None = None,
+    failure: Mapping[str, Any] | None = None,
 ) -> tuple[_core.RunSpec, dict[str, Any]]:
     """Arguments of :func:`simulate` -> the core's run spec and what the Result records (the
     options as the core resolved them: plant, valve, command unit, sample time, ...)."""
@@ -411,6 +428,8 @@ def _describe(
         "sensors": _sensors(sensors),
         "sensor_seed": _count(sensor_seed, "sensor_seed", low=0),
         "pose_from_fk": bool(pose_from_fk),
+        "prestress": _redundancy.prestress_option(prestress),
+        "failure": _redundancy.failure_option(failure),
     }
     design_config = None if design is None else _config(design)
     spec, resolved = _core.run_spec(
@@ -436,6 +455,8 @@ def _describe(
         sensors=[(name, s["noise"], s["quantum"], s["hold"]) for name, s in options["sensors"].items()],
         sensor_seed=options["sensor_seed"],
         pose_from_fk=options["pose_from_fk"],
+        prestress=None if options["prestress"] is None else (options["prestress"]["t"], options["prestress"]["values"]),
+        failure=None if options["failure"] is None else tuple(options["failure"][k] for k in ("leg", "time", "mode", "told")),
     )
     options.update(
         t_end=resolved["t_end"],

@@ -7,6 +7,8 @@ from servohex import compare, sensitivity
 # per preset: half-widths of the random pose box around the home pose (m, rad)
 POSE_BOX = {
     "hahn-map": np.array([0.04, 0.04, 0.04, 0.12, 0.12, 0.2]),
+    "hahn-map-7": np.array([0.04, 0.04, 0.04, 0.12, 0.12, 0.2]),
+    "hahn-map-8": np.array([0.04, 0.04, 0.04, 0.12, 0.12, 0.2]),
     "nanua-hydraulic": np.array([0.1, 0.1, 0.1, 0.12, 0.12, 0.2]),
 }
 

@@ -9,11 +9,11 @@ import servohex as sx
 
 def test_presets_are_listed_and_load():
     names = sx.presets()
-    assert names == ["hahn-map", "nanua-hydraulic"]
+    assert names == ["hahn-map", "nanua-hydraulic", "hahn-map-7", "hahn-map-8"]
     for name in names:
         cfg = sx.load(name)
         assert cfg.name == name
-        assert cfg.n_legs == 6
+        assert cfg.n_legs == {"hahn-map-7": 7, "hahn-map-8": 8}.get(name, 6)
         assert name in repr(cfg)
     assert sx.load("hahn-map").actuator == "pneumatic"
     assert sx.load("hahn-map").leg_type == "UPS"

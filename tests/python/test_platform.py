@@ -100,7 +100,7 @@ def test_fk_of_an_impossible_z_raises(platform):
     with pytest.raises(sx.ForwardKinematicsError, match=r"leg 0: z = .* outside the stroke"):
         platform.forward_kinematics(np.full(platform.n_legs, platform.stroke * 1.5))
     # alternate legs at the two end stops: the solver reports failure instead of a pose
-    z = np.tile([platform.stroke, 0.0], platform.n_legs // 2)
+    z = np.resize([platform.stroke, 0.0], platform.n_legs)
     with pytest.raises(sx.ForwardKinematicsError, match=r"residual \d\.\d+e-\d+ m"):
         platform.forward_kinematics(z, guess=platform.home_pose)
     # the iteration cap

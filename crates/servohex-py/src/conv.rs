@@ -130,3 +130,14 @@ pub fn plant_options(chambers: Option<&str>, friction: Option<&str>, end_stops: 
 pub fn hydraulic_valve(name: Option<&str>) -> PyResult<Option<servohex::actuator::HydraulicValveKind>> {
     name.map(servohex::actuator::HydraulicValveKind::from_name).transpose().map_err(to_py)
 }
+
+// (times, values), (leg, time, mode, told) => the prestress and failed leg of a run
+pub fn redundancy(prestress: Option<(Vec<f64>, Vec<Vec<f64>>)>, failure: Option<(usize, f64, String, bool)>) -> PyResult<servohex::control::Redundancy> {
+    use servohex::control::{FailureMode, LegFailure, Prestress};
+    let prestress = prestress.map(|(t, v)| Prestress::history(&t, &v)).transpose().map_err(to_py)?;
+    let failure = match failure {
+        Some((leg, time, mode, told)) => Some(LegFailure { leg, time, mode: FailureMode::from_name(&mode).map_err(to_py)?, told }),
+        None => None,
+    };
+    Ok(servohex::control::Redundancy { prestress, failure })
+}

@@ -21,6 +21,7 @@ mod metrics;
 mod platform;
 mod plugin;
 mod realtime;
+mod redundancy;
 mod signals;
 mod simulation;
 mod stepping;
@@ -41,5 +42,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     stepping::register(m)?;
     metrics::register(m)?;
     fmu::register(m)?;
+    redundancy::register(m)?;
     Ok(())
 }

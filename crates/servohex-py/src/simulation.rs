@@ -59,7 +59,7 @@ impl PyRunSpec {
 // names and options => (RunSpec, what they resolved to), or the error of the first bad one
 #[pyfunction]
 #[pyo3(signature = (config, signal, *, design, plant, controller, controller_object, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
-    decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk))]
+    decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk, prestress=None, failure=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec<'py>(
     py: Python<'py>,
@@ -85,6 +85,8 @@ fn run_spec<'py>(
     sensors: Vec<(String, f64, f64, usize)>,
     sensor_seed: u64,
     pose_from_fk: bool,
+    prestress: Option<(Vec<f64>, Vec<Vec<f64>>)>,
+    failure: Option<(usize, f64, String, bool)>,
 ) -> PyResult<(PyRunSpec, Bound<'py, PyDict>)> {
     let spec = RunSpec {
         plant,
@@ -107,6 +109,7 @@ fn run_spec<'py>(
             .map_err(to_py)?,
         sensor_seed,
         pose_from_fk,
+        redundancy: conv::redundancy(prestress, failure)?,
     };
     let signal = signal.get().inner.clone();
     let raised = Raised::default();

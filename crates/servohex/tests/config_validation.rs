@@ -19,7 +19,8 @@ fn presets_load_and_build_platforms() {
     for name in servohex::config::preset_names() {
         let cfg = Config::preset(name).unwrap();
         let p = Platform::new(&cfg).unwrap();
-        assert_eq!(p.n, 6, "{name}");
+        assert_eq!(p.n, cfg.geometry.base_joints.len(), "{name}");
+        assert_eq!(p.n, name.strip_prefix("hahn-map-").map_or(6, |n| n.parse().unwrap()), "{name}");
     }
     let p = Platform::new(&hahn()).unwrap();
     // table 30 kg + payload 20 kg, combined about the common centre of mass

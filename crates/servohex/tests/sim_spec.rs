@@ -88,9 +88,11 @@ fn hosted_controllers_carry_the_reason_for_each_one_a_config_cannot_host() {
     let hydraulic = Config::preset("nanua-hydraulic").unwrap();
     let hosted: Vec<_> = control::hosted(&hydraulic).into_iter().filter(|(_, v)| v.is_ok()).map(|(c, _)| c.name).collect();
     assert_eq!(hosted, vec!["RATE", "FORCE", "FORCE-FF"]);
-    // MS designs on six legs: an eight-leg config cannot host it, and says why
-    let ms = control::hosted(&redundant_hahn_config(8)).into_iter().find(|(c, _)| c.name == "MS").unwrap().1;
-    assert!(ms.as_ref().unwrap_err().contains("six") || ms.as_ref().unwrap_err().contains('6'), "MS on 8 legs: {ms:?}");
+    // every pneumatic controller hosts a redundant platform (issue 17: MS places its poles on
+    // the six modes the table has); the hydraulic ones still say why they cannot
+    for (info, verdict) in control::hosted(&redundant_hahn_config(8)) {
+        assert_eq!(verdict.is_ok(), !matches!(info.name, "RATE" | "FORCE" | "FORCE-FF"), "{} on 8 legs: {verdict:?}", info.name);
+    }
 }
 
 #[test]

@@ -172,6 +172,12 @@ pub fn orifice_areas<T: RealField + Copy>(v: &PneumaticValveModel, x_v: T, side_
     OrificeAreas { area, active }
 }
 
+/// Area of one fully uncovered port, π d_n x_v,max (m²): what a chamber vents through when a
+/// failed leg is dumped to the exhaust ([`crate::plant::vented_leg`]).
+pub fn port_area(v: &PneumaticValveModel) -> f64 {
+    PI * v.edge_diameter * v.spool_max
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -29,6 +29,7 @@
 use super::feedback_linearization::RMNP_SENSORS;
 use super::leg_space::{leg_gain, rest_pressures};
 use super::pole_placement::chain_gains;
+use super::redundancy::{Redundancy, RedundancyLaw};
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
@@ -55,6 +56,8 @@ pub struct ComputedForce {
     /// Force-loop gain k_p (V/N).
     kp: f64,
     command_max: f64,
+    /// Distribution to n legs and the prestress (n > 6).
+    redundancy: RedundancyLaw,
 }
 
 impl ComputedForce {
@@ -71,7 +74,23 @@ impl ComputedForce {
         }
         g /= 2.0 * platform.n as f64;
         let kp = -design.pressure_pole / (actuator.valve.gain * g);
-        Ok(ComputedForce { platform: platform.clone(), model, damping: config.friction.viscous, k1, k2, kp, command_max: actuator.valve.command_max, actuator })
+        Ok(ComputedForce {
+            platform: platform.clone(),
+            model,
+            damping: config.friction.viscous,
+            k1,
+            k2,
+            kp,
+            command_max: actuator.valve.command_max,
+            actuator,
+            redundancy: RedundancyLaw::new(config, platform.n),
+        })
+    }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<ComputedForce> {
+        self.redundancy = self.redundancy.with(options)?;
+        Ok(self)
     }
 
     /// The force-loop gain k_p (V/N).
@@ -80,8 +99,14 @@ impl ComputedForce {
     }
 
     /// F_d of Hahn eq. 22a (N): the leg forces the mechanics model needs for the error dynamics
-    /// ë + K2 ė + K1 e = 0 at the measured (p0, v0).
+    /// ë + K2 ė + K1 e = 0 at the measured (p0, v0), at t = 0.
     pub fn desired_forces(&self, m: &Measurements, r: &Reference) -> Result<LegVector<f64>> {
+        self.desired_forces_at(0.0, m, r)
+    }
+
+    /// [`ComputedForce::desired_forces`] at time t: least-norm on the legs in service plus the
+    /// prestress N λ_d(t) ([`super::redundancy`]).
+    pub fn desired_forces_at(&self, time: f64, m: &Measurements, r: &Reference) -> Result<LegVector<f64>> {
         let (p0, v0) = (&m.pose, &m.velocity);
         let d = dynamics(&self.platform, self.model, p0, v0)?;
         let t = t0(p0)?;
@@ -90,10 +115,9 @@ impl ComputedForce {
         let target = r.acceleration + self.k2.component_mul(&(r.velocity - pose_rate)) + self.k1.component_mul(&(r.pose - p0));
         let v0_dot = velocity_from_pose_rate(p0, &(target - t_dot_v));
         let wrench = d.mass * v0_dot + d.bias + d.weight;
-        let jtj = d.jacobian.tr_mul(&d.jacobian);
-        let chol = jtj.cholesky().ok_or_else(|| Error::Pose("J_t6 is singular: the platform is at a singular pose".into()))?;
-        let mut f = d.jacobian * chol.solve(&wrench);
-        for i in 0..self.platform.n {
+        let mut f = self.redundancy.leg_forces(&d.jacobian, &wrench, time)?;
+        let legs = self.redundancy.mask(time);
+        for i in (0..self.platform.n).filter(|&i| legs.is_active(i)) {
             f[i] += self.damping * d.z_dot[i];
         }
         Ok(f)
@@ -112,11 +136,12 @@ impl Controller for ComputedForce {
         RMNP_SENSORS
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let f = self.desired_forces(m, r)?;
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let f = self.desired_forces_at(t, m, r)?;
+        let legs = self.redundancy.mask(t);
         for i in 0..self.platform.n {
             let fp = pressure_force(&self.actuator, m.p_i[i], m.p_ii[i]);
-            u[i] = (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max);
+            u[i] = if legs.is_active(i) { (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max) } else { 0.0 };
         }
         Ok(())
     }

@@ -25,6 +25,7 @@
 use super::computed_force::ComputedForce;
 use super::feedback_linearization::RMNP_SENSORS;
 use super::pole_placement::chain_gains;
+use super::redundancy::{Redundancy, RedundancyLaw};
 use super::Controller;
 use crate::actuator::pneumatic::pressure_force;
 use crate::actuator::{ChamberFormulation, PneumaticModel, ValveDynamics};
@@ -32,8 +33,9 @@ use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::geometry::MAX_LEGS;
-use crate::kinematics::LegVector;
-use crate::mechanics::{linearize_at_rest, Actuation, Model};
+use crate::kinematics::{inverse_kinematics, jacobian, LegMatrix, LegVector};
+use crate::mechanics::statics::InternalForces;
+use crate::mechanics::{linearize_at_rest, mass_matrix, Actuation, Model};
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
@@ -58,6 +60,12 @@ pub struct ComputedForceLinear {
     k2: Vector6<f64>,
     kp: f64,
     command_max: f64,
+    /// M0c and J_t6 at p0c, for a distribution other than B2⁺ (prestress, failed leg).
+    m0c: Matrix6<f64>,
+    j_c: LegMatrix<f64>,
+    redundancy: RedundancyLaw,
+    /// The distributions at p0c: all legs, the legs left after a failure.
+    distribution: Option<(InternalForces, Option<InternalForces>)>,
 }
 
 impl ComputedForceLinear {
@@ -79,7 +87,13 @@ impl ComputedForceLinear {
         let t0c_inv = t0c.try_inverse().ok_or_else(|| Error::Pose("T0 is singular at the home pose".into()))?;
         let [k1, k2] = chain_gains(&design.poles);
         let kp = ComputedForce::new(config, platform, Model::Rm)?.force_gain();
+        let m0c = mass_matrix(platform, Model::Rm, &p0c)?;
+        let j_c = jacobian(&inverse_kinematics(platform, &p0c)?);
         Ok(ComputedForceLinear {
+            m0c,
+            j_c,
+            redundancy: RedundancyLaw::new(config, platform.n),
+            distribution: None,
             n: platform.n,
             command_max: actuator.valve.command_max,
             actuator,
@@ -96,11 +110,36 @@ impl ComputedForceLinear {
         })
     }
 
-    /// F_d (N) of the linear model for the measured (p0, v0).
+    /// With the prestress and the failure of a run ([`super::redundancy`]): F_d is then
+    /// distributed on J_t6 at p0c, B2 F = x ⟺ J_t6ᵀ F = M0c x (B2 = M0c⁻¹ J_t6ᵀ), with the static
+    /// forces' wrench J_t6ᵀ F_c added.
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<ComputedForceLinear> {
+        self.redundancy = self.redundancy.with(options)?;
+        self.distribution =
+            (options.prestress.is_some() || options.failure.as_ref().is_some_and(|f| f.told)).then(|| self.redundancy.fixed(&self.j_c)).transpose()?;
+        Ok(self)
+    }
+
+    /// F_d (N) of the linear model for the measured (p0, v0), at t = 0.
     pub fn desired_forces(&self, m: &Measurements, r: &Reference) -> LegVector<f64> {
+        self.desired_forces_at(0.0, m, r)
+    }
+
+    /// F_d (N) at time t.
+    pub fn desired_forces_at(&self, t: f64, m: &Measurements, r: &Reference) -> LegVector<f64> {
         let dp = m.pose - self.p0c;
         let target = r.acceleration + self.k2.component_mul(&(r.velocity - self.t0c * m.velocity)) + self.k1.component_mul(&(r.pose - m.pose));
-        self.f_c + self.b2_pinv * (self.t0c_inv * target - self.a21 * dp - self.a22 * m.velocity)
+        let x = self.t0c_inv * target - self.a21 * dp - self.a22 * m.velocity;
+        match &self.distribution {
+            None => self.f_c + self.b2_pinv * x,
+            Some((all, left)) => {
+                let forces = match left {
+                    Some(l) if self.redundancy.mask(t).count() < self.n => l,
+                    _ => all,
+                };
+                self.redundancy.distribute(forces, &(self.j_c.tr_mul(&self.f_c) + self.m0c * x), t)
+            }
+        }
     }
 }
 
@@ -113,11 +152,12 @@ impl Controller for ComputedForceLinear {
         RMNP_SENSORS
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let f = self.desired_forces(m, r);
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let f = self.desired_forces_at(t, m, r);
+        let legs = self.redundancy.mask(t);
         for i in 0..self.n {
             let fp = pressure_force(&self.actuator, m.p_i[i], m.p_ii[i]);
-            u[i] = (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max);
+            u[i] = if legs.is_active(i) { (self.kp * (f[i] - fp)).clamp(-self.command_max, self.command_max) } else { 0.0 };
         }
         Ok(())
     }

@@ -71,6 +71,7 @@
 
 use super::leg_space::{leg_gain, rest_pressures};
 use super::pole_placement::chain_gains;
+use super::redundancy::{Redundancy, RedundancyLaw};
 use super::Controller;
 use crate::actuator::pneumatic::{a_ai, a_aii, pressure_force};
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
@@ -98,6 +99,8 @@ pub struct RmnpModel {
     pub damping: f64,
     /// g at rest in the home pose, per leg and side (N/(s m)): the floor reference.
     rest_gain: [[f64; 2]; crate::geometry::MAX_LEGS],
+    /// Distribution of the force rate to n legs, the prestress loop ([`super::redundancy`]).
+    pub redundancy: RedundancyLaw,
 }
 
 /// What the controllers need of RMNP at one state.
@@ -119,13 +122,21 @@ pub struct RmnpTerms {
     pub jacobian: LegMatrix<f64>,
     /// g_i = A_I b_AI − A_II b_AII for the extend (0) and retract (1) branch (N/(s m)).
     pub gain: [[f64; 2]; crate::geometry::MAX_LEGS],
+    /// F_p: the pressure forces (N).
+    pub pressure_force: LegVector<f64>,
 }
 
 impl RmnpModel {
     /// The design model for a pneumatic configuration.
     pub fn new(config: Valid<'_>, platform: &Platform) -> Result<RmnpModel> {
         let actuator = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
-        let mut m = RmnpModel { platform: platform.clone(), actuator, damping: config.friction.viscous, rest_gain: [[0.0; 2]; crate::geometry::MAX_LEGS] };
+        let mut m = RmnpModel {
+            platform: platform.clone(),
+            actuator,
+            damping: config.friction.viscous,
+            rest_gain: [[0.0; 2]; crate::geometry::MAX_LEGS],
+            redundancy: RedundancyLaw::new(config, platform.n),
+        };
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &m.actuator, Model::Rm, &home)?;
         for i in 0..platform.n {
@@ -145,7 +156,15 @@ impl RmnpModel {
 
     /// Φ2, Φ3, α and the terms of β at the state (p0, v0, p_I, p_II).
     pub fn terms(&self, p0: &Vector6<f64>, v0: &Vector6<f64>, p_i: &LegVector<f64>, p_ii: &LegVector<f64>) -> Result<RmnpTerms> {
+        self.terms_at(f64::NEG_INFINITY, p0, v0, p_i, p_ii)
+    }
+
+    /// [`RmnpModel::terms`] at time t: a leg the controller was told is vented
+    /// ([`super::failure`]) has no pressure-force drift (its chambers sit at the exhaust), where
+    /// NP's sealed chambers would make it an air spring.
+    pub fn terms_at(&self, t: f64, p0: &Vector6<f64>, v0: &Vector6<f64>, p_i: &LegVector<f64>, p_ii: &LegVector<f64>) -> Result<RmnpTerms> {
         let n = self.platform.n;
+        let vented = self.redundancy.vented(t);
         let a = &self.actuator;
         let force = LegVector::from_fn(|i, _| if i < n { pressure_force(a, p_i[i], p_ii[i]) } else { 0.0 });
         let (v0_dot, d) = self.acceleration(p0, v0, &force)?;
@@ -160,7 +179,7 @@ impl RmnpModel {
         let mut gain = [[0.0; 2]; crate::geometry::MAX_LEGS];
         let mut force_dual = LegVector::<Dual64>::zeros();
         for i in 0..n {
-            let rate = a.area_i * a_ai(a, d.z_dot[i], d.z[i], p_i[i]) - a.area_ii * a_aii(a, d.z_dot[i], d.z[i], p_ii[i]);
+            let rate = if vented == Some(i) { 0.0 } else { a.area_i * a_ai(a, d.z_dot[i], d.z[i], p_i[i]) - a.area_ii * a_aii(a, d.z_dot[i], d.z[i], p_ii[i]) };
             force_dual[i] = Dual64::new(force[i], rate);
             for (s, side) in [SpoolSide::Extend, SpoolSide::Retract].into_iter().enumerate() {
                 let g = leg_gain(a, d.z[i], p_i[i], p_ii[i], side);
@@ -172,7 +191,7 @@ impl RmnpModel {
         let (v0_dot_d, _) = self.acceleration(&p0_d, &v0_d, &force_dual)?;
         let v0_ddot = v0_dot_d.map(|x| x.eps);
         let alpha = t_ddot * v0 + t_dot * v0_dot * 2.0 + t * v0_ddot;
-        Ok(RmnpTerms { pose: *p0, phi2, phi3, alpha, t0: t, mass: d.mass, jacobian: d.jacobian, gain })
+        Ok(RmnpTerms { pose: *p0, phi2, phi3, alpha, t0: t, mass: d.mass, jacobian: d.jacobian, gain, pressure_force: force })
     }
 
     /// β u: the part of y⃛ due to the valve commands u (V), branch from the sign of u.
@@ -184,17 +203,18 @@ impl RmnpModel {
         Ok(terms.t0 * m_inv.solve(&wrench))
     }
 
-    /// u = β⁻¹ j: the valve commands (V) with β u = `jerk`, each leg's edge branch consistent
-    /// with the sign of its command.
-    pub fn invert(&self, terms: &RmnpTerms, jerk: &Vector6<f64>, u: &mut LegVector<f64>) -> Result<()> {
+    /// u = β⁻¹ j at time t: the valve commands (V) with β u = `jerk`, each leg's edge branch
+    /// consistent with the sign of its command; for n > 6 the least-norm force rate on the legs
+    /// in service plus the internal-force loop ([`super::redundancy`]), zero on a failed leg the
+    /// controller was told of.
+    pub fn invert(&self, terms: &RmnpTerms, jerk: &Vector6<f64>, t: f64, u: &mut LegVector<f64>) -> Result<()> {
         // wrench rate J_t6ᵀ Ḟ = M0 T0⁻¹ jerk (T0⁻¹ by the closed form of geometry)
         let wrench = terms.mass * velocity_from_pose_rate(&terms.pose, jerk);
-        let jtj = terms.jacobian.tr_mul(&terms.jacobian);
-        let chol = jtj.cholesky().ok_or_else(|| Error::Pose("J_t6 is singular: the platform is at a singular pose".into()))?;
-        let force_rate = terms.jacobian * chol.solve(&wrench);
+        let force_rate = self.redundancy.leg_force_rates(&terms.jacobian, &wrench, &terms.pressure_force, t)?;
+        let legs = self.redundancy.mask(t);
         let kv = self.actuator.valve.gain;
         for i in 0..self.platform.n {
-            u[i] = force_rate[i] / (kv * terms.gain[i][side_index(force_rate[i])]);
+            u[i] = if legs.is_active(i) { force_rate[i] / (kv * terms.gain[i][side_index(force_rate[i])]) } else { 0.0 };
         }
         Ok(())
     }
@@ -235,6 +255,12 @@ impl FlRmnp {
         &self.model
     }
 
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<FlRmnp> {
+        self.model.redundancy = self.model.redundancy.with(options)?;
+        Ok(self)
+    }
+
     /// (K1, K2, K3) as diagonals.
     pub fn gains(&self) -> (Vector6<f64>, Vector6<f64>, Vector6<f64>) {
         (self.k1, self.k2, self.k3)
@@ -265,15 +291,15 @@ impl Controller for FlRmnp {
         rmnp_sensors(self.measured_acceleration)
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let terms = self.model.terms(&m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let terms = self.model.terms_at(t, &m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
         let phi3 = if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
         // Hahn eq. 23d with the prefilter of Hahn eq. 23e plus the jerk feed-forward
         let v = r.jerk
             + self.k3.component_mul(&(r.acceleration - phi3))
             + self.k2.component_mul(&(r.velocity - terms.phi2))
             + self.k1.component_mul(&(r.pose - m.pose));
-        self.model.invert(&terms, &(v - terms.alpha), u)?;
+        self.model.invert(&terms, &(v - terms.alpha), t, u)?;
         for i in 0..self.model.platform.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);
         }

@@ -39,6 +39,7 @@
 //! `tests/control_lmlp.rs`). `step` allocates nothing.
 
 use super::linear_compensation::{design_model, input_matrices, LmlpLaw};
+use super::redundancy::Redundancy;
 use super::Controller;
 use crate::config::Valid;
 use crate::error::Result;
@@ -63,6 +64,14 @@ impl GsLmlp {
     }
 }
 
+impl GsLmlp {
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<GsLmlp> {
+        self.law = self.law.with_redundancy(options)?;
+        Ok(self)
+    }
+}
+
 impl Controller for GsLmlp {
     fn name(&self) -> &str {
         "GS-LMLP"
@@ -72,10 +81,9 @@ impl Controller for GsLmlp {
         self.law.sensors()
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let model = self.lmlp.at(&m.pose, &m.p_i, &m.p_ii)?;
         let (_, beta_inv) = input_matrices(&model)?;
-        self.law.command(&model, &beta_inv, m, r, u);
-        Ok(())
+        self.law.command(t, &model, &beta_inv, m, r, u)
     }
 }

@@ -14,7 +14,8 @@
 //!
 //! # The leg-space model (MS, PVG)
 //!
-//! The legs linearised at rest in the home pose, coupled by the table:
+//! The legs linearised at rest in the home pose, coupled by the table (for n > 6 on the six
+//! modes the table has, [`LegSpaceModel::on`]):
 //!
 //! M_z z̈ = F − D ż,  Ḟ = G u − K_a ż,
 //!
@@ -32,7 +33,9 @@ use crate::actuator::pneumatic::{b_ai, b_aii, rest_pressures as actuator_rest_pr
 use crate::actuator::{ChamberFormulation, PneumaticModel, SpoolSide, ValveDynamics};
 use crate::config::Valid;
 use crate::error::{Error, Result};
+use crate::geometry::MAX_LEGS;
 use crate::kinematics::{inverse_kinematics, LegVector};
+use crate::mechanics::statics::LegMask;
 use crate::mechanics::{dynamics, static_leg_forces, Model};
 use crate::platform::Platform;
 use nalgebra::{DMatrix, SMatrix, Vector6};
@@ -57,17 +60,18 @@ pub fn rest_pressures(platform: &Platform, a: &PneumaticModel, model: Model, pos
     Ok((z, p_i, p_ii))
 }
 
-/// A leg-space matrix of the six legs the leg-space design admits (J_t6 M⁻¹ J_t6ᵀ is singular
-/// for more legs).
-pub type LegSquare = SMatrix<f64, 6, 6>;
+/// A leg-space matrix, n × n in the top-left corner, zero beyond.
+pub type LegSquare = SMatrix<f64, MAX_LEGS, MAX_LEGS>;
 
 /// The legs linearised at rest in the home pose (shared by MS and PVG; see the module doc).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LegSpaceModel {
     /// Number of legs n.
     pub n: usize,
-    /// M_z = (J_t6 M⁻¹ J_t6ᵀ)⁻¹ (kg), n × n.
+    /// M_z = (J_t6 M⁻¹ J_t6ᵀ)⁻¹ (kg), n × n; for n > 6 (or a failed leg) the pseudo-inverse.
     pub mass: DMatrix<f64>,
+    /// M_z⁻¹ = J_t6 M⁻¹ J_t6ᵀ (1/kg), n × n: the leg accelerations per leg force.
+    pub compliance: DMatrix<f64>,
     /// k_a per leg (N/m).
     pub air_spring: LegVector<f64>,
     /// g = mean over spool sides of A_I b_AI − A_II b_AII per leg (N/(s m)).
@@ -81,25 +85,51 @@ pub struct LegSpaceModel {
 impl LegSpaceModel {
     /// The model of a pneumatic configuration at its home pose.
     pub fn new(config: Valid<'_>, platform: &Platform) -> Result<LegSpaceModel> {
+        LegSpaceModel::on(config, platform, &LegMask::all(platform.n))
+    }
+
+    /// The model with the legs of `mask` carrying force (a failed leg removed).
+    ///
+    /// For n > 6 the table moves in six dimensions only: J_t6 M⁻¹ J_t6ᵀ has rank 6, its null
+    /// space is that of J_t6ᵀ (the internal forces, which move no leg). M_z is then the
+    /// pseudo-inverse: the poles are placed on the six leg-space modes the table has, and the
+    /// internal-force directions get no position gain, so the length loops do not fight
+    /// ([`super::redundancy`]).
+    pub fn on(config: Valid<'_>, platform: &Platform, mask: &LegMask) -> Result<LegSpaceModel> {
         let a = PneumaticModel::of(config, ValveDynamics::Tv, ChamberFormulation::Hahn)?;
         let home = Vector6::from_column_slice(&config.geometry.home_pose);
         let (z, p_i, p_ii) = rest_pressures(platform, &a, Model::Nm, &home)?;
         let d = dynamics(platform, Model::Nm, &home, &Vector6::zeros())?;
         let n = platform.n;
-        if n != 6 {
-            return Err(Error::Argument(format!(
-                "MS and PVG place their poles on the leg-space model of 6 legs (J_t6 M⁻¹ J_t6ᵀ is singular for more); the config has {n}"
-            )));
-        }
-        let j = d.jacobian.rows(0, n).into_owned();
+        let j = mask.mask(&d.jacobian).rows(0, n).into_owned();
         let compliance = &j * d.factor()?.inverse() * j.transpose();
-        let mass = compliance.try_inverse().ok_or_else(|| Error::Pose("J_t6 M⁻¹ J_t6ᵀ is singular at the home pose".into()))?;
+        let mass = if mask.count() == 6 && n == 6 {
+            compliance.clone().try_inverse().ok_or_else(|| Error::Pose("J_t6 M⁻¹ J_t6ᵀ is singular at the home pose".into()))?
+        } else {
+            // pseudo-inverse on the six modes of the table
+            let eig = compliance.clone().symmetric_eigen();
+            let top = eig.eigenvalues.amax();
+            let inv = eig.eigenvalues.map(|l| if l > 1e-9 * top { 1.0 / l } else { 0.0 });
+            if inv.iter().filter(|l| **l > 0.0).count() != 6 {
+                return Err(Error::Pose("J_t6 M⁻¹ J_t6ᵀ of the legs in service has not rank 6 at the home pose".into()));
+            }
+            &eig.eigenvectors * DMatrix::from_diagonal(&inv) * eig.eigenvectors.transpose()
+        };
         let (mut air_spring, mut spool_gain) = (LegVector::zeros(), LegVector::zeros());
         for i in 0..n {
             air_spring[i] = a.polytropic_exponent * (a.area_i * a.area_i * p_i[i] / a.volume_i(z[i]) + a.area_ii * a.area_ii * p_ii[i] / a.volume_ii(z[i]));
             spool_gain[i] = 0.5 * (leg_gain(&a, z[i], p_i[i], p_ii[i], SpoolSide::Extend) + leg_gain(&a, z[i], p_i[i], p_ii[i], SpoolSide::Retract));
         }
-        Ok(LegSpaceModel { n, mass, air_spring, spool_gain, valve_gain: a.valve.gain, damping: config.friction.viscous })
+        Ok(LegSpaceModel { n, mass, compliance, air_spring, spool_gain, valve_gain: a.valve.gain, damping: config.friction.viscous })
+    }
+
+    /// M_z⁻¹: the inverse of M_z for six legs, the compliance J_t6 M⁻¹ J_t6ᵀ otherwise.
+    pub fn mass_inverse(&self) -> Result<DMatrix<f64>> {
+        if self.n == 6 {
+            self.mass.clone().try_inverse().ok_or_else(|| Error::Pose("M_z is singular at the home pose".into()))
+        } else {
+            Ok(self.compliance.clone())
+        }
     }
 
     /// Masses of the leg-space modes, 1/eig(J_t6 M⁻¹ J_t6ᵀ), ascending (kg).
@@ -115,13 +145,7 @@ impl LegSpaceModel {
     }
 }
 
-/// A 6 × 6 design matrix as a [`LegSquare`].
+/// An n × n design matrix as a [`LegSquare`].
 pub(crate) fn padded(m: &DMatrix<f64>) -> LegSquare {
-    LegSquare::from_fn(|i, j| m[(i, j)])
-}
-
-/// The first six entries of a leg vector (the legs of the leg-space design).
-#[inline(always)]
-pub(crate) fn six(v: &LegVector<f64>) -> Vector6<f64> {
-    v.fixed_rows::<6>(0).into_owned()
+    LegSquare::from_fn(|i, j| if i < m.nrows() && j < m.ncols() { m[(i, j)] } else { 0.0 })
 }

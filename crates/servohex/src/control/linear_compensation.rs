@@ -54,11 +54,14 @@
 
 use super::feedback_linearization::rmnp_sensors;
 use super::pole_placement::chain_gains;
+use super::redundancy::{Redundancy, RedundancyLaw};
 use super::Controller;
+use crate::actuator::pneumatic::pressure_force;
+use crate::actuator::PneumaticModel;
 use crate::config::{FlDesign, Valid};
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
-use crate::kinematics::LegVector;
+use crate::kinematics::{inverse_kinematics, jacobian, LegVector};
 use crate::plant::{LinearModel, Lmlp, LmlpVector, Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
@@ -117,6 +120,10 @@ pub struct LmlpLaw {
     k3: Vector6<f64>,
     command_max: f64,
     measured_acceleration: bool,
+    /// Prestress and failed leg ([`super::redundancy`]); with neither, β⁺ as designed.
+    redundancy: RedundancyLaw,
+    platform: Platform,
+    actuator: PneumaticModel,
 }
 
 impl LmlpLaw {
@@ -128,7 +135,28 @@ impl LmlpLaw {
             .as_ref()
             .ok_or_else(|| Error::config("control.fl", "absent", format!("a [control.fl] table with the poles of {name} (shared with FL-RMNP)")))?;
         let [k1, k2, k3] = chain_gains(&design.poles);
-        Ok(LmlpLaw { n: lmlp.platform().n, k1, k2, k3, command_max: lmlp.actuator().valve.command_max, measured_acceleration: design.measured_acceleration })
+        Ok(LmlpLaw {
+            n: lmlp.platform().n,
+            k1,
+            k2,
+            k3,
+            command_max: lmlp.actuator().valve.command_max,
+            measured_acceleration: design.measured_acceleration,
+            redundancy: RedundancyLaw::new(config, lmlp.platform().n),
+            platform: lmlp.platform().clone(),
+            actuator: *lmlp.actuator(),
+        })
+    }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<LmlpLaw> {
+        self.redundancy = self.redundancy.with(options)?;
+        Ok(self)
+    }
+
+    /// Whether the law departs from β⁺ (a prestress, or a failed leg it was told of).
+    fn redistributes(&self) -> bool {
+        self.redundancy.prestressed() || self.redundancy.mask(f64::INFINITY).count() < self.n
     }
 
     /// (K1, K2, K3) as diagonals.
@@ -153,19 +181,48 @@ impl LmlpLaw {
         LmlpTerms { phi2: w.fixed_rows::<6>(0).into_owned(), phi3: aw.fixed_rows::<6>(0).into_owned(), alpha: c_a * aw }
     }
 
-    /// ū = β⁺ (u' − α), clamped to the valve's command range (V).
-    pub fn command(&self, model: &LinearModel, beta_inv: &SMatrix<f64, MAX_LEGS, 6>, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) {
+    /// ū = β⁺ (u' − α) at time t, clamped to the valve's command range (V). With a prestress or
+    /// a failed leg it was told of: β_a⁺ (u' − α) on the legs in service (β with the failed
+    /// leg's column removed) plus the internal-force loop ū_N = (A_k B_AR)⁻¹ N (λ̇_d + k_λ (λ_d − λ)),
+    /// N at the model's pose; β ū_N = 0, since β = T0c M0⁻¹ J_t6ᵀ A_k B_AR (Hahn eq. 9, Hahn eq. 15).
+    pub fn command(
+        &self,
+        t: f64,
+        model: &LinearModel,
+        beta_inv: &SMatrix<f64, MAX_LEGS, 6>,
+        m: &Measurements,
+        r: &Reference,
+        u: &mut LegVector<f64>,
+    ) -> Result<()> {
         let x = measured_state(self.n, m);
+        let time = t;
         let t = Self::terms(model, &x, self.measured_acceleration.then_some(&m.velocity_rate));
         // Hahn eq. 23d with the prefilter of Hahn eq. 23e plus the jerk feed-forward
         let v = r.jerk
             + self.k3.component_mul(&(r.acceleration - t.phi3))
             + self.k2.component_mul(&(r.velocity - t.phi2))
             + self.k1.component_mul(&(r.pose - m.pose));
-        *u = beta_inv * (v - t.alpha);
+        if self.redistributes() {
+            let legs = self.redundancy.mask(time);
+            let (beta, _) = input_matrices(model)?;
+            let beta_a = SMatrix::<f64, 6, MAX_LEGS>::from_fn(|k, i| if legs.is_active(i) { beta[(k, i)] } else { 0.0 });
+            let chol = (beta_a * beta_a.transpose()).cholesky().ok_or_else(|| Error::Pose("LMLP input matrix of the legs in service is singular".into()))?;
+            let pose = model.x_c.fixed_rows::<6>(0).into_owned();
+            let forces = self.redundancy.forces_at(&jacobian(&inverse_kinematics(&self.platform, &pose)?), time)?;
+            let measured = LegVector::from_fn(|i, _| if i < self.n { pressure_force(&self.actuator, m.p_i[i], m.p_ii[i]) } else { 0.0 });
+            let rate = self.redundancy.internal_rate(&forces, &measured, time);
+            *u = beta_a.transpose() * chol.solve(&(v - t.alpha));
+            for i in 0..self.n {
+                let b = self.actuator.area_i * model.b[(12 + i, i)];
+                u[i] = if legs.is_active(i) && b != 0.0 { u[i] + rate[i] / b } else { 0.0 };
+            }
+        } else {
+            *u = beta_inv * (v - t.alpha);
+        }
         for i in 0..self.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);
         }
+        Ok(())
     }
 }
 
@@ -196,6 +253,12 @@ impl FlLmlp {
     pub fn law(&self) -> &LmlpLaw {
         &self.law
     }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<FlLmlp> {
+        self.law = self.law.with_redundancy(options)?;
+        Ok(self)
+    }
 }
 
 impl Controller for FlLmlp {
@@ -207,8 +270,7 @@ impl Controller for FlLmlp {
         self.law.sensors()
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        self.law.command(&self.model, &self.beta_inv, m, r, u);
-        Ok(())
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        self.law.command(t, &self.model, &self.beta_inv, m, r, u)
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod computed_force;
 pub mod computed_force_linear;
+pub mod failure;
 pub mod feedback_linearization;
 pub mod force_feedback;
 pub mod gain_scheduling;
@@ -13,12 +14,14 @@ pub mod pd;
 pub mod pole_placement;
 pub mod pole_placement_valve;
 pub mod prefilter;
+pub mod redundancy;
 pub mod registry;
 pub mod sliding_mode;
 pub mod tunable;
 
 pub use computed_force::ComputedForce;
 pub use computed_force_linear::ComputedForceLinear;
+pub use failure::{FailedValve, FailureMode, LegFailure};
 pub use feedback_linearization::{FlRmnp, RmnpModel, RmnpTerms};
 pub use force_feedback::ForceFeedback;
 pub use gain_scheduling::GsLmlp;
@@ -27,6 +30,7 @@ pub use multi_sensor::MultiSensor;
 pub use pd::Pd;
 pub use pole_placement_valve::Pvg;
 pub use prefilter::{kinematic_prefilter, kinematic_prefilter_rates, LegRates, LegReference};
+pub use redundancy::{Prestress, Redundancy, RedundancyLaw};
 pub use registry::{all, build, default_controller, hosted, info, register, Builder, ControllerInfo, CONTROLLERS};
 pub use sliding_mode::SlidingMode;
 

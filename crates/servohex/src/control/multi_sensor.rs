@@ -39,8 +39,9 @@
 //! The reference terms are those of Hahn eq. 20 (no jerk, no air-spring feed-forward), so MS
 //! tracks with a lag that grows with the command frequency.
 
-use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
+use super::leg_space::{padded, LegSpaceModel, LegSquare};
 use super::pole_placement::characteristic;
+use super::redundancy::{Redundancy, ValveForceLoop};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Valid;
 use crate::error::{Error, Result};
@@ -57,6 +58,9 @@ pub struct MultiSensor {
     model: LegSpaceModel,
     /// (K_z, K_ż, K_z̈) (V/m, V s/m, V s²/m).
     gains: [LegSquare; 3],
+    /// Prestress and failed leg ([`super::redundancy`]): the internal-force loop and the gains
+    /// designed on the legs left, used from the failure time on when told.
+    redundancy: Option<(ValveForceLoop, Option<[LegSquare; 3]>)>,
 }
 
 impl MultiSensor {
@@ -64,15 +68,22 @@ impl MultiSensor {
     pub fn new(config: Valid<'_>, platform: &Platform) -> Result<MultiSensor> {
         let design = config.control.ms.as_ref().ok_or_else(|| Error::config("control.ms", "absent", "a [control.ms] table with the poles of MS"))?;
         let model = LegSpaceModel::new(config, platform)?;
-        let c = characteristic(&design.poles);
-        // G⁻¹ (c_i M_z − A_i) with A = (0, K_a, D)
-        let g_inv = model
-            .diagonal(&(model.spool_gain * model.valve_gain))
-            .try_inverse()
-            .ok_or_else(|| Error::Argument("MS: a leg has no valve gain at rest".into()))?;
-        let open = [DMatrix::zeros(model.n, model.n), model.diagonal(&model.air_spring), DMatrix::identity(model.n, model.n) * model.damping];
-        let gains = [0, 1, 2].map(|i| padded(&(&g_inv * (&model.mass * c[i] - &open[i]))));
-        Ok(MultiSensor { platform: platform.clone(), model, gains })
+        let gains = placed(&model, &design.poles)?;
+        Ok(MultiSensor { platform: platform.clone(), model, gains, redundancy: None })
+    }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]): the internal-force
+    /// loop added to the command, and after a failure the controller is told of the gains
+    /// placed on the legs left ([`LegSpaceModel::on`]), zero command to the failed leg.
+    pub fn with_redundancy(mut self, config: Valid<'_>, options: &Redundancy) -> Result<MultiSensor> {
+        let force_loop = ValveForceLoop::new(config, &self.platform, options)?;
+        let design = config.control.ms.as_ref().ok_or_else(|| Error::config("control.ms", "absent", "a [control.ms] table with the poles of MS"))?;
+        let after = match &options.failure {
+            Some(f) if f.told => Some(placed(&LegSpaceModel::on(config, &self.platform, &force_loop.law().mask(f.time))?, &design.poles)?),
+            _ => None,
+        };
+        self.redundancy = Some((force_loop, after));
+        Ok(self)
     }
 
     /// The design model.
@@ -88,7 +99,7 @@ impl MultiSensor {
     /// The closed loop of the design model in the state (z, ż, z̈), 3n × 3n: for checks.
     pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
         let n = self.model.n;
-        let m_inv = self.model.mass.clone().try_inverse().expect("M_z was inverted from a compliance");
+        let m_inv = self.model.mass_inverse().expect("M_z was inverted from a compliance");
         let g = self.model.diagonal(&(self.model.spool_gain * self.model.valve_gain));
         let k = |i: usize| self.gains[i].view((0, 0), (n, n)).into_owned();
         let mut a = DMatrix::zeros(3 * n, 3 * n);
@@ -102,20 +113,47 @@ impl MultiSensor {
     }
 }
 
+/// (K_z, K_ż, K_z̈) = G⁻¹ (c_i M_z − A_i) with A = (0, K_a, D) (see the module doc).
+fn placed(model: &LegSpaceModel, poles: &[f64; 3]) -> Result<[LegSquare; 3]> {
+    let c = characteristic(poles);
+    let g_inv =
+        model.diagonal(&(model.spool_gain * model.valve_gain)).try_inverse().ok_or_else(|| Error::Argument("MS: a leg has no valve gain at rest".into()))?;
+    let open = [DMatrix::zeros(model.n, model.n), model.diagonal(&model.air_spring), DMatrix::identity(model.n, model.n) * model.damping];
+    Ok([0, 1, 2].map(|i| padded(&(&g_inv * (&model.mass * c[i] - &open[i])))))
+}
+
+/// MS's sensors with the internal-force loop.
+const MS_FORCE_SENSORS: &[SensorKind] =
+    &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::TablePose, SensorKind::ChamberPressure];
+
 impl Controller for MultiSensor {
     fn name(&self) -> &str {
         "MS"
     }
 
     fn sensors(&self) -> &[SensorKind] {
-        &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration]
+        match &self.redundancy {
+            Some((l, _)) if l.law().prestressed() => MS_FORCE_SENSORS,
+            _ => &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration],
+        }
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let d = kinematic_prefilter(&self.platform, r)?;
-        let [kz, kzd, kzdd] = &self.gains;
-        let v = kz * six(&(d.z - m.z)) + kzd * six(&(d.z_dot - m.z_dot)) + kzdd * six(&(d.z_ddot - m.z_ddot));
-        u.fixed_rows_mut::<6>(0).copy_from(&v);
+        let (legs, gains) = match &self.redundancy {
+            Some((l, Some(after))) if l.law().mask(t).count() < self.platform.n => (l.law().mask(t), after),
+            _ => (crate::mechanics::statics::LegMask::all(self.platform.n), &self.gains),
+        };
+        let [kz, kzd, kzdd] = gains;
+        *u = kz * (d.z - m.z) + kzd * (d.z_dot - m.z_dot) + kzdd * (d.z_ddot - m.z_ddot);
+        if let Some((force_loop, _)) = &self.redundancy {
+            if force_loop.law().prestressed() {
+                *u += force_loop.commands(t, m)?.1;
+            }
+        }
+        for i in (0..self.platform.n).filter(|&i| !legs.is_active(i)) {
+            u[i] = 0.0;
+        }
         Ok(())
     }
 }

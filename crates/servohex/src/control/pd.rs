@@ -5,9 +5,16 @@
 //! current of the two-stage servovalve, i = k_p e_L + k_v ė_L with e_L = z_d − z (Nanua writes
 //! the error with the opposite sign). [`Pd::rate`] builds it under that name and insists on a
 //! hydraulic configuration.
+//!
+//! On a redundant platform (n > 6) the law is unchanged: n length loops on a six-DOF table,
+//! which fight each other through every model error ([`super::redundancy`]). With a prestress
+//! ([`Pd::with_redundancy`]) the length error is projected onto the range of J_t6, e_R = e − N Nᵀ e,
+//! and the null space of J_t6ᵀ gets the internal-force loop of [`super::redundancy::ValveForceLoop`]
+//! instead: u = k_p e_R + k_d ė_R + u_N.
 
+use super::redundancy::{Redundancy, ValveForceLoop};
 use super::{kinematic_prefilter_rates, Controller};
-use crate::config::{Config, PdGains};
+use crate::config::{Config, PdGains, Valid};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::plant::{Measurements, SensorKind};
@@ -21,7 +28,13 @@ pub struct Pd {
     kp: f64,
     kd: f64,
     name: &'static str,
+    /// With a prestress or a failure ([`super::redundancy`]): the length error's null-space
+    /// part is replaced by the internal-force loop.
+    redundancy: Option<ValveForceLoop>,
 }
+
+/// PD's sensors with the internal-force loop.
+const PD_FORCE_SENSORS: &[SensorKind] = &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::TablePose, SensorKind::ChamberPressure];
 
 impl Pd {
     /// A PD controller with gains k_p (command/m) and k_d (command/(m/s)).
@@ -32,7 +45,18 @@ impl Pd {
         if !(gains.kd.is_finite() && gains.kd >= 0.0) {
             return Err(Error::config("control.pd.kd", gains.kd, "a finite value >= 0"));
         }
-        Ok(Pd { platform: platform.clone(), kp: gains.kp, kd: gains.kd, name: "PD" })
+        Ok(Pd { platform: platform.clone(), kp: gains.kp, kd: gains.kd, name: "PD", redundancy: None })
+    }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]) on a pneumatic
+    /// configuration: a prestress adds the internal-force loop; a failed leg the controller is
+    /// told of gets no command. Without a prestress PD stays on leg lengths alone.
+    pub fn with_redundancy(mut self, config: Valid<'_>, options: &Redundancy) -> Result<Pd> {
+        if options.prestress.is_none() && options.failure.is_none() {
+            return Ok(self);
+        }
+        self.redundancy = Some(ValveForceLoop::new(config, &self.platform, options)?);
+        Ok(self)
     }
 
     /// Nanua's RATE (Nanua eq. 9) from `[control.pd]` of a hydraulic configuration: the command is
@@ -55,13 +79,27 @@ impl Controller for Pd {
     }
 
     fn sensors(&self) -> &[SensorKind] {
-        &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity]
+        match &self.redundancy {
+            Some(r) if r.law().prestressed() => PD_FORCE_SENSORS,
+            _ => &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity],
+        }
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let d = kinematic_prefilter_rates(&self.platform, r)?;
         for i in 0..self.platform.n {
             u[i] = self.kp * (d.z[i] - m.z[i]) + self.kd * (d.z_dot[i] - m.z_dot[i]);
+        }
+        if let Some(force_loop) = &self.redundancy {
+            let legs = force_loop.law().mask(t);
+            if force_loop.law().prestressed() {
+                let (forces, internal) = force_loop.commands(t, m)?;
+                // the length error in the range of J_t6 only: its null-space part is the fight
+                *u = *u - forces.forces(&forces.coordinates(u)) + internal;
+            }
+            for i in (0..self.platform.n).filter(|&i| !legs.is_active(i)) {
+                u[i] = 0.0;
+            }
         }
         Ok(())
     }

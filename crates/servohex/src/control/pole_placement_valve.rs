@@ -40,13 +40,15 @@
 //! corrected by the measured spool x̂_k = x̄_k + L (x_v,k − x̄_k,1) (current estimator). L
 //! places the eigenvalues of (I − L C) Φ at e^{λ T_s} for the two `observer_poles` λ.
 
-use super::leg_space::{padded, six, LegSpaceModel, LegSquare};
+use super::leg_space::{padded, LegSpaceModel, LegSquare};
 use super::pole_placement::{ackermann, characteristic};
+use super::redundancy::{Redundancy, ValveForceLoop};
 use super::{kinematic_prefilter, Controller};
 use crate::config::Valid;
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
+use crate::mechanics::statics::LegMask;
 use crate::plant::{Measurements, SensorKind};
 use crate::platform::Platform;
 use crate::signals::Reference;
@@ -70,6 +72,39 @@ pub struct Pvg {
     estimate: [Vector2<f64>; MAX_LEGS],
     previous: LegVector<f64>,
     started: bool,
+    /// Prestress and failed leg: the internal-force loop, the gains on the legs left.
+    redundancy: Option<(ValveForceLoop, Option<[LegSquare; 5]>)>,
+}
+
+/// The gains K = (K_z, K_ż, K_z̈, K_x, K_ẋ) of the design rule (module doc) on `model` with the
+/// valve (ω_v, ζ_v, k_v). For n > 6 the valve terms are kept out of the internal-force
+/// directions (projected onto the range of J_t6 by M_z⁻¹ M_z): there the valve keeps its own
+/// poles instead of two at zero.
+fn placed(model: &LegSpaceModel, poles: &[f64; 5], (w, zeta, kv): (f64, f64, f64)) -> Result<[LegSquare; 5]> {
+    let n = model.n;
+    let m_inv = model.mass_inverse()?;
+    let gx = model.diagonal(&model.spool_gain);
+    let ka = model.diagonal(&model.air_spring);
+    let d = DMatrix::identity(n, n) * model.damping;
+    // linear maps of s = (z, ż, z̈, x_v, ẋ_v), one n × n block per component
+    let zero = || DMatrix::<f64>::zeros(n, n);
+    let unit = |k: usize| std::array::from_fn::<_, 5, _>(|j| if j == k { DMatrix::identity(n, n) } else { zero() });
+    let map = |a: &DMatrix<f64>, x: &[DMatrix<f64>; 5]| x.clone().map(|b| a * b);
+    let add = |x: [DMatrix<f64>; 5], y: [DMatrix<f64>; 5]| {
+        let mut x = x;
+        x.iter_mut().zip(y).for_each(|(a, b)| *a += b);
+        x
+    };
+    let z3 = map(&m_inv, &add(add(map(&gx, &unit(3)), map(&-&ka, &unit(1))), map(&-&d, &unit(2))));
+    let z4 = map(&m_inv, &add(add(map(&gx, &unit(4)), map(&-&ka, &unit(2))), map(&-&d, &z3)));
+    let c = characteristic(poles);
+    let chain = [unit(0), unit(1), unit(2), z3.clone(), z4.clone()];
+    let mut target = chain.iter().zip(c).fold(std::array::from_fn(|_| zero()), |acc, (x, ci)| add(acc, map(&(&model.mass * ci), x)));
+    target = add(add(target, map(&-&ka, &z3)), map(&-&d, &z4));
+    let valve_terms = if n == 6 { gx.clone() } else { &m_inv * &model.mass * &gx };
+    target = add(add(target, map(&(&valve_terms * -(w * w)), &unit(3))), map(&(&valve_terms * -(2.0 * zeta * w)), &unit(4)));
+    let input_inv = (&gx * (kv * w * w)).try_inverse().ok_or_else(|| Error::Argument("PVG: a leg has no valve gain at rest".into()))?;
+    Ok(target.map(|t| padded(&(&input_inv * t))))
 }
 
 impl Pvg {
@@ -79,29 +114,7 @@ impl Pvg {
         let valve = &config.pneumatic.as_ref().ok_or_else(|| Error::config("pneumatic", "absent", "a [pneumatic] section for PVG"))?.valve;
         let (w, zeta, kv) = (valve.natural_frequency, valve.damping, valve.gain);
         let model = LegSpaceModel::new(config, platform)?;
-        let n = model.n;
-        let m_inv = model.mass.clone().try_inverse().ok_or_else(|| Error::Pose("M_z is singular at the home pose".into()))?;
-        let gx = model.diagonal(&model.spool_gain);
-        let ka = model.diagonal(&model.air_spring);
-        let d = DMatrix::identity(n, n) * model.damping;
-        // linear maps of s = (z, ż, z̈, x_v, ẋ_v), one n × n block per component
-        let zero = || DMatrix::<f64>::zeros(n, n);
-        let unit = |k: usize| std::array::from_fn::<_, 5, _>(|j| if j == k { DMatrix::identity(n, n) } else { zero() });
-        let map = |a: &DMatrix<f64>, x: &[DMatrix<f64>; 5]| x.clone().map(|b| a * b);
-        let add = |x: [DMatrix<f64>; 5], y: [DMatrix<f64>; 5]| {
-            let mut x = x;
-            x.iter_mut().zip(y).for_each(|(a, b)| *a += b);
-            x
-        };
-        let z3 = map(&m_inv, &add(add(map(&gx, &unit(3)), map(&-&ka, &unit(1))), map(&-&d, &unit(2))));
-        let z4 = map(&m_inv, &add(add(map(&gx, &unit(4)), map(&-&ka, &unit(2))), map(&-&d, &z3)));
-        let c = characteristic(&design.poles);
-        let chain = [unit(0), unit(1), unit(2), z3.clone(), z4.clone()];
-        let mut target = chain.iter().zip(c).fold(std::array::from_fn(|_| zero()), |acc, (x, ci)| add(acc, map(&(&model.mass * ci), x)));
-        target = add(add(target, map(&-&ka, &z3)), map(&-&d, &z4));
-        target = add(add(target, map(&(&gx * -(w * w)), &unit(3))), map(&(&gx * -(2.0 * zeta * w)), &unit(4)));
-        let input_inv = (&gx * (kv * w * w)).try_inverse().ok_or_else(|| Error::Argument("PVG: a leg has no valve gain at rest".into()))?;
-        let gains = target.map(|t| padded(&(&input_inv * t)));
+        let gains = placed(&model, &design.poles, (w, zeta, kv))?;
         // the valve sampled with the zero-order hold, by RK4 on the unit responses
         let dt = config.simulation.sample_time;
         let av = Matrix2::new(0.0, 1.0, -w * w, -2.0 * zeta * w);
@@ -122,7 +135,24 @@ impl Pvg {
             estimate: [Vector2::zeros(); MAX_LEGS],
             previous: LegVector::zeros(),
             started: false,
+            redundancy: None,
         })
+    }
+
+    /// With the prestress and the failure of a run ([`super::redundancy`]), as MS
+    /// ([`super::MultiSensor::with_redundancy`]).
+    pub fn with_redundancy(mut self, config: Valid<'_>, options: &Redundancy) -> Result<Pvg> {
+        let force_loop = ValveForceLoop::new(config, &self.platform, options)?;
+        let design = config.control.pvg.as_ref().ok_or_else(|| Error::config("control.pvg", "absent", "a [control.pvg] table with the poles of PVG"))?;
+        let kv = self.model.valve_gain;
+        let after = match &options.failure {
+            Some(f) if f.told => {
+                Some(placed(&LegSpaceModel::on(config, &self.platform, &force_loop.law().mask(f.time))?, &design.poles, (self.valve.0, self.valve.1, kv))?)
+            }
+            _ => None,
+        };
+        self.redundancy = Some((force_loop, after));
+        Ok(self)
     }
 
     /// The design model.
@@ -139,7 +169,7 @@ impl Pvg {
     /// checks.
     pub fn closed_loop_matrix(&self) -> DMatrix<f64> {
         let (m, n, (w, zeta)) = (&self.model, self.model.n, self.valve);
-        let m_inv = m.mass.clone().try_inverse().expect("M_z was inverted from a compliance");
+        let m_inv = m.mass_inverse().expect("M_z was inverted from a compliance");
         let mut a = DMatrix::zeros(5 * n, 5 * n);
         for k in [0, 1, 3] {
             a.view_mut((k * n, (k + 1) * n), (n, n)).fill_with_identity();
@@ -189,17 +219,34 @@ fn sampled(a: &Matrix2<f64>, b: &Vector2<f64>, dt: f64) -> (Matrix2<f64>, Vector
     (Matrix2::from_columns(&[c0, c1]), g)
 }
 
+/// PVG's sensors with the internal-force loop.
+const PVG_FORCE_SENSORS: &[SensorKind] = &[
+    SensorKind::ActuatorPosition,
+    SensorKind::ActuatorVelocity,
+    SensorKind::ActuatorAcceleration,
+    SensorKind::SpoolPosition,
+    SensorKind::TablePose,
+    SensorKind::ChamberPressure,
+];
+
 impl Controller for Pvg {
     fn name(&self) -> &str {
         "PVG"
     }
 
     fn sensors(&self) -> &[SensorKind] {
-        &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::SpoolPosition]
+        match &self.redundancy {
+            Some((l, _)) if l.law().prestressed() => PVG_FORCE_SENSORS,
+            _ => &[SensorKind::ActuatorPosition, SensorKind::ActuatorVelocity, SensorKind::ActuatorAcceleration, SensorKind::SpoolPosition],
+        }
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
         let d = kinematic_prefilter(&self.platform, r)?;
+        let (legs, gains) = match &self.redundancy {
+            Some((l, Some(after))) if l.law().mask(t).count() < self.platform.n => (l.law().mask(t), after),
+            _ => (LegMask::all(self.platform.n), &self.gains),
+        };
         // observer: predict over the last sample, correct with the measured spool
         let mut spool_rate = LegVector::zeros();
         for i in 0..self.platform.n {
@@ -207,10 +254,15 @@ impl Controller for Pvg {
             self.estimate[i] = predicted + self.l * (m.spool[i] - predicted[0]);
             spool_rate[i] = self.estimate[i][1];
         }
-        let [kz, kzd, kzdd, kx, kxd] = &self.gains;
-        let v = kz * six(&(d.z - m.z)) + kzd * six(&(d.z_dot - m.z_dot)) + kzdd * six(&(d.z_ddot - m.z_ddot)) - kx * six(&m.spool) - kxd * six(&spool_rate);
+        let [kz, kzd, kzdd, kx, kxd] = gains;
+        let mut v = kz * (d.z - m.z) + kzd * (d.z_dot - m.z_dot) + kzdd * (d.z_ddot - m.z_ddot) - kx * m.spool - kxd * spool_rate;
+        if let Some((force_loop, _)) = &self.redundancy {
+            if force_loop.law().prestressed() {
+                v += force_loop.commands(t, m)?.1;
+            }
+        }
         for i in 0..self.platform.n {
-            u[i] = v[i].clamp(-self.command_max, self.command_max);
+            u[i] = if legs.is_active(i) { v[i].clamp(-self.command_max, self.command_max) } else { 0.0 };
             self.previous[i] = u[i];
         }
         self.started = true;

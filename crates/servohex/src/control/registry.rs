@@ -1,11 +1,14 @@
 //! Controllers by their names in the papers: what each is based on (Hahn Table 2), the
 //! sensors it reads, the valve command it writes, and how it is built from a configuration.
 
-use super::{ComputedForce, ComputedForceLinear, Controller, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pristine, Pvg, SlidingMode};
+use super::{
+    ComputedForce, ComputedForceLinear, Controller, FailedValve, FlLmlp, FlRmnp, ForceFeedback, GsLmlp, MultiSensor, Pd, Pristine, Pvg, Redundancy, SlidingMode,
+};
 use crate::actuator::{CommandKind, HydraulicValveKind};
 use crate::config::{Config, Valid};
 use crate::error::{Error, Result};
 use crate::mechanics::Model;
+use crate::plant::vented_leg::VentSwitch;
 use crate::plant::{Medium, SensorKind};
 use crate::platform::Platform;
 use std::sync::{Arc, RwLock};
@@ -199,6 +202,53 @@ pub fn build(config: &Config, platform: &Platform, name: &str) -> Result<Box<dyn
 pub(crate) fn build_valid(config: Valid<'_>, platform: &Platform, name: &str) -> Result<Box<dyn Controller>> {
     let info = hosted_info(&config, name)?;
     construct(config, platform, info)
+}
+
+/// [`build`] with a prestress and a failed leg ([`super::redundancy`], [`super::failure`]): the
+/// controller distributes to the legs in service and tracks the prestress, and the failed leg's
+/// valve is overridden from the failure time on. Only the controllers of Hahn take a prestress
+/// or reconfigure after a failure they are told of (PD, CF-NM, CF-RM, CF-LM, FL-RMNP, FL-LMLP,
+/// GS-LMLP, SM, MS, PVG); any controller can run with a failure it is not told of.
+/// `vent` is the switch of a plant with the failed leg's vent ([`crate::plant::vented_leg`]),
+/// needed by the `vented` mode.
+pub fn build_redundant(config: &Config, platform: &Platform, name: &str, options: &Redundancy, vent: Option<VentSwitch>) -> Result<Box<dyn Controller>> {
+    build_valid_redundant(config.validated()?, platform, name, options, vent)
+}
+
+/// [`build_redundant`] for a validated configuration.
+pub(crate) fn build_valid_redundant(
+    config: Valid<'_>,
+    platform: &Platform,
+    name: &str,
+    options: &Redundancy,
+    vent: Option<VentSwitch>,
+) -> Result<Box<dyn Controller>> {
+    if *options == Redundancy::default() {
+        return build_valid(config, platform, name);
+    }
+    options.check(platform.n)?;
+    let info = hosted_info(&config, name)?;
+    let controller: Box<dyn Controller> = match info.name {
+        "PD" => Box::new(Pristine::new(Pd::new(platform, &config.control.pd)?.with_redundancy(config, options)?)),
+        "MS" => Box::new(Pristine::new(MultiSensor::new(config, platform)?.with_redundancy(config, options)?)),
+        "PVG" => Box::new(Pristine::new(Pvg::new(config, platform)?.with_redundancy(config, options)?)),
+        "CF-NM" => Box::new(Pristine::new(ComputedForce::new(config, platform, Model::Nm)?.with_redundancy(options)?)),
+        "CF-RM" => Box::new(Pristine::new(ComputedForce::new(config, platform, Model::Rm)?.with_redundancy(options)?)),
+        "CF-LM" => Box::new(Pristine::new(ComputedForceLinear::new(config, platform)?.with_redundancy(options)?)),
+        "FL-RMNP" => Box::new(Pristine::new(FlRmnp::new(config, platform)?.with_redundancy(options)?)),
+        "FL-LMLP" => Box::new(Pristine::new(FlLmlp::new(config, platform)?.with_redundancy(options)?)),
+        "GS-LMLP" => Box::new(Pristine::new(GsLmlp::new(config, platform)?.with_redundancy(options)?)),
+        "SM" => Box::new(Pristine::new(SlidingMode::new(config, platform)?.with_redundancy(options)?)),
+        other => {
+            if options.prestress.is_some() || options.failure.as_ref().is_some_and(|f| f.told) {
+                return Err(Error::Argument(format!(
+                    "controller {other} takes neither a prestress nor a failure it is told of; those that do: PD, MS, PVG, CF-NM, CF-RM, CF-LM, FL-RMNP, FL-LMLP, GS-LMLP, SM"
+                )));
+            }
+            construct(config, platform, info)?
+        }
+    };
+    FailedValve::wrap(controller, options, vent)
 }
 
 /// The controller `name`, if its valves are those of `config`'s medium.

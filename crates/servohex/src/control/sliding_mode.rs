@@ -67,6 +67,7 @@
 
 use super::feedback_linearization::{rmnp_sensors, RmnpModel};
 use super::pole_placement::chain_gains;
+use super::redundancy::Redundancy;
 use super::Controller;
 use crate::config::Valid;
 use crate::error::{Error, Result};
@@ -169,6 +170,12 @@ impl SlidingMode {
         })
     }
 
+    /// With the prestress and the failure of a run ([`super::redundancy`]).
+    pub fn with_redundancy(mut self, options: &Redundancy) -> Result<SlidingMode> {
+        self.model.redundancy = self.model.redundancy.with(options)?;
+        Ok(self)
+    }
+
     /// λ_Φ (rad/s), the pole of σ inside the boundary layer.
     pub fn layer_bandwidth(&self) -> f64 {
         self.layer_bandwidth
@@ -221,8 +228,8 @@ impl Controller for SlidingMode {
         rmnp_sensors(self.measured_acceleration)
     }
 
-    fn step(&mut self, _t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
-        let terms = self.model.terms(&m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
+    fn step(&mut self, t: f64, m: &Measurements, r: &Reference, u: &mut LegVector<f64>) -> Result<()> {
+        let terms = self.model.terms_at(t, &m.pose, &m.velocity, &m.p_i, &m.p_ii)?;
         let e = r.pose - m.pose;
         let e_dot = r.velocity - terms.phi2;
         let e_ddot = r.acceleration - if self.measured_acceleration { m.pose_acceleration } else { terms.phi3 };
@@ -240,7 +247,7 @@ impl Controller for SlidingMode {
             }
         });
         self.last = Surface { sigma, gain, layer: gain / slope };
-        self.model.invert(&terms, &(w + switching - terms.alpha), u)?;
+        self.model.invert(&terms, &(w + switching - terms.alpha), t, u)?;
         for i in 0..self.model.platform.n {
             u[i] = u[i].clamp(-self.command_max, self.command_max);
         }

@@ -10,6 +10,7 @@ pub mod actuator_bench;
 mod linear;
 pub mod registry;
 pub mod sensors;
+pub mod vented_leg;
 
 pub use actuated::ActuatedPlant;
 pub use linear::{LinearModel, LinearPlant, Lmlp, LmlpVector, LMLP_DIM};

@@ -63,6 +63,9 @@ pub struct RunSpec {
     pub sensor_seed: u64,
     /// Table pose and velocity from the forward kinematics of the measured legs.
     pub pose_from_fk: bool,
+    /// Prestress and a failed leg of a redundant platform ([`control::Redundancy`], issue 17);
+    /// the default has neither.
+    pub redundancy: control::Redundancy,
 }
 
 impl Default for RunSpec {
@@ -84,6 +87,7 @@ impl Default for RunSpec {
             sensors: Vec::new(),
             sensor_seed: 1,
             pose_from_fk: false,
+            redundancy: control::Redundancy::default(),
         }
     }
 }
@@ -177,11 +181,19 @@ impl RunSpec {
             None => config,
         };
         let plant = plant::registry::build_valid(config, plant_info.name, hydraulic_valve.unwrap_or_default(), &self.plant_options)?;
+        // a vented leg's plant carries the vent its failure opens (control::failure)
+        let (plant, vent) = control::failure::with_vent(config, plant_info, &plant_options, &self.redundancy, plant)?;
         let platform = Platform::of(design);
         let controller = match (named, custom) {
             (Some(info), _) => {
                 command::check(info.name, info.command, &plant.name(), plant.command())?;
-                control::registry::build_valid(design, &platform, info.name)?
+                control::registry::build_valid_redundant(design, &platform, info.name, &self.redundancy, vent)?
+            }
+            (None, Some(c)) if self.redundancy != control::Redundancy::default() => {
+                return Err(Error::Argument(format!(
+                    "a prestress or a failed leg applies to the named controllers; the controller object {} holds its own law",
+                    c.name()
+                )))
             }
             (None, Some(c)) => {
                 if let Some(kind) = declared {
