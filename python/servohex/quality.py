@@ -145,6 +145,12 @@ class Quality:
     plant, oil volume (m³) on a hydraulic one; None where the plant has no supply model."""
     consumption_unit: str
     """``"kg"`` (air) or ``"m^3"`` (oil)."""
+    prestress_error: float | None = None
+    """Root mean square of |lam - lam_d| (N) over the window, the internal forces of a
+    redundant platform against the commanded prestress
+    (:func:`servohex.redundancy.prestress_error`); None for a run without a prestress."""
+    prestress_error_max: float | None = None
+    """Largest |lam - lam_d| (N) over the window; None without a prestress."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain numbers and strings (JSON-ready apart from ``inf``/``nan``)."""
@@ -164,6 +170,8 @@ class Quality:
             "controller_time_p99": self.controller_time_p99,
             "consumption": self.consumption,
             "consumption_unit": self.consumption_unit,
+            "prestress_error": self.prestress_error,
+            "prestress_error_max": self.prestress_error_max,
         }
 
 
@@ -203,7 +211,17 @@ def quality(result: Result, *, t_start: float | None = None, t_end: float | None
         controller_time_p99=result.controller_time_p99,
         consumption=q["consumption"],
         consumption_unit="kg" if result.supply_unit == "kg/s" else "m^3",
+        **_prestress(result, q["t_start"], q["t_end"]),
     )
+
+
+def _prestress(result: Result, t_start: float, t_end: float) -> dict[str, float | None]:
+    if result.options.get("prestress") is None:
+        return {"prestress_error": None, "prestress_error_max": None}
+    from .redundancy import prestress_error
+
+    rms, largest = prestress_error(result, t_start, t_end)
+    return {"prestress_error": rms, "prestress_error_max": largest}
 
 
 def _errors(e: _DofErrors) -> DofErrors:

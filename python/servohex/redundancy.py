@@ -54,13 +54,18 @@ def prestress_reference(result: Result) -> np.ndarray | None:
     return np.column_stack([np.interp(result.t, t, values[:, k]) for k in range(values.shape[1])])
 
 
-def prestress_error(result: Result) -> tuple[float, float]:
-    """(root mean square, largest) of |lam(t) - lam_d(t)| (N) over a prestressed run's samples;
-    ArgumentError for a run without a prestress."""
+def prestress_error(result: Result, t_start: float | None = None, t_end: float | None = None) -> tuple[float, float]:
+    """(root mean square, largest) of |lam(t) - lam_d(t)| (N) over a prestressed run's samples
+    with t_start <= t <= t_end (s; default all); ArgumentError for a run without a prestress
+    or a window without samples."""
     ref = prestress_reference(result)
     if ref is None:
         raise _core.ArgumentError("argument: the run has no prestress option (simulate(..., prestress=...))")
-    err = np.linalg.norm(internal_forces(result)[:, : ref.shape[1]] - ref, axis=1)
+    t = np.asarray(result.t)
+    inside = (t >= (-np.inf if t_start is None else t_start)) & (t <= (np.inf if t_end is None else t_end))
+    if not inside.any():
+        raise _core.ArgumentError(f"argument: the window [{t_start}, {t_end}] s holds no sample of the run ({t[0]} to {t[-1]} s)")
+    err = np.linalg.norm(internal_forces(result)[inside, : ref.shape[1]] - ref[inside], axis=1)
     return float(np.sqrt(np.mean(err**2))), float(err.max())
 
 

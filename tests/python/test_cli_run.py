@@ -66,6 +66,19 @@ def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_run_prestresses_and_fails_a_leg_of_the_eight_leg_facility(tmp_path):
+    out = tmp_path / "out"
+    args = ("run", "--preset", "hahn-map-8", "--controller", "CF-RM", "--signal", "circle", "--t-end", "0.3", "--prestress", "300", "0")
+    done = servohex(*args, "--fail-leg", "7@0.2:vented:told", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "prestress error     rms" in done.stdout
+    result = sx.Result.load(out / "result.parquet")
+    assert result.options["failure"] == {"leg": 7, "time": 0.2, "mode": "vented", "told": True}
+    assert result.options["prestress"] == {"t": [0.0], "values": [[300.0, 0.0]]}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["prestress_error"] == sx.quality(result).prestress_error > 0
+
+
 def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
     out = tmp_path / "failed"
     # a 10 mm jump in z needs steps below the h_min of this Dormand-Prince run
@@ -110,6 +123,9 @@ def test_a_failed_run_writes_the_partial_result_and_exits_non_zero(tmp_path):
         (("--signal-param", "radius=0.1"), "step has no such parameter"),
         (("--signal-param", "height=0.5"), "pose:"),
         (("--settle", "-1"), "settle = -1 s: expected a finite value >= 0"),
+        (("--fail-leg", "0@x:vented"), "expected LEG@T:MODE[:told]"),
+        (("--fail-leg", "0@0.01:vented:told"), "5 legs cannot hold the table's six degrees of freedom"),
+        (("--prestress", "100"), "prestress"),
     ],
 )
 def test_run_errors_are_one_line(args, message):

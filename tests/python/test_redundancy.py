@@ -41,6 +41,12 @@ def test_a_constant_prestress_is_held_and_recorded(eight):
     # the run starts from the least-norm rest (lam = 0): the error is the initial step, then small
     assert peak == pytest.approx(np.hypot(300.0, 150.0), rel=1e-3)
     assert rms < 0.2 * peak
+    # sx.quality carries it, over its window: after the initial step has decayed it is small
+    q = sx.quality(r)
+    assert (q.prestress_error, q.prestress_error_max) == (rms, peak)
+    late = sx.quality(r, t_start=0.1)
+    assert late.prestress_error_max < 0.05 * peak
+    assert late.to_dict()["prestress_error"] == late.prestress_error
     # the table hardly notices: internal forces put no wrench on it
     home = np.asarray(eight.to_dict()["geometry"]["home_pose"])
     assert np.abs(r.pose[:, :3] - home[:3]).max() < 2e-3
@@ -53,6 +59,7 @@ def test_a_prestress_history_through_simulate_many(eight):
     assert abs(redundancy.internal_forces(b)[-1, 0]) < 10.0
     with pytest.raises(sx.ArgumentError, match="no prestress"):
         redundancy.prestress_error(b)
+    assert sx.quality(b).prestress_error is None and sx.quality(b).prestress_error_max is None
 
 
 def test_eight_legs_ride_on_after_a_vented_leg_when_told(eight):

@@ -23,6 +23,7 @@ from typing import Any
 
 from rich.console import Console
 
+from .._core import ArgumentError
 from ._arguments import add_hydraulic_valve, add_preset
 from ._progress import elapsed_status
 
@@ -101,6 +102,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--end-stops", choices=("on", "off"), help="whether the end stops act (default: the plant's)")
     parser.add_argument("--force", action="store_true", help="run even if the reference fails the feasibility check (stroke, singularity, speed)")
     parser.add_argument(
+        "--prestress",
+        type=float,
+        nargs="+",
+        metavar="N",
+        help="internal forces (N) a redundant platform (7 or 8 legs) holds, one per internal-force mode (docs/redundancy.md)",
+    )
+    parser.add_argument(
+        "--fail-leg",
+        metavar="LEG@T:MODE[:told]",
+        help="fail leg LEG at T s: MODE stuck, closed or vented; ':told' reconfigures the controller to the remaining legs (7 or 8 legs), e.g. 0@4:vented:told",
+    )
+    parser.add_argument(
         "--out",
         type=Path,
         metavar="DIR",
@@ -143,6 +156,8 @@ def run(args: argparse.Namespace) -> int:
         "chambers": args.chambers,
         "friction": args.friction,
         "end_stops": None if args.end_stops is None else args.end_stops == "on",
+        "prestress": args.prestress,
+        "failure": None if args.fail_leg is None else _failure(args.fail_leg),
     }
     error, result = _simulate(console, simulate, SimulationError, cfg, controller, label, options)
     versus = None
@@ -170,6 +185,19 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _failure(text: str) -> dict[str, Any]:
+    """``LEG@T:MODE[:told]`` -> simulate()'s failure (the core checks leg, time and mode)."""
+    head, _, rest = text.partition(":")
+    leg, at, time = head.partition("@")
+    mode, _, told = rest.partition(":")
+    try:
+        if not (at and mode and told in ("", "told")):
+            raise ValueError
+        return {"leg": int(leg), "time": float(time), "mode": mode, "told": told == "told"}
+    except ValueError:
+        raise ArgumentError(f"argument: --fail-leg {text!r}: expected LEG@T:MODE[:told], e.g. 0@4:vented:told") from None
+
+
 def _simulate(console: Console, simulate: Any, failure: type[BaseException], cfg: Any, controller: str, label: str, options: dict[str, Any]) -> tuple[Any, Any]:
     """One run with the spinner: (the error it stopped with or None, the result)."""
     what = f"simulating {options['t_end']:g} s of {label} on {options['plant']} + {controller}"
@@ -191,6 +219,8 @@ def _summary(result: Any) -> dict[str, Any]:
     q = quality(result) if len(result.t) >= 2 else None
     s["q_x"] = math.nan if q is None else q.q_x
     s["q_xdd"] = math.nan if q is None else q.q_xdd
+    s["prestress_error"] = None if q is None else q.prestress_error
+    s["prestress_error_max"] = None if q is None else q.prestress_error_max
     return s
 
 
@@ -235,7 +265,7 @@ def _console_lines(s: dict[str, Any]) -> list[str]:
         f"max error          {errors}",
         f"wall time          {s['wall_time']:.3f} s (real-time factor {s['real_time_factor']:.3g})",
         f"controller time    median {s['controller_time_median'] * 1e6:.3g} us, p99 {s['controller_time_p99'] * 1e6:.3g} us",
-    ]
+    ] + ([] if s.get("prestress_error") is None else [f"prestress error     rms {s['prestress_error']:.3g} N, largest {s['prestress_error_max']:.3g} N"])
 
 
 def write_outputs(result: Any, summary: dict[str, Any], out: Path, *, versus: Any = None) -> list[Path]:
