@@ -2,8 +2,10 @@
 //! the statics of a redundant platform (least-norm leg forces, the internal-force modes of
 //! J_t6ᵀ), internal forces that do not move the table, the prestress loop and a failed leg.
 
+mod control_common;
 mod mechanics_common;
 
+use control_common::{third_order_response, Offset};
 use mechanics_common::{rel_err, Rng};
 use nalgebra::Vector6;
 use servohex::actuator::pneumatic::pressure_force;
@@ -14,6 +16,7 @@ use servohex::kinematics::{inverse_kinematics, jacobian, LegVector};
 use servohex::mechanics::statics::{InternalForces, LegMask};
 use servohex::mechanics::{forward_dynamics, reference_dae, static_leg_forces, Model};
 use servohex::plant::sensors::SensorChain;
+use servohex::plant::PlantOptions;
 use servohex::signals::{Earthquake, Signal};
 use servohex::sim::{simulate, Integrator, RunOptions, RunResult};
 use servohex::{Config, Platform};
@@ -460,4 +463,153 @@ fn prestress_shifts_the_lowest_natural_frequency() {
         lines.push(row);
     }
     eprintln!("{}", lines.join("\n"));
+}
+
+/// FL-RMNP of preset `name` (the config edited by `edit`) on `plant` with `options`, sampled
+/// every `ts` s, RK4 with the preset's step (sample_time / substeps).
+fn fl_rmnp_run(name: &str, plant: &str, options: &PlantOptions, edit: &dyn Fn(&mut Config), signal: &dyn Signal, t_end: f64, ts: f64) -> RunResult {
+    let (mut cfg, p) = preset(name);
+    edit(&mut cfg);
+    let machine = servohex::plant::build_with(&cfg, plant, HydraulicValveKind::Servovalve, options).unwrap();
+    let mut c = control::build(&cfg, &p, "FL-RMNP").unwrap();
+    let substeps = (ts * cfg.simulation.substeps as f64 / cfg.simulation.sample_time).round() as usize;
+    let opts = RunOptions { t_end, sample_time: ts, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0 };
+    let r = simulate(machine.as_ref(), c.as_mut(), signal, &mut SensorChain::ideal(), &opts);
+    assert!(r.error.is_none(), "{name} {plant}: {:?}", r.error);
+    r
+}
+
+/// ∂α/∂v0 (1/s²): the jerk of RMNP's drift (Hahn eq. 23c) per table velocity at rest at home,
+/// RM's rest pressures; mostly the air springs, −T0 M0⁻¹ J_t6ᵀ diag(k_i) J_t6 (central
+/// differences).
+fn drift_jerk_per_velocity(name: &str) -> nalgebra::Matrix6<f64> {
+    let (cfg, p) = preset(name);
+    let model = control::RmnpModel::new(cfg.validated().unwrap(), &p).unwrap();
+    let (_, p_i, p_ii) = control::leg_space::rest_pressures(&p, &model.actuator, Model::Rm, &p.home_pose).unwrap();
+    let h = 1e-5;
+    nalgebra::Matrix6::from_fn(|r, k| {
+        let alpha = |s: f64| model.terms(&p.home_pose, &Vector6::from_fn(|i, _| if i == k { s * h } else { 0.0 }), &p_i, &p_ii).unwrap().alpha[r];
+        (alpha(1.0) - alpha(-1.0)) / (2.0 * h)
+    })
+}
+
+/// ∫|x_d,i − x_i| dt per DOF (m s, rad s).
+fn integral_error(r: &RunResult) -> Vector6<f64> {
+    let rec = &r.recording;
+    let dt = rec.t[1] - rec.t[0];
+    rec.pose.iter().zip(&rec.pose_ref).fold(Vector6::zeros(), |s, (x, d)| s + (d - x).abs() * dt)
+}
+
+#[test]
+fn fl_rmnp_on_its_design_model_errs_by_the_sample_hold_alone() {
+    let mut lines = Vec::new();
+    let rmnp = PlantOptions::default();
+    let same = |_: &mut Config| {};
+    // the earthquake: the error is proportional to the sample time for every n, so the law is
+    // exact in the limit of continuous time on 6, 7 and 8 legs alike; no valve saturates, the
+    // internal-force loop does not matter, J_t6ᵀ N = 0 at the poses of the run
+    for (name, n) in [("hahn-map", 6), ("hahn-map-7", 7), ("hahn-map-8", 8)] {
+        let (cfg, p) = preset(name);
+        let quake = earthquake(&p);
+        let r = fl_rmnp_run(name, "RMNP", &rmnp, &same, &quake, 16.0, 1e-3);
+        let half = fl_rmnp_run(name, "RMNP", &rmnp, &same, &quake, 16.0, 5e-4);
+        let (q, q_half) = (qx(&r), qx(&half));
+        let u_max = r.recording.u.iter().map(|u| u.amax()).fold(0.0, f64::max);
+        lines.push(format!("{name}: q_x {q:.0} at 1 ms, {q_half:.0} at 0.5 ms; largest |u| {u_max:.2} V"));
+        assert!((q_half / q - 2.0).abs() < 0.1, "{name}: q_x {q} at 1 ms, {q_half} at 0.5 ms");
+        assert!(u_max < 0.8 * cfg.pneumatic.as_ref().unwrap().valve.command_max, "{name}: |u| up to {u_max} V");
+        if n > 6 {
+            for pose in r.recording.pose.iter().step_by(200) {
+                let f = InternalForces::at(&p, pose, &LegMask::all(n)).unwrap();
+                let leak = f.jacobian.transpose() * f.basis.columns(0, n - 6);
+                assert!(leak.amax() < 1e-12, "{name}: J^T N = {:e} at {pose:?}", leak.amax());
+            }
+            let slow = |c: &mut Config| c.control.cf.as_mut().unwrap().pressure_pole = -50.0;
+            let q_slow = qx(&fl_rmnp_run(name, "RMNP", &rmnp, &slow, &quake, 16.0, 1e-3));
+            assert!((q_slow / q - 1.0).abs() < 0.01, "{name}: q_x {q} with k_λ = 250 1/s, {q_slow} with 50 1/s");
+        }
+    }
+    // a 1 mm step in z: the designed third-order response on every n; what reaches φ and θ is
+    // the drift of the air springs over the hold of each sample, ∂α/∂v0 Δv0, so it is zero on
+    // the symmetric six legs and in proportion to ∂α_φ,θ/∂ż on seven and eight, half as large
+    // at half the sample time
+    let (cfg6, _) = preset("hahn-map");
+    let fl = cfg6.control.fl.as_ref().unwrap();
+    let poles = [fl.poles[2][0], fl.poles[2][1], fl.poles[2][2]];
+    let height = 1e-3;
+    let mut per_stiffness = Vec::new();
+    for name in ["hahn-map", "hahn-map-7", "hahn-map-8"] {
+        let (_, p) = preset(name);
+        let step = Offset { home: p.home_pose, offset: Vector6::new(0.0, 0.0, height, 0.0, 0.0, 0.0) };
+        let s = drift_jerk_per_velocity(name);
+        let mut peaks = Vec::new();
+        for ts in [1e-3, 5e-4] {
+            let r = fl_rmnp_run(name, "RMNP", &rmnp, &same, &step, 0.3, ts);
+            let rec = &r.recording;
+            let designed =
+                (1..rec.t.len()).map(|k| ((rec.pose_ref[k][2] - rec.pose[k][2]) - third_order_response(&poles, height, rec.t[k])).abs()).fold(0.0, f64::max);
+            assert!(designed < 0.025 * height, "{name}, ts {ts}: z off the designed response by {designed} m");
+            peaks.push(Vector6::from_fn(|d, _| rec.pose.iter().map(|x| (x[d] - p.home_pose[d]).abs()).fold(0.0, f64::max)));
+        }
+        lines.push(format!(
+            "{name}: z step {height} m: peak φ, θ {:.3e}, {:.3e} rad; ∂α/∂ż into φ, θ {:.1}, {:.1} 1/s² (into z {:.1})",
+            peaks[0][3],
+            peaks[0][4],
+            s[(3, 2)],
+            s[(4, 2)],
+            s[(2, 2)]
+        ));
+        for r in [3, 4] {
+            if s[(r, 2)].abs() < 1e-6 * s[(2, 2)].abs() {
+                assert!(peaks[0][r] < 1e-7 * height, "{name}: DOF {r} moves by {} on a z step", peaks[0][r]);
+            } else if s[(r, 2)].abs() > 0.1 * s[(2, 2)].abs() {
+                per_stiffness.push((name, r, peaks[0][r] / s[(r, 2)].abs()));
+                assert!((peaks[1][r] / peaks[0][r] - 0.5).abs() < 0.02, "{name}: DOF {r}: {} at 0.5 ms, {} at 1 ms", peaks[1][r], peaks[0][r]);
+            }
+        }
+    }
+    eprintln!("{}", lines.join("\n"));
+    assert!(per_stiffness.len() >= 3, "{per_stiffness:?}");
+    let c0 = per_stiffness[0].2;
+    for (name, r, c) in &per_stiffness {
+        assert!((c / c0 - 1.0).abs() < 0.02, "{name}: DOF {r}: peak per ∂α/∂ż {c:e}, first {c0:e}: {per_stiffness:?}");
+    }
+}
+
+#[test]
+fn redundant_legs_turn_the_per_leg_friction_error_into_table_moments() {
+    // RMNPTV with Hahn's chambers and no friction: FL-RMNP's design model but for the viscous
+    // D_k ż_i that the law cancels and the legs do not have. Each leg's force error D_k ż_i
+    // reaches the table as M0⁻¹ J_t6ᵀ D_k J_t6 v0 (an acceleration), so the error of the
+    // third-order loop is about D_k M0⁻¹ J_t6ᵀ J_t6 ÿ_d / K1 per DOF at the earthquake's low
+    // frequencies: the seventh and eighth legs add their error and turn the translations into
+    // moments on the light table
+    let options = PlantOptions { chambers: Some(ChamberFormulation::Hahn), friction: Some(servohex::actuator::FrictionLaw::Off), end_stops: Some(false) };
+    let mut lines = Vec::new();
+    let mut q = Vec::new();
+    for name in ["hahn-map", "hahn-map-7", "hahn-map-8"] {
+        let (cfg, p) = preset(name);
+        let quake = earthquake(&p);
+        let r = fl_rmnp_run(name, "RMNPTV", &options, &|_| {}, &quake, 16.0, cfg.simulation.sample_time);
+        let measured = integral_error(&r);
+        let k1 = control::FlRmnp::new(cfg.validated().unwrap(), &p).unwrap().gains().0;
+        let d = servohex::mechanics::rm_dynamics(&p, &p.home_pose, &Vector6::zeros()).unwrap();
+        let g = d.mass.cholesky().unwrap().solve(&(d.jacobian.transpose() * d.jacobian)) * cfg.friction.viscous;
+        let rec = &r.recording;
+        let dt = rec.t[1] - rec.t[0];
+        let predicted = rec.acceleration_ref.iter().fold(Vector6::zeros(), |s, a| s + (g * a).component_div(&k1).abs() * dt);
+        let (q_meas, q_pred) = (6.0 / measured.sum(), 6.0 / predicted.sum());
+        lines.push(format!(
+            "{name}: q_x {q_meas:.0}, predicted {q_pred:.0}; ∫|e| φ, θ {:.3e}, {:.3e} rad s, predicted {:.3e}, {:.3e}",
+            measured[3], measured[4], predicted[3], predicted[4]
+        ));
+        assert!((q_meas / q_pred - 1.0).abs() < 0.3, "{name}: q_x {q_meas}, predicted {q_pred}");
+        for k in [3, 4] {
+            assert!((measured[k] / predicted[k] - 1.0).abs() < 0.3, "{name}: DOF {k}: ∫|e| {}, predicted {}", measured[k], predicted[k]);
+        }
+        q.push(q_meas);
+    }
+    eprintln!("{}", lines.join("\n"));
+    // the rotations dominate on the redundant tables: q_x falls to less than half
+    assert!(q[1] < 0.5 * q[0] && q[2] < 0.5 * q[0], "q_x on 6, 7, 8 legs: {q:?}");
 }
