@@ -5,10 +5,11 @@ import dataclasses
 import json
 import math
 
+import numpy as np
 import pytest
 
 import servohex as sx
-from servohex.bench import BenchRow, bench, cost_order
+from servohex.bench import SETTINGS, BenchRow, bench, cost_order
 from servohex.cli import main
 
 
@@ -68,3 +69,58 @@ def test_bench_command_writes_markdown_and_json_with_the_cost_order(tmp_path):
     report = (tmp_path / "bench.md").read_text()
     assert "| controller step | PD |" in report
     assert cost_order([BenchRow(**r) for r in record["rows"]]).line() in report
+
+
+def test_mujoco_model_of_the_geometry_is_the_nm_mechanism():
+    pytest.importorskip("mujoco")
+    from servohex.bench import mujoco_model, mujoco_table_acceleration
+
+    platform = sx.Platform(sx.load("hahn-map"))
+    model = mujoco_model(platform.geometry())
+    # 13 bodies and the world; 6 x (2 hinges + 1 slide) + the table's free joint; 6 ball ties
+    assert (model.nbody, model.nv, model.neq) == (14, 24, 6)
+    forces = platform.static_leg_forces(platform.home_pose) + np.array([30.0, -20.0, 10.0, 0.0, 40.0, -50.0])
+    nm = platform.forward_dynamics(platform.home_pose, np.zeros(6), forces)
+    mj = mujoco_table_acceleration(model, forces)
+    # the table accelerates by 0.2-5 m/s^2 (rad/s^2); MuJoCo's stiff soft ties leave < 1e-3 of it
+    assert np.abs(nm).max() > 1.0
+    np.testing.assert_allclose(mj, nm, atol=2e-3)
+    with pytest.raises(ValueError, match="UPS legs only"):
+        mujoco_model(sx.Platform(sx.load("nanua-hydraulic")).geometry())
+
+
+def test_bench_peers_reports_every_target_as_a_ratio_of_the_same_run(tmp_path):
+    pytest.importorskip("mujoco")
+    args = ["bench", "--peers", "--accuracy", "--repeat", "1", "--batch", "200", "--sim-seconds", "0.05", "--many-runs", "2", "--out", str(tmp_path)]
+    assert main(args) == 0
+    record = json.loads((tmp_path / "bench.json").read_text())
+    rows = {r["name"]: r for r in record["rows"]}
+    for r in rows.values():
+        assert math.isfinite(r["median"]) and 0 < r["low"] <= r["median"] <= r["high"], r
+    assert rows["NM forward dynamics"]["target"] == 0.5e-6
+    assert rows["NMNPLV + PD, one simulated second"]["target"] == 8e-3
+    assert rows["NMHY + FORCE (proportional valve), one simulated second"]["target"] == 15e-3
+    ratios = {q["name"]: q for q in record["ratios"]}
+    loop = ratios["NMNPLV second / mj_step second"]
+    assert loop["target"] == 0.2 and isinstance(loop["met"], bool)
+    assert loop["value"] == pytest.approx(rows["NMNPLV + PD, one simulated second"]["median"] / rows["MuJoCo mj_step, one simulated second"]["median"])
+    many = ratios["simulate_many runs per second, 2 threads / 1 thread"]
+    assert many["target"] == 1.8 and many["at_least"] is True
+    report = (tmp_path / "bench.md").read_text()
+    assert "| NMNPLV second / mj_step second |" in report
+    # every integrator setting on both loops, each loop's first row the reference itself
+    accuracy = record["accuracy"]
+    assert [a["setting"] for a in accuracy] == 2 * ["Dormand–Prince 1e-10 (reference)", *(name for name, _ in SETTINGS)]
+    assert {a["loop"] for a in accuracy} == {"NMNPLV + PD", "NMHY + FORCE"}
+    assert [a["deviation"] for a in accuracy if a["setting"].endswith("(reference)")] == [0.0, 0.0]
+    assert all(a["deviation"] > 0 and a["evaluations"] > 0 for a in accuracy if not a["setting"].endswith("(reference)"))
+    assert "| NMHY + FORCE | RK4 × 1 |" in report
+
+
+def test_peers_rejects_bad_arguments():
+    from servohex.bench import peers
+
+    with pytest.raises(ValueError, match="many_runs"):
+        peers(many_runs=1)
+    with pytest.raises(ValueError, match="sim_seconds"):
+        peers(sim_seconds=1e-4)

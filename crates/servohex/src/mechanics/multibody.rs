@@ -75,8 +75,7 @@ use super::reduced::{gravity_vector, rm_terms};
 use super::Dynamics;
 use crate::config::LegType;
 use crate::error::{Error, Result};
-use crate::geometry::MAX_LEGS;
-use crate::geometry::{c, skew};
+use crate::geometry::{c, MAX_LEGS};
 use crate::kinematics::leg::UNIVERSAL_JOINT_MIN_SINE;
 use crate::kinematics::InverseKinematics;
 use crate::platform::Platform;
@@ -181,7 +180,7 @@ impl<T: RealField + Copy> UniversalJoint<T> {
 
 /// Motion of leg `i` with table joint arm A a_i = `arm`, unit vector `u` and length `l`, for
 /// table velocity ṙ = `rdot`, ω_0 in R = `w0` and table rotation `a`.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn leg_motion<T: RealField + Copy>(
     platform: &Platform,
@@ -296,7 +295,7 @@ fn w_transpose<T: RealField + Copy>(kappa: T, inv_l: T, t: &Vector3<T>) -> Vecto
 /// M_SS = m I + Wᵀ h̃ − h̃ W + Wᵀ J W,  τ = J α + ω × J ω + h × β,
 /// F = m β + α × h + ω × (ω × h),  bias = F + Wᵀ τ,  weight = m g + Wᵀ (h_w × g),
 /// with ω, α, β, g in the body frame.
-#[inline]
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn local_terms<T: RealField + Copy>(
     b: &LocalBody<T>,
@@ -331,6 +330,15 @@ fn local_terms<T: RealField + Copy>(
     let bias = force + w_transpose(kappa, inv_l, &torque);
     let weight = g * m + w_transpose(kappa, inv_l, &b.weight_moment.cross(g));
     LocalTerms { mass, bias, weight, torque }
+}
+
+/// R S Rᵀ for a symmetric S: R S once, then the six distinct entries of (R S) Rᵀ.
+#[inline(always)]
+fn rotated<T: RealField + Copy>(r: &Matrix3<T>, s: &Matrix3<T>) -> Matrix3<T> {
+    let rs = r * s;
+    let e = |i: usize, j: usize| rs[(i, 0)] * r[(j, 0)] + rs[(i, 1)] * r[(j, 1)] + rs[(i, 2)] * r[(j, 2)];
+    let (a01, a02, a12) = (e(0, 1), e(0, 2), e(1, 2));
+    Matrix3::new(e(0, 0), a01, a02, a01, e(1, 1), a12, a02, a12, e(2, 2))
 }
 
 /// NM at (p0, v0): M, q_G, q_W (Hahn eq. 1b, Hahn eq. 2c, Hahn eq. 2d, Hahn eq. 2e) and J_t6.
@@ -374,7 +382,7 @@ pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKin
                 weight_moment: housing.first_moment + piston.first_moment,
             };
             let t = local_terms(&body, kappa_h, inv_l, &to_h(&lm.housing_omega), &to_h(&lm.housing_bias), &to_h(&lm.top_bias), &to_h(&g));
-            (hf * t.mass * hf.transpose(), hf * t.bias, hf * t.weight)
+            (rotated(&hf, &t.mass), hf * t.bias, hf * t.weight)
         } else {
             let zero = T::zero();
             let hb = LocalBody { mass: zero, first_moment: Vector3::zeros(), inertia: housing.inertia, weight_moment: housing.first_moment };
@@ -403,12 +411,22 @@ pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKin
             let m_h = (hx * a00 + hy * a01) * hx.transpose() + hxy * hy.transpose();
             (m_h + pf * tp.mass * pf.transpose(), hx * th.bias.x + hy * th.bias.y + pf * tp.bias, hx * th.weight.x + hy * th.weight.y + pf * tp.weight)
         };
-        // Leg Jacobian rows: Ṡ = [I, X] (ṙ, ω), X = −skew(arm).
-        let x = -skew(&leg.arm);
-        let m_ss_x = m_ss * x;
+        // Leg Jacobian rows: Ṡ = [I, X] (ṙ, ω), X = −skew(arm). rᵀ X = (arm × r)ᵀ for any row r,
+        // and Xᵀ Y = skew(arm) Y has the columns arm × Y e_k: six cross products instead of two
+        // general 3×3 products (the same products and sums, without the zeros of X).
+        let arm = leg.arm;
+        let m_ss_x = Matrix3::from_rows(&[
+            arm.cross(&m_ss.row(0).transpose()).transpose(),
+            arm.cross(&m_ss.row(1).transpose()).transpose(),
+            arm.cross(&m_ss.row(2).transpose()).transpose(),
+        ]);
         m_tt += m_ss;
         m_tr += m_ss_x;
-        m_rr += x.transpose() * m_ss_x;
+        m_rr += Matrix3::from_columns(&[
+            arm.cross(&m_ss_x.column(0).into_owned()),
+            arm.cross(&m_ss_x.column(1).into_owned()),
+            arm.cross(&m_ss_x.column(2).into_owned()),
+        ]);
         q_t += f_s;
         q_r += leg.arm.cross(&f_s);
         f_t += g_s;
