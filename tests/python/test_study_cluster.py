@@ -58,9 +58,8 @@ def test_a_worker_killed_mid_study_loses_no_run_and_repeats_none(tmp_path):
     ids = [r["run_id"] for r in rows]
     assert len(ids) == len(set(ids)) == 12
     assert sorted(ids) == sorted(r["run_id"] for r in Catalogue(tmp_path / "local").rows())
-    # runs went to both workers, and the run the victim had was finished by another process
-    workers = {r["worker"] for r in rows}
-    assert len(workers) >= 2
+    # the run the victim had was finished by another process (the victim may have finished
+    # none before it died: which worker took which run is the scheduler's and the load's)
     lost = [r for r in rows if any(r["run_id"] in key for key in killed["running"])]
     assert lost and all(r["worker"] != f"{r['worker'].split(':')[0]}:{killed['pid']}" for r in lost)
     assert rows_of(tmp_path / "dask") == rows_of(tmp_path / "local")
