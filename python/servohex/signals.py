@@ -356,7 +356,7 @@ def synthetic_ground_motion(
     representation up to ``max_frequency`` (Hz) with a fixed seed, times a Jennings envelope:
     (t/rise)² up to ``rise`` (s), 1 up to ``strong_end`` (s), exp(-decay (t - strong_end))
     after; ``record_length`` s at ``record_dt`` s, scaled to the peak
-    ``peak_ground_acceleration`` (m/s², default 0.3 g).
+    ``peak_ground_acceleration`` (m/s², default 0.3 g; 1e-9 to 1e6).
     """
     values = dict(locals())
     component = _integer(values.pop("component"), "component")

@@ -259,6 +259,20 @@ fn earthquake_from_an_at2_file() {
 }
 
 #[test]
+fn a_record_of_round_off_is_refused_not_scaled_to_nan() {
+    // a synthetic record at a subnormal peak has no shape left: refused where it is made
+    let tiny = SyntheticParams { peak_acceleration: 2.2e-309, ..Default::default() };
+    let err = synthetic_ground_motion(&tiny, 0).err().expect("a subnormal peak").to_string();
+    assert!(err.contains("earthquake.synthetic.peak_acceleration") && err.contains("1e-9"), "{err}");
+    // a record (from a file) whose motion is round-off: its scale to the limits is not finite
+    let at_floor = synthetic_ground_motion(&SyntheticParams::default(), 0).unwrap();
+    let faint = GroundMotion { acceleration: at_floor.acceleration.iter().map(|a| a * 1e-310).collect(), ..at_floor };
+    let p = EarthquakeParams { source: EarthquakeSource::Records([Some(faint), None, None]), ..Default::default() };
+    let err = Earthquake::new(home(), p).err().expect("a record of round-off").to_string();
+    assert!(err.contains("too small to scale") || err.contains("no motion left"), "{err}");
+}
+
+#[test]
 fn bad_parameters_are_errors_naming_the_field() {
     let cases: Vec<(EarthquakeParams, &str)> = vec![
         (EarthquakeParams { band: [2.0, 1.0], ..Default::default() }, "earthquake.band[1]"),

@@ -44,7 +44,9 @@ use super::at2::MAX_RECORD_STEP;
 use super::blend::window;
 use super::fft::{fft, signed_index};
 use super::jet::Jet;
-use super::limits::{home_pose, in_range, positive, show, time_span, MAX_ACCELERATION, MAX_DURATION, MAX_FREQUENCY, MAX_POSITION, MAX_SAMPLES, MIN_TIME};
+use super::limits::{
+    home_pose, in_range, positive, show, time_span, MAX_ACCELERATION, MAX_DURATION, MAX_FREQUENCY, MAX_POSITION, MAX_SAMPLES, MIN_PEAK_ACCELERATION, MIN_TIME,
+};
 use super::tabulated::Tabulated;
 use super::{ensure, Reference, Signal};
 use crate::error::{Error, Result};
@@ -149,7 +151,7 @@ pub fn synthetic_ground_motion(p: &SyntheticParams, component: usize) -> Result<
     in_range(&name("filter_damping"), p.filter_damping, MIN_DAMPING, MAX_DAMPING, "")?;
     time_span(&name("rise"), p.rise)?;
     positive(&name("decay"), p.decay, 1.0 / MIN_TIME, "1/s")?;
-    positive(&name("peak_acceleration"), p.peak_acceleration, MAX_ACCELERATION, "m/s²")?;
+    in_range(&name("peak_acceleration"), p.peak_acceleration, MIN_PEAK_ACCELERATION, MAX_ACCELERATION, "m/s²")?;
     let nyquist = 0.5 / p.dt;
     ensure(
         p.max_frequency > 0.0 && p.max_frequency < nyquist && p.max_frequency <= MAX_FREQUENCY,
@@ -553,6 +555,16 @@ fn process(home: Vector6<f64>, records: &[Option<GroundMotion>; 3], p: &Earthqua
             )));
         }
         let (kd, ka) = (dl / dmax, al / amax);
+        if !(kd.is_finite() && ka.is_finite()) {
+            return Err(Error::Argument(format!(
+                "earthquake: the {} record '{}' is too small to scale to its limits (peak displacement {} m, peak acceleration \
+                 {} m/s² after processing): scale the record up, or set its displacement_limit or acceleration_limit to 0",
+                ["x", "y", "z"][i],
+                rec.name,
+                show(dmax),
+                show(amax)
+            )));
+        }
         (scale[i], binding[i]) = if kd <= ka { (kd, BindingLimit::Displacement) } else { (ka, BindingLimit::Acceleration) };
     }
     for i in 0..3 {

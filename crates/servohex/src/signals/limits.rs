@@ -12,6 +12,7 @@
 //! | positions, offsets, radii, amplitudes, home coordinates | \|x\| ≤ [`MAX_POSITION`] = 10 m or rad |
 //! | velocities | \|v\| ≤ [`MAX_VELOCITY`] = 10³ m/s or rad/s |
 //! | accelerations (commanded or of the ground) | \|a\| ≤ [`MAX_ACCELERATION`] = 10⁶ m/s² or rad/s² |
+//! | the peak a synthetic ground motion is scaled to | ≥ [`MIN_PEAK_ACCELERATION`] = 10⁻⁹ m/s² |
 //! | jerks | \|j\| ≤ [`MAX_JERK`] = 10⁹ m/s³ or rad/s³ |
 //! | frequencies | ≤ [`MAX_FREQUENCY`] = 10⁴ Hz |
 //! | samples of a trajectory or a record, grid points of a signal | ≤ [`MAX_SAMPLES`] = 10⁶ |
@@ -38,6 +39,10 @@ pub const MAX_VELOCITY: f64 = 1e3;
 /// Largest acceleration: of a tabulated sample, of a sweep, of an earthquake limit, of a
 /// ground-motion sample (m/s² or rad/s²).
 pub const MAX_ACCELERATION: f64 = 1e6;
+/// Smallest peak of a synthetic ground acceleration (m/s²): below a nano-g no instrument
+/// records motion, and a record scaled to round-off (subnormal numbers) has no shape left to
+/// scale back up to the earthquake's limits.
+pub const MIN_PEAK_ACCELERATION: f64 = 1e-9;
 /// Largest jerk of a tabulated sample (m/s³ or rad/s³).
 pub const MAX_JERK: f64 = 1e9;
 /// Largest frequency (Hz).
