@@ -262,7 +262,7 @@ fn earthquake_from_an_at2_file() {
 fn a_record_of_round_off_is_refused_not_scaled_to_nan() {
     // a synthetic record at a subnormal peak has no shape left: refused where it is made
     let tiny = SyntheticParams { peak_acceleration: 2.2e-309, ..Default::default() };
-    let err = synthetic_ground_motion(&tiny, 0).err().expect("a subnormal peak").to_string();
+    let err = synthetic_ground_motion(&tiny, 0).expect_err("a subnormal peak").to_string();
     assert!(err.contains("earthquake.synthetic.peak_acceleration") && err.contains("1e-9"), "{err}");
     // a record (from a file) whose motion is round-off: its scale to the limits is not finite
     let at_floor = synthetic_ground_motion(&SyntheticParams::default(), 0).unwrap();
