@@ -1,3 +1,5 @@
+import signal
+
 import numpy as np
 import pytest
 
@@ -46,3 +48,13 @@ def hahn_runs():
     ball = {c.label: dict(c.arguments) for c in compare.cases(cfg, signals=["ball"], controllers=list(quake), plant="NMNPLV")}
     keys = [("earthquake", c) for c in quake] + [("ball", c) for c in ball]
     return dict(zip(keys, sx.simulate_many([*quake.values(), *ball.values()]), strict=True))
+
+
+@pytest.fixture
+def ctrl_c():
+    """Ctrl-C raises KeyboardInterrupt during the test, as in a terminal, also where the tests
+    were started with SIGINT ignored (a background job of a non-interactive shell inherits
+    SIG_IGN, and Python then installs no handler of its own)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)

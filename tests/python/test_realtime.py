@@ -186,7 +186,7 @@ def test_a_bad_option_is_an_argument_error_naming_it(hahn, options, named):
     assert named in str(err.value)
 
 
-def test_ctrl_c_stops_the_run_with_its_partial_result_and_report(hahn):
+def test_ctrl_c_stops_the_run_with_its_partial_result_and_report(hahn, ctrl_c):
     timer = threading.Timer(0.2, _thread.interrupt_main)
     timer.start()
     with pytest.raises(KeyboardInterrupt) as err:

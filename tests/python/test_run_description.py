@@ -101,7 +101,7 @@ def test_a_bad_run_in_simulate_many_is_named_before_any_run_starts() -> None:
     assert any("run 1" in note for note in getattr(err.value, "__notes__", []))
 
 
-def test_ctrl_c_stops_a_long_run_and_keeps_its_partial_result() -> None:
+def test_ctrl_c_stops_a_long_run_and_keeps_its_partial_result(ctrl_c: None) -> None:
     main = threading.main_thread().ident
     assert main is not None
     timer = threading.Timer(0.5, lambda: signal.pthread_kill(main, signal.SIGINT))
