@@ -54,7 +54,9 @@ def hahn_runs():
 def ctrl_c():
     """Ctrl-C raises KeyboardInterrupt during the test, as in a terminal, also where the tests
     were started with SIGINT ignored (a background job of a non-interactive shell inherits
-    SIG_IGN, and Python then installs no handler of its own)."""
+    SIG_IGN, and Python then installs no handler of its own). A process the test starts gets
+    SIGINT's default action (exec resets a handled signal, not an ignored one) and so handles
+    it too."""
     old = signal.signal(signal.SIGINT, signal.default_int_handler)
     yield
     signal.signal(signal.SIGINT, old)

@@ -58,7 +58,7 @@ class Interrupts:
         return self.real(runs, **kw)
 
 
-def test_sigint_to_reproduce_then_resume_gives_the_summary_of_an_uninterrupted_run(tmp_path):
+def test_sigint_to_reproduce_then_resume_gives_the_summary_of_an_uninterrupted_run(tmp_path, ctrl_c):
     reference = tmp_path / "reference"
     reproduce.hahn2005(reference, signals=["circle"], controllers=CONTROLLERS)
     out = tmp_path / "study"

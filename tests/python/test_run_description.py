@@ -116,7 +116,7 @@ def test_ctrl_c_stops_a_long_run_and_keeps_its_partial_result(ctrl_c: None) -> N
     assert len(result.t) > 0 and np.isfinite(result.pose).all()
 
 
-def test_servohex_run_interrupted_writes_the_partial_result_and_exits_130(tmp_path: Path) -> None:
+def test_servohex_run_interrupted_writes_the_partial_result_and_exits_130(tmp_path: Path, ctrl_c: None) -> None:
     out = tmp_path / "run"
     proc = subprocess.Popen(
         [

@@ -359,7 +359,7 @@ def test_the_command_line(tmp_path):
     assert bad.returncode == 1 and bad.stderr.count("\n") == 1 and "holds no study" in bad.stderr
 
 
-def test_ctrl_c_keeps_the_finished_runs_and_the_same_command_finishes(tmp_path):
+def test_ctrl_c_keeps_the_finished_runs_and_the_same_command_finishes(tmp_path, ctrl_c):
     import signal
     import time
 
