@@ -184,3 +184,31 @@ fn output_leg_accelerations_are_the_rate_of_the_leg_velocities() {
         assert!((o.z_ddot - fd).amax() < 1e-6 * scale, "{name}: z̈ {:?} vs FD {:?}", o.z_ddot, fd);
     }
 }
+
+#[test]
+fn the_rates_from_a_samples_outputs_are_the_rates_to_the_last_bit() {
+    // a moving state (table velocity, spools open, pistons at their own positions) observed
+    // under one command and integrated under another, as a sample does
+    for (preset, names) in [("hahn-map", vec!["NMNPLV", "NMNPTV", "RMNPLV", "RMNPTV", "RMNP"]), ("nanua-hydraulic", vec!["NMHY", "RMHY"])] {
+        let cfg = Config::preset(preset).unwrap();
+        for name in names {
+            for valve in [HydraulicValveKind::Servovalve, HydraulicValveKind::Proportional] {
+                let p = plant::build(&cfg, name, valve).unwrap();
+                let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
+                let mut x = p.equilibrium(&home).unwrap();
+                let full = p.full_command();
+                let before = LegVector::from_fn(|i, _| if i < p.n_legs() { 0.3 * full * (i as f64 - 2.5) / 2.5 } else { 0.0 });
+                run(p.as_ref(), &mut x, before, 0.02, 2.5e-4);
+                assert!(x.fixed_rows::<6>(6).amax() > 1e-3, "{name}: the table moves");
+                let outputs = p.outputs(&x, &before).unwrap();
+                let after = -before * 0.7;
+                let (mut direct, mut reused) = (State::zeros(), State::from_element(f64::NAN));
+                p.rhs(&x, &after, &mut direct).unwrap();
+                p.rhs_at_outputs(&x, &after, &outputs, &mut reused).unwrap();
+                for j in 0..p.n_states() {
+                    assert_eq!(direct[j].to_bits(), reused[j].to_bits(), "{name}: entry {j}: {} against {}", direct[j], reused[j]);
+                }
+            }
+        }
+    }
+}

@@ -376,6 +376,20 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         self.outputs_at(x, u)
     }
 
+    /// The leg forces are the chamber pressures', the friction's and the end stops' (Hahn
+    /// eq. 16), none of them the command's: ṗ0 and v̇0 are the outputs', and only the actuator
+    /// rates are evaluated under `u`, at the outputs' z and ż.
+    fn rhs_at_outputs(&self, x: &State, u: &LegVector<f64>, outputs: &Outputs, dx: &mut State) -> Result<()> {
+        dx.fixed_rows_mut::<6>(0).copy_from(&outputs.pose_rate);
+        dx.fixed_rows_mut::<6>(6).copy_from(&outputs.velocity_rate);
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            let xa = &x.as_slice()[o..o + A::N_STATES];
+            self.actuator.rates_on_side(xa, outputs.z[i], outputs.z_dot[i], u[i], SpoolSide::Extend, &mut dx.as_mut_slice()[o..o + A::N_STATES]);
+        }
+        Ok(())
+    }
+
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         self.rate(x, u, side_at_zero, dx)
     }

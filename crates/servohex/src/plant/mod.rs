@@ -132,6 +132,13 @@ pub trait Plant: Send + Sync {
     fn rhs(&self, x: &State, u: &LegVector<f64>, dx: &mut State) -> Result<()>;
     /// Outputs at (x, u).
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs>;
+    /// ẋ = f(x, u) where `outputs` are this plant's outputs at x under some command (a sample's
+    /// outputs, observed under the command held before it): a plant whose table motion does not
+    /// depend on the command reuses them and evaluates only what does. The default is
+    /// [`Plant::rhs`]; an override gives its result to the last bit.
+    fn rhs_at_outputs(&self, x: &State, u: &LegVector<f64>, _outputs: &Outputs, dx: &mut State) -> Result<()> {
+        self.rhs(x, u, dx)
+    }
     /// [`Plant::rhs`] in dual numbers: the rates with their derivative along the direction
     /// that the dual parts of x and u carry (forward-mode AD, exact). At a centred spool the
     /// valve flows have a kink; `side_at_zero` picks the branch the derivative follows

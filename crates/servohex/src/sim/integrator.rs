@@ -35,16 +35,36 @@ pub struct Rk4 {
 impl Rk4 {
     /// Advances `x` from `t0` to `t1` in `substeps` equal steps.
     pub fn integrate<const N: usize>(&self, ode: &mut impl Ode<N>, t0: f64, t1: f64, x: &mut SVector<f64, N>, stats: &mut IntegratorStats) -> Result<()> {
+        self.integrate_from(ode, t0, t1, x, None, stats)
+    }
+
+    /// [`Rk4::integrate`] with f(t0, x) given as `first` when the caller has it (it is then
+    /// not evaluated again, nor counted).
+    pub fn integrate_from<const N: usize>(
+        &self,
+        ode: &mut impl Ode<N>,
+        t0: f64,
+        t1: f64,
+        x: &mut SVector<f64, N>,
+        first: Option<&SVector<f64, N>>,
+        stats: &mut IntegratorStats,
+    ) -> Result<()> {
         let h = (t1 - t0) / self.substeps as f64;
         let (mut k1, mut k2, mut k3, mut k4) = (SVector::zeros(), SVector::zeros(), SVector::zeros(), SVector::zeros());
         for s in 0..self.substeps {
             let t = t0 + h * s as f64;
-            ode.rhs(t, x, &mut k1)?;
+            match first {
+                Some(f) if s == 0 => k1 = *f,
+                _ => {
+                    ode.rhs(t, x, &mut k1)?;
+                    stats.evaluations += 1;
+                }
+            }
             ode.rhs(t + 0.5 * h, &(*x + k1 * (0.5 * h)), &mut k2)?;
             ode.rhs(t + 0.5 * h, &(*x + k2 * (0.5 * h)), &mut k3)?;
             ode.rhs(t + h, &(*x + k3 * h), &mut k4)?;
             *x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
-            stats.evaluations += 4;
+            stats.evaluations += 3;
             stats.accepted += 1;
         }
         Ok(())
@@ -102,10 +122,28 @@ impl DormandPrince {
     /// Advances `x` from `t0` to `t1` with error control; the last step lands on `t1`. More
     /// than [`MAX_STEPS`] steps (accepted and rejected) are an error, not a hang.
     pub fn integrate<const N: usize>(&mut self, ode: &mut impl Ode<N>, t0: f64, t1: f64, x: &mut SVector<f64, N>, stats: &mut IntegratorStats) -> Result<()> {
+        self.integrate_from(ode, t0, t1, x, None, stats)
+    }
+
+    /// [`DormandPrince::integrate`] with f(t0, x) given as `first` when the caller has it.
+    pub fn integrate_from<const N: usize>(
+        &mut self,
+        ode: &mut impl Ode<N>,
+        t0: f64,
+        t1: f64,
+        x: &mut SVector<f64, N>,
+        first: Option<&SVector<f64, N>>,
+        stats: &mut IntegratorStats,
+    ) -> Result<()> {
         let mut t = t0;
         let mut k: [SVector<f64, N>; 7] = [SVector::zeros(); 7];
-        ode.rhs(t, x, &mut k[0])?;
-        stats.evaluations += 1;
+        match first {
+            Some(f) => k[0] = *f,
+            None => {
+                ode.rhs(t, x, &mut k[0])?;
+                stats.evaluations += 1;
+            }
+        }
         let mut steps = 0usize;
         while t < t1 {
             steps += 1;

@@ -300,7 +300,7 @@ impl Stepper {
         self.result.t_reached = t;
         if self.k == self.last() {
             self.ended = true;
-        } else if let Err(e) = self.hold(plant, t) {
+        } else if let Err(e) = self.hold(plant, t, &o.outputs) {
             return Err(self.fail(at(phase, t, e)));
         }
         self.k += 1;
@@ -330,14 +330,18 @@ impl Stepper {
         Ok(done)
     }
 
-    // x(t) => x(t + T_s) with u held, or the error (non-finite state at t + T_s)
-    fn hold(&mut self, plant: &dyn Plant, t: f64) -> Result<()> {
+    // x(t) => x(t + T_s) with u held, or the error (non-finite state at t + T_s); the first
+    // stage from the sample's outputs at x(t) (Plant::rhs_at_outputs)
+    fn hold(&mut self, plant: &dyn Plant, t: f64, outputs: &Outputs) -> Result<()> {
         let mut ode = Held { plant, u: self.u };
         let t1 = t + self.options.sample_time;
         let stats = &mut self.result.integrator;
+        let mut first = State::zeros();
+        plant.rhs_at_outputs(&self.x, &self.u, outputs, &mut first)?;
+        stats.evaluations += 1;
         match (&mut self.dp, self.options.integrator) {
-            (Some(dp), _) => dp.integrate(&mut ode, t, t1, &mut self.x, stats),
-            (None, Integrator::Rk4 { substeps }) => Rk4 { substeps }.integrate(&mut ode, t, t1, &mut self.x, stats),
+            (Some(dp), _) => dp.integrate_from(&mut ode, t, t1, &mut self.x, Some(&first), stats),
+            (None, Integrator::Rk4 { substeps }) => Rk4 { substeps }.integrate_from(&mut ode, t, t1, &mut self.x, Some(&first), stats),
             (None, _) => unreachable!("Dormand-Prince is built with the stepper"),
         }?;
         if let Some(j) = (0..plant.n_states()).find(|&j| !self.x[j].is_finite()) {
