@@ -16,7 +16,7 @@ use servohex::{Config, Platform};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    for (preset, name, substeps) in [("hahn-map", "NMNPLV", 4), ("hahn-map", "RMNPTV", 4), ("nanua-hydraulic", "NMHY", 8)] {
+    for (preset, name) in [("hahn-map", "NMNPLV"), ("hahn-map", "RMNPTV"), ("nanua-hydraulic", "NMHY")] {
         let cfg = Config::preset(preset).unwrap();
         let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
         let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
@@ -30,7 +30,13 @@ fn benches(c: &mut Criterion) {
         let mut dx = State::zeros();
         c.bench_function(&format!("plant/rhs_{name}"), |b| b.iter(|| p.rhs(black_box(&x), black_box(&u), &mut dx).unwrap()));
         let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
-        let opts = RunOptions { t_end: 1.0, sample_time: cfg.simulation.sample_time, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0 };
+        let opts = RunOptions {
+            t_end: 1.0,
+            sample_time: cfg.simulation.sample_time,
+            integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps },
+            decimation: 1,
+            settle: 0.0,
+        };
         let platform = Platform::new(&cfg).unwrap();
         let mut group = c.benchmark_group("plant");
         group.sample_size(10);
