@@ -142,6 +142,7 @@ def tracking(
     input leaves at rest (their motion is their error, in the errors figure) and says so in
     its title; the errors figure marks them in the row label. A motion or error below
     :data:`TINY` is written, not drawn."""
+    from matplotlib import rc_context
     from matplotlib.figure import Figure
     from matplotlib.ticker import FixedLocator, MaxNLocator, NullFormatter
 
@@ -161,7 +162,9 @@ def tracking(
     width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * rows
     fig = Figure(figsize=(width, height), dpi=80)
     fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, hspace=0.3, wspace=0.45)
-    axes = fig.subplots(rows, cols, squeeze=False)
+    # the tick label size and the grid as defaults of the new axes, not set axis by axis
+    with rc_context({"xtick.labelsize": "x-small", "ytick.labelsize": "x-small", "axes.grid": True, "grid.linewidth": 0.5, "grid.color": "0.85"}):
+        axes = fig.subplots(rows, cols, squeeze=False)
     span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
     # few ticks: creating a tick is most of the cost of drawing this figure
     ticks = FixedLocator([x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]])
@@ -171,8 +174,6 @@ def tracking(
             ax.set_xlim(*span)
             ax.xaxis.set_major_locator(ticks)
             ax.yaxis.set_major_locator(MaxNLocator(nbins=2))
-            ax.grid(True, lw=0.5, color="0.85")
-            ax.tick_params(labelsize="x-small")
             if r < rows - 1:
                 ax.xaxis.set_major_formatter(NullFormatter())
             if not errors and c > 1:
@@ -248,7 +249,11 @@ def spatial(
     n = len(labels)
     ncols = min(n, 4)
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(3.6 * ncols, 3.6 * nrows + 0.6), layout="constrained")
+    # fixed margins: the constrained layout engine measured every 3-D axis's ticks, a third
+    # of the figure's cost
+    width, height = 3.6 * ncols, 3.6 * nrows + 0.6
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(left=0.1 / width, right=1.0 - 0.6 / width, bottom=0.2 / height, top=1.0 - 0.8 / height, wspace=0.2, hspace=0.15)
     paths = {}
     for label in labels:
         run = runs[label]
@@ -299,7 +304,10 @@ def frequency_responses(
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
     labels = list(runs)
-    fig = Figure(figsize=(16.0, 6.5), layout="constrained")
+    # fixed margins (room for the legend below, the title above): the constrained layout
+    # engine measured every axis's ticks, a third of the figure's cost
+    fig = Figure(figsize=(16.0, 6.5))
+    fig.subplots_adjust(left=0.055, right=0.99, bottom=0.19, top=0.88, wspace=0.32, hspace=0.1)
     axes = fig.subplots(2, 6, sharex=True, squeeze=False)
     excited = np.zeros(6, dtype=bool)
     for j, label in enumerate(labels):
@@ -331,7 +339,7 @@ def frequency_responses(
     axes[1, 0].set_ylabel("phase (deg)")
     handles, names = next(((ax.get_legend_handles_labels()) for ax in axes[0] if ax.get_legend_handles_labels()[0]), ([], []))
     if handles:
-        fig.legend(handles, names, ncols=min(len(labels), 8), fontsize="small", loc="outside lower center")
+        fig.legend(handles, names, ncols=min(len(labels), 8), fontsize="small", loc="lower center")
     first = runs[labels[0]]
     fig.suptitle(
         title or f"{first.config.name}, {first.plant}: closed-loop frequency response per DOF, {first.signal.get('kind', 'signal')} (coherence ≥ {threshold:g})"
