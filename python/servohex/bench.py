@@ -300,8 +300,7 @@ PNEUMATIC_LOOP = ("hahn-map", "NMNPLV", "PD", None)
 HYDRAULIC_LOOP = ("nanua-hydraulic", "NMHY", "FORCE", "proportional")
 """The same for the hydraulic loop: Nanua's force control through the proportional valve."""
 MUJOCO_DT = 0.25e-3
-"""Time step of the MuJoCo runs (s): the reference of issue 19's target, the step of RK4 × 4 at
-the 1 ms sample (hahn-map's preset takes RK4 × 2, 0.5 ms, within the same micrometre)."""
+"""Time step of the MuJoCo runs (s): RK4 × 4 at the 1 ms sample evaluates the plant as often."""
 
 
 @dataclass(frozen=True)

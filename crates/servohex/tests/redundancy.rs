@@ -49,10 +49,6 @@ fn the_redundant_presets_are_hahn_map_with_legs_added() {
             rows.truncate(6);
         }
         (same.name, same.description) = (six.name.clone(), six.description.clone());
-        // the redundant presets keep RK4 at 0.25 ms: at 0.5 ms they leave 1e-6 m of the
-        // tight reference, the six-leg preset does not (docs/performance.md)
-        assert_eq!((cfg.simulation.substeps, six.simulation.substeps), (4, 2), "{name}");
-        same.simulation.substeps = six.simulation.substeps;
         assert_eq!(same, six, "{name}");
         // the six legs at mid-stroke at home, the added ones within 20 mm of it
         let z = inverse_kinematics(&p, &p.home_pose).unwrap().z;
