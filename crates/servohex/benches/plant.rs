@@ -11,9 +11,10 @@ use servohex::linear::{self, SpoolSlope};
 use servohex::plant::sensors::SensorChain;
 use servohex::plant::{self, State};
 use servohex::signals::{Circle, CircleParams};
-use servohex::sim::{simulate, Integrator, RunOptions};
+use servohex::sim::{simulate, Integrator, RunOptions, RunSpec};
 use servohex::{Config, Platform};
 use std::hint::black_box;
+use std::sync::atomic::AtomicBool;
 
 fn benches(c: &mut Criterion) {
     for (preset, name) in [("hahn-map", "NMNPLV"), ("hahn-map", "RMNPTV"), ("nanua-hydraulic", "NMHY")] {
@@ -50,6 +51,21 @@ fn benches(c: &mut Criterion) {
         });
         group.finish();
     }
+    // the hydraulic loop of issue 19's target: FORCE through the proportional valve
+    let cfg = Config::preset("nanua-hydraulic").unwrap();
+    let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
+    let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
+    let spec = RunSpec { controller: Some("FORCE".into()), t_end: Some(1.0), ..RunSpec::default() };
+    let mut group = c.benchmark_group("plant");
+    group.sample_size(10);
+    group.bench_function("one_second_force_NMHY_proportional", |b| {
+        b.iter(|| {
+            let r = spec.build(&cfg, &circle).unwrap().run(&circle, &AtomicBool::new(false));
+            assert!(r.error.is_none());
+            black_box(r.t_reached)
+        })
+    });
+    group.finish();
 }
 
 // A, B, C, D at the operating point (the plant built once); the closed loop adds the

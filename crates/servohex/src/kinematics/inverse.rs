@@ -51,7 +51,7 @@ pub struct InverseKinematics<T: RealField + Copy> {
 /// z = t_t(p0) with the leg vectors (Hahn eq. 3a). Fails for a pose outside the admissible values
 /// ([`check_pose_values`]) and if a leg has zero length; stroke limits are checked separately
 /// ([`super::check_pose`]).
-#[inline(always)]
+#[inline]
 pub fn inverse_kinematics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>) -> Result<InverseKinematics<T>> {
     check_pose_values("p0", p0)?;
     let (r, a) = split_pose(p0);
@@ -84,7 +84,6 @@ pub fn leg_geometry<T: RealField + Copy>(platform: &Platform, i: usize, r: &Vect
 
 /// J_t6(p0) with ż = J_t6 v0 (Hahn eq. 3a; Nanua eq. 1 with Hᵀ = J_t6 up to the order of the
 /// velocity components); rows ≥ n are zero.
-#[inline(always)]
 pub fn jacobian<T: RealField + Copy>(ik: &InverseKinematics<T>) -> LegMatrix<T> {
     let mut j = LegMatrix::zeros();
     for i in 0..ik.n {

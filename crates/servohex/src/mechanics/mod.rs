@@ -157,14 +157,13 @@ pub fn dynamics<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vec
 /// [`dynamics`] at the pose of the inverse kinematics `ik` (Hahn eq. 3a), for a caller that needs
 /// the leg vectors as well (a plant: J̇_t6 v0 of its outputs) and computes them once. Fails for
 /// an inadmissible velocity and where the model does.
-#[inline(always)]
 pub fn dynamics_at<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
     check_velocity_values("v0", v0)?;
     terms(platform, model, ik, v0)
 }
 
 /// The terms of `model` at the pose of `ik` and the velocity v0 (checked by the callers).
-#[inline(always)]
+#[inline]
 fn terms<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
     match model {
         Model::Nm => multibody::nm_terms(platform, ik, v0),

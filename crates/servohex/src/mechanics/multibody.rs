@@ -352,7 +352,6 @@ pub fn nm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0
 
 /// NM terms at the pose of `ik`; the velocity is checked by the caller
 /// ([`super::dynamics`]).
-#[inline(always)]
 pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
     let (legs, a) = (&ik.legs, ik.rotation);
     let mut out = rm_terms(platform, ik, v0);

@@ -49,7 +49,7 @@ pub(crate) fn gravity_vector<T: RealField + Copy>(platform: &Platform) -> Vector
 
 /// RM terms at the pose of `ik` (Hahn eq. 3a, Hahn eq. 7b): M0, q_G0, q_W0, J_t6 and z from the inverse
 /// kinematics, ż = J_t6 v0. The velocity is checked by the caller ([`super::dynamics`]).
-#[inline(always)]
+#[inline]
 pub(crate) fn rm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Dynamics<T> {
     let w = Vector3::new(v0[3], v0[4], v0[5]);
     let (mass, bias, weight) = table_terms(platform, &ik.rotation, &w);

@@ -172,7 +172,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
     /// the leg forces and v̇0. Mechanics and actuators meet as in Hahn eq. 16: each actuator sees
     /// z = t_t(p0) and ż, the mechanics the leg forces of the chamber pressures. Generic over
     /// the scalar: f64 simulates, [`Dual64`] differentiates ([`Plant::rhs_dual`]).
-    #[inline(always)]
+    #[inline]
     fn evaluate<T: PlantScalar>(
         &self,
         x: &SVector<T, MAX_STATES>,
@@ -210,7 +210,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
     }
 
     /// ẋ = f(x, u) in the scalar `T` ([`Plant::rhs`], [`Plant::rhs_dual`]).
-    #[inline(always)]
+    #[inline]
     fn rate<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>, side_at_zero: SpoolSide, dx: &mut SVector<T, MAX_STATES>) -> Result<()> {
         let p0 = x.fixed_rows::<6>(0).into_owned();
         let (_, _, v0_dot) = self.evaluate(x, &inverse_kinematics(&self.platform, &p0)?, u, side_at_zero, Some(dx))?;
