@@ -125,7 +125,8 @@ impl DormandPrince {
         self.integrate_from(ode, t0, t1, x, None, stats)
     }
 
-    /// [`DormandPrince::integrate`] with f(t0, x) given as `first` when the caller has it.
+    /// [`DormandPrince::integrate`] with f(t0, x) given as `first` when the caller has it (it is
+    /// then not evaluated again, nor counted).
     pub fn integrate_from<const N: usize>(
         &mut self,
         ode: &mut impl Ode<N>,
