@@ -39,7 +39,7 @@ impl Status {
     /// [`Error::Interrupted`] cannot occur; it would be a stopped run.
     pub fn of(e: &Error) -> Status {
         match e {
-            Error::Argument(_) => Status::Argument,
+            Error::Argument(_) | Error::UnstableStep { .. } => Status::Argument,
             Error::Config { .. } => Status::Config,
             Error::Pose(_) => Status::Pose,
             Error::ForwardKinematics(_) => Status::ForwardKinematics,

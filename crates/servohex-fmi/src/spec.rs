@@ -8,7 +8,7 @@ use servohex::control::{self, Controller};
 use servohex::kinematics::LegVector;
 use servohex::plant::{Measurements, Outputs, Plant, PlantOptions, SensorKind};
 use servohex::signals::{Reference, Signal};
-use servohex::sim::{IntegratorKind, Resolved, RunOptions, RunSpec};
+use servohex::sim::{stability, Integrator, IntegratorKind, Resolved, RunOptions, RunSpec};
 use servohex::{Config, Error, Result};
 use std::sync::Arc;
 
@@ -168,6 +168,11 @@ pub fn build(config: &Config, spec: &Spec) -> Result<Built> {
             // one stretch, two samples recorded (the run's recording is not the FMU's output)
             resolved.options = RunOptions { t_end: STRETCH_SAMPLES as f64 * ts, decimation: STRETCH_SAMPLES, settle: 0.0, ..resolved.options };
             resolved.options.check()?;
+            // the importer's first step would refuse an RK4 step that grows a mode at rest: the
+            // export refuses it already
+            if let Integrator::Rk4 { substeps } = resolved.options.integrator {
+                stability::check_rk4(run.plant.as_ref(), &run.plant.equilibrium(&home)?, &LegVector::zeros(), ts, substeps)?;
+            }
             Ok(Built::Plant(BuiltPlant { plant: Arc::from(run.plant), resolved }))
         }
         Kind::Controller => {

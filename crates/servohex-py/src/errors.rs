@@ -19,6 +19,13 @@ create_exception!(servohex, ForwardKinematicsError, ServohexError, "Forward kine
 create_exception!(servohex, MechanicsError, ServohexError, "A linear system of the mechanics is singular or not positive definite.");
 create_exception!(servohex, SimulationError, ServohexError, "A simulation stopped: the message names the time and what went wrong. Attribute: time (s).");
 create_exception!(servohex, ArgumentError, ServohexError, "An argument has the wrong size or an inadmissible value.");
+create_exception!(
+    servohex,
+    UnstableStepError,
+    ArgumentError,
+    "A fixed RK4 step would grow a mode of the plant at the start of the run. \
+     Attributes: substeps (asked for), least (the fewest that keep every mode, or None)."
+);
 
 create_exception!(servohex, FileError, ServohexError, "A file cannot be read or written, or its content is malformed. Attribute: path.");
 
@@ -48,6 +55,15 @@ pub fn to_py(e: Error) -> PyErr {
             err
         }
         Error::Argument(_) => ArgumentError::new_err(msg),
+        Error::UnstableStep { substeps, least, .. } => {
+            let err = UnstableStepError::new_err(msg);
+            Python::attach(|py| {
+                let v = err.value(py);
+                let _ = v.setattr("substeps", substeps);
+                let _ = v.setattr("least", least);
+            });
+            err
+        }
         Error::File { path, .. } => {
             let err = FileError::new_err(msg);
             Python::attach(|py| {
@@ -75,6 +91,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MechanicsError", py.get_type::<MechanicsError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("ArgumentError", py.get_type::<ArgumentError>())?;
+    m.add("UnstableStepError", py.get_type::<UnstableStepError>())?;
     m.add("FileError", py.get_type::<FileError>())?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! Plant right-hand sides (NMNPLV target ≤ 2.5 µs) and one simulated second under PD
 //! (target ≤ 20 ms wall, ≥ 50× real time) for every plant; the full-plant linearisation by
-//! forward-mode AD (`servohex::linear`), open loop and closed with a controller.
+//! forward-mode AD (`servohex::linear`), open loop and closed with a controller, and the check
+//! of RK4's step against the plant's modes at the start of a run (`servohex::sim::stability`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::Vector6;
@@ -11,7 +12,7 @@ use servohex::linear::{self, SpoolSlope};
 use servohex::plant::sensors::SensorChain;
 use servohex::plant::{self, State};
 use servohex::signals::{Circle, CircleParams};
-use servohex::sim::{simulate, Integrator, RunOptions, RunSpec};
+use servohex::sim::{simulate, stability, Integrator, RunOptions, RunSpec};
 use servohex::{Config, Platform};
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
@@ -78,14 +79,20 @@ fn linearisation(c: &mut Criterion) {
         let p = plant::build(&cfg, name, HydraulicValveKind::Servovalve).unwrap();
         let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
         let (x, u) = p.operating_point(&home).unwrap();
+        let ts = cfg.simulation.sample_time;
         if controller != "FL-RMNP" {
             group.bench_function(format!("open_{name}"), |b| {
                 b.iter(|| linear::linearize_plant(p.as_ref(), black_box(&x), black_box(&u), SpoolSlope::Mean).unwrap())
             });
+            // what every RK4 run pays before its first sample: A on both spool branches, its
+            // eigenvalues, the step checked against them
+            let substeps = cfg.simulation.substeps;
+            group.bench_function(format!("rk4_start_check_{name}"), |b| {
+                b.iter(|| stability::check_rk4(p.as_ref(), black_box(&x), black_box(&u), ts, substeps).unwrap())
+            });
         }
         let platform = Platform::new(&cfg).unwrap();
         let mut k = control::build(&cfg, &platform, controller).unwrap();
-        let ts = cfg.simulation.sample_time;
         group.bench_function(format!("closed_{name}_{controller}"), |b| {
             b.iter(|| linear::close_loop(p.as_ref(), k.as_mut(), ts, black_box(&x), black_box(&u), SpoolSlope::Mean).unwrap())
         });

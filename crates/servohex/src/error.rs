@@ -24,6 +24,12 @@ pub enum Error {
     /// An argument of a function has the wrong size or an inadmissible value.
     #[error("argument: {0}")]
     Argument(String),
+    /// A fixed RK4 step that would grow a mode of the plant at the start of a run
+    /// ([`crate::sim::stability`]): the substeps asked for and the fewest that keep every mode,
+    /// if any up to [`crate::sim::run::MAX_SUBSTEPS`] do. On the actuator bench, whose step is
+    /// its sample, `substeps` is 1 and `least` the divisor of its `dt` that would do.
+    #[error("integrator: {message}")]
+    UnstableStep { substeps: usize, least: Option<usize>, message: String },
     /// A file cannot be read or written, or its content is malformed: the path and what is wrong.
     #[error("file {path}: {message}")]
     File { path: String, message: String },

@@ -149,8 +149,8 @@ fn tv_spool_follows_the_command_and_lv_lags() {
 fn records_and_sampled_commands() {
     let cfg = hahn();
     let mut spec = BenchSpec::new(CommandSignal::Samples { dt: 0.01, values: vec![0.0, 0.5, -0.5] }, 0.05);
-    spec.dt = Some(1e-3);
-    spec.record_every = 10;
+    spec.dt = Some(5e-4);
+    spec.record_every = 20;
     let r = bench::run(&cfg, &spec).unwrap();
     assert_eq!(r.t.len(), 6);
     assert!((r.t[5] - 0.05).abs() < 1e-12);
@@ -284,4 +284,25 @@ fn a_piston_far_past_its_stop_ends_the_run() {
     }
     assert!(r.events.iter().any(|e| e.stop == Contact::Upper && e.entering));
     assert!(*r.z.last().unwrap() <= 0.2 * 1.1);
+}
+
+#[test]
+fn a_step_that_grows_the_friction_mode_at_rest_is_refused() {
+    // (d_k + F_S/v_ε)/m = 45040 N s/m / 11.2 kg = 4021 1/s at rest: a 1 ms step grows it (RK4's
+    // factor |R| = 5.1 per step, and the stick phases chatter), 0.5 ms does not
+    let cfg = hahn();
+    let mut spec = BenchSpec::new(CommandSignal::step(0.0, 0.3), 0.05);
+    spec.dt = Some(1e-3);
+    match bench::run(&cfg, &spec) {
+        Err(Error::UnstableStep { substeps: 1, least: Some(2), message }) => {
+            assert!(message.contains("dt = 1e-3 s") && message.contains("-4021 1/s") && message.contains("expected dt <= 6.596e-4 s"), "{message}")
+        }
+        other => panic!("{other:?}"),
+    }
+    spec.dt = Some(5e-4);
+    assert!(bench::run(&cfg, &spec).is_ok());
+    // a blocked piston has no friction mode
+    spec.dt = Some(1e-3);
+    spec.bench.blocked = true;
+    assert!(bench::run(&cfg, &spec).is_ok());
 }

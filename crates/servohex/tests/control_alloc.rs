@@ -1,5 +1,6 @@
 //! No controller allocates on the heap in its step: a counting global allocator watches
-//! 100 steps of each at a moving state.
+//! 100 steps of each at a moving state. It counts the test's own thread only: the harness's
+//! threads allocate when they like (output capture, the slow-test timer on a loaded machine).
 
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
@@ -9,15 +10,17 @@ use servohex::plant::{self, Measurements};
 use servohex::signals::{Circle, CircleParams, Signal};
 use servohex::{Config, Platform};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -47,11 +50,11 @@ fn controller_steps_do_not_allocate() {
         let m = Measurements::ideal(&p.outputs(&x, &LegVector::zeros()).unwrap());
         let mut c = control::build(&cfg, &platform, name).unwrap();
         let mut u = LegVector::zeros();
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = ALLOCATIONS.with(Cell::get);
         for (k, r) in refs.iter().enumerate() {
             c.step(1.0 + 0.01 * k as f64, &m, r, &mut u).unwrap();
         }
-        let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        let n = ALLOCATIONS.with(Cell::get) - before;
         assert_eq!(n, 0, "{name} allocated {n} times in 100 steps");
     }
 }

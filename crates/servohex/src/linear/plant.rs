@@ -57,9 +57,7 @@ fn columns(plant: &dyn Plant, x_c: &State, u_c: &LegVector<f64>, side: SpoolSide
     let (nx, nu) = (plant.n_states(), plant.n_legs());
     let mut dx = DualState::zeros();
     for k in directions {
-        let seed = |value: f64, at: usize| Dual64::new(value, if at == k { 1.0 } else { 0.0 });
-        let x = DualState::from_fn(|i, _| seed(x_c[i], i));
-        let u = LegVector::from_fn(|i, _| seed(u_c[i], nx + i));
+        let (x, u) = seeded(x_c, u_c, nx, k);
         plant.rhs_dual(&x, &u, side, &mut dx)?;
         let y = flatten(&plant.outputs_dual(&x, &u)?, nu);
         let (rates, outputs) = if k < nx { (&mut j.a, &mut j.c) } else { (&mut j.b, &mut j.d) };
@@ -74,6 +72,28 @@ fn columns(plant: &dyn Plant, x_c: &State, u_c: &LegVector<f64>, side: SpoolSide
         j.y = DVector::from_iterator(y.len(), y.iter().map(|v| v.re));
     }
     check_finite(plant, j)
+}
+
+// (x_c, u_c) as duals along direction k: states 0..nx, then inputs
+fn seeded(x_c: &State, u_c: &LegVector<f64>, nx: usize, k: usize) -> (DualState, LegVector<Dual64>) {
+    let seed = |value: f64, at: usize| Dual64::new(value, if at == k { 1.0 } else { 0.0 });
+    (DualState::from_fn(|i, _| seed(x_c[i], i)), LegVector::from_fn(|i, _| seed(u_c[i], nx + i)))
+}
+
+/// A = ∂f/∂x of `plant` at (x_c, u_c) on `side` alone (no inputs, no outputs): one
+/// [`Plant::rhs_dual`] per state. Entries are as computed, non-finite ones included.
+pub(crate) fn rate_jacobian(plant: &dyn Plant, x_c: &State, u_c: &LegVector<f64>, side: SpoolSide) -> Result<DMatrix<f64>> {
+    let nx = plant.n_states();
+    let mut a = DMatrix::zeros(nx, nx);
+    let mut dx = DualState::zeros();
+    for k in 0..nx {
+        let (x, u) = seeded(x_c, u_c, nx, k);
+        plant.rhs_dual(&x, &u, side, &mut dx)?;
+        for r in 0..nx {
+            a[(r, k)] = dx[r].eps;
+        }
+    }
+    Ok(a)
 }
 
 // a non-finite derivative names its entry: a law with an infinite slope at the point

@@ -390,6 +390,10 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         Ok(())
     }
 
+    fn has_derivatives(&self) -> bool {
+        true
+    }
+
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         self.rate(x, u, side_at_zero, dx)
     }

@@ -32,6 +32,7 @@ use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::platform::Platform;
 use nalgebra::Vector6;
+use num_dual::Dual64;
 
 /// What the bench mounts and how it starts; [`BenchSetup::default`]: leg 0, 10 kg load,
 /// horizontal, mid-stroke at rest, balanced pressures, LV valve, thermal chambers,
@@ -247,6 +248,16 @@ impl<A: BenchActuator> ActuatorBench<A> {
         let (f, e, m) = (&self.friction, &self.end_stop, self.mass);
         let friction = (f.viscous + f.static_force / f.smoothing_velocity) / m;
         self.actuator.fastest_rate(m).max(friction).max((e.stiffness / m).sqrt()).max(e.damping / m)
+    }
+
+    /// The rate of the friction mode at the start (1/s): (∂F_f/∂ż)/m at the start velocity
+    /// (forward-mode AD of [`friction::force`]; (d_k + F_S/v_ε)/m at rest), 0 for a blocked
+    /// piston.
+    pub fn friction_rate_at_start(&self) -> f64 {
+        if self.blocked {
+            return 0.0;
+        }
+        friction::force(&self.friction, Dual64::new(self.start[1], 1.0)).eps / self.mass
     }
 
     /// What the bench shows at state x and valve command u (V, A or m).

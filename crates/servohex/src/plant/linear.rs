@@ -301,6 +301,9 @@ impl Plant for LinearPlant {
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
         Ok(self.outputs_at(x, u))
     }
+    fn has_derivatives(&self) -> bool {
+        true
+    }
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, _side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         dx.fixed_rows_mut::<LMLP_DIM>(0).copy_from(&self.rate(x, u));
         Ok(())

@@ -146,6 +146,11 @@ pub trait Plant: Send + Sync {
     fn rhs_dual(&self, _x: &DualState, _u: &LegVector<Dual64>, _side_at_zero: SpoolSide, _dx: &mut DualState) -> Result<()> {
         Err(Error::Argument(format!("plant {} has no forward-mode derivative of its right-hand side", self.name())))
     }
+    /// Whether [`Plant::rhs_dual`] is implemented; the loop then checks RK4's stability for
+    /// the plant's modes at the start of a run ([`crate::sim::stability`]).
+    fn has_derivatives(&self) -> bool {
+        false
+    }
     /// [`Plant::outputs`] in dual numbers (see [`Plant::rhs_dual`]).
     fn outputs_dual(&self, _x: &DualState, _u: &LegVector<Dual64>) -> Result<Outputs<Dual64>> {
         Err(Error::Argument(format!("plant {} has no forward-mode derivative of its outputs", self.name())))

@@ -121,6 +121,9 @@ impl Plant for VentedLeg {
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
         self.inner.outputs(x, u)
     }
+    fn has_derivatives(&self) -> bool {
+        true
+    }
     /// The inner plant's: a linearisation sees the leg as built, not vented.
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         self.inner.rhs_dual(x, u, side_at_zero, dx)

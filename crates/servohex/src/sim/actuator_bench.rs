@@ -14,9 +14,12 @@
 //! keeps h λ ≤ 2.5 for the fastest mode λ of the bench ([`ActuatorBench::fastest_rate`]): the
 //! valve, friction at rest (slope d_k + F_S/v_ε), the end-stop contact, the gas or oil column
 //! of a chamber at its end stop, and for hydraulics the orifice feedback inside the root
-//! regularisation (the fastest by far in the Nanua preset).
+//! regularisation (the fastest by far in the Nanua preset). A step that grows the friction mode
+//! at the start, (∂F_f/∂ż)/m (the default never does), is refused with
+//! [`Error::UnstableStep`], as a run's RK4 step is ([`super::stability`]).
 
 use super::run::{simulate_recording_state, Integrator, RunOptions, MAX_RECORDED, MAX_SAMPLES, MIN_SAMPLE_TIME};
+use super::stability::{self, RK4_REAL_AXIS_LIMIT, STEP_MARGIN};
 use crate::actuator::{CommandKind, Contact};
 use crate::config::Config;
 use crate::control::Controller;
@@ -26,7 +29,7 @@ use crate::plant::actuator_bench::{ActuatorBench, BenchActuator, BenchSetup};
 use crate::plant::sensors::SensorChain;
 use crate::plant::{Measurements, Medium, Plant, SensorKind};
 use crate::signals::{Reference, Signal};
-use nalgebra::Vector6;
+use nalgebra::{Complex, Vector6};
 
 /// Valve input of the bench, as a fraction of the full command.
 #[derive(Debug, Clone, PartialEq)]
@@ -220,6 +223,26 @@ pub fn run(cfg: &Config, spec: &BenchSpec) -> Result<BenchResult> {
 /// h λ_max ≤ 2.5.
 const RK4_STABLE_PRODUCT: f64 = 2.5;
 
+/// A step `dt` (the default or the caller's) that grows the friction mode at the start, the
+/// one mode the bench is sure to meet (as [`stability`] checks a run's): an
+/// [`Error::UnstableStep`] with the longest step that does not.
+fn check_friction_step<A: BenchActuator>(plant: &ActuatorBench<A>, dt: f64) -> Result<()> {
+    let rate = plant.friction_rate_at_start();
+    if !stability::grows(Complex::new(-rate, 0.0), dt) {
+        return Ok(());
+    }
+    let longest = RK4_REAL_AXIS_LIMIT / (rate * STEP_MARGIN);
+    let least = (dt / longest).ceil() as usize;
+    Err(Error::UnstableStep {
+        substeps: 1,
+        least: Some(least),
+        message: format!(
+            "dt = {dt:e} s is unstable for the friction mode of the bench at the start, λ = -(∂F_f/∂ż)/m = {:.0} 1/s (RK4 is stable for {STEP_MARGIN} dt |λ| <= {RK4_REAL_AXIS_LIMIT:.3}), so the run would be wrong without failing; expected dt <= {longest:.3e} s (dt / {least}), or the default step",
+            -rate
+        ),
+    })
+}
+
 fn run_on<A: BenchActuator>(cfg: &Config, spec: &BenchSpec, plant: &ActuatorBench<A>) -> Result<BenchResult> {
     let dt = spec.dt.unwrap_or_else(|| {
         let step = cfg.simulation.sample_time / cfg.simulation.substeps as f64;
@@ -234,6 +257,7 @@ fn run_on<A: BenchActuator>(cfg: &Config, spec: &BenchSpec, plant: &ActuatorBenc
     if !(dt.is_finite() && (MIN_SAMPLE_TIME..=dt_max).contains(&dt)) {
         return Err(Error::Argument(format!("dt = {dt} s: expected {MIN_SAMPLE_TIME:e} s <= dt <= min(t_end, 1 s) = {dt_max} s")));
     }
+    check_friction_step(plant, dt)?;
     let steps = (spec.t_end / dt - 1e-9).ceil().max(1.0);
     if steps > MAX_SAMPLES {
         return Err(Error::Argument(format!("t_end / dt = {steps:.0} steps: expected at most {MAX_SAMPLES:.0e}")));

@@ -7,6 +7,7 @@ pub mod realtime;
 pub mod run;
 pub mod simulation;
 pub mod spec;
+pub mod stability;
 
 pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};

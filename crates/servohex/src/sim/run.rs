@@ -307,7 +307,7 @@ fn run(
     record_state: bool,
 ) -> RunResult {
     let start = Instant::now();
-    let mut stepper = match Stepper::new(plant, Some(&*controller), signal, options, record_state) {
+    let mut stepper = match Stepper::new(plant, Some(&*controller), signal, options, record_state, true) {
         Ok(s) => s,
         Err(e) => {
             let mut failed = empty_result(plant, controller.name());

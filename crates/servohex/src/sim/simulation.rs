@@ -13,6 +13,7 @@
 
 use super::integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
 use super::run::{Event, Integrator, Recording, RunOptions, RunResult, INTERRUPT_INTERVAL};
+use super::stability::check_rk4;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
@@ -133,14 +134,17 @@ pub(crate) struct Stepper {
 }
 
 impl Stepper {
-    /// Checks the options and the controller's sensors and puts the plant at its equilibrium
-    /// in the signal's start pose, before the first sample.
+    /// Checks the options and the controller's sensors, puts the plant at its equilibrium in
+    /// the signal's start pose and, with `check_start`, checks that RK4's step keeps the
+    /// plant's modes there from growing ([`check_rk4`]; a restart of the same run need not
+    /// check again), before the first sample.
     pub(crate) fn new(
         plant: &dyn Plant,
         controller: Option<&dyn Controller>,
         signal: &dyn Signal,
         options: &RunOptions,
         record_state: bool,
+        check_start: bool,
     ) -> Result<Stepper> {
         let (steps, settle_samples) = options.validate()?;
         if let Some(c) = controller {
@@ -164,6 +168,9 @@ impl Stepper {
         let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
         let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
         let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
+        if let (Integrator::Rk4 { substeps }, true) = (options.integrator, check_start) {
+            check_rk4(plant, &x, &LegVector::zeros(), options.sample_time, substeps)?;
+        }
         result.settle = -t_settle;
         Ok(Stepper {
             options: *options,
@@ -441,14 +448,16 @@ impl Simulation {
         signal: Arc<dyn Signal>,
         options: &RunOptions,
     ) -> Result<Simulation> {
-        let stepper = Stepper::new(plant.as_ref(), controller.as_deref(), signal.as_ref(), options, false)?;
+        let stepper = Stepper::new(plant.as_ref(), controller.as_deref(), signal.as_ref(), options, false, true)?;
         Ok(Simulation { plant, controller, initial_sensors: sensors.clone(), sensors, signal, stepper, wall_time: 0.0 })
     }
 
     /// Back to the first sample: plant at its equilibrium (or at `state`), controller reset
     /// ([`Controller::reset`]), sensors as built, nothing recorded.
     pub fn reset(&mut self, state: Option<&RunState>) -> Result<()> {
-        let stepper = Stepper::new(self.plant.as_ref(), self.controller.as_deref(), self.signal.as_ref(), &self.stepper.options, self.stepper.record_state)?;
+        // the plant, the options and the start are those checked when it was built
+        let stepper =
+            Stepper::new(self.plant.as_ref(), self.controller.as_deref(), self.signal.as_ref(), &self.stepper.options, self.stepper.record_state, false)?;
         if let Some(c) = self.controller.as_mut() {
             c.reset();
         }

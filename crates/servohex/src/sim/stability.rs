@@ -1,0 +1,192 @@
+//! RK4's stability for the plant a run starts from.
+//!
+//! Fixed-step RK4 advances a mode ẋ = λ x by the factor R(hλ) per step,
+//! R(z) = 1 + z + z²/2 + z³/6 + z⁴/24, where the plant advances it by e^{hλ}. A decaying mode
+//! with |R(hλ)| > 1 grows instead (on the negative real axis beyond h|λ| = 2.785). A run with
+//! such a mode need not blow up: where a nonlinearity bounds the mode it chatters, and the run
+//! ends as if nothing were wrong. The friction at rest is that case on the pneumatic facility:
+//! within ±v_ε the smoothed Stribeck law has the slope d_k + F_S/v_ε, the plant's fastest mode
+//! (−5257 1/s on `hahn-map`). At twice the preset's Coulomb force RK4 × 2 gave FL-RMNP a q_x of
+//! 98.7 on the earthquake against 165.8 at × 4 and × 8, and at three times RK4 × 4 gave it 85.0
+//! against 103.3 at × 8 (`docs/performance.md`), with no error; × 6, the fewest substeps this
+//! check accepts there, gives 103.4.
+//!
+//! So before the first sample the loop takes A = ∂f/∂x at the start state (forward-mode AD,
+//! [`crate::linear`]) on both branches of a centred spool, balances it (diagonal scaling by
+//! powers of two, as LAPACK's `gebal`: the states mix pascals and metres), finds its
+//! eigenvalues (real Schur form) and refuses the run when a mode has
+//! |R(hλ)| > max(1, e^{h Re λ}) at h = [`STEP_MARGIN`] T_s / substeps (a growing mode of the
+//! plant itself, an unstable open loop, is the physics, not the integrator; the margin covers
+//! the modes' drift as the plant moves away from the start). The error
+//! ([`Error::UnstableStep`]) gives the mode and the fewest substeps that keep every mode inside.
+//!
+//! What it does not see: modes that appear later in the run (an end stop's contact, a chamber
+//! near a line pressure, where the adaptive Dormand–Prince is the safe choice); the modes of a
+//! plant without forward-mode derivatives ([`Plant::has_derivatives`], the actuator bench, whose
+//! default step has its own bound); Dormand–Prince, which controls its own step.
+
+use super::run::MAX_SUBSTEPS;
+use crate::actuator::{CommandKind, SpoolSide};
+use crate::error::{Error, Result};
+use crate::kinematics::LegVector;
+use crate::linear::plant::rate_jacobian;
+use crate::plant::{Plant, State};
+use nalgebra::{Complex, DMatrix, Schur};
+
+/// Iteration cap of the real Schur decomposition (per eigenvalue, as LAPACK's `hseqr`).
+const SCHUR_ITERATIONS_PER_STATE: usize = 30;
+/// Sweeps of the balancing (each halves or doubles a scale at most once per state).
+const BALANCE_SWEEPS: usize = 64;
+/// Largest factor the balancing scales a state by (2^512).
+const SCALE_LIMIT: f64 = 1.340_780_792_994_259_7e154;
+/// The real root of |R(z)| = 1 on the negative axis: RK4 is stable for a real mode λ < 0 while
+/// h |λ| ≤ this.
+pub const RK4_REAL_AXIS_LIMIT: f64 = 2.785_293_563_405_282;
+/// Relative slack of the test |R(hλ)| ≤ max(1, e^{h Re λ}): round-off of the eigenvalues.
+const SLACK: f64 = 1e-9;
+
+/// RK4's amplification |R(z)| of one step.
+pub fn rk4_amplification(z: Complex<f64>) -> f64 {
+    let one = Complex::new(1.0, 0.0);
+    (one + z * (one + z * (one / 2.0 + z * (one / 6.0 + z / 24.0)))).norm()
+}
+
+/// The step is checked as if this much longer: the modes are those of the start, and the plant
+/// moves. Over the paths of Hahn's six inputs on `hahn-map` (the linearisation at 20 poses of
+/// each) the fastest mode is at most 1.9 % faster than at the start (`docs/performance.md`).
+pub const STEP_MARGIN: f64 = 1.05;
+
+/// Whether RK4 at step `h` (times [`STEP_MARGIN`]) grows the mode λ where the plant does not.
+pub fn grows(lambda: Complex<f64>, h: f64) -> bool {
+    let h = h * STEP_MARGIN;
+    rk4_amplification(lambda * h) > (h * lambda.re).exp().max(1.0) * (1.0 + SLACK)
+}
+
+/// The eigenvalues of A = ∂f/∂x of `plant` at (x, u) on both branches of a centred spool (1/s,
+/// complex pairs both listed); an error when A has a non-finite entry or its Schur form does not
+/// converge (neither seen on the presets).
+pub fn modes(plant: &dyn Plant, x: &State, u: &LegVector<f64>) -> Result<Vec<Complex<f64>>> {
+    let (n, mut all) = (plant.n_states(), Vec::new());
+    for side in [SpoolSide::Extend, SpoolSide::Retract] {
+        let mut a = rate_jacobian(plant, x, u, side)?;
+        if let Some(k) = a.iter().position(|v| !v.is_finite()) {
+            let names = plant.state_names();
+            return Err(Error::Argument(format!(
+                "plant {}: the derivative of d/dt {} by {} is {} at the start, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+                plant.name(),
+                names[k % n],
+                names[k / n],
+                a[k]
+            )));
+        }
+        balance(&mut a);
+        let schur = Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS_PER_STATE * n).ok_or_else(|| {
+            Error::Argument(format!(
+                "plant {}: the eigenvalues of its Jacobian at the start did not converge in {} iterations, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+                plant.name(),
+                SCHUR_ITERATIONS_PER_STATE * n
+            ))
+        })?;
+        all.extend(schur.complex_eigenvalues().iter().copied());
+    }
+    Ok(all)
+}
+
+/// Scales `a` to D⁻¹ A D (same eigenvalues) with D a diagonal of powers of two that bring each
+/// state's row and column norms (off the diagonal) within a factor of two.
+fn balance(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    for _ in 0..BALANCE_SWEEPS {
+        let mut converged = true;
+        for i in 0..n {
+            let off = |v: f64, j: usize| if j == i { 0.0 } else { v.abs() };
+            let c: f64 = a.column(i).iter().enumerate().map(|(j, v)| off(*v, j)).sum();
+            let r: f64 = a.row(i).iter().enumerate().map(|(j, v)| off(*v, j)).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            // the scale stays within 2^±512, far from overflow and underflow of the entries
+            let (mut f, mut cs) = (1.0, c);
+            while cs < r / 2.0 && f < SCALE_LIMIT {
+                (f, cs) = (f * 2.0, cs * 4.0);
+            }
+            while cs >= r * 2.0 && f > 1.0 / SCALE_LIMIT {
+                (f, cs) = (f / 2.0, cs / 4.0);
+            }
+            if (c * f + r / f) < 0.95 * (c + r) {
+                converged = false;
+                a.column_mut(i).scale_mut(f);
+                a.row_mut(i).scale_mut(1.0 / f);
+            }
+        }
+        if converged {
+            return;
+        }
+    }
+}
+
+/// Ok when RK4 with `substeps` steps per sample of `sample_time` keeps every mode of
+/// `plant` at (x, u) from growing where the plant's does not; otherwise
+/// [`Error::UnstableStep`], naming the mode, `substeps` and the fewest that would. Plants
+/// without forward-mode derivatives are not checked (the module doc).
+pub fn check_rk4(plant: &dyn Plant, x: &State, u: &LegVector<f64>, sample_time: f64, substeps: usize) -> Result<()> {
+    if !plant.has_derivatives() {
+        return Ok(());
+    }
+    let modes = modes(plant, x, u)?;
+    let h = sample_time / substeps as f64;
+    let Some(worst) = modes.iter().copied().filter(|&l| grows(l, h)).max_by(|a, b| rk4_amplification(*a * h).total_cmp(&rk4_amplification(*b * h))) else {
+        return Ok(());
+    };
+    let least = (substeps + 1..=MAX_SUBSTEPS).find(|&n| !modes.iter().any(|&l| grows(l, sample_time / n as f64)));
+    let remedy = match least {
+        Some(n) => format!("expected substeps >= {n} (h <= {:.4} ms), or the adaptive integrator (dopri5)", sample_time / n as f64 * 1e3),
+        None => format!("no substeps up to {MAX_SUBSTEPS} keep it; use the adaptive integrator (dopri5)"),
+    };
+    let mode = if worst.im.abs() > 1e-9 * worst.norm() {
+        format!("{:.0} ± {:.0}i 1/s ({:.1} Hz)", worst.re, worst.im.abs(), worst.im.abs() / std::f64::consts::TAU)
+    } else {
+        format!("{:.0} 1/s", worst.re)
+    };
+    let hint = if plant.command() == CommandKind::Voltage { " (at rest a pneumatic plant's fastest mode is its friction, slope d_k + F_S/v_ε)" } else { "" };
+    let message = format!(
+        "RK4 substeps = {substeps} (h = {:.4} ms) is unstable for the mode λ = {mode} of plant {} at the start{hint}: |R({STEP_MARGIN} hλ)| = {:.3} > 1 (the factor is a margin for the plant's motion), so the run would be wrong without failing; {remedy}",
+        h * 1e3,
+        plant.name(),
+        rk4_amplification(worst * h * STEP_MARGIN)
+    );
+    Err(Error::UnstableStep { substeps, least, message })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rk4_is_stable_up_to_its_real_axis_limit() {
+        assert!((rk4_amplification(Complex::new(-RK4_REAL_AXIS_LIMIT, 0.0)) - 1.0).abs() < 1e-12);
+        let m = STEP_MARGIN;
+        assert!(!grows(Complex::new(-1.0, 0.0), 2.78 / m) && grows(Complex::new(-1.0, 0.0), 2.79 / m));
+        // on the imaginary axis up to 2√2, where |R| = 1 again
+        assert!(!grows(Complex::new(0.0, 1.0), 2.8 / m) && grows(Complex::new(0.0, 1.0), 2.9 / m));
+        // a mode the plant grows is not the integrator's
+        assert!(!grows(Complex::new(50.0, 0.0), 1e-3));
+    }
+
+    #[test]
+    fn balancing_keeps_the_eigenvalues() {
+        // states in pascals and metres: entries 12 orders apart
+        let a = DMatrix::from_row_slice(3, 3, &[-2.0, 3.0e-6, 0.0, 1.0e6, -5.0, 4.0e5, 0.0, 2.0e-6, -9.0]);
+        let mut b = a.clone();
+        balance(&mut b);
+        let ev = |m: DMatrix<f64>| {
+            let mut v: Vec<f64> = m.complex_eigenvalues().iter().map(|c| c.re).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        for (p, q) in ev(a.clone()).iter().zip(ev(b.clone())) {
+            assert!((p - q).abs() < 1e-9 * p.abs().max(1.0), "{p} {q}");
+        }
+        assert!(b.amax() < 1e3, "{b}");
+    }
+}
