@@ -24,6 +24,7 @@ from ._core import (
     PoseError,
     ServohexError,
     SimulationError,
+    UnstableStepError,
     __version__,
 )
 from .config import Config, load, presets
@@ -60,6 +61,7 @@ __all__ = [
     "ServohexError",
     "Simulation",
     "SimulationError",
+    "UnstableStepError",
     "__version__",
     "compare",
     "controller",

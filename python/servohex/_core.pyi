@@ -31,6 +31,7 @@ __all__ = [
     "Signal",
     "Simulation",
     "SimulationError",
+    "UnstableStepError",
     "__version__",
     "actuator_bench",
     "equilibrium_input",
@@ -89,6 +90,10 @@ class SimulationError(ServohexError):
     time: float
 
 class ArgumentError(ServohexError): ...
+
+class UnstableStepError(ArgumentError):
+    substeps: int
+    least: int | None
 
 class FileError(ServohexError):
     path: str

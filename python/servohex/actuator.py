@@ -151,6 +151,8 @@ def actuator_bench(
         command_dt: sample spacing (s) when ``command`` is an array.
         dt: RK4 step (s), 1e-6 <= dt <= min(t_end, 1); None takes the config's
             sample_time/substeps, divided further where the fastest mode of the bench needs it.
+            A step that grows the friction mode at the start, (dF_f/dzdot)/m, is an
+            :class:`servohex.UnstableStepError` naming the longest that does not.
         record_every: keep every k-th step, 1 <= k <= ceil(t_end/dt).
         z0: initial piston position (m), default mid-stroke; zdot0: initial velocity (m/s).
         initial_pressures: (p_I, p_II) in Pa; None balances the gravity load with p_II at

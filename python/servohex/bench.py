@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import signals, user_controller
-from ._core import ServohexError
+from ._core import ServohexError, UnstableStepError
 from .config import load
 from .platform import Platform
 from .simulation import controllers as registered_controllers, simulate
@@ -612,6 +612,9 @@ class Accuracy:
     """The same at the last sample (m)."""
     seconds: float
     """The core's wall time of the loop (s)."""
+    refused: str | None = None
+    """Why the core refused the setting before the first sample (an RK4 step that grows a mode
+    of the plant at the start, :mod:`servohex.simulation`); the numbers are then NaN."""
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
@@ -626,7 +629,9 @@ def integrator_accuracy(
     """Each setting of ``settings`` on each loop (:data:`PNEUMATIC_LOOP`,
     :data:`HYDRAULIC_LOOP`: the circle of :func:`bench` over ``sim_seconds``) against
     Dormand–Prince at rtol = atol = :data:`REFERENCE_TOLERANCE` of the same run; the first
-    row of each loop is the reference itself (deviation 0)."""
+    row of each loop is the reference itself (deviation 0). A setting the core refuses (an RK4
+    step outside its stability region for a mode of the plant at the start) is a row with
+    ``refused`` set."""
     if not (np.isfinite(sim_seconds) and sim_seconds > 0):
         raise ValueError(f"sim_seconds = {sim_seconds!r}: a finite time > 0 s")
     out = []
@@ -634,7 +639,11 @@ def integrator_accuracy(
     for spec in loops:
         label = f"{spec[1]} + {spec[2]}"
         for name, options in (("Dormand–Prince 1e-10 (reference)", tight), *settings):
-            r = _loop_run(spec, sim_seconds, **options)
+            try:
+                r = _loop_run(spec, sim_seconds, **options)
+            except UnstableStepError as e:
+                out.append(Accuracy(label, name, 0, math.nan, math.nan, math.nan, refused=str(e)))
+                continue
             if name.endswith("(reference)"):
                 ref = r.pose[:, :3]
             gap = np.linalg.norm(r.pose[:, :3] - ref, axis=1)

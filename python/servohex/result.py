@@ -21,7 +21,8 @@ The Parquet file has one float64 column per series and component (``t``, ``pose_
 in the field metadata and byte-stream-split, and the string columns of :data:`LABELS`
 (``preset``, ``plant``, ``controller``, ``signal``), so that a folder of results reads as one
 table (``read_parquet('results/*.parquet')`` in DuckDB or polars); the schema metadata holds the configuration (``servohex.config``,
-TOML), the versions (``servohex.versions``: servohex, numpy, pyarrow, python) and everything
+TOML), the versions (``servohex.versions``: servohex, numpy and python of the run, pyarrow of the
+writer) and everything
 else about the run (``servohex.result``, JSON). :meth:`Result.load` reads it back exactly:
 the arrays bit for bit, the metadata equal. Files are written atomically (complete under the
 final name or not at all) with Parquet page checksums and ``servohex.checksum``, the SHA-256
@@ -189,7 +190,8 @@ class Result:
     """``evaluations`` of the plant's right-hand side, ``accepted_steps``,
     ``rejected_steps``."""
     versions: dict[str, str]
-    """Versions of servohex, numpy, pyarrow and python that produced the run."""
+    """Versions of servohex, numpy and python that produced the run (a saved file's metadata
+    adds the pyarrow that wrote it)."""
 
     # --- derived ---------------------------------------------------------------------
 
@@ -423,7 +425,7 @@ class Result:
         metadata = {
             _KEYS["format"]: _FORMAT.encode(),
             _KEYS["config"]: self.config_toml.encode("utf-8"),
-            _KEYS["versions"]: json.dumps(self.versions).encode("utf-8"),
+            _KEYS["versions"]: json.dumps({**self.versions, "pyarrow": pa.__version__}).encode("utf-8"),
             _KEYS["result"]: json.dumps(self._metadata()).encode("utf-8"),
         }
         metadata[_KEYS["checksum"]] = _checksum(metadata).encode()
@@ -618,6 +620,8 @@ class _Reader:
         versions = self.json(meta, "versions", dict)
         if not all(isinstance(k, str) and isinstance(v, str) for k, v in versions.items()):
             raise self.error("metadata servohex.versions: expected names -> version strings")
+        # the file's pyarrow is its writer's, not the run's: it stays in the file
+        versions.pop("pyarrow", None)
         if fmt in _FORMATS[:2] and "supply_unit" not in info and info.get("command_unit") in _LEGACY_SUPPLY_UNIT:
             info["supply_unit"] = _LEGACY_SUPPLY_UNIT[info["command_unit"]]
         for key, (ok, expected) in _INFO.items():

@@ -10,7 +10,11 @@ The loop (in the Rust core, without the GIL): at t_k = k ts the controller reads
 and the reference and computes the valve commands u_k; the plant is integrated over
 [t_k, t_k + ts] with u_k held (zero-order hold) by fixed-step RK4 with ``substeps`` steps or
 by adaptive Dormand-Prince 5(4) (``integrator="dopri5"``, tolerances ``rtol``/``atol`` and
-the step floor ``h_min``); every ``decimation``-th sample is recorded. The run starts at rest
+the step floor ``h_min``); every ``decimation``-th sample is recorded. An RK4 step that would
+grow one of the plant's modes at the start (h = ts / substeps outside RK4's stability region for
+an eigenvalue of the plant's Jacobian, e.g. the friction at rest of a pneumatic plant) is an
+:class:`servohex.UnstableStepError` (an :class:`servohex.ArgumentError`) naming the mode and
+the fewest substeps that keep it (its ``least``). The run starts at rest
 at the plant's equilibrium in the reference's start pose (valves centred, chamber pressures
 that hold the weight), or, with ``settle`` > 0, from where the closed loop comes to rest
 when it holds that pose for ``settle`` seconds before t = 0 (a hydraulic plant with piston
@@ -224,7 +228,8 @@ def simulate(
         t_end: end time (s); default the signal's duration.
         ts: controller sample time (s); default ``simulation.sample_time`` of the config.
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
-        substeps: RK4 steps per sample; default ``simulation.substeps`` of the config.
+        substeps: RK4 steps per sample; default ``simulation.substeps`` of the config. Too few
+            for a mode of the plant at the start is an error naming the fewest that keep it.
         rtol, atol: tolerances of ``"dopri5"`` (atol in the units of each state entry).
         h_min: smallest step of ``"dopri5"`` (s); a smaller one is a step-size underflow.
         decimation: record every ``decimation``-th sample.
@@ -597,10 +602,6 @@ def _plain(x: Any) -> Any:
 
 
 def _versions() -> dict[str, str]:
-    try:
-        import pyarrow
-
-        arrow = pyarrow.__version__
-    except ImportError:  # pragma: no cover - pyarrow is a dependency
-        arrow = "not installed"
-    return {"servohex": _core.__version__, "numpy": np.__version__, "pyarrow": arrow, "python": _python.python_version()}
+    # pyarrow is not imported for its version (a first import costs 20-50 ms, serial after the
+    # parallel runs of simulate_many): a saved file adds the version of the pyarrow that wrote it
+    return {"servohex": _core.__version__, "numpy": np.__version__, "python": _python.python_version()}

@@ -40,3 +40,9 @@ def test_core_errors_name_the_argument():
         actuator_bench("hahn-map", record_every=0)
     with pytest.raises(sx.ArgumentError, match=r"dt = .* s: expected 1e-6 s <= dt"):
         actuator_bench("hahn-map", dt=1e-7)
+    # 1 ms grows the friction mode at rest, (d_k + F_S/v_eps)/m = 4021 1/s: refused, with the
+    # longest step that is not
+    with pytest.raises(sx.UnstableStepError, match=r"friction mode of the bench .* expected dt <= 6.596e-4 s") as caught:
+        actuator_bench("hahn-map", dt=1e-3)
+    assert (caught.value.substeps, caught.value.least) == (1, 2)
+    assert actuator_bench("hahn-map", dt=5e-4).status == "completed"

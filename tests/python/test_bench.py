@@ -113,8 +113,11 @@ def test_bench_peers_reports_every_target_as_a_ratio_of_the_same_run(tmp_path):
     assert [a["setting"] for a in accuracy] == 2 * ["Dormand–Prince 1e-10 (reference)", *(name for name, _ in SETTINGS)]
     assert {a["loop"] for a in accuracy} == {"NMNPLV + PD", "NMHY + FORCE"}
     assert [a["deviation"] for a in accuracy if a["setting"].endswith("(reference)")] == [0.0, 0.0]
-    assert all(a["deviation"] > 0 and a["evaluations"] > 0 for a in accuracy if not a["setting"].endswith("(reference)"))
-    assert "| NMHY + FORCE | RK4 × 1 |" in report
+    rows_of = [a for a in accuracy if not a["setting"].endswith("(reference)")]
+    assert all(a["deviation"] > 0 and a["evaluations"] > 0 for a in rows_of if a["refused"] is None)
+    # one RK4 step per sample grows the fastest mode at rest on both plants: refused by the core
+    assert [a["setting"] for a in rows_of if a["refused"]] == ["RK4 × 1", "RK4 × 1"]
+    assert "| NMHY + FORCE | RK4 × 1 | refused: unstable |" in report
 
 
 def test_peers_rejects_bad_arguments():

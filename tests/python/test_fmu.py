@@ -345,3 +345,8 @@ def test_the_command_line_exports_and_names_bad_arguments(tmp_path: Path, capsys
     assert not (tmp_path / "x.fmu").exists() and not list(tmp_path.glob(".x.fmu*"))
     with pytest.raises(sx.ArgumentError, match="exactly one of plant= and controller="):
         sx.fmu.export("hahn-map", path=tmp_path / "y.fmu", plant="NMNPLV", controller="PD")
+    # one RK4 step per 1 ms sample grows the friction mode at rest: refused at export, before
+    # any importer's first step would refuse it
+    with pytest.raises(sx.ArgumentError, match=r"RK4 substeps = 1 .* expected substeps >= 2"):
+        sx.fmu.export("hahn-map", path=tmp_path / "z.fmu", plant="NMNPLV", substeps=1)
+    assert not (tmp_path / "z.fmu").exists()

@@ -391,3 +391,31 @@ def test_cli_identify_writes_the_report(preset, bench_run, tmp_path, capsys):
     code = main(["identify", str(path), "--params", "friction.coulomb", "--start", "friction.coulomb=-3", "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "friction.coulomb = -3: a finite value from 0 to 1e6 N" in err[0]
+
+
+def test_a_trial_too_steep_for_the_step_is_a_failed_trial(preset):
+    # a fit's trial with three times the Coulomb force: RK4 x 4 would grow the friction mode at
+    # rest, so the trial fails (as a diverging one does) and says which substeps it needs
+    from servohex.identification.models import model_for
+    from servohex.identification.record import read_measured
+
+    columns, _ = _plant_record(preset, seed=5)
+    model = model_for(preset, read_measured(columns), "NMNPLV", {})
+    steep = preset.replace({"friction.coulomb": 90.0, "friction.static_force": 135.0})
+    with pytest.raises(sx.SimulationError, match=r"RK4 substeps = 4 .* expected substeps >= 6") as caught:
+        model.run(steep, {})
+    assert isinstance(caught.value.__cause__, sx.UnstableStepError) and caught.value.__cause__.least == 6
+    assert model.run(preset, {})["z"].shape == (151, 6)
+
+
+def test_a_bench_trial_too_steep_for_the_step_is_a_failed_trial(preset, bench_run):
+    # the bench's step is fixed for the fit at the start config's; a trial with a hundred times
+    # steeper friction at rest would grow its friction mode: a failed trial, naming the step
+    from servohex.identification.models import model_for
+    from servohex.identification.record import read_measured
+
+    model = model_for(preset, read_measured(_measured(bench_run, 2)), "bench", {})
+    steep = preset.replace({"friction.smoothing_velocity": 1e-5})
+    with pytest.raises(sx.SimulationError, match=r"friction mode of the bench .* expected dt <=") as caught:
+        model.run(steep, {})
+    assert isinstance(caught.value.__cause__, sx.UnstableStepError)

@@ -20,8 +20,10 @@ def test_preset_integrator_stays_within_a_micrometre_of_the_tight_reference(loop
     assert reference.deviation == 0.0 and reference.evaluations > 30_000
     assert preset.deviation < TOLERANCE, preset
     assert preset.end_deviation <= preset.deviation
-    # the reference resolves what one RK4 step per sample misses (tens of µm and more)
-    assert coarse.deviation > 30 * TOLERANCE, coarse
+    # one RK4 step per 1 ms sample grows the fastest mode at rest (the friction's on NMNPLV,
+    # -5257 1/s; -3525 1/s on NMHY): refused before the first sample, naming the least substeps
+    assert coarse.refused is not None and "expected substeps >= 2" in coarse.refused, coarse
+    assert np.isnan(coarse.deviation) and coarse.evaluations == 0
 
 
 def _least_damping(cfg):

@@ -5,6 +5,7 @@ name errors. The physics of the loop (tracking, the settle phase, integrator acc
 tested in the core (crates/servohex/tests/sim_loop.rs)."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -104,6 +105,9 @@ def test_the_integrator_and_its_options_reach_the_core(hahn):
 def test_save_load_round_trip_is_exact(circle_run, tmp_path):
     path = circle_run.save(tmp_path / "run.parquet")
     again = sx.Result.load(path)
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     for f in dataclasses.fields(sx.Result):
         a, b = getattr(circle_run, f.name), getattr(again, f.name)
         if isinstance(a, np.ndarray):
@@ -112,8 +116,10 @@ def test_save_load_round_trip_is_exact(circle_run, tmp_path):
         else:
             assert a == b, f.name
     assert again.config == circle_run.config
-    assert set(again.versions) == {"servohex", "numpy", "pyarrow", "python"}
-    import pyarrow.parquet as pq
+    # the run's versions; the file's metadata adds the pyarrow that wrote it
+    assert set(again.versions) == {"servohex", "numpy", "python"}
+    written = json.loads(pq.read_schema(path).metadata[b"servohex.versions"])
+    assert written == {**again.versions, "pyarrow": pa.__version__}
 
     schema = pq.read_schema(path)
     assert b"servohex.config" in schema.metadata and b"servohex.versions" in schema.metadata

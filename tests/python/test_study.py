@@ -274,14 +274,16 @@ def test_a_finished_study_is_compacted_and_reads_back_the_same(tmp_path, monkeyp
 
 
 def test_failed_and_rejected_runs_are_rows_with_their_error(tmp_path):
-    # one RK4 step per 50 ms sample drives the chamber pressures out of bounds; FORCE cannot run
-    # on a pneumatic config
-    s = spec_of(t_end=0.5, options={"substeps": 1}, factors=[{"key": "simulation.sample_time", "levels": [0.001, 0.05]}])
+    # friction smoothed over 10 µm/s instead of 1 mm/s is a hundred times steeper at rest: the
+    # adaptive step falls below its floor in the first sample; FORCE cannot run on a pneumatic
+    # config
+    levels = [1e-3, 1e-5]
+    s = spec_of(t_end=0.5, options={"integrator": "dopri5", "h_min": 1e-5}, factors=[{"key": "friction.smoothing_velocity", "levels": levels}])
     out = study.run(s, tmp_path / "s")
     rows = Catalogue(tmp_path / "s").rows()
     assert out.failed == sum(r["status"] != "completed" for r in rows)
     assert [r["status"] for r in rows] == ["completed", "failed"]
-    assert "chamber pressure outside physical bounds" in rows[1]["error"]
+    assert "step-size underflow" in rows[1]["error"] and "h_min" in rows[1]["error"]
     assert rows[1]["t_reached"] < 0.5 and out.failed == 1
     entry = runs.plan(specs.parse(spec_of()))[0].to_dict() | {"controller": "FORCE"}
     [rejected] = runs.execute([entry], ["q_x"])

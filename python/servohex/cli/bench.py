@@ -115,7 +115,12 @@ def run(args: argparse.Namespace) -> int:
         if args.accuracy:
             with console.status("integrator accuracy"):
                 accuracy = integrator_accuracy(sim_seconds=args.sim_seconds)
-            cells = [(a.loop, a.setting, str(a.evaluations), f"{a.deviation:.2g}", f"{a.end_deviation:.2g}", shown(a.seconds)) for a in accuracy]
+            cells = [
+                (a.loop, a.setting, "refused: unstable", "-", "-", "-")
+                if a.refused
+                else (a.loop, a.setting, str(a.evaluations), f"{a.deviation:.2g}", f"{a.end_deviation:.2g}", shown(a.seconds))
+                for a in accuracy
+            ]
             columns = ("loop", "integrator", "RHS evaluations", "max deviation (m)", "end deviation (m)", "wall time")
             _table("integrator settings against Dormand-Prince at 1e-10 (P0, circle)", columns, cells, lines)
             record["accuracy"] = [a.to_dict() for a in accuracy]

@@ -19,6 +19,8 @@ record's sample times.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -140,22 +142,24 @@ class BenchModel:
         pressures that balance the load).
 
         Raises:
-            SimulationError: the bench run failed (non-physical state); the message says when.
+            SimulationError: the bench run failed (non-physical state), or its step would grow
+                the friction mode at the start (:func:`_trial`); the message says when.
         """
         n = self.record.t.size
         fraction = self.record.u[:, 0] / values.get(self.full_command_key, self.full_command)
         pressures = (values["initial.p_i"], values["initial.p_ii"]) if "initial.p_i" in values else None
-        result = actuator_bench(
-            config,
-            command=fraction,
-            command_dt=self.ts,
-            t_end=self.t_end,
-            dt=self.dt,
-            record_every=self.substeps,
-            z0=values.get("initial.z"),
-            initial_pressures=pressures,
-            **self.options,
-        )
+        with _trial():
+            result = actuator_bench(
+                config,
+                command=fraction,
+                command_dt=self.ts,
+                t_end=self.t_end,
+                dt=self.dt,
+                record_every=self.substeps,
+                z0=values.get("initial.z"),
+                initial_pressures=pressures,
+                **self.options,
+            )
         if result.status != "completed" or result.t.size < n:
             raise _core.SimulationError(f"simulation: the bench run failed at t = {result.failure_time} s: {result.message}")
         return {"z": result.z[:n, None], "p_i": result.p_i[:n, None], "p_ii": result.p_ii[:n, None]}
@@ -229,14 +233,27 @@ class PlantModel:
         config keys and those of :meth:`initial_state`; the lead-in pose where missing).
 
         Raises:
-            SimulationError: the run failed; the message says when and what.
+            SimulationError: the run failed, or its RK4 step would grow a mode of the plant at
+                the start (:func:`_trial`); the message says when and what.
         """
         pose = [values.get(f"initial.{d}", float(self.pose0[k])) for k, d in enumerate(DOF)]
-        sim = Simulation(config, signal=_hold(home=pose, height=0.0, duration=max(self.t_end, 1e-3)), **self.options)
+        with _trial():
+            sim = Simulation(config, signal=_hold(home=pose, height=0.0, duration=max(self.t_end, 1e-3)), **self.options)
         sim.play(self.record.u)
         r = sim.result()
         n = self.record.t.size
         return {"z": r.z[:n], "p_i": r.p_i[:n], "p_ii": r.p_ii[:n], "acceleration": r.acceleration[:n]}
+
+
+@contextlib.contextmanager
+def _trial() -> Iterator[None]:
+    """A trial whose step the core refuses (:class:`servohex.UnstableStepError`: e.g. a friction
+    too steep at rest for the fit's step) is a failed trial, as a diverging one is: a
+    SimulationError with the step it would need in the message."""
+    try:
+        yield
+    except _core.UnstableStepError as err:
+        raise _core.SimulationError(f"simulation: {err}") from err
 
 
 def _number(tree: dict[str, Any], key: str) -> float:
