@@ -1,7 +1,7 @@
 """sx.Platform: shapes, every batch row equal to the bit to the single-pose call, FK's guesses,
 the stroke report, and errors for bad input. The kinematics themselves (FK inverting IK,
 J_t6 and its derivative against finite differences) are tested in the core
-(crates/servohex/tests/kinematics.rs)."""
+(crates/servohex/tests/suite/kinematics.rs)."""
 
 import numpy as np
 import pytest

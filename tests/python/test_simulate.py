@@ -2,7 +2,7 @@
 returns, equal to the bit to what the core's other paths give (the signal's samples, the
 platform's inverse kinematics, single runs, Parquet files), failures with partial results,
 name errors. The physics of the loop (tracking, the settle phase, integrator accuracy) is
-tested in the core (crates/servohex/tests/sim_loop.rs)."""
+tested in the core (crates/servohex/tests/suite/sim_loop.rs)."""
 
 import dataclasses
 import json

@@ -1,9 +1,7 @@
 //! Passive motion without damping conserves energy: NM integrated with RK4, energy measured
 //! on the bodies of the independent full-coordinate model.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{SVector, Vector6};
 use servohex::geometry::t0;
 use servohex::kinematics::{inverse_kinematics, LegVector};

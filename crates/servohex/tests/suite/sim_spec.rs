@@ -3,9 +3,7 @@
 //! controllers a config hosts, caps on sizes before anything is allocated, the physical range
 //! of the state, and stopping a run by its interrupt flag.
 
-mod mechanics_common;
-
-use mechanics_common::redundant_hahn_config;
+use crate::mechanics_common::redundant_hahn_config;
 use nalgebra::Vector6;
 use servohex::actuator::{ChamberFormulation, CommandKind, FrictionLaw, HydraulicValveKind};
 use servohex::control::{self, Controller};

@@ -1,9 +1,7 @@
 //! Properties of NM and of its state-space form (Hahn eq. 4, Hahn eq. 5) that hold whatever the
 //! numbers.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{SVector, Vector6};
 use servohex::geometry::t0;
 use servohex::mechanics::{a_m, b_m, dynamics, forward_dynamics, leg_forces, nm_dynamics, reference_dae, state_derivative, state_space, Actuation, Model};

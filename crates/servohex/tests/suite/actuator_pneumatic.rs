@@ -1,8 +1,7 @@
 //! Servopneumatic actuator: steady flows against closed forms, mass and energy balance of the
 //! chambers, blocked-cylinder equilibria, the pneumatic spring frequency, and bounded pressures.
 
-mod actuator_common;
-use actuator_common::measured_omega;
+use crate::actuator_common::measured_omega;
 use proptest::prelude::*;
 use servohex::actuator::pneumatic::{
     self, air_mass, chamber_flows, derivatives, internal_energy, orifice_mass_flow, psi, spool, ChamberFormulation, PneumaticModel, PneumaticState,

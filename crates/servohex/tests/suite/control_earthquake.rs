@@ -4,9 +4,7 @@
 //! ringing. Each controller's 16 s ride is run once and shared by the tests
 //! ([`control_common::earthquake`]).
 
-mod control_common;
-
-use control_common::{earthquake, ride_earthquake, run_earthquake_with};
+use crate::control_common::{earthquake, ride_earthquake, run_earthquake_with};
 use servohex::control;
 use servohex::sim::RunResult;
 use servohex::Config;

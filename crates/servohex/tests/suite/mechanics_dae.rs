@@ -1,8 +1,6 @@
 //! NM against the independent full-coordinate reference NM-DAE.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{Vector3, Vector6};
 use servohex::config::LegType;
 use servohex::mechanics::{forward_dynamics, nm_dynamics, reference_dae, Model};

@@ -1,8 +1,6 @@
 //! RM (the table alone) and its relation to NM.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use servohex::geometry::{rotation, skew};
 use servohex::mechanics::{dynamics, forward_dynamics, Model};

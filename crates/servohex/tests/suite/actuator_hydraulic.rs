@@ -2,8 +2,7 @@
 //! equilibria with and without leakage, the cavitation floor, bounded pressures, and the two
 //! valves.
 
-mod actuator_common;
-use actuator_common::measured_omega;
+use crate::actuator_common::measured_omega;
 use proptest::prelude::*;
 use servohex::actuator::hydraulic::{chamber_pressure, derivatives, HydraulicModel, HydraulicState};
 use servohex::actuator::servovalve::HydraulicValveKind;

@@ -1,9 +1,7 @@
 //! FL-RMNP on its own model: α + β u against finite differences of Φ3 along the RMNP vector
 //! field, error decay at the placed poles, and stable zero dynamics (the pressure levels).
 
-mod control_common;
-
-use control_common::{third_order_response, Offset};
+use crate::control_common::{third_order_response, Offset};
 use nalgebra::Vector6;
 use servohex::control::{Controller, FlRmnp};
 use servohex::kinematics::LegVector;

@@ -2,9 +2,7 @@
 //! model RMNP, how it differs from FL-RMNP on NMNPLV, and its robustness to a table + payload
 //! mass the controllers do not know.
 
-mod control_common;
-
-use control_common::{quality, Offset};
+use crate::control_common::{quality, Offset};
 use nalgebra::Vector6;
 use servohex::actuator::HydraulicValveKind;
 use servohex::control::sliding_mode::{layer_bandwidth, Surface};

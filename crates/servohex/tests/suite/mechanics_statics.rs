@@ -1,8 +1,6 @@
 //! Static leg forces (NM against NM-DAE) and the mass matrix over the workspace.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{Vector3, Vector6};
 use servohex::mechanics::{forward_dynamics, mass_matrix, reference_dae, static_leg_forces, Model};
 

@@ -2,11 +2,8 @@
 //! poles and decoupled; GS-LMLP's scheduled model against finite differences of RMNP, and
 //! GS-LMLP = FL-LMLP at home; both ride the earthquake on NMNPLV.
 
-mod control_common;
-mod mechanics_common;
-
-use control_common::{ride_earthquake, third_order_response};
-use mechanics_common::redundant_hahn_config;
+use crate::control_common::{ride_earthquake, third_order_response};
+use crate::mechanics_common::redundant_hahn_config;
 use nalgebra::{DMatrix, Vector6};
 use servohex::control::{self, Controller};
 use servohex::kinematics::LegVector;

@@ -2,11 +2,8 @@
 //! the statics of a redundant platform (least-norm leg forces, the internal-force modes of
 //! J_t6ᵀ), internal forces that do not move the table, the prestress loop and a failed leg.
 
-mod control_common;
-mod mechanics_common;
-
-use control_common::{third_order_response, Offset};
-use mechanics_common::{rel_err, Rng};
+use crate::control_common::{third_order_response, Offset};
+use crate::mechanics_common::{rel_err, Rng};
 use nalgebra::Vector6;
 use servohex::actuator::pneumatic::pressure_force;
 use servohex::actuator::{ChamberFormulation, HydraulicValveKind, PneumaticModel, ValveDynamics};

@@ -1,8 +1,6 @@
 //! LM: A_R and B_R by forward-mode AD against finite differences of the nonlinear model.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::{SVector, Vector6};
 use servohex::geometry::t0;
 use servohex::kinematics::LegVector;

@@ -2,9 +2,7 @@
 //! non-finite or absurd value is an error naming the argument, its value and the range,
 //! never a NaN result or a misleading message.
 
-mod mechanics_common;
-
-use mechanics_common::*;
+use crate::mechanics_common::*;
 use nalgebra::Vector6;
 use servohex::kinematics::LegVector;
 use servohex::mechanics::{
