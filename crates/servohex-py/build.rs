@@ -4,7 +4,9 @@
 //! `servohex.fmu.export` to write into FMUs without a Rust toolchain at export time. The FMU
 //! binary cannot be this extension itself: that links against Python, an FMU must load in
 //! processes without it. Without the feature (clippy, `cargo test`) the binary is empty and
-//! the extension says so when asked to export.
+//! the extension says so when asked to export. With `SERVOHEX_FMU_BINARY` set to a built
+//! `libservohex_fmi.so` (scripts/test: the one `cargo test -p servohex-fmi` has just built) that
+//! file is carried instead of building another.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -13,8 +15,15 @@ fn main() {
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     let carried = out.join("servohex_fmi.bin");
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-env-changed=SERVOHEX_FMU_BINARY");
     if std::env::var_os("CARGO_FEATURE_FMU_BINARY").is_none() {
         std::fs::write(&carried, b"").expect("OUT_DIR is writable");
+        return;
+    }
+    if let Some(given) = std::env::var_os("SERVOHEX_FMU_BINARY") {
+        let given = PathBuf::from(given);
+        println!("cargo:rerun-if-changed={}", given.display());
+        std::fs::copy(&given, &carried).unwrap_or_else(|e| panic!("SERVOHEX_FMU_BINARY = {}: {e}", given.display()));
         return;
     }
     let here = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
