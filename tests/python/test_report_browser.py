@@ -114,7 +114,10 @@ def test_the_report_animates_scrubs_and_shares_one_camera(browser, page_path):
     # play: the clock advances frame by frame and the view with it (however fast the browser
     # draws: waited for by frames, not by time)
     page.click("#play")
-    assert "pause" in page.inner_text("#play")
+    # playing, or already at the run's end (which pauses): on a loaded machine one frame can
+    # take longer than the 0.3 s left from 0.7 s
+    playing, t, label = page.evaluate("[window.servohexReport.state.playing, window.servohexReport.state.t, document.getElementById('play').textContent]")
+    assert (playing and "pause" in label) or (t == 1.0 and "play" in label)
     page.wait_for_function(f"window.servohexReport.state.frame[0] >= {state['frame'][0] + 40}", timeout=120_000)
     page.evaluate("window.servohexReport.pause()")  # not the button: the run may have reached its end, which pauses
     settled(page)
