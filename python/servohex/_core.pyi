@@ -469,6 +469,7 @@ class _Resolved(TypedDict):
     command_unit: str
     t_end: float
     ts: float
+    inertia: str  # "exact" | "interpolated"
     substeps: NotRequired[int]  # RK4 only
 
 def run_spec(
@@ -487,6 +488,7 @@ def run_spec(
     atol: float,
     h_min: float,
     decimation: int,
+    inertia: str | None,  # "exact" | "interpolated"
     settle: float,
     hydraulic_valve: str | None,  # "servovalve" | "proportional"
     chambers: str | None,  # "thermal" | "hahn"

@@ -549,7 +549,8 @@ def peers(
     }
     pn, hy, many_note = _loop_run(PNEUMATIC_LOOP, 0.01), _loop_run(HYDRAULIC_LOOP, 0.01), f"{many_runs} runs of {sim_seconds:g} s"
     for name, spec, r in ((list(timed)[3], PNEUMATIC_LOOP, pn), (list(timed)[4], HYDRAULIC_LOOP, hy)):
-        notes[name] = f"{spec[0]}, circle, {sim_seconds:g} s, RK4 × {r.options['substeps']} (preset); the core's wall time of the loop"
+        setting = f"RK4 × {r.options['substeps']}, inertia {r.options['inertia']}"
+        notes[name] = f"{spec[0]}, circle, {sim_seconds:g} s, {setting} (preset); the core's wall time of the loop"
     targets = {"NM forward dynamics": 0.5e-6, list(timed)[3]: 8e-3, list(timed)[4]: 15e-3}
     rows = [BenchRow("peers", name, statistics.median(v), min(v), max(v), targets.get(name), notes[name]) for name, v in samples.items()]
     for threads, v in many.items():
@@ -586,14 +587,17 @@ REFERENCE_TOLERANCE = 1e-10
 SETTINGS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("preset", {}),
     ("RK4 × 1", {"substeps": 1}),
-    ("RK4 × 2", {"substeps": 2}),
-    ("RK4 × 4", {"substeps": 4}),
-    ("RK4 × 8", {"substeps": 8}),
-    ("Dormand–Prince 1e-6", {"integrator": "dopri5", "rtol": 1e-6, "atol": 1e-6}),
-    ("Dormand–Prince 1e-8", {"integrator": "dopri5", "rtol": 1e-8, "atol": 1e-8}),
+    *(
+        (f"RK4 × {n}{label}", {"substeps": n, "inertia": inertia})
+        for n in (2, 4, 8)
+        for label, inertia in ((", inertia exact", "exact"), (", inertia interpolated", "interpolated"))
+    ),
+    ("Dormand–Prince 1e-6", {"integrator": "dopri5", "rtol": 1e-6, "atol": 1e-6, "inertia": "exact"}),
+    ("Dormand–Prince 1e-8", {"integrator": "dopri5", "rtol": 1e-8, "atol": 1e-8, "inertia": "exact"}),
 )
 """The integrator settings of :func:`integrator_accuracy`: a label and the options of
-:func:`servohex.simulate` (``"preset"``: the config's own, RK4 with ``simulation.substeps``)."""
+:func:`servohex.simulate` (``"preset"``: the config's own, RK4 with ``simulation.substeps``
+and ``simulation.inertia``)."""
 
 
 @dataclass(frozen=True)
@@ -635,7 +639,7 @@ def integrator_accuracy(
     if not (np.isfinite(sim_seconds) and sim_seconds > 0):
         raise ValueError(f"sim_seconds = {sim_seconds!r}: a finite time > 0 s")
     out = []
-    tight = {"integrator": "dopri5", "rtol": REFERENCE_TOLERANCE, "atol": REFERENCE_TOLERANCE, "h_min": 1e-12}
+    tight = {"integrator": "dopri5", "rtol": REFERENCE_TOLERANCE, "atol": REFERENCE_TOLERANCE, "h_min": 1e-12, "inertia": "exact"}
     for spec in loops:
         label = f"{spec[1]} + {spec[2]}"
         for name, options in (("Dormand–Prince 1e-10 (reference)", tight), *settings):

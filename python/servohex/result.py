@@ -183,7 +183,8 @@ class Result:
     signal: dict[str, Any]
     """The command input: ``kind``, ``duration`` (s), ``home`` (6,) and ``params``."""
     options: dict[str, Any]
-    """The run options: ``t_end``, ``ts``, ``integrator``, ``substeps``, ``rtol``, ``atol``,
+    """The run options: ``t_end``, ``ts``, ``integrator``, ``substeps``, ``inertia``
+    (``"exact"`` or ``"interpolated"``; absent in files written before it existed), ``rtol``, ``atol``,
     ``h_min``, ``decimation``, ``settle`` (s run before t = 0; 0 in files written before it
     existed), ``hydraulic_valve``, ``sensors``, ``sensor_seed``, ``pose_from_fk``."""
     integrator_stats: dict[str, int]

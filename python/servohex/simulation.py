@@ -189,6 +189,7 @@ def simulate(
     ts: float | None = None,
     integrator: str = "rk4",
     substeps: int | None = None,
+    inertia: str | None = None,
     rtol: float = 1e-8,
     atol: float = 1e-8,
     h_min: float = 1e-9,
@@ -230,6 +231,12 @@ def simulate(
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
         substeps: RK4 steps per sample; default ``simulation.substeps`` of the config. Too few
             for a mode of the plant at the start is an error naming the fewest that keep it.
+        inertia: how the mechanics' mass matrix M and its velocity-product and weight terms
+            (Hahn eq. 1b) enter within a sample: ``"exact"`` (at every integrator stage) or
+            ``"interpolated"`` (at the sample's start and its Euler-predicted end, linear in
+            time between; the legs, actuators and friction stay exact; about 1e-8 m from
+            ``"exact"`` on the presets' loops at a fraction of the cost); default
+            ``simulation.inertia`` of the config.
         rtol, atol: tolerances of ``"dopri5"`` (atol in the units of each state entry).
         h_min: smallest step of ``"dopri5"`` (s); a smaller one is a step-size underflow.
         decimation: record every ``decimation``-th sample.
@@ -293,6 +300,7 @@ def simulate(
         ts=ts,
         integrator=integrator,
         substeps=substeps,
+        inertia=inertia,
         rtol=rtol,
         atol=atol,
         h_min=h_min,
@@ -397,6 +405,7 @@ def _describe(
     ts: float | None,
     integrator: str,
     substeps: int | None,
+    inertia: str | None,
     rtol: float,
     atol: float,
     h_min: float,
@@ -425,6 +434,7 @@ def _describe(
         "ts": None if ts is None else _number(ts, "ts"),
         "integrator": str(integrator),
         "substeps": None if substeps is None else _count(substeps, "substeps"),
+        "inertia": None if inertia is None else str(inertia),
         "rtol": _number(rtol, "rtol"),
         "atol": _number(atol, "atol"),
         "h_min": _number(h_min, "h_min"),
@@ -448,6 +458,7 @@ def _describe(
         sample_time=options["ts"],
         integrator=options["integrator"],
         substeps=options["substeps"],
+        inertia=options["inertia"],
         rtol=options["rtol"],
         atol=options["atol"],
         h_min=options["h_min"],
@@ -467,6 +478,7 @@ def _describe(
         t_end=resolved["t_end"],
         ts=resolved["ts"],
         substeps=resolved.get("substeps", options["substeps"]),
+        inertia=resolved["inertia"],
         plant=resolved["plant"],
         controller=resolved["controller"],
         hydraulic_valve=resolved["hydraulic_valve"],

@@ -102,6 +102,22 @@ def test_the_integrator_and_its_options_reach_the_core(hahn):
     assert dp.integrator_stats["accepted_steps"] > 0 and not np.array_equal(rk.pose, dp.pose)
 
 
+def test_the_inertia_option_reaches_the_core_and_is_recorded(hahn):
+    # the preset interpolates NM's M and q_G + q_W over each sample; "exact" evaluates them at
+    # every stage: a different run (same evaluations), within 1e-7 m of it (the accuracy
+    # against a tight reference is tested in the core: sim_inertia.rs)
+    signal = sx.signals.circle(turns=0.5, ramp=0.5)
+    preset = sx.simulate(hahn, signal=signal, t_end=0.5)
+    exact = sx.simulate(hahn, signal=signal, t_end=0.5, inertia="exact")
+    assert (preset.options["inertia"], exact.options["inertia"]) == ("interpolated", "exact")
+    assert preset.integrator_stats["evaluations"] == exact.integrator_stats["evaluations"]
+    gap = np.linalg.norm(preset.pose[:, :3] - exact.pose[:, :3], axis=1).max()
+    assert 0 < gap < 1e-7
+    assert sx.simulate(hahn.replace({"simulation.inertia": "exact"}), signal=signal, t_end=0.5).pose.tobytes() == exact.pose.tobytes()
+    with pytest.raises(sx.ArgumentError, match='inertia "frozen" is not supported; supported: exact, interpolated'):
+        sx.simulate(hahn, signal=signal, t_end=0.5, inertia="frozen")
+
+
 def test_save_load_round_trip_is_exact(circle_run, tmp_path):
     path = circle_run.save(tmp_path / "run.parquet")
     again = sx.Result.load(path)

@@ -17,7 +17,7 @@ use servohex::control::tunable::{Entries, TunableKind};
 use servohex::plant::sensors::SensorSpec;
 use servohex::plant::{self, SensorKind};
 use servohex::signals::Signal;
-use servohex::sim::{self, IntegratorKind, Run, RunResult, RunSpec};
+use servohex::sim::{self, Inertia, IntegratorKind, Run, RunResult, RunSpec};
 use servohex::Error;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -59,7 +59,7 @@ impl PyRunSpec {
 // names and options => (RunSpec, what they resolved to), or the error of the first bad one
 #[pyfunction]
 #[pyo3(signature = (config, signal, *, design, plant, controller, controller_object, t_end, sample_time, integrator, substeps, rtol, atol, h_min,
-    decimation, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk, prestress=None, failure=None))]
+    decimation, inertia, settle, hydraulic_valve, chambers, friction, end_stops, sensors, sensor_seed, pose_from_fk, prestress=None, failure=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_spec<'py>(
     py: Python<'py>,
@@ -77,6 +77,7 @@ fn run_spec<'py>(
     atol: f64,
     h_min: f64,
     decimation: usize,
+    inertia: Option<&str>,
     settle: f64,
     hydraulic_valve: Option<&str>,
     chambers: Option<&str>,
@@ -97,6 +98,7 @@ fn run_spec<'py>(
         sample_time,
         integrator: IntegratorKind::from_name(integrator).map_err(to_py)?,
         substeps,
+        inertia: inertia.map(Inertia::from_name).transpose().map_err(to_py)?,
         rtol,
         atol,
         h_min,
@@ -135,6 +137,7 @@ fn run_spec<'py>(
     d.set_item("command_unit", r.command.unit())?;
     d.set_item("t_end", r.options.t_end)?;
     d.set_item("ts", r.options.sample_time)?;
+    d.set_item("inertia", r.options.inertia.name())?;
     if let sim::Integrator::Rk4 { substeps } = r.options.integrator {
         d.set_item("substeps", substeps)?;
     }

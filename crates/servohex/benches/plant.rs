@@ -1,5 +1,6 @@
 //! Plant right-hand sides (NMNPLV target ≤ 2.5 µs) and one simulated second under PD
-//! (target ≤ 20 ms wall, ≥ 50× real time) for every plant; the full-plant linearisation by
+//! (target ≤ 20 ms wall, ≥ 50× real time) for every plant, with the preset's interpolated
+//! inertia and the exact one; the full-plant linearisation by
 //! forward-mode AD (`servohex::linear`), open loop and closed with a controller, and the check
 //! of RK4's step against the plant's modes at the start of a run (`servohex::sim::stability`).
 
@@ -12,7 +13,7 @@ use servohex::linear::{self, SpoolSlope};
 use servohex::plant::sensors::SensorChain;
 use servohex::plant::{self, State};
 use servohex::signals::{Circle, CircleParams};
-use servohex::sim::{simulate, stability, Integrator, RunOptions, RunSpec};
+use servohex::sim::{simulate, stability, Inertia, Integrator, RunOptions, RunSpec};
 use servohex::{Config, Platform};
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
@@ -32,40 +33,46 @@ fn benches(c: &mut Criterion) {
         let mut dx = State::zeros();
         c.bench_function(&format!("plant/rhs_{name}"), |b| b.iter(|| p.rhs(black_box(&x), black_box(&u), &mut dx).unwrap()));
         let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
-        let opts = RunOptions {
-            t_end: 1.0,
-            sample_time: cfg.simulation.sample_time,
-            integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps },
-            decimation: 1,
-            settle: 0.0,
-        };
         let platform = Platform::new(&cfg).unwrap();
         let mut group = c.benchmark_group("plant");
         group.sample_size(10);
-        group.bench_function(format!("one_second_pd_{name}"), |b| {
-            b.iter(|| {
-                let mut pd = Pd::new(&platform, &cfg.control.pd).unwrap();
-                let r = simulate(p.as_ref(), &mut pd, &circle, &mut SensorChain::ideal(), &opts);
-                assert!(r.error.is_none());
-                black_box(r.t_reached)
-            })
-        });
+        // the preset's inertia (interpolated) and the exact one, side by side
+        for (suffix, inertia) in [("", cfg.simulation.inertia), ("_exact_inertia", Inertia::Exact)] {
+            let opts = RunOptions {
+                t_end: 1.0,
+                sample_time: cfg.simulation.sample_time,
+                integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps },
+                decimation: 1,
+                settle: 0.0,
+                inertia,
+            };
+            group.bench_function(format!("one_second_pd_{name}{suffix}"), |b| {
+                b.iter(|| {
+                    let mut pd = Pd::new(&platform, &cfg.control.pd).unwrap();
+                    let r = simulate(p.as_ref(), &mut pd, &circle, &mut SensorChain::ideal(), &opts);
+                    assert!(r.error.is_none());
+                    black_box(r.t_reached)
+                })
+            });
+        }
         group.finish();
     }
     // the hydraulic loop of issue 19's target: FORCE through the proportional valve
     let cfg = Config::preset("nanua-hydraulic").unwrap();
     let home = Vector6::from_column_slice(&cfg.geometry.home_pose);
     let circle = Circle::new(home, CircleParams { turns: 1.0, ..Default::default() }).unwrap();
-    let spec = RunSpec { controller: Some("FORCE".into()), t_end: Some(1.0), ..RunSpec::default() };
     let mut group = c.benchmark_group("plant");
     group.sample_size(10);
-    group.bench_function("one_second_force_NMHY_proportional", |b| {
-        b.iter(|| {
-            let r = spec.build(&cfg, &circle).unwrap().run(&circle, &AtomicBool::new(false));
-            assert!(r.error.is_none());
-            black_box(r.t_reached)
-        })
-    });
+    for (suffix, inertia) in [("", None), ("_exact_inertia", Some(Inertia::Exact))] {
+        let spec = RunSpec { controller: Some("FORCE".into()), t_end: Some(1.0), inertia, ..RunSpec::default() };
+        group.bench_function(format!("one_second_force_NMHY_proportional{suffix}"), |b| {
+            b.iter(|| {
+                let r = spec.build(&cfg, &circle).unwrap().run(&circle, &AtomicBool::new(false));
+                assert!(r.error.is_none());
+                black_box(r.t_reached)
+            })
+        });
+    }
     group.finish();
 }
 

@@ -84,6 +84,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ts", type=float, metavar="S", help="controller sample time in s (default: the preset's)")
     parser.add_argument("--integrator", choices=("rk4", "dopri5"), default="rk4", help="plant integrator between samples (default: %(default)s)")
     parser.add_argument("--substeps", type=int, metavar="N", help="RK4 steps per sample (default: the preset's)")
+    parser.add_argument(
+        "--inertia",
+        choices=("exact", "interpolated"),
+        help="the mechanics' mass matrix and weight terms at every integrator stage, or interpolated over each sample (default: simulation.inertia)",
+    )
     parser.add_argument("--rtol", type=float, default=1e-8, metavar="R", help="dopri5 relative tolerance (default: %(default)g)")
     parser.add_argument("--atol", type=float, default=1e-8, metavar="A", help="dopri5 absolute tolerance (default: %(default)g)")
     parser.add_argument("--h-min", type=float, default=1e-9, metavar="S", help="dopri5 smallest step in s; a smaller one stops the run (default: %(default)g)")
@@ -147,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         "ts": args.ts,
         "integrator": args.integrator,
         "substeps": args.substeps,
+        "inertia": args.inertia,
         "rtol": args.rtol,
         "atol": args.atol,
         "h_min": args.h_min,

@@ -277,7 +277,32 @@ pub struct Simulation {
     pub sample_time: f64,
     /// Fixed-step RK4 substeps per sample.
     pub substeps: usize,
+    /// How the mechanics' M and q_G + q_W enter the right-hand side within a sample; a
+    /// config without the key has [`Inertia::Exact`].
+    #[serde(default)]
+    pub inertia: Inertia,
 }
+
+/// How the mechanics' mass matrix M and its velocity-product and weight terms q_G + q_W
+/// (Hahn eq. 1b) enter the plant's right-hand side within one controller sample
+/// [t_k, t_k + T_s] (`simulation.inertia`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Inertia {
+    /// Evaluated at every state the integrator asks for.
+    #[default]
+    Exact,
+    /// Evaluated at the sample's start x_k and at its Euler-predicted end
+    /// x_k + T_s f(x_k, u_k), and taken linearly in time between them; the legs' kinematics,
+    /// the actuators, the friction and the end stops stay exact at every evaluation. NM's
+    /// projection of the 1 + 2n bodies then costs two evaluations a sample instead of one per
+    /// integrator stage. The terms change with the pose and the velocity, whose second time
+    /// derivatives over a sample set the error (about 1e-8 m on the presets' loops,
+    /// docs/performance.md).
+    Interpolated,
+}
+
+crate::names::named_options!(Inertia, "inertia", { Inertia::Exact => "exact", Inertia::Interpolated => "interpolated" });
 
 /// Controller parameters, one table per controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -146,6 +146,37 @@ impl<T: RealField + Copy> Dynamics<T> {
     }
 }
 
+/// M and q_G + q_W of Hahn eq. 1b at one state (f64): the terms of the table's motion that
+/// change with the motion of all 1 + 2n bodies, and cost most of NM, but change slowly over a
+/// controller sample; [`InertialTerms::between`] interpolates them between two states.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertialTerms {
+    /// M(p0).
+    pub mass: Matrix6<f64>,
+    /// q_G(p0, v0) + q_W(p0).
+    pub load: Vector6<f64>,
+}
+
+impl InertialTerms {
+    /// The terms of `d`.
+    #[inline]
+    pub fn of(d: &Dynamics<f64>) -> InertialTerms {
+        InertialTerms { mass: d.mass, load: d.bias + d.weight }
+    }
+
+    /// (1 − θ) `self` + θ `other`.
+    #[inline]
+    pub fn between(&self, other: &InertialTerms, theta: f64) -> InertialTerms {
+        InertialTerms { mass: self.mass + (other.mass - self.mass) * theta, load: self.load + (other.load - self.load) * theta }
+    }
+
+    /// v̇0 = M⁻¹ (J_t6ᵀ F − q_G − q_W) for the leg forces F (N) through the Jacobian `jacobian`.
+    #[inline]
+    pub fn acceleration(&self, jacobian: &LegMatrix<f64>, leg_forces: &LegVector<f64>) -> Result<Vector6<f64>> {
+        Ok(MassFactor::new(&self.mass)?.solve(&(jacobian.tr_mul(leg_forces) - self.load)))
+    }
+}
+
 /// M, q_G, q_W and J_t6 of `model` at (p0, v0). Fails for an inadmissible velocity or pose
 /// ([`crate::geometry::check_velocity_values`], [`crate::geometry::check_pose_values`], in
 /// this order) and where the model does.

@@ -19,9 +19,10 @@ use crate::actuator::{
 };
 use crate::config::Valid;
 use crate::error::{Error, Result};
+use crate::geometry::check_velocity_values;
 use crate::geometry::{t0, to_f64};
-use crate::kinematics::{inverse_kinematics, jacobian_dot_v, InverseKinematics, LegVector};
-use crate::mechanics::{self, Model};
+use crate::kinematics::{inverse_kinematics, jacobian, jacobian_dot_v, InverseKinematics, LegVector};
+use crate::mechanics::{self, InertialTerms, Model};
 use crate::platform::Platform;
 use nalgebra::{SVector, Vector6};
 use num_dual::Dual64;
@@ -184,14 +185,32 @@ impl<A: RestActuator> ActuatedPlant<A> {
         let v0 = x.fixed_rows::<6>(6).into_owned();
         // mechanics terms at (p0, v0)
         let d = mechanics::dynamics_at(&self.platform, self.mechanics, ik, &v0)?;
+        let force = self.leg_forces(x, &d.z, &d.z_dot, u, side_at_zero, dx)?;
+        // mechanics: M v̇0 = −q_G − q_W + J_t6ᵀ F
+        let v0_dot = d.acceleration(&force)?;
+        Ok((d, force, v0_dot))
+    }
+
+    /// The leg forces (pressure − friction + end stop) at the pistons' z and ż, and with `dx`
+    /// the actuators' state rates under the commands u (Hahn eq. 16). Fails for a chamber
+    /// pressure that is not positive.
+    #[inline]
+    fn leg_forces<T: PlantScalar>(
+        &self,
+        x: &SVector<T, MAX_STATES>,
+        z: &LegVector<T>,
+        z_dot: &LegVector<T>,
+        u: &LegVector<T>,
+        side_at_zero: SpoolSide,
+        mut dx: Option<&mut SVector<T, MAX_STATES>>,
+    ) -> Result<LegVector<T>> {
         let mut force = LegVector::zeros();
-        let mut dx = dx;
         for i in 0..self.platform.n {
             let o = Self::offset(i);
             let xa = &x.as_slice()[o..o + A::N_STATES];
             // actuator state rates
             if let Some(dx) = dx.as_deref_mut() {
-                self.actuator.rates_on_side(xa, d.z[i], d.z_dot[i], u[i], side_at_zero, &mut dx.as_mut_slice()[o..o + A::N_STATES]);
+                self.actuator.rates_on_side(xa, z[i], z_dot[i], u[i], side_at_zero, &mut dx.as_mut_slice()[o..o + A::N_STATES]);
             }
             let (p_i, p_ii) = self.actuator.pressures(xa);
             if !(p_i > T::zero() && p_ii > T::zero()) {
@@ -202,11 +221,9 @@ impl<A: RestActuator> ActuatedPlant<A> {
                 )));
             }
             // leg forces: pressure − friction + end stop
-            force[i] = self.actuator.pressure_force(xa) - friction::force(&self.friction, d.z_dot[i]) + end_stop::force(&self.end_stop, d.z[i], d.z_dot[i]);
+            force[i] = self.actuator.pressure_force(xa) - friction::force(&self.friction, z_dot[i]) + end_stop::force(&self.end_stop, z[i], z_dot[i]);
         }
-        // mechanics: M v̇0 = −q_G − q_W + J_t6ᵀ F
-        let v0_dot = d.acceleration(&force)?;
-        Ok((d, force, v0_dot))
+        Ok(force)
     }
 
     /// ẋ = f(x, u) in the scalar `T` ([`Plant::rhs`], [`Plant::rhs_dual`]).
@@ -221,7 +238,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
     }
 
     /// The outputs at (x, u) in the scalar `T` ([`Plant::outputs`], [`Plant::outputs_dual`]).
-    fn outputs_at<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>) -> Result<Outputs<T>> {
+    fn outputs_at<T: PlantScalar>(&self, x: &SVector<T, MAX_STATES>, u: &LegVector<T>) -> Result<(Outputs<T>, mechanics::Dynamics<T>)> {
         let p0 = x.fixed_rows::<6>(0).into_owned();
         let ik = inverse_kinematics(&self.platform, &p0)?;
         let (d, force, v0_dot) = self.evaluate(x, &ik, u, SpoolSide::Extend, None)?;
@@ -257,7 +274,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
                 end_stop::Contact::Free => 0,
             };
         }
-        Ok(out)
+        Ok((out, d))
     }
 
     /// The valve command that holds leg `i`'s chamber pressures in the rest state `xa` at the
@@ -373,7 +390,12 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
     }
 
     fn outputs(&self, x: &State, u: &LegVector<f64>) -> Result<Outputs> {
-        self.outputs_at(x, u)
+        Ok(self.outputs_at(x, u)?.0)
+    }
+
+    fn outputs_and_terms(&self, x: &State, u: &LegVector<f64>) -> Result<(Outputs, Option<InertialTerms>)> {
+        let (outputs, d) = self.outputs_at(x, u)?;
+        Ok((outputs, Some(InertialTerms::of(&d))))
     }
 
     /// The leg forces are the chamber pressures', the friction's and the end stops' (Hahn
@@ -390,6 +412,32 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         Ok(())
     }
 
+    fn inertial_terms(&self, x: &State) -> Option<Result<InertialTerms>> {
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        Some(
+            inverse_kinematics(&self.platform, &p0)
+                .and_then(|ik| mechanics::dynamics_at(&self.platform, self.mechanics, &ik, &v0))
+                .map(|d| InertialTerms::of(&d)),
+        )
+    }
+
+    /// The legs' z, ż and J_t6 from x's inverse kinematics (Hahn eq. 3a), the actuators and leg
+    /// forces as in [`Plant::rhs`], v̇0 from `terms`.
+    fn rhs_with_terms(&self, x: &State, u: &LegVector<f64>, terms: &InertialTerms, dx: &mut State) -> Result<()> {
+        let p0 = x.fixed_rows::<6>(0).into_owned();
+        let v0 = x.fixed_rows::<6>(6).into_owned();
+        check_velocity_values("v0", &v0)?;
+        let ik = inverse_kinematics(&self.platform, &p0)?;
+        let j = jacobian(&ik);
+        let z_dot = j * v0;
+        let force = self.leg_forces(x, &ik.z, &z_dot, u, SpoolSide::Extend, Some(dx))?;
+        let v0_dot = terms.acceleration(&j, &force)?;
+        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
+        dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
+        Ok(())
+    }
+
     fn has_derivatives(&self) -> bool {
         true
     }
@@ -399,7 +447,7 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
     }
 
     fn outputs_dual(&self, x: &DualState, u: &LegVector<Dual64>) -> Result<Outputs<Dual64>> {
-        self.outputs_at(x, u)
+        Ok(self.outputs_at(x, u)?.0)
     }
 
     fn supply_flow(&self, x: &State, u: &LegVector<f64>) -> LegVector<f64> {

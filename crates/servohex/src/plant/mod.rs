@@ -21,6 +21,7 @@ use crate::actuator::{CommandKind, SpoolSide};
 use crate::error::{Error, Result};
 use crate::geometry::t0;
 use crate::kinematics::LegVector;
+use crate::mechanics::InertialTerms;
 use nalgebra::{RealField, SVector, Vector6};
 use num_dual::{Dual64, HyperDual64};
 
@@ -137,6 +138,22 @@ pub trait Plant: Send + Sync {
     /// depend on the command reuses them and evaluates only what does. The default is
     /// [`Plant::rhs`]; an override gives its result to the last bit.
     fn rhs_at_outputs(&self, x: &State, u: &LegVector<f64>, _outputs: &Outputs, dx: &mut State) -> Result<()> {
+        self.rhs(x, u, dx)
+    }
+    /// M and q_G + q_W of the plant's mechanics at x (Hahn eq. 1b), for a step that takes them
+    /// between two states ([`Plant::rhs_with_terms`]); `None` for a plant without them.
+    fn inertial_terms(&self, _x: &State) -> Option<Result<InertialTerms>> {
+        None
+    }
+    /// [`Plant::outputs`] and, where the plant has them, its [`Plant::inertial_terms`] at x from
+    /// the same evaluation.
+    fn outputs_and_terms(&self, x: &State, u: &LegVector<f64>) -> Result<(Outputs, Option<InertialTerms>)> {
+        Ok((self.outputs(x, u)?, None))
+    }
+    /// ẋ = f(x, u) with the mechanics' M and q_G + q_W given as `terms` instead of evaluated at
+    /// x; the legs' kinematics, the actuators and the leg forces are x's. The default (a plant
+    /// without [`Plant::inertial_terms`]) is [`Plant::rhs`].
+    fn rhs_with_terms(&self, x: &State, u: &LegVector<f64>, _terms: &InertialTerms, dx: &mut State) -> Result<()> {
         self.rhs(x, u, dx)
     }
     /// [`Plant::rhs`] in dual numbers: the rates with their derivative along the direction

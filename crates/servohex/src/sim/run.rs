@@ -13,6 +13,7 @@
 use super::integrator::{DormandPrince, IntegratorStats};
 use super::simulation::{empty_result, Stepper};
 use crate::actuator::CommandKind;
+pub use crate::config::Inertia;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -58,6 +59,8 @@ pub struct RunOptions {
     /// reference at rest at the signal's start pose before the recorded run (see
     /// [`simulate`]); 0 starts the run from the plant's equilibrium.
     pub settle: f64,
+    /// How the mechanics' M and q_G + q_W enter within a sample ([`Inertia`]).
+    pub inertia: Inertia,
 }
 
 impl RunOptions {

@@ -12,12 +12,13 @@
 //! at t_end (or a failure) the run has ended; [`Simulation::reset`] starts it again.
 
 use super::integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
-use super::run::{Event, Integrator, Recording, RunOptions, RunResult, INTERRUPT_INTERVAL};
+use super::run::{Event, Inertia, Integrator, Recording, RunOptions, RunResult, INTERRUPT_INTERVAL};
 use super::stability::check_rk4;
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::geometry::MAX_LEGS;
 use crate::kinematics::LegVector;
+use crate::mechanics::InertialTerms;
 use crate::plant::sensors::{require, SensorChain};
 use crate::plant::{Measurements, Outputs, Plant, State, MAX_STATES};
 use crate::signals::{Reference, Signal};
@@ -62,12 +63,18 @@ pub struct RunState {
 struct Held<'a> {
     plant: &'a dyn Plant,
     u: LegVector<f64>,
+    /// The mechanics' terms at the sample's start and at its Euler-predicted end, with the
+    /// sample's start time and length.
+    terms: Option<(InertialTerms, InertialTerms, f64, f64)>,
 }
 
 impl Ode<MAX_STATES> for Held<'_> {
     #[inline]
-    fn rhs(&mut self, _t: f64, x: &State, dx: &mut State) -> Result<()> {
-        self.plant.rhs(x, &self.u, dx)
+    fn rhs(&mut self, t: f64, x: &State, dx: &mut State) -> Result<()> {
+        match &self.terms {
+            Some((a, b, t0, ts)) => self.plant.rhs_with_terms(x, &self.u, &a.between(b, (t - t0) / ts), dx),
+            None => self.plant.rhs(x, &self.u, dx),
+        }
     }
 }
 
@@ -129,6 +136,9 @@ pub(crate) struct Stepper {
     u: LegVector<f64>,
     contact: [i8; MAX_LEGS],
     observed: Option<Observation>,
+    /// M and q_G + q_W at the observed sample's state, from its outputs (with
+    /// [`Inertia::Interpolated`]).
+    observed_terms: Option<InertialTerms>,
     ended: bool,
     result: RunResult,
 }
@@ -185,6 +195,7 @@ impl Stepper {
             u: LegVector::zeros(),
             contact: [0; MAX_LEGS],
             observed: None,
+            observed_terms: None,
             ended: false,
             result,
         })
@@ -236,7 +247,14 @@ impl Stepper {
         if self.observed.is_none() {
             let (phase, t) = self.sample_time(self.k);
             let observed = (|| -> Result<Observation> {
-                let outputs = plant.outputs(&self.x, &self.u)?;
+                let outputs = match self.options.inertia {
+                    Inertia::Exact => plant.outputs(&self.x, &self.u)?,
+                    Inertia::Interpolated => {
+                        let (outputs, terms) = plant.outputs_and_terms(&self.x, &self.u)?;
+                        self.observed_terms = terms;
+                        outputs
+                    }
+                };
                 plant.admissible(&outputs)?;
                 let measurements = sensors.measure(&outputs)?;
                 let reference = match phase {
@@ -340,11 +358,15 @@ impl Stepper {
     // x(t) => x(t + T_s) with u held, or the error (non-finite state at t + T_s); the first
     // stage from the sample's outputs at x(t) (Plant::rhs_at_outputs)
     fn hold(&mut self, plant: &dyn Plant, t: f64, outputs: &Outputs) -> Result<()> {
-        let mut ode = Held { plant, u: self.u };
         let t1 = t + self.options.sample_time;
-        let stats = &mut self.result.integrator;
         let mut first = State::zeros();
         plant.rhs_at_outputs(&self.x, &self.u, outputs, &mut first)?;
+        let terms = match self.options.inertia {
+            Inertia::Exact => None,
+            Inertia::Interpolated => self.sample_terms(plant, &first)?.map(|(a, b)| (a, b, t, self.options.sample_time)),
+        };
+        let mut ode = Held { plant, u: self.u, terms };
+        let stats = &mut self.result.integrator;
         stats.evaluations += 1;
         match (&mut self.dp, self.options.integrator) {
             (Some(dp), _) => dp.integrate_from(&mut ode, t, t1, &mut self.x, Some(&first), stats),
@@ -355,6 +377,23 @@ impl Stepper {
             return Err(Error::Simulation { time: t1, message: format!("non-finite state {} = {}", plant.state_names()[j], self.x[j]) });
         }
         Ok(())
+    }
+
+    // M and q_G + q_W at x_k (the outputs' when they gave them) and at the Euler-predicted x_k + T_s f(x_k, u_k) (`first` is
+    // f(x_k, u_k)), or None for a plant without them. A predicted state where the mechanics
+    // fail (a pose past a joint's limit) leaves the sample exact: the true state need not go there.
+    fn sample_terms(&self, plant: &dyn Plant, first: &State) -> Result<Option<(InertialTerms, InertialTerms)>> {
+        let start = match self.observed_terms {
+            Some(terms) => terms,
+            None => match plant.inertial_terms(&self.x) {
+                Some(terms) => terms?,
+                None => return Ok(None),
+            },
+        };
+        Ok(match plant.inertial_terms(&(self.x + first * self.options.sample_time)) {
+            Some(Ok(end)) => Some((start, end)),
+            _ => None,
+        })
     }
 
     pub(crate) fn state(&self, sensors: &SensorChain) -> RunState {

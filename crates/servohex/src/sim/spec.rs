@@ -11,7 +11,7 @@
 //! duration. A controller whose command is not what the plant reads is an error naming both
 //! quantities and units ([`crate::actuator::command::check`]).
 
-use super::run::{simulate_until, Integrator, RunOptions, RunResult};
+use super::run::{simulate_until, Inertia, Integrator, RunOptions, RunResult};
 use super::simulation::Simulation;
 use crate::actuator::{command, CommandKind, HydraulicValveKind};
 use crate::config::Config;
@@ -50,6 +50,9 @@ pub struct RunSpec {
     pub integrator: IntegratorKind,
     /// RK4 steps per sample.
     pub substeps: Option<usize>,
+    /// How the mechanics' M and q_G + q_W enter within a sample; `None` is the config's
+    /// `simulation.inertia`.
+    pub inertia: Option<Inertia>,
     /// Dormand–Prince tolerances and smallest step (s).
     pub rtol: f64,
     pub atol: f64,
@@ -79,6 +82,7 @@ impl Default for RunSpec {
             sample_time: None,
             integrator: IntegratorKind::Rk4,
             substeps: None,
+            inertia: None,
             rtol: 1e-8,
             atol: 1e-8,
             h_min: 1e-9,
@@ -217,6 +221,7 @@ impl RunSpec {
             integrator,
             decimation: self.decimation,
             settle: self.settle,
+            inertia: self.inertia.unwrap_or(config.simulation.inertia),
         };
         options.check()?;
         let resolved =

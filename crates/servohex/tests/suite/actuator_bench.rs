@@ -244,8 +244,14 @@ fn the_bench_is_a_one_leg_plant_of_the_loop() {
     let platform = servohex::Platform::new(&cfg).unwrap();
     let mut fl = servohex::control::build(&cfg, &platform, "FL-RMNP").unwrap();
     let signal = servohex::signals::Step::new(platform.home_pose, Default::default()).unwrap();
-    let options =
-        servohex::sim::RunOptions { t_end: 0.01, sample_time: 1e-3, integrator: servohex::sim::Integrator::Rk4 { substeps: 1 }, decimation: 1, settle: 0.0 };
+    let options = servohex::sim::RunOptions {
+        t_end: 0.01,
+        sample_time: 1e-3,
+        integrator: servohex::sim::Integrator::Rk4 { substeps: 1 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let run = servohex::sim::simulate(&plant, fl.as_mut(), &signal, &mut servohex::plant::sensors::SensorChain::ideal(), &options);
     assert!(matches!(&run.error, Some(Error::Argument(m)) if m.contains("sensor")), "{:?}", run.error);
     let h = ActuatorBench::hydraulic(nanua().validated().unwrap(), &BenchSetup::default()).unwrap();

@@ -103,7 +103,14 @@ fn tracking_error_decays_at_the_placed_poles_on_rmnp() {
         // the law is designed in continuous time: sample fast (5 kHz) so that the hold adds
         // little to the placed dynamics
         let dt = 2e-4;
-        let opts = RunOptions { t_end: 0.8, sample_time: dt, integrator: Integrator::Rk4 { substeps: 2 }, decimation: 1, settle: 0.0 };
+        let opts = RunOptions {
+            t_end: 0.8,
+            sample_time: dt,
+            integrator: Integrator::Rk4 { substeps: 2 },
+            decimation: 1,
+            settle: 0.0,
+            inertia: servohex::sim::Inertia::Exact,
+        };
         let r = simulate(&plant, &mut fl, &signal, &mut SensorChain::ideal(), &opts);
         assert!(r.error.is_none(), "{:?}", r.error);
         // the law stays linear: no command reaches the valve limit
@@ -224,7 +231,14 @@ fn jerk_feed_forward_gives_tracking_without_lag_on_rmnp() {
     let (a, w) = (0.02, 2.0 * std::f64::consts::PI);
     let heave = Heave { home: home(&cfg), a, w };
     let dt = 2e-4;
-    let opts = RunOptions { t_end: 3.0, sample_time: dt, integrator: Integrator::Rk4 { substeps: 2 }, decimation: 1, settle: 0.0 };
+    let opts = RunOptions {
+        t_end: 3.0,
+        sample_time: dt,
+        integrator: Integrator::Rk4 { substeps: 2 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let r = simulate(&plant, &mut fl, &heave, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{:?}", r.error);
     let k1 = -poles.iter().product::<f64>();

@@ -40,7 +40,14 @@ fn step_run(name: &str, valve: HydraulicValveKind, settle: f64) -> RunResult {
     let step = Step::new(home, StepParams::default()).unwrap();
     let plant = plant::build(&cfg, "NMHY", valve).unwrap();
     let mut c = control::build(&cfg, &Platform::new(&cfg).unwrap(), name).unwrap();
-    let opts = RunOptions { t_end: 0.5, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 8 }, decimation: 1, settle };
+    let opts = RunOptions {
+        t_end: 0.5,
+        sample_time: 1e-3,
+        integrator: Integrator::Rk4 { substeps: 8 },
+        decimation: 1,
+        settle,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     simulate(plant.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &opts)
 }
 

@@ -57,7 +57,14 @@ impl Controller for Logged {
 /// following `signal` for `t_end` s at the sample time `dt`.
 fn run(plant_cfg: &Config, plant: &str, controller: &mut dyn Controller, signal: &dyn Signal, t_end: f64, dt: f64) -> RunResult {
     let plant = plant::build(plant_cfg, plant, HydraulicValveKind::Servovalve).unwrap();
-    let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: plant_cfg.simulation.substeps }, decimation: 1, settle: 0.0 };
+    let opts = RunOptions {
+        t_end,
+        sample_time: dt,
+        integrator: Integrator::Rk4 { substeps: plant_cfg.simulation.substeps },
+        decimation: 1,
+        settle: 0.0,
+        inertia: plant_cfg.simulation.inertia,
+    };
     let r = simulate(plant.as_ref(), controller, signal, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{}: {:?}", controller.name(), r.error);
     assert!(r.events.is_empty(), "{}: end-stop contacts {:?}", controller.name(), r.events);

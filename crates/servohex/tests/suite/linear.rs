@@ -305,7 +305,14 @@ fn closed_loop_reproduces_the_simulated_sampled_data_loop() {
     let p = plant::build(&cfg, "LMLP", HydraulicValveKind::Servovalve).unwrap();
     let platform = Platform::new(&cfg).unwrap();
     let mut c = control::build(&cfg, &platform, "PD").unwrap();
-    let options = RunOptions { t_end: 0.15, sample_time: ts, integrator: Integrator::Rk4 { substeps: 8 }, decimation: 1, settle: 0.0 };
+    let options = RunOptions {
+        t_end: 0.15,
+        sample_time: ts,
+        integrator: Integrator::Rk4 { substeps: 8 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let run = simulate(p.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &options);
     assert!(run.error.is_none(), "{:?}", run.error);
     let z_out = LinearSystem::index(&sys.outputs, "z").unwrap();

@@ -39,6 +39,7 @@ mod signals_earthquake;
 mod signals_limits;
 mod signals_paths;
 mod signals_properties;
+mod sim_inertia;
 mod sim_loop;
 mod sim_spec;
 mod sim_stability;

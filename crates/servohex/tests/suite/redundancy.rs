@@ -187,7 +187,14 @@ fn internal_forces_in_the_null_space_do_not_move_the_table_on_rm() {
 
 /// Run options of NMNPLV on the earthquake (or the home pose held) for `t_end`.
 fn options(cfg: &Config, t_end: f64) -> RunOptions {
-    RunOptions { t_end, sample_time: cfg.simulation.sample_time, integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps }, decimation: 1, settle: 0.0 }
+    RunOptions {
+        t_end,
+        sample_time: cfg.simulation.sample_time,
+        integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps },
+        decimation: 1,
+        settle: 0.0,
+        inertia: cfg.simulation.inertia,
+    }
 }
 
 fn run(name: &str, controller: &str, signal: &dyn Signal, t_end: f64, redundancy: &Redundancy) -> RunResult {
@@ -470,7 +477,8 @@ fn fl_rmnp_run(name: &str, plant: &str, options: &PlantOptions, edit: &dyn Fn(&m
     let machine = servohex::plant::build_with(&cfg, plant, HydraulicValveKind::Servovalve, options).unwrap();
     let mut c = control::build(&cfg, &p, "FL-RMNP").unwrap();
     let substeps = (ts * cfg.simulation.substeps as f64 / cfg.simulation.sample_time).round() as usize;
-    let opts = RunOptions { t_end, sample_time: ts, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0 };
+    let opts =
+        RunOptions { t_end, sample_time: ts, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0, inertia: servohex::sim::Inertia::Exact };
     let r = simulate(machine.as_ref(), c.as_mut(), signal, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{name} {plant}: {:?}", r.error);
     r

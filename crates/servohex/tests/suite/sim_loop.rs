@@ -19,7 +19,7 @@ fn run_pd_settled(preset: &str, plant_name: &str, signal: &dyn Signal, t_end: f6
     let cfg = Config::preset(preset).unwrap();
     let plant = plant::build(&cfg, plant_name, HydraulicValveKind::Servovalve).unwrap();
     let mut pd = Pd::new(&Platform::new(&cfg).unwrap(), &cfg.control.pd).unwrap();
-    let opts = RunOptions { t_end, sample_time: 1e-3, integrator, decimation: 1, settle };
+    let opts = RunOptions { t_end, sample_time: 1e-3, integrator, decimation: 1, settle, inertia: servohex::sim::Inertia::Exact };
     simulate(plant.as_ref(), &mut pd, signal, &mut SensorChain::ideal(), &opts)
 }
 
@@ -180,7 +180,14 @@ fn errors_stop_the_run_and_keep_the_partial_result() {
     let cfg = Config::preset("hahn-map").unwrap();
     let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
     let step = Step::new(home("hahn-map"), StepParams::default()).unwrap();
-    let opts = RunOptions { t_end: 0.2, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.0 };
+    let opts = RunOptions {
+        t_end: 0.2,
+        sample_time: 1e-3,
+        integrator: Integrator::Rk4 { substeps: 4 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let r = simulate(plant.as_ref(), &mut Failing { after: 0.05 }, &step, &mut SensorChain::ideal(), &opts);
     match &r.error {
         Some(Error::Simulation { time, message }) => {
@@ -212,7 +219,14 @@ fn a_failure_while_settling_says_so_and_records_nothing() {
     let cfg = Config::preset("hahn-map").unwrap();
     let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
     let step = Step::new(home("hahn-map"), StepParams::default()).unwrap();
-    let opts = RunOptions { t_end: 0.2, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.1 };
+    let opts = RunOptions {
+        t_end: 0.2,
+        sample_time: 1e-3,
+        integrator: Integrator::Rk4 { substeps: 4 },
+        decimation: 1,
+        settle: 0.1,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let r = simulate(plant.as_ref(), &mut Failing { after: -0.05 }, &step, &mut SensorChain::ideal(), &opts);
     match &r.error {
         Some(Error::Simulation { time, message }) => {

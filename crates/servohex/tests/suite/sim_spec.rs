@@ -179,7 +179,14 @@ fn a_state_outside_the_physical_range_stops_the_run_naming_leg_quantity_and_time
     let cfg = Config::preset("hahn-map").unwrap();
     let pose = home(&cfg);
     let still = Step::new(pose, StepParams { height: 0.0, ..Default::default() }).unwrap();
-    let options = RunOptions { t_end: 3.0, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.0 };
+    let options = RunOptions {
+        t_end: 3.0,
+        sample_time: 1e-3,
+        integrator: Integrator::Rk4 { substeps: 4 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     // Hahn's RMNP has no end stops: a valve held open drives leg 0 out of its stroke
     let open = plant::build(&cfg, "RMNP", HydraulicValveKind::Servovalve).unwrap();
     let r = simulate(open.as_ref(), &mut HoldOpen(open.full_command()), &still, &mut SensorChain::ideal(), &options);
@@ -221,7 +228,14 @@ fn a_set_interrupt_flag_stops_the_run_with_what_it_recorded() {
     // a flag already set stops before the first sample
     let plant = plant::build(&cfg, "NMNPLV", HydraulicValveKind::Servovalve).unwrap();
     let mut pd = control::build(&cfg, &servohex::Platform::new(&cfg).unwrap(), "PD").unwrap();
-    let options = RunOptions { t_end: 1.0, sample_time: 1e-3, integrator: Integrator::Rk4 { substeps: 4 }, decimation: 1, settle: 0.0 };
+    let options = RunOptions {
+        t_end: 1.0,
+        sample_time: 1e-3,
+        integrator: Integrator::Rk4 { substeps: 4 },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+    };
     let r = simulate_until(plant.as_ref(), pd.as_mut(), &circle, &mut SensorChain::ideal(), &options, &AtomicBool::new(true));
     assert_eq!(r.error, Some(Error::Interrupted { time: 0.0 }));
     assert!(r.recording.t.is_empty());

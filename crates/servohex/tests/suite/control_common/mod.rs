@@ -49,7 +49,14 @@ pub fn run_earthquake_with(cfg: &Config, name: &str, t_end: f64) -> Ride {
     let quake = Earthquake::new(home, Default::default()).unwrap();
     let mut c: Box<dyn Controller> = control::build(cfg, &platform, name).unwrap();
     let dt = cfg.simulation.sample_time;
-    let opts = RunOptions { t_end, sample_time: dt, integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps }, decimation: 1, settle: 0.0 };
+    let opts = RunOptions {
+        t_end,
+        sample_time: dt,
+        integrator: Integrator::Rk4 { substeps: cfg.simulation.substeps },
+        decimation: 1,
+        settle: 0.0,
+        inertia: cfg.simulation.inertia,
+    };
     Ride::of(simulate(plant.as_ref(), c.as_mut(), &quake, &mut SensorChain::ideal(), &opts))
 }
 
