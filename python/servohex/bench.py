@@ -512,19 +512,23 @@ def peers(
         platform.forward_dynamics(poses, vels, forces, model="NM")
         return (time.perf_counter() - start) / batch
 
-    def loop(spec: tuple[str, str, str, str | None]) -> Callable[[], float]:
+    def loop(spec: tuple[str, str, str, str | None], **options: Any) -> Callable[[], float]:
         def second() -> float:
-            r = _loop_run(spec, sim_seconds)
+            r = _loop_run(spec, sim_seconds, **options)
             return float(r.wall_time / r.t_reached)
 
         return second
 
+    pn_name = f"{PNEUMATIC_LOOP[1]} + {PNEUMATIC_LOOP[2]}, one simulated second"
+    hy_name = f"{HYDRAULIC_LOOP[1]} + {HYDRAULIC_LOOP[2]} ({HYDRAULIC_LOOP[3]} valve), one simulated second"
     timed: dict[str, Callable[[], float]] = {
         "MuJoCo mj_step, one simulated second": mj_second,
         "MuJoCo mj_forward": mj_forward,
         "NM forward dynamics": nm,
-        f"{PNEUMATIC_LOOP[1]} + {PNEUMATIC_LOOP[2]}, one simulated second": loop(PNEUMATIC_LOOP),
-        f"{HYDRAULIC_LOOP[1]} + {HYDRAULIC_LOOP[2]} ({HYDRAULIC_LOOP[3]} valve), one simulated second": loop(HYDRAULIC_LOOP),
+        pn_name: loop(PNEUMATIC_LOOP),
+        hy_name: loop(HYDRAULIC_LOOP),
+        f"{pn_name}, inertia exact": loop(PNEUMATIC_LOOP, inertia="exact"),
+        f"{hy_name}, inertia exact": loop(HYDRAULIC_LOOP, inertia="exact"),
     }
     for call in timed.values():  # warm-up: first-touch allocations, caches, lazy imports
         call()
@@ -548,18 +552,21 @@ def peers(
         "NM forward dynamics": f"batched, {batch} states per call",
     }
     pn, hy, many_note = _loop_run(PNEUMATIC_LOOP, 0.01), _loop_run(HYDRAULIC_LOOP, 0.01), f"{many_runs} runs of {sim_seconds:g} s"
-    for name, spec, r in ((list(timed)[3], PNEUMATIC_LOOP, pn), (list(timed)[4], HYDRAULIC_LOOP, hy)):
+    for name, spec, r in ((pn_name, PNEUMATIC_LOOP, pn), (hy_name, HYDRAULIC_LOOP, hy)):
         setting = f"RK4 × {r.options['substeps']}, inertia {r.options['inertia']}"
         notes[name] = f"{spec[0]}, circle, {sim_seconds:g} s, {setting} (preset); the core's wall time of the loop"
-    targets = {"NM forward dynamics": 0.5e-6, list(timed)[3]: 8e-3, list(timed)[4]: 15e-3}
+        notes[f"{name}, inertia exact"] = "the same with NM's M and q_G + q_W at every stage (inertia exact)"
+    targets = {"NM forward dynamics": 0.5e-6, pn_name: 8e-3, hy_name: 15e-3}
     rows = [BenchRow("peers", name, statistics.median(v), min(v), max(v), targets.get(name), notes[name]) for name, v in samples.items()]
     for threads, v in many.items():
         on = f"on {threads} thread{'s' if threads > 1 else ''}"
         rows.append(_row("peers", f"simulate_many {on}, wall per run", [t / many_runs for t in v], many_note))
         rows.append(_row("peers", f"simulate_many {on}, CPU per run", [t / many_runs for t in many_cpu[threads]], f"{many_note}; the process's CPU time"))
     med = {r.name: r.median for r in rows}
-    mj_s, mj_f, nm_f, pn_s, hy_s = (med[name] for name in timed)
+    mj_s, mj_f, nm_f, pn_s, hy_s, pn_exact, hy_exact = (med[name] for name in timed)
     ratios = [
+        PeerRatio(f"{PNEUMATIC_LOOP[1]} second, preset / inertia exact", pn_s / pn_exact, None, False, "what interpolating M and q over a sample saves"),
+        PeerRatio(f"{HYDRAULIC_LOOP[1]} second, preset / inertia exact", hy_s / hy_exact, None, False, "what interpolating M and q over a sample saves"),
         PeerRatio("NM forward dynamics / MuJoCo mj_forward", nm_f / mj_f, None, False, "per evaluation, same mechanism"),
         PeerRatio(f"{PNEUMATIC_LOOP[1]} second / mj_step second", pn_s / mj_s, 0.2, False, "closed loop with actuators against rigid-body only"),
         PeerRatio(f"{HYDRAULIC_LOOP[1]} second / mj_step second", hy_s / mj_s, None, False, "closed loop with actuators against rigid-body only"),

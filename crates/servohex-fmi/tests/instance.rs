@@ -7,7 +7,7 @@ mod common;
 use common::{initialised, instance, last, unzipped, vr};
 use proptest::prelude::*;
 use servohex::signals::{signal_from_toml, Signal};
-use servohex::sim::{IntegratorStats, Ode, Rk4, RunSpec};
+use servohex::sim::{Inertia, IntegratorStats, Ode, Rk4, RunSpec};
 use servohex::Config;
 use servohex_fmi::fmi2::{Interface, Status};
 use servohex_fmi::variables::Causality;
@@ -96,35 +96,47 @@ impl Ode<{ servohex::plant::MAX_STATES }> for Exchanged<'_> {
 
 #[test]
 fn model_exchange_integrated_by_the_cores_rk4_is_the_co_simulation() {
-    let cfg = hahn();
-    let fmu = unzipped(&cfg, &Spec::new(Kind::Plant, "NMNPLV"), b"-");
-    let (mut cs, _) = initialised(&fmu, Interface::CoSimulation);
-    let (mut me, mm) = initialised(&fmu, Interface::ModelExchange);
-    assert_eq!(me.enter_mode(true), Status::Ok);
-    let n = named(&me, Causality::Local).iter().filter(|(_, name)| !name.starts_with("der(")).count();
-    assert_eq!(n, 12 + 6 * 6);
-    let mut x = servohex::plant::State::zeros();
-    let mut x0 = vec![0.0; n];
-    assert_eq!(me.get_continuous_states(&mut x0), Status::Ok);
-    x.as_mut_slice()[..n].copy_from_slice(&x0);
-    let u: Vec<u32> = (1..=6).map(|i| vr(&cs, &format!("u[{i}]"))).collect();
-    let command = [0.4, -0.3, 0.2, 0.1, -0.5, 0.3];
-    assert_eq!(cs.set_real(&u, &command), Status::Ok);
-    assert_eq!(me.set_real(&u, &command), Status::Ok);
-    let ts = cfg.simulation.sample_time;
-    let rk4 = Rk4 { substeps: cfg.simulation.substeps };
-    for k in 0..100 {
-        let t = k as f64 * ts;
-        assert_eq!(cs.do_step(t, ts), Status::Ok);
-        rk4.integrate(&mut Exchanged { fmu: &mut me, n }, t, t + ts, &mut x, &mut IntegratorStats::default()).unwrap();
-        assert_eq!(me.completed_integrator_step(), (Status::Ok, false), "{:?}", mm.borrow());
+    // model exchange gives the exact right-hand side: the co-simulation with the mechanics'
+    // inertia exact is the same RK4 to the bit, the preset's (interpolated over each sample)
+    // within a hundredth of a micrometre
+    for inertia in [Inertia::Exact, Inertia::Interpolated] {
+        let mut cfg = hahn();
+        cfg.simulation.inertia = inertia;
+        let fmu = unzipped(&cfg, &Spec::new(Kind::Plant, "NMNPLV"), b"-");
+        let (mut cs, _) = initialised(&fmu, Interface::CoSimulation);
+        let (mut me, mm) = initialised(&fmu, Interface::ModelExchange);
+        assert_eq!(me.enter_mode(true), Status::Ok);
+        let n = named(&me, Causality::Local).iter().filter(|(_, name)| !name.starts_with("der(")).count();
+        assert_eq!(n, 12 + 6 * 6);
+        let mut x = servohex::plant::State::zeros();
+        let mut x0 = vec![0.0; n];
+        assert_eq!(me.get_continuous_states(&mut x0), Status::Ok);
+        x.as_mut_slice()[..n].copy_from_slice(&x0);
+        let u: Vec<u32> = (1..=6).map(|i| vr(&cs, &format!("u[{i}]"))).collect();
+        let command = [0.4, -0.3, 0.2, 0.1, -0.5, 0.3];
+        assert_eq!(cs.set_real(&u, &command), Status::Ok);
+        assert_eq!(me.set_real(&u, &command), Status::Ok);
+        let ts = cfg.simulation.sample_time;
+        let rk4 = Rk4 { substeps: cfg.simulation.substeps };
+        for k in 0..100 {
+            let t = k as f64 * ts;
+            assert_eq!(cs.do_step(t, ts), Status::Ok);
+            rk4.integrate(&mut Exchanged { fmu: &mut me, n }, t, t + ts, &mut x, &mut IntegratorStats::default()).unwrap();
+            assert_eq!(me.completed_integrator_step(), (Status::Ok, false), "{:?}", mm.borrow());
+        }
+        let states: Vec<u32> = named(&cs, Causality::Local).iter().filter(|(_, name)| !name.starts_with("der(")).map(|(v, _)| *v).collect();
+        let co = read(&mut cs, &states);
+        if inertia == Inertia::Exact {
+            assert_eq!(co, &x.as_slice()[..n], "the same RK4 over the same derivatives gives the same state");
+            // the outputs of model exchange at that state are those of co-simulation with the same command held
+            assert_eq!(me.set_continuous_states(&x.as_slice()[..n]), Status::Ok);
+            let z: Vec<u32> = (1..=6).map(|i| vr(&cs, &format!("z[{i}]"))).collect();
+            assert_eq!(read(&mut me, &z), read(&mut cs, &z));
+        } else {
+            let gap = (0..3).map(|k| (co[k] - x[k]).abs()).fold(0.0, f64::max);
+            assert!(gap > 0.0 && gap < 1e-8, "table position {gap:e} m from the exact inertia's");
+        }
     }
-    let states: Vec<u32> = named(&cs, Causality::Local).iter().filter(|(_, name)| !name.starts_with("der(")).map(|(v, _)| *v).collect();
-    assert_eq!(read(&mut cs, &states), &x.as_slice()[..n], "the same RK4 over the same derivatives gives the same state");
-    // the outputs of model exchange at that state are those of co-simulation with the same command held
-    assert_eq!(me.set_continuous_states(&x.as_slice()[..n]), Status::Ok);
-    let z: Vec<u32> = (1..=6).map(|i| vr(&cs, &format!("z[{i}]"))).collect();
-    assert_eq!(read(&mut me, &z), read(&mut cs, &z));
 }
 
 #[test]

@@ -87,17 +87,23 @@ pub fn leg_geometry<T: RealField + Copy>(platform: &Platform, i: usize, r: &Vect
 pub fn jacobian<T: RealField + Copy>(ik: &InverseKinematics<T>) -> LegMatrix<T> {
     let mut j = LegMatrix::zeros();
     for i in 0..ik.n {
-        let leg = &ik.legs[i];
-        // (a_i × A^{L0R} u_i) = A^{L0R} (A a_i × u_i): one rotation instead of two
-        let moment = ik.rotation.tr_mul(&leg.arm.cross(&leg.unit));
-        j[(i, 0)] = leg.unit.x;
-        j[(i, 1)] = leg.unit.y;
-        j[(i, 2)] = leg.unit.z;
-        j[(i, 3)] = moment.x;
-        j[(i, 4)] = moment.y;
-        j[(i, 5)] = moment.z;
+        set_jacobian_row(&mut j, i, &ik.rotation, &ik.legs[i]);
     }
     j
+}
+
+/// Row `i` of J_t6 from leg `leg` at the table rotation `rotation` = A^{RL0}: [u_iᵀ, (a_i × A^{L0R} u_i)ᵀ]
+/// (Hahn eq. 3a), for [`jacobian`] and a caller that runs [`leg_geometry`] inline.
+#[inline(always)]
+pub fn set_jacobian_row<T: RealField + Copy>(j: &mut LegMatrix<T>, i: usize, rotation: &Matrix3<T>, leg: &LegGeometry<T>) {
+    // (a_i × A^{L0R} u_i) = A^{L0R} (A a_i × u_i): one rotation instead of two
+    let moment = rotation.tr_mul(&leg.arm.cross(&leg.unit));
+    j[(i, 0)] = leg.unit.x;
+    j[(i, 1)] = leg.unit.y;
+    j[(i, 2)] = leg.unit.z;
+    j[(i, 3)] = moment.x;
+    j[(i, 4)] = moment.y;
+    j[(i, 5)] = moment.z;
 }
 
 /// The velocity-product term J̇_t6 v0 of z̈ = J_t6 v̇0 + J̇_t6 v0.

@@ -16,7 +16,7 @@ pub mod leg;
 pub mod workspace;
 
 pub use forward::{forward_kinematics, FkOptions, FkSolution};
-pub use inverse::{inverse_kinematics, jacobian, jacobian_dot_v, leg_geometry, InverseKinematics, LegGeometry};
+pub use inverse::{inverse_kinematics, jacobian, jacobian_dot_v, leg_geometry, set_jacobian_row, InverseKinematics, LegGeometry};
 pub use leg::{leg_frames, leg_jacobians, LegFrames, LegJacobians};
 pub use workspace::{check_pose, check_trajectory, jacobian_condition, PoseReport, StrokeViolation};
 

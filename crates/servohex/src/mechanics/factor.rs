@@ -61,6 +61,16 @@ impl<T: RealField + Copy> MassFactor<T> {
         Ok(MassFactor { a_inv, a_inv_b, s_inv })
     }
 
+    /// (1 − θ) `self` + θ `other`, factor by factor.
+    #[inline]
+    pub fn between(&self, other: &MassFactor<T>, theta: T) -> MassFactor<T> {
+        MassFactor {
+            a_inv: self.a_inv + (other.a_inv - self.a_inv) * theta,
+            a_inv_b: self.a_inv_b + (other.a_inv_b - self.a_inv_b) * theta,
+            s_inv: self.s_inv + (other.s_inv - self.s_inv) * theta,
+        }
+    }
+
     /// x with M x = b.
     #[inline]
     pub fn solve(&self, b: &Vector6<T>) -> Vector6<T> {
@@ -112,5 +122,25 @@ mod tests {
         bad[(1, 1)] = 0.0;
         assert!(MassFactor::new(&bad).is_err());
         assert!(MassFactor::new(&Matrix6::<f64>::from_element(f64::NAN)).is_err());
+    }
+
+    /// Between two matrices M and M + εΔ the interpolated factor solves as the factor of the
+    /// interpolated matrix to second order in ε, and exactly at both ends.
+    #[test]
+    fn the_interpolated_factor_is_the_factor_of_the_interpolated_matrix_to_second_order() {
+        let a = Matrix6::from_fn(|i, j| ((i * 7 + j * 3) % 5) as f64 - 1.5);
+        let m = a * a.transpose() + Matrix6::identity() * 0.5;
+        let d = Matrix6::from_fn(|i, j| ((i + 2 * j) % 3) as f64 - 1.0);
+        let delta = d + d.transpose();
+        let b = Vector6::new(1.0, -2.0, 3.0, 0.5, -0.25, 4.0);
+        let gap = |eps: f64, theta: f64| {
+            let (f0, f1) = (MassFactor::new(&m).unwrap(), MassFactor::new(&(m + delta * eps)).unwrap());
+            let direct = MassFactor::new(&(m + delta * (eps * theta))).unwrap().solve(&b);
+            (f0.between(&f1, theta).solve(&b) - direct).norm() / direct.norm()
+        };
+        assert!(gap(1e-2, 0.0) < 1e-15 && gap(1e-2, 1.0) < 1e-13);
+        let ratio = gap(2e-3, 0.5) / gap(1e-3, 0.5);
+        assert!((ratio - 4.0).abs() < 0.1, "ratio {ratio}");
+        assert!(gap(1e-3, 0.5) < 1e-5);
     }
 }

@@ -146,34 +146,43 @@ impl<T: RealField + Copy> Dynamics<T> {
     }
 }
 
-/// M and q_G + q_W of Hahn eq. 1b at one state (f64): the terms of the table's motion that
-/// change with the motion of all 1 + 2n bodies, and cost most of NM, but change slowly over a
-/// controller sample; [`InertialTerms::between`] interpolates them between two states.
+/// M (as its factor) and q_G + q_W of Hahn eq. 1b at one state (f64): the terms of the table's
+/// motion that change with the motion of all 1 + 2n bodies, and cost most of NM, but change
+/// slowly over a controller sample; [`InertialTerms::between`] interpolates them between two
+/// states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InertialTerms {
-    /// M(p0).
-    pub mass: Matrix6<f64>,
+    /// The factor of M(p0).
+    pub mass: MassFactor<f64>,
     /// q_G(p0, v0) + q_W(p0).
     pub load: Vector6<f64>,
 }
 
 impl InertialTerms {
-    /// The terms of `d`.
+    /// The terms of M and q_G + q_W; fails unless M is positive definite.
     #[inline]
-    pub fn of(d: &Dynamics<f64>) -> InertialTerms {
-        InertialTerms { mass: d.mass, load: d.bias + d.weight }
+    pub fn new(mass: &Matrix6<f64>, load: Vector6<f64>) -> Result<InertialTerms> {
+        Ok(InertialTerms { mass: MassFactor::new(mass)?, load })
     }
 
-    /// (1 − θ) `self` + θ `other`.
+    /// The terms of `d`.
+    #[inline]
+    pub fn of(d: &Dynamics<f64>) -> Result<InertialTerms> {
+        InertialTerms::new(&d.mass, d.bias + d.weight)
+    }
+
+    /// (1 − θ) `self` + θ `other`, the factor of M taken linearly as well: it differs from the
+    /// factor of the interpolated M by second-order terms in the change of M, the order of the
+    /// interpolation's own error.
     #[inline]
     pub fn between(&self, other: &InertialTerms, theta: f64) -> InertialTerms {
-        InertialTerms { mass: self.mass + (other.mass - self.mass) * theta, load: self.load + (other.load - self.load) * theta }
+        InertialTerms { mass: self.mass.between(&other.mass, theta), load: self.load + (other.load - self.load) * theta }
     }
 
     /// v̇0 = M⁻¹ (J_t6ᵀ F − q_G − q_W) for the leg forces F (N) through the Jacobian `jacobian`.
     #[inline]
-    pub fn acceleration(&self, jacobian: &LegMatrix<f64>, leg_forces: &LegVector<f64>) -> Result<Vector6<f64>> {
-        Ok(MassFactor::new(&self.mass)?.solve(&(jacobian.tr_mul(leg_forces) - self.load)))
+    pub fn acceleration(&self, jacobian: &LegMatrix<f64>, leg_forces: &LegVector<f64>) -> Vector6<f64> {
+        self.mass.solve(&(jacobian.tr_mul(leg_forces) - self.load))
     }
 }
 

@@ -19,9 +19,8 @@ use crate::actuator::{
 };
 use crate::config::Valid;
 use crate::error::{Error, Result};
-use crate::geometry::check_velocity_values;
-use crate::geometry::{t0, to_f64};
-use crate::kinematics::{inverse_kinematics, jacobian, jacobian_dot_v, InverseKinematics, LegVector};
+use crate::geometry::{check_pose_values, check_velocity_values, split_pose, t0, to_f64};
+use crate::kinematics::{inverse_kinematics, jacobian_dot_v, leg_geometry, set_jacobian_row, InverseKinematics, LegMatrix, LegVector};
 use crate::mechanics::{self, InertialTerms, Model};
 use crate::platform::Platform;
 use nalgebra::{SVector, Vector6};
@@ -395,7 +394,7 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
 
     fn outputs_and_terms(&self, x: &State, u: &LegVector<f64>) -> Result<(Outputs, Option<InertialTerms>)> {
         let (outputs, d) = self.outputs_at(x, u)?;
-        Ok((outputs, Some(InertialTerms::of(&d))))
+        Ok((outputs, Some(InertialTerms::of(&d)?)))
     }
 
     /// The leg forces are the chamber pressures', the friction's and the end stops' (Hahn
@@ -418,21 +417,28 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         Some(
             inverse_kinematics(&self.platform, &p0)
                 .and_then(|ik| mechanics::dynamics_at(&self.platform, self.mechanics, &ik, &v0))
-                .map(|d| InertialTerms::of(&d)),
+                .and_then(|d| InertialTerms::of(&d)),
         )
     }
 
-    /// The legs' z, ż and J_t6 from x's inverse kinematics (Hahn eq. 3a), the actuators and leg
-    /// forces as in [`Plant::rhs`], v̇0 from `terms`.
+    /// The legs' z, ż and J_t6 from x's pose (Hahn eq. 3a: [`inverse_kinematics`] and
+    /// [`jacobian`] leg by leg, without their records), the actuators and leg forces as in
+    /// [`Plant::rhs`], v̇0 from `terms`.
     fn rhs_with_terms(&self, x: &State, u: &LegVector<f64>, terms: &InertialTerms, dx: &mut State) -> Result<()> {
         let p0 = x.fixed_rows::<6>(0).into_owned();
         let v0 = x.fixed_rows::<6>(6).into_owned();
         check_velocity_values("v0", &v0)?;
-        let ik = inverse_kinematics(&self.platform, &p0)?;
-        let j = jacobian(&ik);
+        check_pose_values("p0", &p0)?;
+        let (r, a) = split_pose(&p0);
+        let (mut j, mut z) = (LegMatrix::zeros(), LegVector::zeros());
+        for i in 0..self.platform.n {
+            let leg = leg_geometry(&self.platform, i, &r, &a)?;
+            z[i] = leg.length - self.platform.length_at_zero;
+            set_jacobian_row(&mut j, i, &a, &leg);
+        }
         let z_dot = j * v0;
-        let force = self.leg_forces(x, &ik.z, &z_dot, u, SpoolSide::Extend, Some(dx))?;
-        let v0_dot = terms.acceleration(&j, &force)?;
+        let force = self.leg_forces(x, &z, &z_dot, u, SpoolSide::Extend, Some(dx))?;
+        let v0_dot = terms.acceleration(&j, &force);
         dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
         dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
         Ok(())

@@ -58,8 +58,8 @@ fn the_rates_with_the_terms_of_x_are_the_plants_rates() {
         // the outputs' evaluation gives the same terms
         let (_, from_outputs) = p.outputs_and_terms(&x, &u).unwrap();
         assert_eq!(from_outputs, Some(terms), "{}", p.name());
-        // and the terms matter: the table's acceleration moves with M
-        let heavier = InertialTerms { mass: terms.mass * 1.01, ..terms };
+        // and the terms matter: the table's acceleration moves with them
+        let heavier = InertialTerms { load: terms.load * 1.01, ..terms };
         p.rhs_with_terms(&x, &u, &heavier, &mut with).unwrap();
         assert!((exact.fixed_rows::<6>(6) - with.fixed_rows::<6>(6)).amax() > 1e-4 * exact.fixed_rows::<6>(6).amax(), "{}", p.name());
     }
