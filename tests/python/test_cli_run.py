@@ -59,6 +59,16 @@ def test_run_versus_prints_both_and_draws_both_errors(tmp_path):
     assert "beside it, PD:" in done.stdout and "- beside it, PD: completed" in (out / "summary.md").read_text()
 
 
+def test_run_inertia_reaches_the_result(tmp_path):
+    for inertia in ("exact", "interpolated"):
+        out = tmp_path / inertia
+        done = servohex("run", "--signal", "circle", "--t-end", "0.05", "--inertia", inertia, "--out", str(out))
+        assert done.returncode == 0, done.stderr
+        assert sx.Result.load(out / "result.parquet").options["inertia"] == inertia
+    done = servohex("run", "--signal", "circle", "--t-end", "0.05", "--inertia", "frozen")
+    assert done.returncode != 0 and "invalid choice: 'frozen'" in done.stderr
+
+
 def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):
     done = servohex("run", "--preset", "nanua-hydraulic", "--signal", "step", "--signal-param", "height=0.001", "--t-end", "0.2", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
