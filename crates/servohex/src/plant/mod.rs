@@ -146,7 +146,8 @@ pub trait Plant: Send + Sync {
         None
     }
     /// [`Plant::outputs`] and, where the plant has them, its [`Plant::inertial_terms`] at x from
-    /// the same evaluation.
+    /// the same evaluation: a plant with inertial terms gives them here as well, or its runs
+    /// stay exact.
     fn outputs_and_terms(&self, x: &State, u: &LegVector<f64>) -> Result<(Outputs, Option<InertialTerms>)> {
         Ok((self.outputs(x, u)?, None))
     }

@@ -363,7 +363,7 @@ impl Stepper {
         plant.rhs_at_outputs(&self.x, &self.u, outputs, &mut first)?;
         let terms = match self.options.inertia {
             Inertia::Exact => None,
-            Inertia::Interpolated => self.sample_terms(plant, &first)?.map(|(a, b)| (a, b, t, self.options.sample_time)),
+            Inertia::Interpolated => self.sample_terms(plant, &first).map(|(a, b)| (a, b, t, self.options.sample_time)),
         };
         let mut ode = Held { plant, u: self.u, terms };
         let stats = &mut self.result.integrator;
@@ -379,21 +379,16 @@ impl Stepper {
         Ok(())
     }
 
-    // M and q_G + q_W at x_k (the outputs' when they gave them) and at the Euler-predicted x_k + T_s f(x_k, u_k) (`first` is
-    // f(x_k, u_k)), or None for a plant without them. A predicted state where the mechanics
-    // fail (a pose past a joint's limit) leaves the sample exact: the true state need not go there.
-    fn sample_terms(&self, plant: &dyn Plant, first: &State) -> Result<Option<(InertialTerms, InertialTerms)>> {
-        let start = match self.observed_terms {
-            Some(terms) => terms,
-            None => match plant.inertial_terms(&self.x) {
-                Some(terms) => terms?,
-                None => return Ok(None),
-            },
-        };
-        Ok(match plant.inertial_terms(&(self.x + first * self.options.sample_time)) {
+    // M and q_G + q_W at x_k (from the sample's outputs) and at the Euler-predicted
+    // x_k + T_s f(x_k, u_k) (`first` is f(x_k, u_k)), or None for a plant without them. A
+    // predicted state where the mechanics fail (a pose past a joint's limit) leaves the sample
+    // exact: the true state need not go there.
+    fn sample_terms(&self, plant: &dyn Plant, first: &State) -> Option<(InertialTerms, InertialTerms)> {
+        let start = self.observed_terms?;
+        match plant.inertial_terms(&(self.x + first * self.options.sample_time)) {
             Some(Ok(end)) => Some((start, end)),
             _ => None,
-        })
+        }
     }
 
     pub(crate) fn state(&self, sensors: &SensorChain) -> RunState {
