@@ -21,7 +21,7 @@
 //!
 //! Design rule: the scheduling variables are exact at every sample, so no threshold or grid
 //! needs to be chosen and there is no interpolation error nor switching transient; this is
-//! affordable: one step costs about 9 µs (`benches/control.rs`; FL-LMLP 0.16 µs), almost all
+//! affordable: one step costs about 9 µs (`crates/servohex-bench/benches/control.rs`; FL-LMLP 0.16 µs), almost all
 //! of it the re-linearisation — six `Dual64` passes of RM for ∂v̇0/∂p0
 //! ([`crate::mechanics::linearize_at_standstill`]) and LP's derivatives on both spool sides —
 //! about 1 % of the 1 ms sample of the presets. The
