@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import servohex as sx
+from servohex.cli import build_parser
 
 
 def servohex(*args, cwd=None):
@@ -23,6 +24,7 @@ def test_run_writes_result_summary_and_figure(tmp_path):
     assert (out / "pose.png").stat().st_size > 20_000
     result = sx.Result.load(out / "result.parquet")
     assert (result.plant, result.controller, result.signal["kind"]) == ("NMNPLV", "PD", "earthquake")
+    assert result.options["inertia"] == "interpolated"  # the preset's simulation.inertia
     assert len(result.t) == 501 and result.status == "completed"
     summary = json.loads((out / "summary.json").read_text())
     for key in ("max_error", "rms_error", "units", "end_stop_events", "wall_time", "real_time_factor", "controller_time_median", "controller_time_p99"):
@@ -59,14 +61,15 @@ def test_run_versus_prints_both_and_draws_both_errors(tmp_path):
     assert "beside it, PD:" in done.stdout and "- beside it, PD: completed" in (out / "summary.md").read_text()
 
 
-def test_run_inertia_reaches_the_result(tmp_path):
-    for inertia in ("exact", "interpolated"):
-        out = tmp_path / inertia
-        done = servohex("run", "--signal", "circle", "--t-end", "0.05", "--inertia", inertia, "--out", str(out))
-        assert done.returncode == 0, done.stderr
-        assert sx.Result.load(out / "result.parquet").options["inertia"] == inertia
-    done = servohex("run", "--signal", "circle", "--t-end", "0.05", "--inertia", "frozen")
-    assert done.returncode != 0 and "invalid choice: 'frozen'" in done.stderr
+def test_run_inertia_reaches_the_result(tmp_path, capsys):
+    # the preset's "interpolated" reaches the result in test_run_writes_result_summary_and_figure
+    out = tmp_path / "out"
+    done = servohex("run", "--signal", "circle", "--t-end", "0.05", "--inertia", "exact", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert sx.Result.load(out / "result.parquet").options["inertia"] == "exact"
+    with pytest.raises(SystemExit) as refused:
+        build_parser().parse_args(["run", "--inertia", "frozen"])
+    assert refused.value.code == 2 and "invalid choice: 'frozen'" in capsys.readouterr().err
 
 
 def test_run_hydraulic_preset_with_signal_parameters_and_no_out(tmp_path):

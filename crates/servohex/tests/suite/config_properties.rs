@@ -42,17 +42,32 @@ fn leaves_of(preset: &'static str, value: &toml::Value, key: &str, index: &mut V
     }
 }
 
-fn preset(name: &str) -> Config {
-    Config::preset(name).unwrap()
+/// Each preset parsed once, as a config and as the TOML table it serialises to (tens of
+/// thousands of checks start from them).
+fn parsed() -> &'static [(&'static str, Config, toml::Table)] {
+    static PARSED: std::sync::OnceLock<Vec<(&'static str, Config, toml::Table)>> = std::sync::OnceLock::new();
+    PARSED.get_or_init(|| {
+        servohex::config::preset_names()
+            .into_iter()
+            .map(|name| {
+                let cfg = Config::preset(name).unwrap();
+                let table = toml::Table::try_from(cfg.clone()).unwrap();
+                (name, cfg, table)
+            })
+            .collect()
+    })
+}
+
+fn preset(name: &str) -> &'static (&'static str, Config, toml::Table) {
+    parsed().iter().find(|(n, _, _)| *n == name).unwrap()
 }
 
 fn leaves() -> &'static [Leaf] {
     static LEAVES: std::sync::OnceLock<Vec<Leaf>> = std::sync::OnceLock::new();
     LEAVES.get_or_init(|| {
         let mut out = Vec::new();
-        for name in servohex::config::preset_names() {
-            let table = toml::Table::try_from(preset(name)).unwrap();
-            leaves_of(name, &toml::Value::Table(table), "", &mut Vec::new(), &mut out);
+        for (name, _, table) in parsed() {
+            leaves_of(name, &toml::Value::Table(table.clone()), "", &mut Vec::new(), &mut out);
         }
         out
     })
@@ -61,7 +76,7 @@ fn leaves() -> &'static [Leaf] {
 /// The TOML text that replaces `leaf.key` with `x` at its index (the whole array for an element).
 fn replacement(leaf: &Leaf, x: f64) -> String {
     let number = if leaf.integer && x.is_finite() && x.abs() < 9.2e18 { toml::Value::Integer(x as i64) } else { toml::Value::Float(x) };
-    let mut root = toml::Value::Table(toml::Table::try_from(preset(leaf.preset)).unwrap());
+    let mut root = toml::Value::Table(preset(leaf.preset).2.clone());
     let mut node = &mut root;
     for part in leaf.key.split('.') {
         node = node.get_mut(part).unwrap();
@@ -77,7 +92,7 @@ fn replacement(leaf: &Leaf, x: f64) -> String {
 /// Ok (true), or an error that is named (false): a config error on the key or one naming it.
 fn check(leaf: &Leaf, x: f64) -> bool {
     let text = replacement(leaf, x);
-    let cfg = preset(leaf.preset);
+    let cfg = &preset(leaf.preset).1;
     match cfg.replace(&[(leaf.key.as_str(), text.as_str())]) {
         Err(Error::Config { field, expected, value }) => {
             assert!(

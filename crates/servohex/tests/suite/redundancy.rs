@@ -366,7 +366,10 @@ fn ms_and_pvg_place_their_poles_on_the_six_modes_of_a_redundant_table() {
         ("MS", ms.closed_loop_matrix(), cfg.control.ms.as_ref().unwrap().poles.to_vec()),
         ("PVG", pvg.closed_loop_matrix(), cfg.control.pvg.as_ref().unwrap().poles.to_vec()),
     ] {
-        let eig = a.complex_eigenvalues();
+        // the eigenvalues of A + I, less one: nalgebra's Schur deflates relative to the diagonal
+        // entries, and on A itself the exact zeros below kept it iterating for half a minute
+        let identity = nalgebra::DMatrix::<f64>::identity(a.nrows(), a.ncols());
+        let eig: Vec<_> = (a + identity).complex_eigenvalues().iter().map(|e| e - 1.0).collect();
         // every pole six times (the six leg-space modes of the table), the rest belong to the
         // two internal-force directions, which no leg can move
         for pole in &poles {
