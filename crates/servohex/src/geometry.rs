@@ -50,6 +50,10 @@ pub fn to_f64<T: RealField + Copy>(x: T) -> f64 {
 /// coordinate, its value and the allowed range.
 #[inline]
 pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Result<()> {
+    // every right-hand side checks its state: first the comparisons alone (NaN fails them)
+    if (0..6).all(|k| to_f64(p0[k]).abs() <= if k < 3 { MAX_POSITION } else { MAX_ANGLE }) {
+        return Ok(());
+    }
     for k in 0..6 {
         let v = to_f64(p0[k]);
         let (limit, unit, bound) = if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
@@ -64,6 +68,9 @@ pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Re
 /// and within [`MAX_LINEAR_VELOCITY`] resp. [`MAX_ANGULAR_VELOCITY`].
 #[inline]
 pub fn check_velocity_values<T: RealField + Copy>(what: &str, v0: &Vector6<T>) -> Result<()> {
+    if (0..6).all(|k| to_f64(v0[k]).abs() <= if k < 3 { MAX_LINEAR_VELOCITY } else { MAX_ANGULAR_VELOCITY }) {
+        return Ok(());
+    }
     for k in 0..6 {
         let v = to_f64(v0[k]);
         let (limit, unit) = if k < 3 { (MAX_LINEAR_VELOCITY, "m/s") } else { (MAX_ANGULAR_VELOCITY, "rad/s") };
@@ -135,6 +142,14 @@ pub fn body_rates_from_angles<T: RealField + Copy>(theta: T, psi: T) -> Matrix3<
     let (s3, c3) = psi.sin_cos();
     let z = T::zero();
     Matrix3::new(c2 * c3, s3, z, -c2 * s3, c3, z, s2, z, T::one())
+}
+
+/// ṗ0 = T0(p0) v0 (Hahn eq. 2b) by its blocks: ṙ as it is, η̇ = K(η) ω^{L0}
+/// ([`angle_rates_from_body`]); fails near θ = ±90° as [`t0`] does.
+#[inline]
+pub fn pose_rate<T: RealField + Copy>(p0: &Vector6<T>, v0: &Vector6<T>) -> Result<Vector6<T>> {
+    let eta_dot = angle_rates_from_body(p0[4], p0[5])? * Vector3::new(v0[3], v0[4], v0[5]);
+    Ok(Vector6::new(v0[0], v0[1], v0[2], eta_dot.x, eta_dot.y, eta_dot.z))
 }
 
 /// T0(p0) = diag(I3, H0 A^{RL0}) as a 6×6 matrix: ṗ0 = T0 v0 (Hahn eq. 2b).

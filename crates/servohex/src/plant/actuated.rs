@@ -19,7 +19,7 @@ use crate::actuator::{
 };
 use crate::config::Valid;
 use crate::error::{Error, Result};
-use crate::geometry::{check_pose_values, check_velocity_values, split_pose, t0, to_f64};
+use crate::geometry::{check_pose_values, check_velocity_values, pose_rate, split_pose, t0, to_f64};
 use crate::kinematics::{inverse_kinematics, jacobian_dot_v, leg_geometry, set_jacobian_row, InverseKinematics, LegMatrix, LegVector};
 use crate::mechanics::{self, InertialTerms, Model};
 use crate::platform::Platform;
@@ -231,7 +231,7 @@ impl<A: RestActuator> ActuatedPlant<A> {
         let p0 = x.fixed_rows::<6>(0).into_owned();
         let (_, _, v0_dot) = self.evaluate(x, &inverse_kinematics(&self.platform, &p0)?, u, side_at_zero, Some(dx))?;
         let v0 = x.fixed_rows::<6>(6).into_owned();
-        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
+        dx.fixed_rows_mut::<6>(0).copy_from(&pose_rate(&p0, &v0)?);
         dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
         Ok(())
     }
@@ -439,7 +439,7 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         let z_dot = j * v0;
         let force = self.leg_forces(x, &z, &z_dot, u, SpoolSide::Extend, Some(dx))?;
         let v0_dot = terms.acceleration(&j, &force);
-        dx.fixed_rows_mut::<6>(0).copy_from(&(t0(&p0)? * v0));
+        dx.fixed_rows_mut::<6>(0).copy_from(&pose_rate(&p0, &v0)?);
         dx.fixed_rows_mut::<6>(6).copy_from(&v0_dot);
         Ok(())
     }

@@ -19,7 +19,7 @@ pub use sensors::{Measurements, SensorKind};
 
 use crate::actuator::{CommandKind, SpoolSide};
 use crate::error::{Error, Result};
-use crate::geometry::t0;
+use crate::geometry;
 use crate::kinematics::LegVector;
 use crate::mechanics::InertialTerms;
 use nalgebra::{RealField, SVector, Vector6};
@@ -47,7 +47,7 @@ impl PlantScalar for f64 {
     #[inline]
     fn t0_rate_times(p0: &Vector6<f64>, pose_rate: &Vector6<f64>, v0: &Vector6<f64>) -> Result<Vector6<f64>> {
         let p_dual = Vector6::from_fn(|k, _| Dual64::new(p0[k], pose_rate[k]));
-        let t_dot_v = t0(&p_dual)? * v0.map(Dual64::from);
+        let t_dot_v = geometry::pose_rate(&p_dual, &v0.map(Dual64::from))?;
         Ok(Vector6::from_fn(|k, _| t_dot_v[k].eps))
     }
 }
@@ -58,7 +58,7 @@ impl PlantScalar for Dual64 {
         // Ṫ0 v0 along that direction (∂²T0 (ṗ0, δp0) + ∂T0 δṗ0) v0 + Ṫ0 δv0
         let p = Vector6::from_fn(|k, _| HyperDual64::new(p0[k].re, pose_rate[k].re, p0[k].eps, pose_rate[k].eps));
         let v = v0.map(|x| HyperDual64::new(x.re, 0.0, x.eps, 0.0));
-        let r = t0(&p)? * v;
+        let r = geometry::pose_rate(&p, &v)?;
         Ok(Vector6::from_fn(|k, _| Dual64::new(r[k].eps1, r[k].eps1eps2)))
     }
 }

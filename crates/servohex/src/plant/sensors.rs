@@ -12,7 +12,7 @@
 
 use super::Outputs;
 use crate::error::{Error, Result};
-use crate::geometry::t0;
+use crate::geometry::pose_rate;
 use crate::kinematics::{forward_kinematics, inverse_kinematics, jacobian, FkOptions, LegVector};
 use crate::platform::Platform;
 use nalgebra::{Matrix6, Vector6};
@@ -279,7 +279,7 @@ impl SensorChain {
                 .ok_or_else(|| Error::ForwardKinematics(format!("J_t6 is singular at the measured pose {:?}", pose.as_slice())))?;
             m.pose = pose;
             m.velocity = velocity;
-            m.pose_rate = t0(&pose)? * velocity;
+            m.pose_rate = pose_rate(&pose, &velocity)?;
             *last = Some(pose);
         }
         self.held = Some(m);
