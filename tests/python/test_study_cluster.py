@@ -2,6 +2,8 @@
 it runs a study's run; the study completes with every run once in the catalogue and the same
 rows as a local run."""
 
+import asyncio
+import json
 import os
 
 import pytest
@@ -30,36 +32,40 @@ def rows_of(folder):
 def test_a_worker_killed_mid_study_loses_no_run_and_repeats_none(tmp_path):
     local = study.run(SPEC, tmp_path / "local")
     assert local.complete and local.planned == 12
-    killed = {}
+    note = tmp_path / "victim.json"
+    chosen = []
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
         distributed.Client(cluster) as client,
     ):
 
-        async def die():
+        async def die_running(dask_worker):
+            # on the worker's event loop, with no await between the two: the runs it is executing
+            # are noted and the process ends, so none of them can come back from it
+            while not dask_worker.state.executing:  # between two runs: wait for the next
+                await asyncio.sleep(0.01)
+            running = [str(ts.key) for ts in dask_worker.state.executing]
+            note.write_text(json.dumps({"pid": os.getpid(), "running": running}))
             os._exit(1)
 
         def kill_one_busy_worker(progress):
             # after the first finished runs, end a worker process that is running a run
-            if killed or progress.done < 2:
+            if chosen or progress.done < 2:
                 return
-            busy = {w: keys for w, keys in client.processing().items() if keys}
-            if not busy:
-                return
-            victim = min(busy)
-            killed["pid"] = client.run(os.getpid, workers=[victim])[victim]
-            killed["running"] = list(busy[victim])
-            client.run(die, workers=[victim], wait=False)
+            busy = [w for w, keys in client.processing().items() if keys]
+            if busy:
+                chosen.append(min(busy))
+                client.run(die_running, workers=chosen, wait=False)
 
         s = study.run(SPEC, tmp_path / "dask", cluster=client, progress=kill_one_busy_worker)
+    killed = json.loads(note.read_text())
     assert killed["running"], "the victim ran no run when it was killed"
     assert s.complete and not s.lost and s.ran == 12
     rows = Catalogue(tmp_path / "dask").rows()
     ids = [r["run_id"] for r in rows]
     assert len(ids) == len(set(ids)) == 12
     assert sorted(ids) == sorted(r["run_id"] for r in Catalogue(tmp_path / "local").rows())
-    # the run the victim had was finished by another process (the victim may have finished
-    # none before it died: which worker took which run is the scheduler's and the load's)
+    # the runs the victim was executing were finished by another process
     lost = [r for r in rows if any(r["run_id"] in key for key in killed["running"])]
     assert lost and all(r["worker"] != f"{r['worker'].split(':')[0]}:{killed['pid']}" for r in lost)
     assert rows_of(tmp_path / "dask") == rows_of(tmp_path / "local")
