@@ -531,6 +531,7 @@ class _RunResult(TypedDict):
     wall_time: float
     t_reached: float
     real_time_factor: float
+    substeps: int | None  # RK4 steps per sample the run took; None for dopri5 or a refused run
     evaluations: int
     accepted_steps: int
     rejected_steps: int

@@ -300,7 +300,8 @@ PNEUMATIC_LOOP = ("hahn-map", "NMNPLV", "PD", None)
 HYDRAULIC_LOOP = ("nanua-hydraulic", "NMHY", "FORCE", "proportional")
 """The same for the hydraulic loop: Nanua's force control through the proportional valve."""
 MUJOCO_DT = 0.25e-3
-"""Time step of the MuJoCo runs (s): RK4 × 4 at the 1 ms sample evaluates the plant as often."""
+"""Time step of the MuJoCo runs (s): as often as RK4 × 4 evaluates the plant at the 1 ms sample,
+kept whatever substeps the presets take, so that the ratios of different days compare."""
 
 
 @dataclass(frozen=True)

@@ -230,7 +230,10 @@ def simulate(
         ts: controller sample time (s); default ``simulation.sample_time`` of the config.
         integrator: ``"rk4"`` (fixed step) or ``"dopri5"`` (adaptive Dormand-Prince 5(4)).
         substeps: RK4 steps per sample; default ``simulation.substeps`` of the config. Too few
-            for a mode of the plant at the start is an error naming the fewest that keep it.
+            for a mode of the plant at the start is an error naming the fewest that keep it;
+            the config's own count is raised to those instead where its
+            ``simulation.step_check`` is ``"raise"`` (the pneumatic presets). The count the run
+            took is ``result.options["substeps"]``.
         inertia: how the mechanics' mass matrix M and its velocity-product and weight terms
             (Hahn eq. 1b) enter within a sample: ``"exact"`` (at every integrator stage) or
             ``"interpolated"`` (at the sample's start and its Euler-predicted end, linear in
@@ -532,7 +535,8 @@ def _result(raw: _RunResult, context: dict[str, Any]) -> tuple[Result, BaseExcep
         error_time=None if error is None else _time_of(error),
         config_toml=context["config_toml"],
         signal=context["signal"],
-        options=context["options"],
+        # the RK4 substeps the run took: the config's simulation.step_check may raise them
+        options=context["options"] if raw["substeps"] is None else {**context["options"], "substeps": int(raw["substeps"])},
         integrator_stats={
             "evaluations": int(raw["evaluations"]),
             "accepted_steps": int(raw["accepted_steps"]),

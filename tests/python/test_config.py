@@ -148,19 +148,19 @@ def test_parsing_is_as_strict_as_replace(tmp_path):
     from importlib.resources import files
 
     text = (files("servohex") / "presets" / "hahn-map.toml").read_text(encoding="utf-8")
-    assert "home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]" in text and "substeps = 4" in text
+    assert "home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]" in text and "substeps = 2" in text
     seven = text.replace("home_pose = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]", "home_pose = [0, 0, 0.5, 0, 0, 0, 99]")
     with pytest.raises(sx.ConfigError, match=r"geometry.home_pose = 7 entries: an array of 6 entries"):
         sx.Config.from_toml(seven)
     with pytest.raises(sx.ConfigError, match=r"geometry\.home_pose"):
         sx.load("hahn-map").replace({"geometry.home_pose": [0, 0, 0.5, 0, 0, 0, 99]})
     path = tmp_path / "overflow.toml"
-    path.write_text(text.replace("substeps = 4", "substeps = 99999999999999999999"))
+    path.write_text(text.replace("substeps = 2", "substeps = 99999999999999999999"))
     with pytest.raises(sx.ConfigError, match=r"overflow.toml, line \d+, column \d+") as info:
         sx.load(path)
     assert info.value.field == "toml"
     with pytest.raises(sx.ConfigError, match=r"line \d+, column \d+"):
-        sx.Config.from_toml(text.replace("substeps = 4", "substeps = 4.0"))
+        sx.Config.from_toml(text.replace("substeps = 2", "substeps = 4.0"))
     with pytest.raises(sx.ConfigError, match="toml"):
         sx.Config.from_toml(text.encode())
 

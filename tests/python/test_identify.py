@@ -61,9 +61,15 @@ def _command() -> np.ndarray:
     return u
 
 
+def _every(cfg: sx.Config) -> int:
+    """Bench steps per sample TS at the bench's default step (the config's sample time over
+    its substeps, divided further where a mode of the bench needs it): a record every TS."""
+    return round(TS / actuator_bench(cfg, t_end=TS).dt)
+
+
 @pytest.fixture(scope="module")
 def bench_run(truth: sx.Config):
-    run = actuator_bench(truth, command=_command(), command_dt=TS, t_end=(N - 1) * TS, record_every=4)
+    run = actuator_bench(truth, command=_command(), command_dt=TS, t_end=(N - 1) * TS, record_every=_every(truth))
     assert run.status == "completed" and run.t.size == N and not run.events
     return run
 
@@ -152,7 +158,7 @@ def test_bench_intervals_cover_the_truth_with_the_noise_estimated(preset, truth,
 def viscous_only(preset: sx.Config):
     """Measurements of the preset with only the viscous friction moved (x 1.3)."""
     true = preset.replace({"friction.viscous": 52.0})
-    run = actuator_bench(true, command=_command(), command_dt=TS, t_end=(N - 1) * TS, record_every=4)
+    run = actuator_bench(true, command=_command(), command_dt=TS, t_end=(N - 1) * TS, record_every=_every(true))
     return _measured(run, 7)
 
 
@@ -187,7 +193,7 @@ def test_interval_over_a_curved_valley_is_called_approximate(preset):
     # only through a lag that the start pressures and the friction can also make, and the
     # valley of the cost is curved; the linearised interval is not borne out at its ends
     k = np.arange(200)
-    run = actuator_bench(preset, command=0.05 * np.sin(2 * np.pi * 3.0 * k * TS), command_dt=TS, t_end=199 * TS, record_every=4)
+    run = actuator_bench(preset, command=0.05 * np.sin(2 * np.pi * 3.0 * k * TS), command_dt=TS, t_end=199 * TS, record_every=_every(preset))
     fit = sx.identify(_measured(run, 7), preset, params=["friction.viscous", "pneumatic.valve.damping"], outputs=["z"], noise={"z": 5e-6})
     damping = fit["pneumatic.valve.damping"]
     assert damping.identifiable and not damping.linear and min(damping.linearity) > 10.0
@@ -394,17 +400,19 @@ def test_cli_identify_writes_the_report(preset, bench_run, tmp_path, capsys):
 
 
 def test_a_trial_too_steep_for_the_step_is_a_failed_trial(preset):
-    # a fit's trial with three times the Coulomb force: RK4 x 4 would grow the friction mode at
-    # rest, so the trial fails (as a diverging one does) and says which substeps it needs
+    # a fit's trial with three times the Coulomb force: RK4 x 2 would grow the friction mode at
+    # rest. With a config that refuses such a step the trial fails (as a diverging one does)
+    # and says which substeps it needs; the preset raises them and the trial runs
     from servohex.identification.models import model_for
     from servohex.identification.record import read_measured
 
     columns, _ = _plant_record(preset, seed=5)
     model = model_for(preset, read_measured(columns), "NMNPLV", {})
     steep = preset.replace({"friction.coulomb": 90.0, "friction.static_force": 135.0})
-    with pytest.raises(sx.SimulationError, match=r"RK4 substeps = 4 .* expected substeps >= 6") as caught:
-        model.run(steep, {})
+    with pytest.raises(sx.SimulationError, match=r"RK4 substeps = 2 .* expected substeps >= 6") as caught:
+        model.run(steep.replace({"simulation.step_check": "refuse"}), {})
     assert isinstance(caught.value.__cause__, sx.UnstableStepError) and caught.value.__cause__.least == 6
+    assert model.run(steep, {})["z"].shape == (151, 6)
     assert model.run(preset, {})["z"].shape == (151, 6)
 
 

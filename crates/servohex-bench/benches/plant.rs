@@ -45,6 +45,7 @@ fn benches(c: &mut Criterion) {
                 decimation: 1,
                 settle: 0.0,
                 inertia,
+                step_check: cfg.simulation.step_check,
             };
             group.bench_function(format!("one_second_pd_{name}{suffix}"), |b| {
                 b.iter(|| {
@@ -95,7 +96,7 @@ fn linearisation(c: &mut Criterion) {
             // eigenvalues, the step checked against them
             let substeps = cfg.simulation.substeps;
             group.bench_function(format!("rk4_start_check_{name}"), |b| {
-                b.iter(|| stability::check_rk4(p.as_ref(), black_box(&x), black_box(&u), ts, substeps).unwrap())
+                b.iter(|| stability::check_rk4(p.as_ref(), black_box(&x), black_box(&u), ts, substeps, cfg.simulation.step_check).unwrap())
             });
         }
         let platform = Platform::new(&cfg).unwrap();

@@ -8,7 +8,7 @@ use servohex::control::{self, Controller};
 use servohex::kinematics::LegVector;
 use servohex::plant::{Measurements, Outputs, Plant, PlantOptions, SensorKind};
 use servohex::signals::{Reference, Signal};
-use servohex::sim::{stability, Integrator, IntegratorKind, Resolved, RunOptions, RunSpec};
+use servohex::sim::{stability, Integrator, IntegratorKind, Resolved, RunOptions, RunSpec, StepCheck};
 use servohex::{Config, Error, Result};
 use std::sync::Arc;
 
@@ -169,9 +169,12 @@ pub fn build(config: &Config, spec: &Spec) -> Result<Built> {
             resolved.options = RunOptions { t_end: STRETCH_SAMPLES as f64 * ts, decimation: STRETCH_SAMPLES, settle: 0.0, ..resolved.options };
             resolved.options.check()?;
             // the importer's first step would refuse an RK4 step that grows a mode at rest: the
-            // export refuses it already
+            // export refuses it already, or raises it by the config's rule and fixes that count
             if let Integrator::Rk4 { substeps } = resolved.options.integrator {
-                stability::check_rk4(run.plant.as_ref(), &run.plant.equilibrium(&home)?, &LegVector::zeros(), ts, substeps)?;
+                let taken =
+                    stability::check_rk4(run.plant.as_ref(), &run.plant.equilibrium(&home)?, &LegVector::zeros(), ts, substeps, resolved.options.step_check)?;
+                resolved.options.integrator = Integrator::Rk4 { substeps: taken };
+                resolved.options.step_check = StepCheck::Refuse;
             }
             Ok(Built::Plant(BuiltPlant { plant: Arc::from(run.plant), resolved }))
         }

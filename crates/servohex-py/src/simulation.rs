@@ -206,6 +206,7 @@ pub(crate) fn result_dict<'py>(py: Python<'py>, r: RunResult, raised: &Raised) -
     d.set_item("wall_time", r.wall_time)?;
     d.set_item("t_reached", r.t_reached)?;
     d.set_item("real_time_factor", r.real_time_factor())?;
+    d.set_item("substeps", r.substeps)?;
     d.set_item("evaluations", r.integrator.evaluations)?;
     d.set_item("accepted_steps", r.integrator.accepted)?;
     d.set_item("rejected_steps", r.integrator.rejected)?;

@@ -281,7 +281,29 @@ pub struct Simulation {
     /// config without the key has [`Inertia::Exact`].
     #[serde(default)]
     pub inertia: Inertia,
+    /// What a run does when its start check finds `substeps` too few for RK4 to keep a mode
+    /// of the plant from growing; a config without the key has [`StepCheck::Refuse`].
+    #[serde(default)]
+    pub step_check: StepCheck,
 }
+
+/// What a run does with the configured RK4 `simulation.substeps` when they are too few for a
+/// mode of the plant at the start (`simulation.step_check`; [`crate::sim::stability`]).
+/// A count given with the run (`RunSpec::substeps`, `substeps=`, `--substeps`) is always
+/// taken as it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepCheck {
+    /// The run is refused ([`crate::Error::UnstableStep`], naming the fewest that pass).
+    #[default]
+    Refuse,
+    /// The run takes the fewest substeps, no fewer than `simulation.substeps`, that the check
+    /// passes (on the pneumatic presets the friction at rest sets them: its slope
+    /// d_k + F_S/v_ε grows with the friction estimates); the result records them.
+    Raise,
+}
+
+crate::names::named_options!(StepCheck, "step check", { StepCheck::Refuse => "refuse", StepCheck::Raise => "raise" });
 
 /// How the mechanics' mass matrix M and its velocity-product and weight terms q_G + q_W
 /// (Hahn eq. 1b) enter the plant's right-hand side within one controller sample

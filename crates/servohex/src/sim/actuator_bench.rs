@@ -18,7 +18,7 @@
 //! at the start, (∂F_f/∂ż)/m (the default never does), is refused with
 //! [`Error::UnstableStep`], as a run's RK4 step is ([`super::stability`]).
 
-use super::run::{simulate_recording_state, Inertia, Integrator, RunOptions, MAX_RECORDED, MAX_SAMPLES, MIN_SAMPLE_TIME};
+use super::run::{simulate_recording_state, Inertia, Integrator, RunOptions, StepCheck, MAX_RECORDED, MAX_SAMPLES, MIN_SAMPLE_TIME};
 use super::stability::{self, RK4_REAL_AXIS_LIMIT, STEP_MARGIN};
 use crate::actuator::{CommandKind, Contact};
 use crate::config::Config;
@@ -281,6 +281,7 @@ fn run_on<A: BenchActuator>(cfg: &Config, spec: &BenchSpec, plant: &ActuatorBenc
         decimation: spec.record_every,
         settle: 0.0,
         inertia: Inertia::Exact,
+        step_check: StepCheck::Refuse,
     };
     let mut controller = CommandController { command: &spec.command, full: plant.full_command() };
     let run = simulate_recording_state(plant, &mut controller, &NoTable { t_end: options.t_end }, &mut SensorChain::ideal(), &options);

@@ -12,6 +12,6 @@ pub mod stability;
 pub use batch::simulate_many;
 pub use integrator::{DormandPrince, IntegratorStats, Ode, Rk4};
 pub use realtime::{pace, pace_run, CommandPacket, MeasurementPacket, Realtime, RealtimeOptions, RealtimeReport, Spread, UdpOptions, UdpReport};
-pub use run::{simulate, simulate_recording_state, simulate_until, Event, Inertia, Integrator, Recording, RunOptions, RunResult};
+pub use run::{simulate, simulate_recording_state, simulate_until, Event, Inertia, Integrator, Recording, RunOptions, RunResult, StepCheck};
 pub use simulation::{Observation, RunState, Simulation, EXTERNAL};
 pub use spec::{IntegratorKind, Resolved, Run, RunSpec};

@@ -13,7 +13,7 @@
 use super::integrator::{DormandPrince, IntegratorStats};
 use super::simulation::{empty_result, Stepper};
 use crate::actuator::CommandKind;
-pub use crate::config::Inertia;
+pub use crate::config::{Inertia, StepCheck};
 use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -61,6 +61,9 @@ pub struct RunOptions {
     pub settle: f64,
     /// How the mechanics' M and q_G + q_W enter within a sample ([`Inertia`]).
     pub inertia: Inertia,
+    /// What the start check does with RK4 substeps too few for a mode of the plant
+    /// ([`StepCheck`]); the count the run took is [`RunResult::substeps`].
+    pub step_check: StepCheck,
 }
 
 impl RunOptions {
@@ -227,6 +230,9 @@ pub struct RunResult {
     pub events: Vec<Event>,
     /// Integrator work of the whole run, settle phase included.
     pub integrator: IntegratorStats,
+    /// RK4 steps per sample the run took ([`RunOptions::step_check`] may raise the asked
+    /// count); `None` for the adaptive integrator or a run refused before its start.
+    pub substeps: Option<usize>,
     /// Controller CPU time per step (s), every sample from t = 0 on (not the settle phase).
     pub controller_time: Vec<f64>,
     /// Wall time of the run, settle phase included (s).

@@ -110,6 +110,7 @@ pub(crate) fn empty_result(plant: &dyn Plant, controller: &str) -> RunResult {
         recording: Recording::default(),
         events: Vec::new(),
         integrator: IntegratorStats::default(),
+        substeps: None,
         controller_time: Vec::new(),
         wall_time: 0.0,
         t_reached: 0.0,
@@ -146,8 +147,9 @@ pub(crate) struct Stepper {
 impl Stepper {
     /// Checks the options and the controller's sensors, puts the plant at its equilibrium in
     /// the signal's start pose and, with `check_start`, checks that RK4's step keeps the
-    /// plant's modes there from growing ([`check_rk4`]; a restart of the same run need not
-    /// check again), before the first sample.
+    /// plant's modes there from growing ([`check_rk4`], which may raise the substeps by
+    /// [`RunOptions::step_check`]; a restart of the same run need not check again), before the
+    /// first sample.
     pub(crate) fn new(
         plant: &dyn Plant,
         controller: Option<&dyn Controller>,
@@ -178,12 +180,15 @@ impl Stepper {
         let t_settle = 0.0 - settle_samples as f64 * options.sample_time;
         let first = if settle_samples > 0 { Phase::Settle } else { Phase::Run };
         let x = plant.equilibrium(&start_pose).map_err(|e| at(first, t_settle, e))?;
-        if let (Integrator::Rk4 { substeps }, true) = (options.integrator, check_start) {
-            check_rk4(plant, &x, &LegVector::zeros(), options.sample_time, substeps)?;
+        let mut options = *options;
+        if let Integrator::Rk4 { substeps } = options.integrator {
+            let taken = if check_start { check_rk4(plant, &x, &LegVector::zeros(), options.sample_time, substeps, options.step_check)? } else { substeps };
+            options.integrator = Integrator::Rk4 { substeps: taken };
+            result.substeps = Some(taken);
         }
         result.settle = -t_settle;
         Ok(Stepper {
-            options: *options,
+            options,
             steps,
             settle_samples,
             t_settle,

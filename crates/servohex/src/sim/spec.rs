@@ -11,7 +11,7 @@
 //! duration. A controller whose command is not what the plant reads is an error naming both
 //! quantities and units ([`crate::actuator::command::check`]).
 
-use super::run::{simulate_until, Inertia, Integrator, RunOptions, RunResult};
+use super::run::{simulate_until, Inertia, Integrator, RunOptions, RunResult, StepCheck};
 use super::simulation::Simulation;
 use crate::actuator::{command, CommandKind, HydraulicValveKind};
 use crate::config::Config;
@@ -222,6 +222,8 @@ impl RunSpec {
             decimation: self.decimation,
             settle: self.settle,
             inertia: self.inertia.unwrap_or(config.simulation.inertia),
+            // a count given with the run is taken as it is; the config's follows its rule
+            step_check: if self.substeps.is_some() { StepCheck::Refuse } else { config.simulation.step_check },
         };
         options.check()?;
         let resolved =

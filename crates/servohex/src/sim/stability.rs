@@ -19,13 +19,16 @@
 //! plant itself, an unstable open loop, is the physics, not the integrator; the margin covers
 //! the modes' drift as the plant moves away from the start). The error
 //! ([`Error::UnstableStep`]) gives the mode and the fewest substeps that keep every mode inside.
+//! A config with `simulation.step_check = "raise"` ([`StepCheck::Raise`]; the pneumatic presets)
+//! takes those instead of refusing, so that a friction estimate moved up its range gets the
+//! step it needs; the result records the count ([`crate::sim::RunResult::substeps`]).
 //!
 //! What it does not see: modes that appear later in the run (an end stop's contact, a chamber
 //! near a line pressure, where the adaptive Dormand–Prince is the safe choice); the modes of a
 //! plant without forward-mode derivatives ([`Plant::has_derivatives`], the actuator bench, whose
 //! default step has its own bound); Dormand–Prince, which controls its own step.
 
-use super::run::MAX_SUBSTEPS;
+use super::run::{StepCheck, MAX_SUBSTEPS};
 use crate::actuator::{CommandKind, SpoolSide};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
@@ -125,20 +128,24 @@ fn balance(a: &mut DMatrix<f64>) {
     }
 }
 
-/// Ok when RK4 with `substeps` steps per sample of `sample_time` keeps every mode of
-/// `plant` at (x, u) from growing where the plant's does not; otherwise
-/// [`Error::UnstableStep`], naming the mode, `substeps` and the fewest that would. Plants
-/// without forward-mode derivatives are not checked (the module doc).
-pub fn check_rk4(plant: &dyn Plant, x: &State, u: &LegVector<f64>, sample_time: f64, substeps: usize) -> Result<()> {
+/// The RK4 substeps per sample of `sample_time` a run takes from (x, u): `substeps` when they
+/// keep every mode of `plant` there from growing where the plant's does not. Otherwise, with
+/// [`StepCheck::Raise`], the fewest more that do; with [`StepCheck::Refuse`] (or when no count
+/// up to [`MAX_SUBSTEPS`] does) [`Error::UnstableStep`], naming the mode, `substeps` and the
+/// fewest that would. Plants without forward-mode derivatives are not checked (the module doc).
+pub fn check_rk4(plant: &dyn Plant, x: &State, u: &LegVector<f64>, sample_time: f64, substeps: usize, rule: StepCheck) -> Result<usize> {
     if !plant.has_derivatives() {
-        return Ok(());
+        return Ok(substeps);
     }
     let modes = modes(plant, x, u)?;
     let h = sample_time / substeps as f64;
     let Some(worst) = modes.iter().copied().filter(|&l| grows(l, h)).max_by(|a, b| rk4_amplification(*a * h).total_cmp(&rk4_amplification(*b * h))) else {
-        return Ok(());
+        return Ok(substeps);
     };
     let least = (substeps + 1..=MAX_SUBSTEPS).find(|&n| !modes.iter().any(|&l| grows(l, sample_time / n as f64)));
+    if let (StepCheck::Raise, Some(n)) = (rule, least) {
+        return Ok(n);
+    }
     let remedy = match least {
         Some(n) => format!("expected substeps >= {n} (h <= {:.4} ms), or the adaptive integrator (dopri5)", sample_time / n as f64 * 1e3),
         None => format!("no substeps up to {MAX_SUBSTEPS} keep it; use the adaptive integrator (dopri5)"),

@@ -251,6 +251,7 @@ fn the_bench_is_a_one_leg_plant_of_the_loop() {
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let run = servohex::sim::simulate(&plant, fl.as_mut(), &signal, &mut servohex::plant::sensors::SensorChain::ideal(), &options);
     assert!(matches!(&run.error, Some(Error::Argument(m)) if m.contains("sensor")), "{:?}", run.error);

@@ -167,12 +167,13 @@ fn arrays_of_the_wrong_length_are_rejected_as_replace_rejects_them() {
 
 #[test]
 fn overflowing_integers_and_floats_for_integers_name_the_line() {
-    let big = hahn_text().replace("substeps = 4", "substeps = 99999999999999999999");
+    let big = hahn_text().replace("substeps = 2", "substeps = 99999999999999999999");
+    assert_ne!(big, hahn_text(), "the preset has the line replaced");
     let msg = expect_toml_error(&big, "line ");
     assert!(msg.contains("column"), "{msg}");
-    let float = hahn_text().replace("substeps = 4", "substeps = 4.5");
+    let float = hahn_text().replace("substeps = 2", "substeps = 4.5");
     expect_toml_error(&float, "line ");
-    let negative = hahn_text().replace("substeps = 4", "substeps = -4");
+    let negative = hahn_text().replace("substeps = 2", "substeps = -4");
     expect_toml_error(&negative, "line ");
     expect_field(hahn().replace(&[("simulation.substeps", "99999999999999999999")]), "simulation.substeps");
     expect_field(hahn().replace(&[("simulation.substeps", "4.5")]), "simulation.substeps");

@@ -110,6 +110,7 @@ fn tracking_error_decays_at_the_placed_poles_on_rmnp() {
             decimation: 1,
             settle: 0.0,
             inertia: servohex::sim::Inertia::Exact,
+            step_check: servohex::sim::StepCheck::Refuse,
         };
         let r = simulate(&plant, &mut fl, &signal, &mut SensorChain::ideal(), &opts);
         assert!(r.error.is_none(), "{:?}", r.error);
@@ -238,6 +239,7 @@ fn jerk_feed_forward_gives_tracking_without_lag_on_rmnp() {
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let r = simulate(&plant, &mut fl, &heave, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{:?}", r.error);

@@ -47,6 +47,7 @@ fn step_run(name: &str, valve: HydraulicValveKind, settle: f64) -> RunResult {
         decimation: 1,
         settle,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     simulate(plant.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &opts)
 }

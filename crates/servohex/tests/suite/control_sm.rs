@@ -64,6 +64,7 @@ fn run(plant_cfg: &Config, plant: &str, controller: &mut dyn Controller, signal:
         decimation: 1,
         settle: 0.0,
         inertia: plant_cfg.simulation.inertia,
+        step_check: plant_cfg.simulation.step_check,
     };
     let r = simulate(plant.as_ref(), controller, signal, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{}: {:?}", controller.name(), r.error);

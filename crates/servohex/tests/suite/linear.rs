@@ -312,6 +312,7 @@ fn closed_loop_reproduces_the_simulated_sampled_data_loop() {
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let run = simulate(p.as_ref(), c.as_mut(), &step, &mut SensorChain::ideal(), &options);
     assert!(run.error.is_none(), "{:?}", run.error);

@@ -194,6 +194,7 @@ fn options(cfg: &Config, t_end: f64) -> RunOptions {
         decimation: 1,
         settle: 0.0,
         inertia: cfg.simulation.inertia,
+        step_check: cfg.simulation.step_check,
     }
 }
 
@@ -480,8 +481,15 @@ fn fl_rmnp_run(name: &str, plant: &str, options: &PlantOptions, edit: &dyn Fn(&m
     let machine = servohex::plant::build_with(&cfg, plant, HydraulicValveKind::Servovalve, options).unwrap();
     let mut c = control::build(&cfg, &p, "FL-RMNP").unwrap();
     let substeps = (ts * cfg.simulation.substeps as f64 / cfg.simulation.sample_time).round() as usize;
-    let opts =
-        RunOptions { t_end, sample_time: ts, integrator: Integrator::Rk4 { substeps }, decimation: 1, settle: 0.0, inertia: servohex::sim::Inertia::Exact };
+    let opts = RunOptions {
+        t_end,
+        sample_time: ts,
+        integrator: Integrator::Rk4 { substeps },
+        decimation: 1,
+        settle: 0.0,
+        inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
+    };
     let r = simulate(machine.as_ref(), c.as_mut(), signal, &mut SensorChain::ideal(), &opts);
     assert!(r.error.is_none(), "{name} {plant}: {:?}", r.error);
     r

@@ -19,7 +19,15 @@ fn run_pd_settled(preset: &str, plant_name: &str, signal: &dyn Signal, t_end: f6
     let cfg = Config::preset(preset).unwrap();
     let plant = plant::build(&cfg, plant_name, HydraulicValveKind::Servovalve).unwrap();
     let mut pd = Pd::new(&Platform::new(&cfg).unwrap(), &cfg.control.pd).unwrap();
-    let opts = RunOptions { t_end, sample_time: 1e-3, integrator, decimation: 1, settle, inertia: servohex::sim::Inertia::Exact };
+    let opts = RunOptions {
+        t_end,
+        sample_time: 1e-3,
+        integrator,
+        decimation: 1,
+        settle,
+        inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
+    };
     simulate(plant.as_ref(), &mut pd, signal, &mut SensorChain::ideal(), &opts)
 }
 
@@ -187,6 +195,7 @@ fn errors_stop_the_run_and_keep_the_partial_result() {
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let r = simulate(plant.as_ref(), &mut Failing { after: 0.05 }, &step, &mut SensorChain::ideal(), &opts);
     match &r.error {
@@ -226,6 +235,7 @@ fn a_failure_while_settling_says_so_and_records_nothing() {
         decimation: 1,
         settle: 0.1,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let r = simulate(plant.as_ref(), &mut Failing { after: -0.05 }, &step, &mut SensorChain::ideal(), &opts);
     match &r.error {

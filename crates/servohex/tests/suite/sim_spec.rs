@@ -186,6 +186,7 @@ fn a_state_outside_the_physical_range_stops_the_run_naming_leg_quantity_and_time
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     // Hahn's RMNP has no end stops: a valve held open drives leg 0 out of its stroke
     let open = plant::build(&cfg, "RMNP", HydraulicValveKind::Servovalve).unwrap();
@@ -235,6 +236,7 @@ fn a_set_interrupt_flag_stops_the_run_with_what_it_recorded() {
         decimation: 1,
         settle: 0.0,
         inertia: servohex::sim::Inertia::Exact,
+        step_check: servohex::sim::StepCheck::Refuse,
     };
     let r = simulate_until(plant.as_ref(), pd.as_mut(), &circle, &mut SensorChain::ideal(), &options, &AtomicBool::new(true));
     assert_eq!(r.error, Some(Error::Interrupted { time: 0.0 }));

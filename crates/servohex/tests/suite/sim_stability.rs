@@ -1,14 +1,14 @@
 //! RK4's stability at the start of a run (`sim::stability`): the plant's modes by forward-mode
 //! AD against LAPACK's, the refusal of a step that grows the friction-at-rest mode, with the
-//! least substeps that do not, and the scalar test equation ẋ = λx where the refused steps
-//! blow up.
+//! least substeps that do not, the presets' rule that raises their substeps to those, and the
+//! scalar test equation ẋ = λx where the refused steps blow up.
 
 use nalgebra::{Complex, SVector, Vector6};
 use servohex::kinematics::LegVector;
 use servohex::signals::{Circle, CircleParams, Signal};
 use servohex::sim::integrator::{IntegratorStats, Ode, Rk4};
 use servohex::sim::stability::{modes, rk4_amplification};
-use servohex::sim::{IntegratorKind, RunSpec};
+use servohex::sim::{Integrator, IntegratorKind, RunSpec, StepCheck};
 use servohex::{Config, Error};
 use std::sync::Arc;
 
@@ -68,10 +68,41 @@ fn a_step_that_grows_the_friction_mode_is_refused_with_the_least_substeps_that_d
     let err = build_error(&hahn(3.0), 4).unwrap();
     assert!(err.contains("substeps = 4") && err.contains("expected substeps >= 6"), "{err}");
     assert_eq!(build_error(&hahn(3.0), 6), None);
-    // a run stepped sample by sample is refused alike, with the numbers as fields
+    // a run stepped sample by sample is refused alike, with the numbers as fields, when its
+    // config refuses (the presets raise)
+    let refusing = hahn(3.0).replace(&[("simulation.step_check", "\"refuse\"")]).unwrap();
+    let signal: Arc<dyn Signal> = Arc::new(circle(&refusing));
+    let err = RunSpec::default().build(&refusing, signal.as_ref()).unwrap().simulation(signal).err().unwrap();
+    assert!(matches!(err, Error::UnstableStep { substeps: 2, least: Some(6), .. }), "{err}");
+}
+
+#[test]
+fn the_pneumatic_presets_raise_their_substeps_to_the_fewest_the_friction_needs() {
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    // the config's 2 substeps, raised by the start check: × 2 at the preset's friction, × 4 at
+    // twice it and × 6 at three times (the fewest the refusals above name)
+    for (scale, taken) in [(1.0, 2), (2.0, 4), (3.0, 6)] {
+        let cfg = hahn(scale);
+        assert_eq!((cfg.simulation.substeps, cfg.simulation.step_check), (2, StepCheck::Raise));
+        let signal = circle(&cfg);
+        let mut run = RunSpec { t_end: Some(0.01), ..RunSpec::default() }.build(&cfg, &signal).unwrap();
+        let r = run.run(&signal, &stop);
+        assert_eq!((r.error, r.substeps), (None, Some(taken)), "friction x {scale}");
+        assert_eq!(r.integrator.evaluations, 10 * 4 * taken, "10 samples of {taken} RK4 steps of 4 stages");
+    }
+    // the redundant presets' friction at rest is faster: their 2 become 3
+    for name in ["hahn-map-7", "hahn-map-8"] {
+        let cfg = Config::preset(name).unwrap();
+        let signal = circle(&cfg);
+        let r = RunSpec { t_end: Some(0.01), ..RunSpec::default() }.build(&cfg, &signal).unwrap().run(&signal, &stop);
+        assert_eq!((r.error, r.substeps), (None, Some(3)), "{name}");
+    }
+    // a run stepped sample by sample keeps the raised count, also after a reset
     let signal: Arc<dyn Signal> = Arc::new(circle(&hahn(3.0)));
-    let err = RunSpec::default().build(&hahn(3.0), signal.as_ref()).unwrap().simulation(signal).err().unwrap();
-    assert!(matches!(err, Error::UnstableStep { substeps: 4, least: Some(6), .. }), "{err}");
+    let mut sim = RunSpec::default().build(&hahn(3.0), signal.as_ref()).unwrap().simulation(signal).unwrap();
+    assert_eq!(sim.options().integrator, Integrator::Rk4 { substeps: 6 });
+    sim.reset(None).unwrap();
+    assert_eq!(sim.options().integrator, Integrator::Rk4 { substeps: 6 });
 }
 
 #[test]

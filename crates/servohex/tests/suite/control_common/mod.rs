@@ -56,6 +56,7 @@ pub fn run_earthquake_with(cfg: &Config, name: &str, t_end: f64) -> Ride {
         decimation: 1,
         settle: 0.0,
         inertia: cfg.simulation.inertia,
+        step_check: cfg.simulation.step_check,
     };
     Ride::of(simulate(plant.as_ref(), c.as_mut(), &quake, &mut SensorChain::ideal(), &opts))
 }
