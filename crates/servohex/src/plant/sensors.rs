@@ -244,6 +244,11 @@ impl SensorChain {
     /// of the measured leg displacements fails.
     pub fn measure(&mut self, outputs: &Outputs) -> Result<Measurements> {
         let truth = Measurements::ideal(outputs);
+        // ideal sensors (no noise, no quantum, a new value every sample) see the truth
+        if self.pose_from_fk.is_none() && self.specs.iter().all(|s| *s == SensorSpec::default()) {
+            self.sample += 1;
+            return Ok(truth);
+        }
         let previous = self.held.unwrap_or(truth);
         let mut m = truth;
         let k = self.sample;
@@ -315,8 +320,8 @@ mod tests {
         assert_eq!(b.normal(), xs[0]);
     }
 
-    #[test]
-    fn pose_from_forward_kinematics_equals_the_true_pose() {
+    // NMNPLV's outputs at a displaced pose, moving
+    fn moving_outputs() -> (Platform, Outputs) {
         use crate::actuator::HydraulicValveKind;
         use crate::config::Config;
         let cfg = Config::preset("hahn-map").unwrap();
@@ -327,7 +332,30 @@ mod tests {
         for (k, v) in [0.1, -0.2, 0.05, 0.3, -0.4, 0.2].iter().enumerate() {
             x[6 + k] = *v;
         }
-        let out = plant.outputs(&x, &LegVector::zeros()).unwrap();
+        (platform, plant.outputs(&x, &LegVector::zeros()).unwrap())
+    }
+
+    #[test]
+    fn ideal_sensors_see_the_truth_and_an_imperfect_kind_changes_its_own_fields() {
+        let (_, out) = moving_outputs();
+        let mut ideal = SensorChain::ideal();
+        for _ in 0..3 {
+            assert_eq!(ideal.measure(&out).unwrap(), Measurements::ideal(&out));
+        }
+        let quantum = 1e3;
+        let mut coarse = SensorChain::new(&[(SensorKind::ChamberPressure, SensorSpec { quantum, ..Default::default() })], 1).unwrap();
+        let m = coarse.measure(&out).unwrap();
+        let truth = Measurements::ideal(&out);
+        assert_eq!((m.z, m.pose, m.velocity_rate), (truth.z, truth.pose, truth.velocity_rate));
+        for i in 0..6 {
+            let p = m.p_i[i];
+            assert!(p != out.p_i[i] && (p / quantum).round() * quantum == p && (p - out.p_i[i]).abs() <= 0.5 * quantum, "leg {i}: {p} from {}", out.p_i[i]);
+        }
+    }
+
+    #[test]
+    fn pose_from_forward_kinematics_equals_the_true_pose() {
+        let (platform, out) = moving_outputs();
         let m = SensorChain::ideal().with_pose_from_forward_kinematics(&platform).measure(&out).unwrap();
         assert!((m.pose - out.pose).amax() < 1e-10, "{:e}", (m.pose - out.pose).amax());
         assert!((m.velocity - out.velocity).amax() < 1e-9);
