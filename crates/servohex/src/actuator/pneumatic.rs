@@ -298,25 +298,22 @@ pub fn chamber_flows<T: RealField + Copy>(m: &PneumaticModel, p_i: T, temp_i: T,
     let areas = orifice_areas(&m.valve, x_v, side_at_zero);
     let (p_s, p_r) = (m.supply_pressure, m.exhaust_pressure);
     let (inv_s, inv_r) = (m.inv_supply_pressure, m.inv_exhaust_pressure);
-    let z = T::zero();
-    let mut f = ChamberFlows { mass_i: z, mass_ii: z, enthalpy_i: z, enthalpy_ii: z };
-    // (edge index, line pressure, its inverse, chamber)
-    let edges = [(0, p_r, inv_r, true), (1, p_s, inv_s, true), (2, p_s, inv_s, false), (3, p_r, inv_r, false)];
-    for (k, p_line, inv_line, chamber_i) in edges {
-        if !areas.active[k] {
-            continue;
-        }
-        if chamber_i {
-            let (mdot, h) = edge_flow(m, areas.area[k], p_line, inv_line, p_i, temp_i);
-            f.mass_i += mdot;
-            f.enthalpy_i += h;
+    // edge k between a line (p_line, its inverse) and a chamber (p, T); a closed edge passes
+    // nothing. Written out edge by edge: a loop over a table of the four cost more than the flows.
+    let edge = |k: usize, p_line: f64, inv_line: f64, p: T, temp: T| {
+        if areas.active[k] {
+            edge_flow(m, areas.area[k], p_line, inv_line, p, temp)
         } else {
-            let (mdot, h) = edge_flow(m, areas.area[k], p_line, inv_line, p_ii, temp_ii);
-            f.mass_ii += mdot;
-            f.enthalpy_ii += h;
+            (T::zero(), T::zero())
         }
-    }
-    f
+    };
+    // chamber I: edge 1 to the exhaust, edge 2 from the supply; chamber II: edge 3 from the
+    // supply, edge 4 to the exhaust
+    let (m1, h1) = edge(0, p_r, inv_r, p_i, temp_i);
+    let (m2, h2) = edge(1, p_s, inv_s, p_i, temp_i);
+    let (m3, h3) = edge(2, p_s, inv_s, p_ii, temp_ii);
+    let (m4, h4) = edge(3, p_r, inv_r, p_ii, temp_ii);
+    ChamberFlows { mass_i: m1 + m2, mass_ii: m3 + m4, enthalpy_i: h1 + h2, enthalpy_ii: h3 + h4 }
 }
 
 /// Mass flow drawn from the supply line (kg/s; negative when a chamber above p_S blows back
