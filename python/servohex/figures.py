@@ -144,7 +144,7 @@ def tracking(
     :data:`TINY` is written, not drawn."""
     from matplotlib import rc_context
     from matplotlib.figure import Figure
-    from matplotlib.ticker import FixedLocator, MaxNLocator, NullFormatter
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
 
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
@@ -166,16 +166,20 @@ def tracking(
     with rc_context({"xtick.labelsize": "x-small", "ytick.labelsize": "x-small", "axes.grid": True, "grid.linewidth": 0.5, "grid.color": "0.85"}):
         axes = fig.subplots(rows, cols, squeeze=False)
     span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
-    # few ticks: creating a tick is most of the cost of drawing this figure
-    ticks = FixedLocator([x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]])
+    # few ticks: creating a tick is most of the cost of drawing this figure; the rows above the
+    # last have no time ticks, only their grid lines, drawn as one collection per panel
+    times = [x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]]
+    ticks = FixedLocator(times)
     for r in range(rows):
         for c in range(cols):
             ax = axes[r, c]
             ax.set_xlim(*span)
-            ax.xaxis.set_major_locator(ticks)
             ax.yaxis.set_major_locator(MaxNLocator(nbins=2))
             if r < rows - 1:
-                ax.xaxis.set_major_formatter(NullFormatter())
+                ax.xaxis.set_major_locator(NullLocator())
+                ax.vlines(times, 0.0, 1.0, transform=ax.get_xaxis_transform(), colors="0.85", linewidths=0.5, zorder=0.5)
+            else:
+                ax.xaxis.set_major_locator(ticks)
             if not errors and c > 1:
                 ax.sharey(axes[r, 1])
                 ax.tick_params(labelleft=False)
