@@ -150,7 +150,7 @@ def actuator_bench(
         t_step: time of the step (s) when ``command`` is a number.
         command_dt: sample spacing (s) when ``command`` is an array.
         dt: RK4 step (s), 1e-6 <= dt <= min(t_end, 1); None takes the config's
-            sample_time/substeps, divided further where the fastest mode of the bench needs it.
+            sample_time / max(substeps, 4), divided further where the fastest mode of the bench needs it.
             A step that grows the friction mode at the start, (dF_f/dzdot)/m, is an
             :class:`servohex.UnstableStepError` naming the longest that does not.
         record_every: keep every k-th step, 1 <= k <= ceil(t_end/dt).

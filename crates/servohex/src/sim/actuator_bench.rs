@@ -10,7 +10,8 @@
 //!
 //! Run time is N = ⌈t_end/dt⌉ steps of dt, rounded up to a whole number of `record_every`
 //! steps, so that the records are equally spaced and the last recorded time is N dt ≥ t_end.
-//! The default dt is the config's sample_time/substeps, divided by the smallest integer that
+//! The default dt is the config's sample_time / max(substeps, [`MIN_BENCH_SUBSTEPS`]), divided by
+//! the smallest integer that
 //! keeps h λ ≤ 2.5 for the fastest mode λ of the bench ([`ActuatorBench::fastest_rate`]): the
 //! valve, friction at rest (slope d_k + F_S/v_ε), the end-stop contact, the gas or oil column
 //! of a chamber at its end stop, and for hydraulics the orifice feedback inside the root
@@ -223,6 +224,12 @@ pub fn run(cfg: &Config, spec: &BenchSpec) -> Result<BenchResult> {
 /// h λ_max ≤ 2.5.
 const RK4_STABLE_PRODUCT: f64 = 2.5;
 
+/// Fewest steps per sample of the bench's default: one actuator costs little to integrate, and
+/// a plant config's own substeps may be fewer (the hahn-map presets take 2 and raise them where
+/// the facility's friction needs more). On hahn-map's bench, under the identification tests'
+/// square-wave command, z is 2.6e-5 m from a step of T_s/32 at T_s/2 and 1.3e-5 m at T_s/4.
+pub const MIN_BENCH_SUBSTEPS: usize = 4;
+
 /// A step `dt` (the default or the caller's) that grows the friction mode at the start, the
 /// one mode the bench is sure to meet (as [`stability`] checks a run's): an
 /// [`Error::UnstableStep`] with the longest step that does not.
@@ -245,7 +252,7 @@ fn check_friction_step<A: BenchActuator>(plant: &ActuatorBench<A>, dt: f64) -> R
 
 fn run_on<A: BenchActuator>(cfg: &Config, spec: &BenchSpec, plant: &ActuatorBench<A>) -> Result<BenchResult> {
     let dt = spec.dt.unwrap_or_else(|| {
-        let step = cfg.simulation.sample_time / cfg.simulation.substeps as f64;
+        let step = cfg.simulation.sample_time / cfg.simulation.substeps.max(MIN_BENCH_SUBSTEPS) as f64;
         let bound = RK4_STABLE_PRODUCT / plant.fastest_rate();
         if step <= bound {
             step

@@ -313,3 +313,13 @@ fn a_step_that_grows_the_friction_mode_at_rest_is_refused() {
     spec.bench.blocked = true;
     assert!(bench::run(&cfg, &spec).is_ok());
 }
+
+#[test]
+fn the_default_step_takes_at_least_four_steps_a_sample() {
+    // hahn-map's 2 substeps are the facility's (its start check raises them); the bench keeps
+    // T_s/4, a config's finer substeps are taken as they are
+    let dt = |cfg: &Config| bench::run(cfg, &BenchSpec::new(CommandSignal::step(0.001, 0.1), 0.002)).unwrap().dt;
+    assert_eq!(hahn().simulation.substeps, 2);
+    assert_eq!(dt(&hahn()), 1e-3 / 4.0);
+    assert_eq!(dt(&hahn().replace(&[("simulation.substeps", "8")]).unwrap()), 1e-3 / 8.0);
+}
