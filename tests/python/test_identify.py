@@ -63,7 +63,7 @@ def _command() -> np.ndarray:
 
 def _every(cfg: sx.Config) -> int:
     """Bench steps per sample TS at the bench's default step (the config's sample time over
-    its substeps, divided further where a mode of the bench needs it): a record every TS."""
+    max(substeps, 4), divided further where a mode of the bench needs it): a record every TS."""
     return round(TS / actuator_bench(cfg, t_end=TS).dt)
 
 
@@ -400,20 +400,23 @@ def test_cli_identify_writes_the_report(preset, bench_run, tmp_path, capsys):
 
 
 def test_a_trial_too_steep_for_the_step_is_a_failed_trial(preset):
-    # a fit's trial with three times the Coulomb force: RK4 x 2 would grow the friction mode at
-    # rest. With a config that refuses such a step the trial fails (as a diverging one does)
-    # and says which substeps it needs; the preset raises them and the trial runs
+    # a fit's trial with three times the Coulomb force: the fit keeps the RK4 substeps of its
+    # start config (the preset's 2; its step_check would raise them run by run, and the series
+    # would jump with the count), at which the friction mode at rest would grow, so the trial
+    # fails (as a diverging one does) and says which substeps it needs
     from servohex.identification.models import model_for
     from servohex.identification.record import read_measured
 
     columns, _ = _plant_record(preset, seed=5)
     model = model_for(preset, read_measured(columns), "NMNPLV", {})
+    assert model.options["substeps"] == 2
     steep = preset.replace({"friction.coulomb": 90.0, "friction.static_force": 135.0})
     with pytest.raises(sx.SimulationError, match=r"RK4 substeps = 2 .* expected substeps >= 6") as caught:
-        model.run(steep.replace({"simulation.step_check": "refuse"}), {})
+        model.run(steep, {})
     assert isinstance(caught.value.__cause__, sx.UnstableStepError) and caught.value.__cause__.least == 6
-    assert model.run(steep, {})["z"].shape == (151, 6)
     assert model.run(preset, {})["z"].shape == (151, 6)
+    # a fit started from the steep config keeps its raised count
+    assert model_for(steep, read_measured(columns), "NMNPLV", {}).options["substeps"] == 6
 
 
 def test_a_bench_trial_too_steep_for_the_step_is_a_failed_trial(preset, bench_run):

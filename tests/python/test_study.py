@@ -288,6 +288,15 @@ def test_failed_and_rejected_runs_are_rows_with_their_error(tmp_path):
     entry = runs.plan(specs.parse(spec_of()))[0].to_dict() | {"controller": "FORCE"}
     [rejected] = runs.execute([entry], ["q_x"])
     assert rejected.row["status"] == "error" and "FORCE" in rejected.row["error"] and math.isnan(rejected.row["q_x"])
+    # the adaptive integrator and a refused run have no RK4 substeps
+    assert all(math.isnan(r["substeps"]) for r in rows) and math.isnan(rejected.row["substeps"])
+
+
+def test_a_row_records_the_substeps_its_run_took(tmp_path):
+    # the preset's 2 substeps, raised by its step_check where the friction at rest needs more
+    s = spec_of(t_end=0.05, factors=[{"key": "friction.static_force", "levels": [45.0, 90.0]}])
+    study.run(s, tmp_path / "s")
+    assert [r["substeps"] for r in Catalogue(tmp_path / "s").rows()] == [2.0, 4.0]
 
 
 def test_kept_results_are_saved_decimated(tmp_path):

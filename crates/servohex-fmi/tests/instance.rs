@@ -399,3 +399,18 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_config_that_raises_its_substeps_exports_the_raised_count() {
+    // twice hahn-map's friction: the start check raises the config's 2 substeps to 4; the FMU
+    // carries 4, steps with them, and its own check at instantiation passes them
+    let cfg = hahn().replace(&[("friction.coulomb", "60.0"), ("friction.static_force", "90.0")]).unwrap();
+    assert_eq!(cfg.simulation.substeps, 2);
+    let fmu = unzipped(&cfg, &Spec::new(Kind::Plant, "NMNPLV"), b"-");
+    let (mut cs, messages) = initialised(&fmu, Interface::CoSimulation);
+    assert_eq!(cs.description().substeps, Some(4));
+    let ts = cfg.simulation.sample_time;
+    for k in 0..3 {
+        assert_eq!(cs.do_step(k as f64 * ts, ts), Status::Ok, "{:?}", messages.borrow());
+    }
+}

@@ -207,8 +207,12 @@ class PlantModel:
             "end_stops": end_stops,
             "substeps": substeps,
         }
-        probe = Simulation(config, signal=_hold(home=self.pose0, height=0.0), **{**self.options, "t_end": self.ts})
-        self.command_unit = probe.result().command_unit
+        probe = Simulation(config, signal=_hold(home=self.pose0, height=0.0), **{**self.options, "t_end": self.ts}).result()
+        self.command_unit = probe.command_unit
+        # the RK4 substeps the start config takes (its simulation.step_check may raise them),
+        # kept for the fit: a count that moved with the parameters would make the simulated
+        # series jump in them; a trial that needs more fails (_trial)
+        self.options["substeps"] = probe.options.get("substeps")
 
     @property
     def description(self) -> str:

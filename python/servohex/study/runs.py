@@ -250,13 +250,16 @@ def _outcome(entry: RunEntry, outcome: Result | BaseException, metrics: Sequence
     row.update({key: _cell(value) for key, value in entry.factors.items()})
     row.update({"plant": entry.plant or "", "controller": entry.controller or "", "signal": entry.signal})
     if isinstance(outcome, BaseException):
-        row.update({"status": "error", "error": str(outcome), "t_reached": math.nan, "run_time": math.nan})
+        row.update({"status": "error", "error": str(outcome), "t_reached": math.nan, "substeps": math.nan, "run_time": math.nan})
         row.update({column(m): math.nan for m in metrics})
         result = None
     else:
         result = outcome
         row.update({"plant": result.plant, "controller": result.controller})
-        row.update({"status": result.status, "error": result.error or "", "t_reached": result.t_reached, "run_time": result.wall_time})
+        # the RK4 substeps the run took: a config's step_check may raise them run by run
+        substeps = result.options.get("substeps")
+        row.update({"status": result.status, "error": result.error or "", "t_reached": result.t_reached})
+        row.update({"substeps": math.nan if substeps is None else float(substeps), "run_time": result.wall_time})
         row.update({column(m): v for m, v in compute(result, metrics).items()})
     versions = _versions()
     row.update(

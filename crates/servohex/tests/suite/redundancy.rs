@@ -474,13 +474,13 @@ fn prestress_shifts_the_lowest_natural_frequency() {
 }
 
 /// FL-RMNP of preset `name` (the config edited by `edit`) on `plant` with `options`, sampled
-/// every `ts` s, RK4 with the preset's step (sample_time / substeps).
+/// every `ts` s, RK4 at 0.25 ms (the step docs/redundancy.md's tables were measured with).
 fn fl_rmnp_run(name: &str, plant: &str, options: &PlantOptions, edit: &dyn Fn(&mut Config), signal: &dyn Signal, t_end: f64, ts: f64) -> RunResult {
     let (mut cfg, p) = preset(name);
     edit(&mut cfg);
     let machine = servohex::plant::build_with(&cfg, plant, HydraulicValveKind::Servovalve, options).unwrap();
     let mut c = control::build(&cfg, &p, "FL-RMNP").unwrap();
-    let substeps = (ts * cfg.simulation.substeps as f64 / cfg.simulation.sample_time).round() as usize;
+    let substeps = (ts / 2.5e-4).round().max(1.0) as usize;
     let opts = RunOptions {
         t_end,
         sample_time: ts,

@@ -59,7 +59,7 @@ fn a_step_that_grows_the_friction_mode_is_refused_with_the_least_substeps_that_d
     let err = build_error(&hahn(1.0), 1).expect("RK4 x 1 refused");
     assert!(err.contains("substeps = 1") && err.contains("-5257 1/s") && err.contains("expected substeps >= 2") && err.contains("friction"), "{err}");
     assert_eq!(build_error(&hahn(1.0), 2), None);
-    assert_eq!(build_error(&hahn(1.0), 4), None, "the preset's own setting");
+    assert_eq!(build_error(&hahn(1.0), 4), None);
     // twice the Coulomb force: x 2 refused (there FL-RMNP's q_x was 98.7 against 165.8), x 4 kept
     let err = build_error(&hahn(2.0), 2).unwrap();
     assert!(err.contains("expected substeps >= 4"), "{err}");
