@@ -50,38 +50,35 @@ pub fn to_f64<T: RealField + Copy>(x: T) -> f64 {
 /// coordinate, its value and the allowed range.
 #[inline]
 pub fn check_pose_values<T: RealField + Copy>(what: &str, p0: &Vector6<T>) -> Result<()> {
-    // every right-hand side checks its state: first the comparisons alone (NaN fails them)
-    if (0..6).all(|k| to_f64(p0[k]).abs() <= if k < 3 { MAX_POSITION } else { MAX_ANGLE }) {
-        return Ok(());
-    }
-    for k in 0..6 {
-        let v = to_f64(p0[k]);
-        let (limit, unit, bound) = if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
-        if v.is_nan() || v.abs() > limit {
-            return Err(Error::Pose(format!("{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {bound}", POSE_NAMES[k], POSE_NAMES[k])));
+    // every right-hand side checks its state: the comparisons alone (NaN fails them), the
+    // message only for the coordinate that fails
+    let bounds = |k: usize| if k < 3 { (MAX_POSITION, "m", "1000 m") } else { (MAX_ANGLE, "rad", "2 pi rad") };
+    match (0..6).find(|&k| !(to_f64(p0[k]).abs() <= bounds(k).0)) {
+        None => Ok(()),
+        Some(k) => {
+            let (_, unit, bound) = bounds(k);
+            Err(Error::Pose(format!("{what}[{k}] ({}) = {} {unit}: expected a finite value with |{}| <= {bound}", POSE_NAMES[k], to_f64(p0[k]), POSE_NAMES[k])))
         }
     }
-    Ok(())
 }
 
 /// A velocity v0 = (ṙ in R, ω in L0) enters the mechanics only if every component is finite
 /// and within [`MAX_LINEAR_VELOCITY`] resp. [`MAX_ANGULAR_VELOCITY`].
 #[inline]
 pub fn check_velocity_values<T: RealField + Copy>(what: &str, v0: &Vector6<T>) -> Result<()> {
-    if (0..6).all(|k| to_f64(v0[k]).abs() <= if k < 3 { MAX_LINEAR_VELOCITY } else { MAX_ANGULAR_VELOCITY }) {
-        return Ok(());
-    }
-    for k in 0..6 {
-        let v = to_f64(v0[k]);
-        let (limit, unit) = if k < 3 { (MAX_LINEAR_VELOCITY, "m/s") } else { (MAX_ANGULAR_VELOCITY, "rad/s") };
-        if v.is_nan() || v.abs() > limit {
-            return Err(Error::Argument(format!(
-                "{what}[{k}] ({}) = {v} {unit}: expected a finite value with |{}| <= {limit} {unit}",
-                VELOCITY_NAMES[k], VELOCITY_NAMES[k]
-            )));
+    let bounds = |k: usize| if k < 3 { (MAX_LINEAR_VELOCITY, "m/s") } else { (MAX_ANGULAR_VELOCITY, "rad/s") };
+    match (0..6).find(|&k| !(to_f64(v0[k]).abs() <= bounds(k).0)) {
+        None => Ok(()),
+        Some(k) => {
+            let (limit, unit) = bounds(k);
+            Err(Error::Argument(format!(
+                "{what}[{k}] ({}) = {} {unit}: expected a finite value with |{}| <= {limit} {unit}",
+                VELOCITY_NAMES[k],
+                to_f64(v0[k]),
+                VELOCITY_NAMES[k]
+            )))
         }
     }
-    Ok(())
 }
 
 /// Skew-symmetric matrix: `skew(a) * b = a × b` (Hahn's tilde operator).

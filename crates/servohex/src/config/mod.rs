@@ -303,8 +303,6 @@ pub enum StepCheck {
     Raise,
 }
 
-crate::names::named_options!(StepCheck, "step check", { StepCheck::Refuse => "refuse", StepCheck::Raise => "raise" });
-
 /// How the mechanics' mass matrix M and its velocity-product and weight terms q_G + q_W
 /// (Hahn eq. 1b) enter the plant's right-hand side within one controller sample
 /// [t_k, t_k + T_s] (`simulation.inertia`).
