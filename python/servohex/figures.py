@@ -27,12 +27,13 @@ drawing to a min/max envelope of :data:`MAX_POINTS` samples (every peak kept).
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -141,48 +142,23 @@ def tracking(
     their second time derivatives (m/s², rad/s²). The tracking figure leaves out the DOFs the
     input leaves at rest (their motion is their error, in the errors figure) and says so in
     its title; the errors figure marks them in the row label. A motion or error below
-    :data:`TINY` is written, not drawn."""
-    from matplotlib import rc_context
+    :data:`TINY` is written, not drawn.
+
+    The panels of a column are stacked in one matplotlib Axes (:func:`_grid`): the Axes of the
+    figure are its columns, and the artists of the panel in row r, column c have the gid
+    ``"panel r c"`` (its tick labels ``"ticks r c"``, its row label ``"label r c"``)."""
     from matplotlib.figure import Figure
-    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator
 
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
     labels = list(runs)
     first = runs[labels[0]]
     lead = 0 if errors else 1  # the desired column
-    cols = lead + len(labels)
-    # a fixed grid (the constrained layout engine is slow for 12 x columns axes), 80 dpi, and
-    # time ticks computed once: most of the cost of this figure is matplotlib's axes and ticks
     resting = [k for k in range(6) if _at_rest(first.pose_ref[:, k])]
     # the tracking figure leaves out the DOFs the input leaves at rest: what they do anyway is
     # their error, drawn in the errors figure
     shown = [r for r in range(12) if errors or r % 6 not in resting] or list(range(12))
-    rows = len(shown)
-    width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * rows
-    fig = Figure(figsize=(width, height), dpi=80)
-    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, hspace=0.3, wspace=0.45)
-    # the tick label size and the grid as defaults of the new axes, not set axis by axis
-    with rc_context({"xtick.labelsize": "x-small", "ytick.labelsize": "x-small", "axes.grid": True, "grid.linewidth": 0.5, "grid.color": "0.85"}):
-        axes = fig.subplots(rows, cols, squeeze=False)
-    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
-    # few ticks: creating a tick is most of the cost of drawing this figure; the rows above the
-    # last have no time ticks, only their grid lines, drawn as one collection per panel
-    times = [x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]]
-    ticks = FixedLocator(times)
-    for r in range(rows):
-        for c in range(cols):
-            ax = axes[r, c]
-            ax.set_xlim(*span)
-            ax.yaxis.set_major_locator(MaxNLocator(nbins=2))
-            if r < rows - 1:
-                ax.xaxis.set_major_locator(NullLocator())
-                ax.vlines(times, 0.0, 1.0, transform=ax.get_xaxis_transform(), colors="0.85", linewidths=0.5, zorder=0.5)
-            else:
-                ax.xaxis.set_major_locator(ticks)
-            if not errors and c > 1:
-                ax.sharey(axes[r, 1])
-                ax.tick_params(labelleft=False)
+    panels = [[_Panel() for _ in range(lead + len(labels))] for _ in shown]
     for r, row in enumerate(shown):
         k, acc = row % 6, row >= 6
         scale = 1.0 if acc else _POSE_SCALE
@@ -192,40 +168,44 @@ def tracking(
         rest = k in resting
         if not errors:
             if rest:
-                _note(axes[r, 0], "at rest")
+                panels[r][0].note = "at rest"
             else:
                 desired = (first.acceleration_ref if acc else first.pose_ref)[:, k]
-                axes[r, 0].plot(*_thin(first.t, desired * scale), color="0.2", lw=0.8)
-            axes[r, 0].set_ylabel(f"{sym}_d ({unit})")
+                panels[r][0].lines.append((*_thin(first.t, desired * scale), {"color": "0.2"}))
+            panels[r][0].label = f"{sym}_d ({unit})"
         for c, label in enumerate(labels, start=lead):
             run = runs[label]
             ref = (run.acceleration_ref if acc else run.pose_ref)[:, k]
             act = (run.acceleration if acc else run.pose)[:, k]
-            ax = axes[r, c]
+            panel = panels[r][c]
             error = ref - act
             largest = float(np.max(np.abs(error))) if len(error) else 0.0
             if errors:
                 if largest < TINY:
-                    _note(ax, _below(si))
+                    panel.note = _below(si)
                     continue
-                ax.plot(*_thin(run.t, error * scale), color="C3", lw=0.8)
-                ax.text(0.02, 0.95, f"max {largest * scale:.3g} {unit}", transform=ax.transAxes, ha="left", va="top", fontsize="x-small", bbox=_BOX)
+                panel.lines.append((*_thin(run.t, error * scale), {"color": "C3"}))
+                panel.corner = f"max {largest * scale:.3g} {unit}"
             elif rest and largest < TINY:
-                _note(ax, _below(si))
+                panel.note = _below(si)
             else:
                 if not rest:
-                    ax.plot(*_thin(run.t, ref * scale), color="0.75", lw=0.8)
-                ax.plot(*_thin(run.t, act * scale), color="C0", lw=0.8)
+                    panel.lines.append((*_thin(run.t, ref * scale), {"color": "0.75"}))
+                panel.lines.append((*_thin(run.t, act * scale), {"color": "C0"}))
         what = f"{sym}_d − {sym}" if errors else sym
-        axes[r, lead].set_ylabel(f"{what} ({unit})" + ("\nat rest" if errors and rest else ""), fontsize="small")
-    if not errors:
-        axes[0, 0].set_title("desired")
-    for c, label in enumerate(labels, start=lead):
+        panels[r][lead].label = f"{what} ({unit})" + ("\nat rest" if errors and rest else "")
+    titles = [] if errors else ["desired"]
+    for label in labels:
         run = runs[label]
-        note = "" if run.status == "completed" else f"\n(stopped at {run.error_time:.3g} s)"
-        axes[0, c].set_title(label + note)
-    for c in range(cols):
-        axes[-1, c].set_xlabel("time t (s)")
+        titles.append(label + ("" if run.status == "completed" else f"\n(stopped at {run.error_time:.3g} s)"))
+    cols = len(titles)
+    width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * len(shown)
+    fig = Figure(figsize=(width, height), dpi=80)
+    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, wspace=0.45)
+    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
+    # the errors figure: every panel on its own scale; the tracking figure: its run columns
+    # on one scale per row
+    _grid(fig, panels, titles, span=span, shared=len(titles) if errors else lead)
     kind = first.signal.get("kind", "signal")
     what = "control errors (desired − actual), each run on its own scale" if errors else "tracking and decoupling"
     heading = title or f"{first.config.name}, {first.plant}: {what}, {kind}"
@@ -233,6 +213,122 @@ def tracking(
         heading += f"\n{', '.join(_SYMBOLS[k] for k in resting)} at rest in the input, not shown (what they do anyway: the errors figure)"
     fig.suptitle(heading)
     return save(fig, path)
+
+
+@dataclasses.dataclass
+class _Panel:
+    """What one panel of :func:`_grid` shows: ``lines`` (t, y, style), or a ``note`` in its
+    middle instead; a ``corner`` text (top left) and the row ``label`` left of it."""
+
+    lines: list[tuple[Any, Any, dict[str, Any]]] = dataclasses.field(default_factory=list)
+    note: str | None = None
+    corner: str | None = None
+    label: str | None = None
+
+
+_GAP = 0.3
+"""Space between the panels of a column of :func:`_grid` (panel heights)."""
+_TICK = 3.5
+"""Length of the y tick marks and their labels' distance from the panel (points)."""
+_LABEL = 30.0
+"""Distance of a row's label from its panel (points): room for tick labels such as −1.005."""
+
+
+def _scale(lines: Sequence[tuple[Any, Any, dict[str, Any]]]) -> tuple[float, float] | None:
+    """The y range of a panel showing ``lines``: their finite values with a margin of 5 % each
+    side (matplotlib's default), a flat line widened; none without values."""
+    from matplotlib.ticker import MaxNLocator
+
+    finite = [y[np.isfinite(y)] for _, y, _ in lines]
+    finite = [y for y in finite if len(y)]
+    if not finite:
+        return None
+    lo, hi = MaxNLocator().nonsingular(min(float(y.min()) for y in finite), max(float(y.max()) for y in finite))
+    margin = 0.05 * (hi - lo)
+    return lo - margin, hi + margin
+
+
+def _grid(fig: Any, panels: Sequence[Sequence[_Panel]], titles: Sequence[str], *, span: tuple[float, float], shared: int) -> None:
+    """Draws ``panels`` (rows × columns) into ``fig`` as one Axes per column, the column's
+    panels stacked in it, each mapped onto its own band of y (``_GAP`` apart): a grid of 12 ×
+    10 Axes, each with its own ticks, took most of a reproduction's drawing (their creation
+    and tick objects), this takes a tenth. The time axis is the Axes' own (tick labels under
+    the last row, grid lines in every panel); the y ticks of a panel are placed as its scale
+    gives them (:class:`matplotlib.ticker.MaxNLocator`, labels by
+    :class:`~matplotlib.ticker.ScalarFormatter` with its offset text) and drawn as texts, grid
+    lines and tick marks. Columns from ``shared`` on have one y scale per row, labelled in
+    the first of them; the others each panel its own."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.markers import TICKLEFT
+    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, ScalarFormatter
+    from matplotlib.transforms import offset_copy
+
+    rows, cols = len(panels), len(titles)
+    top = rows + (rows - 1) * _GAP
+    times = [x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]]
+    scales = [[_scale(panels[r][c].lines) for c in range(cols)] for r in range(rows)]
+    for r in range(rows):
+        row = _scale([line for c in range(shared, cols) for line in panels[r][c].lines])
+        scales[r][shared:] = [row] * (cols - shared)
+    axes = fig.subplots(1, cols, squeeze=False)[0]
+    for c, ax in enumerate(axes):
+        ax.set_xlim(*span)
+        ax.set_ylim(0.0, top)
+        ax.xaxis.set_major_locator(FixedLocator(times))
+        ax.yaxis.set_major_locator(NullLocator())
+        ax.tick_params(axis="x", labelsize="x-small")
+        for spine in ax.spines.values():
+            spine.set_visible(False)
+        ax.set_title(titles[c], y=1.0)  # a fixed position: placing it measures the axes
+        ax.set_xlabel("time t (s)")
+        left = ax.get_yaxis_transform()  # x in axes fractions, y in the bands
+        beside = offset_copy(left, fig=fig, x=-_TICK, units="points")
+        outside = offset_copy(left, fig=fig, x=-_LABEL, units="points")
+        frames, grid, marks = [], [], []
+        for r in range(rows):
+            base = (rows - 1 - r) * (1.0 + _GAP)
+            panel, band = panels[r][c], scales[r][c]
+            gid = f"panel {r} {c}"
+            frames.append([(span[0], base), (span[1], base), (span[1], base + 1.0), (span[0], base + 1.0), (span[0], base)])
+            grid += [[(x, base), (x, base + 1.0)] for x in times]
+            if panel.label is not None:
+                ax.text(
+                    0.0,
+                    base + 0.5,
+                    panel.label,
+                    transform=outside,
+                    rotation=90,
+                    rotation_mode="anchor",
+                    ha="center",
+                    va="bottom",
+                    fontsize="small",
+                    gid=f"label {r} {c}",
+                )
+            if panel.note is not None:
+                ax.text(0.5, base + 0.5, panel.note, transform=left, ha="center", va="center", fontsize="small", color="0.35", gid=gid)
+            if panel.note is not None or band is None:
+                continue
+            lo, hi = band
+            for t, y, style in panel.lines:
+                ax.plot(t, base + (y - lo) / (hi - lo), lw=0.8, gid=gid, **style)
+            if panel.corner is not None:
+                ax.text(0.02, base + 0.95, panel.corner, transform=left, ha="left", va="top", fontsize="x-small", bbox=_BOX, gid=gid)
+            ticks = [v for v in MaxNLocator(nbins=2).tick_values(lo, hi) if lo <= v <= hi]
+            at = [base + (v - lo) / (hi - lo) for v in ticks]
+            grid += [[(span[0], y), (span[1], y)] for y in at]
+            marks += at
+            if c > shared:
+                continue  # labelled in the first column of the shared scale
+            formatter = ScalarFormatter()
+            formatter.create_dummy_axis()
+            cast(Any, formatter.axis).set_view_interval(lo, hi)  # its offset is chosen from the panel's range
+            for y, text in zip(at, formatter.format_ticks(ticks), strict=True):
+                ax.text(0.0, y, text, transform=beside, ha="right", va="center", fontsize="x-small", gid=f"ticks {r} {c}")
+            if formatter.get_offset():
+                ax.text(0.0, base + 1.0, formatter.get_offset(), transform=left, ha="left", va="bottom", fontsize="x-small", gid=f"ticks {r} {c}")
+        ax.add_collection(LineCollection(grid, colors="0.85", linewidths=0.5, zorder=0.5), autolim=False)
+        ax.add_collection(LineCollection(frames, colors="black", linewidths=0.8, zorder=2.5), autolim=False)
+        ax.plot([0.0] * len(marks), marks, transform=left, ls="none", marker=TICKLEFT, ms=_TICK, mew=0.8, color="black", clip_on=False)
 
 
 def spatial(
@@ -246,6 +342,7 @@ def spatial(
     (those of all runs together); an axis the input leaves at rest and no run moves more
     than :data:`TINY` along is labelled so."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
@@ -280,6 +377,8 @@ def spatial(
         ax.set_xlabel(names[0], fontsize="small")
         ax.set_ylabel(names[1], fontsize="small")
         ax.set_zlabel(names[2], fontsize="small")
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(nbins=4))  # few ticks: each costs
         ax.tick_params(labelsize="x-small")
         ax.set_title(label, fontsize="medium")
         if j == 0:
@@ -366,7 +465,12 @@ def quality_bars(
     signals = list(dict.fromkeys(str(r["signal"]) for r in rows))
     labels = list(dict.fromkeys(str(r["controller"]) for r in rows))
     value = {(str(r["signal"]), str(r["controller"])): r for r in rows}
-    fig = Figure(figsize=(max(6.0, 1.2 + 0.35 * len(signals) * len(labels)), 7.0), layout="constrained")
+    width, height = max(6.0, 1.2 + 0.35 * len(signals) * len(labels)), 7.0
+    legend_rows = math.ceil(len(labels) / 10)
+    # fixed margins (room for the signal names and the legend's rows below): the constrained
+    # layout engine measured every axis's ticks, half of the figure's cost
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(left=0.9 / width, right=1.0 - 0.2 / width, bottom=(0.6 + 0.25 * legend_rows) / height, top=1.0 - 0.6 / height, hspace=0.08)
     axes = fig.subplots(2, 1, sharex=True)
     width = 0.8 / max(1, len(labels))
     x = np.arange(len(signals))
@@ -386,7 +490,7 @@ def quality_bars(
         ax.grid(True, axis="y", lw=0.3, which="both")
     axes[1].set_xticks(x, signals)
     handles, names = axes[0].get_legend_handles_labels()
-    fig.legend(handles, names, ncols=min(len(labels), 10), fontsize="small", loc="outside lower center")
+    fig.legend(handles, names, ncols=min(len(labels), 10), fontsize="small", loc="lower center")
     fig.suptitle(title or "quality indices (Hahn eq. 25a, Hahn eq. 25b); larger is better")
     return save(fig, path)
 

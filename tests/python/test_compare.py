@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from PIL import Image
 
 import servohex as sx
 from servohex import compare
@@ -24,7 +25,9 @@ def test_compare_writes_figures_table_and_results(tmp_path):
     assert names == ["circle_errors.png", "circle_spatial.png", "circle_tracking.png", "manifest.json", "quality.csv", "quality.md", "quality.png", "results"]
     for name in names:
         if name.endswith(".png"):
-            assert (out / name).stat().st_size > 10_000  # palette PNGs (figures.save)
+            with Image.open(out / name) as image:  # palette PNGs (figures.save) with something drawn
+                assert image.mode == "P" and min(image.size) > 200, name
+                assert len(image.convert("RGB").getcolors(maxcolors=256) or []) >= 16, name
     assert sorted(p.name for p in (out / "results").iterdir()) == ["circle__FL-RMNP.parquet", "circle__PD.parquet"]
     with (out / "quality.csv").open() as f:
         rows = list(csv.DictReader(f))

@@ -7,6 +7,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from matplotlib.lines import Line2D
+from matplotlib.text import Text
 
 import servohex as sx
 from servohex import figures
@@ -24,27 +26,57 @@ def texts(ax):
     return [t.get_text() for t in ax.texts]
 
 
+def panel(fig, r, c, what="panel"):
+    """The artists of the grid panel in row r, column c (its tick labels: what="ticks")."""
+    return [a for a in fig.axes[c].get_children() if a.get_gid() == f"{what} {r} {c}"]
+
+
+def words(artists):
+    return [a.get_text() for a in artists if isinstance(a, Text)]
+
+
+def curves(artists):
+    return [a for a in artists if isinstance(a, Line2D)]
+
+
+def read_back(fig, r, c):
+    """The panel's first line in the units of its tick labels: the labels' positions give the
+    scale that maps the drawn band back to values."""
+    ticks = panel(fig, r, c, "ticks")
+    assert len(ticks) >= 2 and not any("e" in t.get_text() for t in ticks)
+    value = [float(t.get_text().replace("\u2212", "-")) for t in ticks]
+    at = [t.get_position()[1] for t in ticks]
+    slope = (value[-1] - value[0]) / (at[-1] - at[0])
+    return value[0] + slope * (curves(panel(fig, r, c))[0].get_ydata() - at[0])
+
+
 def test_errors_have_a_scale_per_run_and_say_what_is_at_rest(circles):
     fig = figures.tracking(circles, errors=True)
-    axes = np.array(fig.axes).reshape(12, 2)  # one column per run
+    assert len(fig.axes) == 2  # one column per run, its 12 panels stacked
     circle = circles["PD"]
     moving = [k for k in range(6) if np.ptp(circle.pose_ref[:, k]) > 1e-6]
     assert moving == [0, 1]  # the circle lies in the x-y plane
     for r in range(12):
-        assert axes[r, 0].get_ylabel().endswith("\nat rest") == (r % 6 not in moving), r
-    # x: PD's error is several times FL-RMNP's, and each column is scaled to its own
+        assert words(panel(fig, r, 0, "label"))[0].endswith("\nat rest") == (r % 6 not in moving), r
+    # x: PD's error is several times FL-RMNP's, and each column is scaled to its own: each
+    # error fills its panel, and its tick labels read it back in mm
     pd_error = np.abs(circles["PD"].pose_error[:, 0]).max() * 1e3
     fl_error = np.abs(circles["FL-RMNP"].pose_error[:, 0]).max() * 1e3
     assert pd_error > 3 * fl_error
-    pd_span, fl_span = (np.ptp(axes[0, c].get_ylim()) for c in (0, 1))
-    assert pd_span > 2.5 * fl_span and fl_span < 3 * fl_error
-    assert texts(axes[0, 0]) == [f"max {pd_error:.3g} mm"] and texts(axes[0, 1]) == [f"max {fl_error:.3g} mm"]
+    for c, (name, largest) in enumerate((("PD", pd_error), ("FL-RMNP", fl_error))):
+        drawn = curves(panel(fig, 0, c))[0].get_ydata()
+        assert np.ptp(drawn) > 0.85, name  # of the band's height 1 (5 % margins)
+        assert np.abs(read_back(fig, 0, c)).max() == pytest.approx(largest, rel=1e-9), name
+        assert words(panel(fig, 0, c)) == [f"max {largest:.3g} mm"]
     # the tracking figure leaves them out and says so; each row has one scale across the runs
     fig = figures.tracking(circles)
-    axes = np.array(fig.axes).reshape(4, 3)
-    assert [ax.get_ylabel() for ax in axes[:, 0]] == ["x_d (mm)", "y_d (mm)", "x\u0308_d (m/s²)", "y\u0308_d (m/s²)"]
+    assert [words(panel(fig, r, 0, "label"))[0] for r in range(4)] == ["x_d (mm)", "y_d (mm)", "x\u0308_d (m/s²)", "y\u0308_d (m/s²)"]
     assert "z, φ, θ, ψ at rest in the input, not shown" in fig.texts[0].get_text()
-    assert axes[0, 1].get_ylim() == axes[0, 2].get_ylim()
+    faint = [curves(panel(fig, 0, c))[0].get_ydata() for c in (1, 2)]  # the same reference
+    np.testing.assert_array_equal(faint[0], faint[1])
+    assert panel(fig, 0, 1, "ticks") and not panel(fig, 0, 2, "ticks")  # labelled once
+    desired = read_back(fig, 0, 0)
+    np.testing.assert_allclose(desired.max(), circle.pose_ref[:, 0].max() * 1e3, rtol=1e-9)
 
 
 def test_round_off_is_written_not_drawn(circles):
@@ -53,16 +85,16 @@ def test_round_off_is_written_not_drawn(circles):
     pose = run.pose.copy()
     pose[:, 2:] = run.pose_ref[:, 2:] + 1e-14
     exact = dataclasses.replace(run, pose=pose)
-    axes = figures.tracking({"exact": exact}, errors=True).axes
-    assert texts(axes[2]) == ["< 1e-9 m"] and texts(axes[3]) == ["< 1e-9 rad"] and not axes[3].lines
-    assert texts(axes[0])[0].startswith("max ") and axes[0].lines
+    fig = figures.tracking({"exact": exact}, errors=True)
+    assert words(panel(fig, 2, 0)) == ["< 1e-9 m"] and words(panel(fig, 3, 0)) == ["< 1e-9 rad"] and not curves(panel(fig, 3, 0))
+    assert words(panel(fig, 0, 0))[0].startswith("max ") and curves(panel(fig, 0, 0))
     # a table held at its start pose to round-off: every DOF at rest, said so, nothing drawn
     still = np.repeat(run.pose_ref[:1], len(run.t), axis=0)
     held = dataclasses.replace(run, pose_ref=still, pose=still + 1e-14, acceleration_ref=0 * still, acceleration=0 * still + 1e-12)
-    axes = np.array(figures.tracking({"held": held}).axes).reshape(12, 2)
-    assert all(texts(ax) == ["at rest"] for ax in axes[:, 0])
-    assert texts(axes[0, 1]) == ["< 1e-9 m"] and texts(axes[4, 1]) == ["< 1e-9 rad"] and texts(axes[6, 1]) == ["< 1e-9 m/s²"]
-    assert not any(ax.lines for ax in axes.reshape(-1))
+    fig = figures.tracking({"held": held})
+    assert all(words(panel(fig, r, 0)) == ["at rest"] for r in range(12))
+    assert words(panel(fig, 0, 1)) == ["< 1e-9 m"] and words(panel(fig, 4, 1)) == ["< 1e-9 rad"] and words(panel(fig, 6, 1)) == ["< 1e-9 m/s²"]
+    assert not any(curves(panel(fig, r, c)) for r in range(12) for c in range(2))
 
 
 def test_spatial_panels_have_three_labels_and_the_same_ranges(circles):
