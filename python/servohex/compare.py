@@ -161,24 +161,12 @@ def run_cases(
 
 
 def _keep(finished: Sequence[tuple[Case, Result]], results: dict[tuple[str, str], Result], manifest: Manifest | None) -> None:
-    """Adds the ``finished`` runs of a batch to ``results`` and saves them: a Ctrl-C while
-    saving lets the rest of the batch be saved (a second one stops at once), then raises."""
-    interrupt: KeyboardInterrupt | None = None
-    k = 0
-    while k < len(finished):
-        case, result = finished[k]
-        try:
-            if manifest is not None:
-                manifest.record(case, result)
-        except KeyboardInterrupt as exc:
-            if interrupt is not None:
-                raise
-            interrupt = exc
-            continue
+    """Saves the ``finished`` runs of a batch (:meth:`Manifest.record`: a Ctrl-C while saving
+    lets the batch be saved, then raises) and adds them to ``results``."""
+    if manifest is not None:
+        manifest.record(finished)
+    for case, result in finished:
         results[(case.signal, case.label)] = result
-        k += 1
-    if interrupt is not None:
-        raise interrupt
 
 
 @dataclasses.dataclass(frozen=True)

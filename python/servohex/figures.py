@@ -28,7 +28,6 @@ drawing to a min/max envelope of :data:`MAX_POINTS` samples (every peak kept).
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -97,12 +96,6 @@ def _below(unit: str) -> str:
 _BOX = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor": "none", "alpha": 0.8}
 
 
-def _note(ax: Any, text: str) -> None:
-    """``text`` in the middle of an empty panel, whose y axis then has no ticks."""
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize="small", color="0.35")
-    ax.set_yticks([])
-
-
 def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     """Saves ``fig`` to ``path`` atomically (none: not saved) and returns it. A PNG is
     written with a palette of :data:`PNG_COLOURS` colours (Pillow's fast octree), a third
@@ -114,13 +107,15 @@ def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     if path.suffix.lower() != ".png":
         files.save_figure(fig, path)
         return fig
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
-    image = io.BytesIO()
-    fig.savefig(image, format="png")
-    image.seek(0)
-    with Image.open(image) as full:
-        palette = full.convert("RGB").quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
+    # the pixels straight from Agg's buffer: through savefig they were encoded as a full-colour
+    # PNG and decoded again before the palette (0.1-0.2 s a grid figure)
+    canvas: Any = FigureCanvasAgg(fig)
+    canvas.draw()
+    full = Image.fromarray(np.asarray(canvas.buffer_rgba()))
+    palette = full.convert("RGB").quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
     with files.atomic(path) as f:
         palette.save(f, format="png")
     return fig
@@ -248,7 +243,16 @@ def _scale(lines: Sequence[tuple[Any, Any, dict[str, Any]]]) -> tuple[float, flo
     return lo - margin, hi + margin
 
 
-def _grid(fig: Any, panels: Sequence[Sequence[_Panel]], titles: Sequence[str], *, span: tuple[float, float], shared: int) -> None:
+def _grid(
+    fig: Any,
+    panels: Sequence[Sequence[_Panel]],
+    titles: Sequence[str],
+    *,
+    span: tuple[float, float],
+    shared: int,
+    xlabel: str = "time t (s)",
+    log: bool = False,
+) -> None:
     """Draws ``panels`` (rows × columns) into ``fig`` as one Axes per column, the column's
     panels stacked in it, each mapped onto its own band of y (``_GAP`` apart): a grid of 12 ×
     10 Axes, each with its own ticks, took most of a reproduction's drawing (their creation
@@ -257,30 +261,36 @@ def _grid(fig: Any, panels: Sequence[Sequence[_Panel]], titles: Sequence[str], *
     gives them (:class:`matplotlib.ticker.MaxNLocator`, labels by
     :class:`~matplotlib.ticker.ScalarFormatter` with its offset text) and drawn as texts, grid
     lines and tick marks. Columns from ``shared`` on have one y scale per row, labelled in
-    the first of them; the others each panel its own."""
+    the first of them; the others each panel its own. ``log``: the x axis (``xlabel``, over
+    ``span``) is logarithmic, with grid lines at 1, 2 and 5 of each decade."""
     from matplotlib.collections import LineCollection
     from matplotlib.markers import TICKLEFT
-    from matplotlib.ticker import FixedLocator, MaxNLocator, NullLocator, ScalarFormatter
+    from matplotlib.ticker import FixedLocator, LogLocator, MaxNLocator, NullLocator, ScalarFormatter
     from matplotlib.transforms import offset_copy
 
     rows, cols = len(panels), len(titles)
     top = rows + (rows - 1) * _GAP
-    times = [x for x in MaxNLocator(nbins=3).tick_values(*span) if span[0] <= x <= span[1]]
+    locator = LogLocator(subs=(1.0, 2.0, 5.0)) if log else MaxNLocator(nbins=3)
+    times = [x for x in locator.tick_values(*span) if span[0] <= x <= span[1]]
     scales = [[_scale(panels[r][c].lines) for c in range(cols)] for r in range(rows)]
     for r in range(rows):
         row = _scale([line for c in range(shared, cols) for line in panels[r][c].lines])
         scales[r][shared:] = [row] * (cols - shared)
     axes = fig.subplots(1, cols, squeeze=False)[0]
     for c, ax in enumerate(axes):
+        if log:
+            ax.set_xscale("log")
+            ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # few minor ticks: each costs
+        else:
+            ax.xaxis.set_major_locator(FixedLocator(times))
         ax.set_xlim(*span)
         ax.set_ylim(0.0, top)
-        ax.xaxis.set_major_locator(FixedLocator(times))
         ax.yaxis.set_major_locator(NullLocator())
         ax.tick_params(axis="x", labelsize="x-small")
         for spine in ax.spines.values():
             spine.set_visible(False)
         ax.set_title(titles[c], y=1.0)  # a fixed position: placing it measures the axes
-        ax.set_xlabel("time t (s)")
+        ax.set_xlabel(xlabel)
         left = ax.get_yaxis_transform()  # x in axes fractions, y in the bands
         beside = offset_copy(left, fig=fig, x=-_TICK, units="points")
         outside = offset_copy(left, fig=fig, x=-_LABEL, units="points")
@@ -310,7 +320,7 @@ def _grid(fig: Any, panels: Sequence[Sequence[_Panel]], titles: Sequence[str], *
                 continue
             lo, hi = band
             for t, y, style in panel.lines:
-                ax.plot(t, base + (y - lo) / (hi - lo), lw=0.8, gid=gid, **style)
+                ax.plot(t, base + (y - lo) / (hi - lo), gid=gid, **{"lw": 0.8, **style})
             if panel.corner is not None:
                 ax.text(0.02, base + 0.95, panel.corner, transform=left, ha="left", va="top", fontsize="x-small", bbox=_BOX, gid=gid)
             ticks = [v for v in MaxNLocator(nbins=2).tick_values(lo, hi) if lo <= v <= hi]
@@ -327,7 +337,8 @@ def _grid(fig: Any, panels: Sequence[Sequence[_Panel]], titles: Sequence[str], *
             if formatter.get_offset():
                 ax.text(0.0, base + 1.0, formatter.get_offset(), transform=left, ha="left", va="bottom", fontsize="x-small", gid=f"ticks {r} {c}")
         ax.add_collection(LineCollection(grid, colors="0.85", linewidths=0.5, zorder=0.5), autolim=False)
-        ax.add_collection(LineCollection(frames, colors="black", linewidths=0.8, zorder=2.5), autolim=False)
+        # the frames on the Axes' edges: not clipped to half their width
+        ax.add_collection(LineCollection(frames, colors="black", linewidths=0.8, zorder=2.5, clip_on=False), autolim=False)
         ax.plot([0.0] * len(marks), marks, transform=left, ls="none", marker=TICKLEFT, ms=_TICK, mew=0.8, color="black", clip_on=False)
 
 
@@ -400,19 +411,14 @@ def frequency_responses(
     :func:`servohex.frequency_response` (H1 estimate, drawn where the coherence is at least
     ``threshold``). A DOF the input does not move is said to be at rest."""
     from matplotlib.figure import Figure
-    from matplotlib.ticker import LogLocator
 
     from .linear import frequency_response
 
     if not runs:
         raise ValueError("runs is empty: expected at least one Result to draw")
     labels = list(runs)
-    # fixed margins (room for the legend below, the title above): the constrained layout
-    # engine measured every axis's ticks, a third of the figure's cost
-    fig = Figure(figsize=(16.0, 6.5))
-    fig.subplots_adjust(left=0.055, right=0.99, bottom=0.19, top=0.88, wspace=0.32, hspace=0.1)
-    axes = fig.subplots(2, 6, sharex=True, squeeze=False)
-    excited = np.zeros(6, dtype=bool)
+    # rows magnitude and phase, a column per DOF (_grid), each panel on its own scale
+    panels = [[_Panel() for _ in range(6)] for _ in range(2)]
     for j, label in enumerate(labels):
         run = runs[label]
         if len(run.t) < 16:
@@ -423,26 +429,26 @@ def frequency_responses(
             magnitude = np.where(keep, 20.0 * np.log10(fr.magnitude), np.nan)
         phase = np.where(keep, fr.phase, np.nan)
         for k in range(6):
-            if not keep[:, k].any():
-                continue
-            excited[k] = True
-            axes[0, k].semilogx(fr.frequency[1:], magnitude[1:, k], color=f"C{j % 10}", lw=1.0, label=label)
-            axes[1, k].semilogx(fr.frequency[1:], phase[1:, k], color=f"C{j % 10}", lw=1.0)
-    for k, d in enumerate(_SYMBOLS):
-        axes[0, k].set_title(d)
-        if not excited[k]:
-            _note(axes[0, k], "at rest")
-        axes[-1, k].set_xlabel("frequency (Hz)")
-        for ax in axes[:, k]:
-            ax.set_xscale("log")
-            ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))  # few minor ticks: each costs
-            ax.grid(True, which="both", lw=0.3)
-            ax.tick_params(labelsize="x-small")
-    axes[0, 0].set_ylabel("|pose / reference| (dB)")
-    axes[1, 0].set_ylabel("phase (deg)")
-    handles, names = next(((ax.get_legend_handles_labels()) for ax in axes[0] if ax.get_legend_handles_labels()[0]), ([], []))
-    if handles:
-        fig.legend(handles, names, ncols=min(len(labels), 8), fontsize="small", loc="lower center")
+            if keep[:, k].any():
+                panels[0][k].lines.append((fr.frequency[1:], magnitude[1:, k], {"color": f"C{j % 10}", "lw": 1.0, "label": label}))
+                panels[1][k].lines.append((fr.frequency[1:], phase[1:, k], {"color": f"C{j % 10}", "lw": 1.0}))
+    for k in range(6):
+        if not panels[0][k].lines:
+            panels[0][k].note = "at rest"
+    panels[0][0].label = "|pose / reference| (dB)"
+    panels[1][0].label = "phase (deg)"
+    drawn = [f[np.isfinite(y)] for row in panels for p in row for f, y, _ in p.lines]
+    drawn = [f for f in drawn if len(f)]
+    span = (min(float(f[0]) for f in drawn), max(float(f[-1]) for f in drawn)) if drawn else (1.0, 10.0)
+    if span[1] <= span[0]:
+        span = (span[0] / 2.0, span[0] * 2.0)
+    # fixed margins (room for the legend below, the title above)
+    fig = Figure(figsize=(16.0, 6.5))
+    fig.subplots_adjust(left=0.055, right=0.99, bottom=0.19, top=0.88, wspace=0.32)
+    _grid(fig, panels, _SYMBOLS, span=span, shared=6, xlabel="frequency (Hz)", log=True)
+    labelled = next((ax for ax in fig.axes if ax.get_legend_handles_labels()[0]), None)
+    if labelled is not None:
+        fig.legend(*labelled.get_legend_handles_labels(), ncols=min(len(labels), 8), fontsize="small", loc="lower center")
     first = runs[labels[0]]
     fig.suptitle(
         title or f"{first.config.name}, {first.plant}: closed-loop frequency response per DOF, {first.signal.get('kind', 'signal')} (coherence ≥ {threshold:g})"

@@ -16,6 +16,7 @@ folder whose study was started with other arguments.
 
 from __future__ import annotations
 
+import concurrent.futures
 import datetime
 import hashlib
 import json
@@ -224,16 +225,40 @@ class Manifest:
             self.notes.append(f"resumed: {len(out)} of {self.planned} runs loaded from {self.folder / RESULTS}")
         return out
 
-    def record(self, case: Case, result: Result) -> Path:
-        """Saves the finished ``result`` of ``case`` to ``results/<signal>__<label>.parquet``
-        and lists it in the manifest; returns the file's path."""
-        name = result_file(case.signal, case.label)
-        result.save(self.folder / name)
-        runs = [r for r in self._data["runs"] if (r["signal"], r["label"]) != (case.signal, case.label)]
-        runs.append({"signal": case.signal, "label": case.label, "file": name, "status": result.status})
+    def record(self, finished: Sequence[tuple[Case, Result]]) -> list[Path]:
+        """Saves the ``finished`` results of a batch to ``results/<signal>__<label>.parquet``,
+        all at once (a thread each: writing Parquet and syncing the file release the GIL, two
+        files take about the time of one), then lists them in the manifest (written once);
+        returns their paths.
+
+        A Ctrl-C while they are written lets them finish (a save it interrupted is done
+        again; a second Ctrl-C stops at once), lists them, then raises.
+        """
+        interrupt: KeyboardInterrupt | None = None
+        todo = list(finished)
+        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, len(todo))) as pool:
+            while todo:
+                futures = [(pool.submit(result.save, self.folder / result_file(case.signal, case.label)), (case, result)) for case, result in todo]
+                todo = []
+                for future, pair in futures:
+                    while not future.done() or future.exception() is not None:
+                        try:
+                            future.result()
+                        except KeyboardInterrupt as exc:
+                            if interrupt is not None:
+                                raise
+                            interrupt = exc
+                            if future.done():  # the save itself was interrupted: again
+                                todo.append(pair)
+                                break
+        done = {(case.signal, case.label) for case, _ in finished}
+        runs = [r for r in self._data["runs"] if (r["signal"], r["label"]) not in done]
+        runs += [{"signal": c.signal, "label": c.label, "file": result_file(c.signal, c.label), "status": r.status} for c, r in finished]
         self._data["runs"] = runs
         self._write()
-        return self.folder / name
+        if interrupt is not None:
+            raise interrupt
+        return [self.folder / result_file(case.signal, case.label) for case, _ in finished]
 
     def result_path(self, key: tuple[str, str]) -> Path:
         """Where the result of run ``key`` = (signal, label) is saved.

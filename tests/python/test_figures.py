@@ -117,17 +117,19 @@ def test_the_sweep_is_read_against_frequency():
     sweep = sx.signals.sine_sweep(home=CFG, f_end=8.0, rate=4.0, displacement=(0.005, 0, 0, 0, 0, 0), acceleration=(5.0, 0, 0, 0, 0, 0))
     runs = {c: sx.simulate(CFG, controller=c, signal=sweep) for c in ("PD", "FL-RMNP")}
     fig = figures.frequency_responses(runs)
-    axes = np.array(fig.axes).reshape(2, 6)
-    assert axes[0, 0].get_xscale() == "log" and axes[1, 0].get_xlabel() == "frequency (Hz)"
-    assert [line.get_label() for line in axes[0, 0].lines] == ["PD", "FL-RMNP"]
+    assert len(fig.axes) == 6  # a column per DOF: magnitude above phase
+    assert fig.axes[0].get_xscale() == "log" and fig.axes[0].get_xlabel() == "frequency (Hz)"
+    assert [line.get_label() for line in curves(panel(fig, 0, 0))] == ["PD", "FL-RMNP"]
     for k in range(1, 6):
-        assert texts(axes[0, k]) == ["at rest"] and not axes[0, k].lines
+        assert words(panel(fig, 0, k)) == ["at rest"] and not curves(panel(fig, 0, k)) and not curves(panel(fig, 1, k))
     fr = sx.frequency_response(runs["PD"], threshold=0.9)
-    f, db = axes[0, 0].lines[0].get_data()
+    f = curves(panel(fig, 0, 0))[0].get_xdata()
+    db = read_back(fig, 0, 0)
     keep = fr.band[1:, 0]
     np.testing.assert_allclose(f, fr.frequency[1:])
-    np.testing.assert_allclose(db[keep], 20 * np.log10(fr.magnitude[1:, 0][keep]))
+    np.testing.assert_allclose(db[keep], 20 * np.log10(fr.magnitude[1:, 0][keep]), rtol=1e-9, atol=1e-9)
     assert keep.sum() >= 3 and np.isnan(db[~keep]).all()
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["PD", "FL-RMNP"]
 
 
 def test_run_figure_shows_errors_commands_and_pressures(circles, tmp_path):

@@ -152,7 +152,8 @@ def test_ctrl_c_while_saving_saves_the_rest_of_the_batch(tmp_path, monkeypatch):
     monkeypatch.setattr(Result, "save", interrupted_once)
     with pytest.raises(KeyboardInterrupt) as info:
         compare.compare("hahn-map", signals=["circle"], controllers=["PD", "MS"], t_end=0.05, out=tmp_path)
-    assert calls == ["circle__PD.parquet", "circle__PD.parquet", "circle__MS.parquet"]
+    # the batch's two files are written at once; the interrupted one is written again
+    assert sorted(calls) == ["circle__MS.parquet", "circle__PD.parquet", "circle__PD.parquet"]
     assert info.value.manifest.saved == 2 and sound(tmp_path) == ["circle__MS.parquet", "circle__PD.parquet"]
     assert manifest(tmp_path)["state"] == "incomplete"
 
