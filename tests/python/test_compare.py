@@ -96,3 +96,18 @@ def test_one_controller_name_rule_for_run_and_compare(tmp_path):
         assert done.stderr.startswith("servohex: error: argument: controller ") and "fl-rmpn" in done.stderr
         assert "controllers: PD, MS, PVG" in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize(("runs", "batches"), [(6, [2, 2, 2]), (20, [5, 5, 5, 5]), (40, [8] * 5), (66, [8] * 8 + [2])])
+def test_runs_go_in_batches_of_a_quarter_between_one_and_four_per_core(monkeypatch, runs, batches):
+    sizes = []
+
+    def simulate_many(entries, **kw):
+        sizes.append(len(entries))
+        return [object() for _ in entries]
+
+    monkeypatch.setattr(compare, "simulate_many", simulate_many)
+    monkeypatch.setattr(compare.os, "cpu_count", lambda: 2)
+    cases = [compare.Case("circle", f"run {k}", {}) for k in range(runs)]
+    assert len(compare.run_cases(cases)) == runs
+    assert sizes == batches

@@ -42,12 +42,15 @@ def sound(folder):
 
 class Interrupts:
     """simulate_many that raises KeyboardInterrupt in batch ``at`` (counted from 0), as the
-    core does on Ctrl-C, and counts the runs it was given."""
+    core does on Ctrl-C, and counts the runs it was given; the batches are of two runs on any
+    machine."""
 
     def __init__(self, monkeypatch, at=None):
         self.real = sx.simulation.simulate_many
         self.at, self.batches, self.runs = at, 0, 0
         monkeypatch.setattr(compare, "simulate_many", self)
+        monkeypatch.setattr(compare, "BATCH_PER_CORE", 1)
+        monkeypatch.setattr(compare.os, "cpu_count", lambda: 2)
 
     def __call__(self, runs, **kw):
         if self.batches == self.at:
