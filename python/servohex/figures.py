@@ -107,13 +107,16 @@ def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     if path.suffix.lower() != ".png":
         files.save_figure(fig, path)
         return fig
+    from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
     # the pixels straight from Agg's buffer: through savefig they were encoded as a full-colour
-    # PNG and decoded again before the palette (0.1-0.2 s a grid figure)
+    # PNG and decoded again before the palette (0.1-0.2 s a grid figure); glyphs unhinted, which
+    # at these sizes looks the same and halves the cost of a text (most of a grid's drawing)
     canvas: Any = FigureCanvasAgg(fig)
-    canvas.draw()
+    with rc_context({"text.hinting": "none"}):
+        canvas.draw()
     full = Image.fromarray(np.asarray(canvas.buffer_rgba()))
     palette = full.convert("RGB").quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
     with files.atomic(path) as f:
