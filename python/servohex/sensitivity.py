@@ -323,23 +323,25 @@ class Sweep:
     estimate: PresetValue | None
     """Its line in the conclusion's preset (marker, note, range), None without one."""
     rows: list[dict[str, Any]]
-    """Per value: ``value`` and the conclusion's metrics, ``holds`` among them."""
+    """Per value: ``value``, the RK4 ``substeps`` its runs took (each count once) and the
+    conclusion's metrics, ``holds`` among them."""
     results: list[dict[str, Result]]
     """Per value: {run label: result}."""
     wall_time: float
     """Wall-clock time of all runs (s)."""
 
     def markdown(self) -> str:
-        """The rows as a Markdown table: the value, the conclusion's metrics, whether the
-        conclusion holds; the base value in bold."""
+        """The rows as a Markdown table: the value, the conclusion's metrics, the RK4 substeps
+        the runs took, whether the conclusion holds; the base value in bold."""
         columns = self.conclusion.columns
-        head = [self.key, *(h for _, h, _ in columns), "holds"]
-        align = ["---:", *("---" if f == "{}" else "---:" for _, _, f in columns), "---"]
+        head = [self.key, *(h for _, h, _ in columns), "RK4 substeps", "holds"]
+        align = ["---:", *("---" if f == "{}" else "---:" for _, _, f in columns), "---:", "---"]
         lines = ["| " + " | ".join(head) + " |", "|" + "|".join(align) + "|"]
         for row in self.rows:
             value = f"{row['value']:g}"
             cells = [f"**{value}**" if row["value"] == self.base else value]
             cells += [_cell(row[k], f) for k, _, f in columns]
+            cells.append(", ".join(map(str, row["substeps"])) or "—")
             cells.append(("yes" if row["holds"] else "**no**") + (f" ({row['note']})" if row["note"] else ""))
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines)
@@ -404,11 +406,17 @@ def sweep(
     planned = [Case(f"{key}={v!r}", label, arguments) for v, c in zip(levels, configs, strict=True) for label, arguments in conclusion.runs(c).items()]
     results = run_cases(planned, progress=progress)
     per_level = [{label: r for (tag, label), r in results.items() if tag == f"{key}={v!r}"} for v in levels]
-    rows = [{"value": v, **conclusion.judge(runs)} for v, runs in zip(levels, per_level, strict=True)]
+    rows = [{"value": v, "substeps": _substeps(runs), **conclusion.judge(runs)} for v, runs in zip(levels, per_level, strict=True)]
     marked = next((p for p in preset_values(conclusion.preset) if p.key == key), None)
     return Sweep(
         conclusion=conclusion, key=key, scaled=tuple(scaled), base=base, estimate=marked, rows=rows, results=per_level, wall_time=time.perf_counter() - begin
     )
+
+
+def _substeps(runs: Mapping[str, Result]) -> tuple[int, ...]:
+    """The RK4 substeps the runs of one level took, each count once: a moved value can make
+    the start check raise them (``simulation.step_check = "raise"``)."""
+    return tuple(sorted({int(r.options["substeps"]) for r in runs.values() if r.options.get("substeps") is not None}))
 
 
 def _value_at(tree: Mapping[str, Any], key: str, what: str) -> Any:

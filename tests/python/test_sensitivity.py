@@ -36,7 +36,8 @@ def test_nanua_sweep_has_one_row_per_value(nanua_valve):
     table = s.markdown().splitlines()
     assert len(table) == 4 and table[0].startswith(f"| {PROPORTIONAL} |")
     assert table[2].startswith("| 942 |") and table[3].startswith("| **1571** |")
-    assert table[2].endswith("| **no** (FORCE not settled) |") and table[3].endswith("| yes |")
+    assert table[2].endswith("| 8 | **no** (FORCE not settled) |") and table[3].endswith("| 8 | yes |")
+    assert [row["substeps"] for row in s.rows] == [(8,), (8,)]  # the hydraulic preset's fixed count
 
 
 def test_nanua_preset_reproduces_force_faster(nanua_valve):
@@ -81,6 +82,9 @@ def test_hahn_coulomb_friction_lowers_the_model_based_q_x(hahn_runs):
     assert set(runs) == set(HAHN_ORDER)
     static = sx.Config.from_toml(runs["PD"].config_toml).to_dict()["friction"]["static_force"]
     assert static == pytest.approx(1.5 * 60.0)  # scaled with the Coulomb force
+    # twice the preset's friction: the start check raises the preset's RK4 x 2 to x 4
+    assert high["substeps"] == (4,) and {r.options["substeps"] for r in hahn_runs.values()} == {2}
+    assert s.markdown().splitlines()[2].endswith("| 4 | yes |")
     for row in (preset, high):
         assert row["holds"] and row["order"] == " < ".join(HAHN_ORDER), row
     # FL-RMNP's and CF-RM's model (RM) leaves the Coulomb force out, so their error is
