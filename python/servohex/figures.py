@@ -257,9 +257,10 @@ def _grid(
     log: bool = False,
 ) -> None:
     """Draws ``panels`` (rows × columns) into ``fig`` as one Axes per column, the column's
-    panels stacked in it, each mapped onto its own band of y (``_GAP`` apart): a grid of 12 ×
-    10 Axes, each with its own ticks, took most of a reproduction's drawing (their creation
-    and tick objects), this takes a tenth. The time axis is the Axes' own (tick labels under
+    panels stacked in it, each mapped onto its own band of y (``_GAP`` apart): an Axes per
+    panel, with its own tick objects, was most of a reproduction's drawing; stacked, the
+    errors figure of four runs draws 2.1× and the tracking figure 2.7× faster
+    (docs/performance.md, 2026-12-18). The time axis is the Axes' own (tick labels under
     the last row, grid lines in every panel); the y ticks of a panel are placed as its scale
     gives them (:class:`matplotlib.ticker.MaxNLocator`, labels by
     :class:`~matplotlib.ticker.ScalarFormatter` with its offset text) and drawn as texts, grid
