@@ -110,10 +110,10 @@ class Case:
 
 BATCH_PER_CORE = 4
 """Runs per core in a batch of :func:`run_cases`. A batch waits for its slowest run while the
-other cores idle, and its results are saved between batches: the 66 runs of reproduce.hahn2005 simulated in
-12.8–15.4 s in batches of one run per core, 12.8–14.0 s with four per core (2-core Xeon, one
-process, three interleaved rounds). Progress is shown, and a Ctrl-C keeps the finished runs,
-either way."""
+other cores idle, and its results are saved between batches: the 66 runs of
+``reproduce.hahn2005`` simulated in 12.8–15.4 s in batches of one run per core, 12.8–14.0 s
+with four per core (2-core Xeon, one process, three interleaved rounds). Progress is shown,
+and a Ctrl-C keeps the finished runs, either way."""
 
 
 def run_cases(
