@@ -200,7 +200,8 @@ def tracking(
     width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * len(shown)
     fig = Figure(figsize=(width, height), dpi=80)
     fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, wspace=0.45)
-    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t)] or [1.0]))
+    # a run that stopped at its first sample still gets a time axis (of 1 s)
+    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t) and r.t[-1] > 0] or [1.0]))
     # the errors figure: every panel on its own scale; the tracking figure: its run columns
     # on one scale per row
     _grid(fig, panels, titles, span=span, shared=len(titles) if errors else lead)

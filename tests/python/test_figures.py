@@ -4,6 +4,7 @@ against frequency from sx.frequency_response, and the run figure with errors, va
 and pressures."""
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -160,3 +161,13 @@ def test_saturation_time_counts_the_samples_at_the_limit(circles):
     assert run.valve_limit() == 5.0
     assert dataclasses.replace(run, u=u).saturation_time() == pytest.approx(0.060)
     assert dataclasses.replace(run, u=u * 0.99).saturation_time() == pytest.approx(0.010)
+
+
+def test_a_run_stopped_at_its_first_sample_gets_a_time_axis(circles):
+    run = circles["PD"]
+    first = {f: getattr(run, f)[:1] for f in ("t", "pose", "pose_ref", "acceleration", "acceleration_ref")}
+    stopped = dataclasses.replace(run, **first, status="failed", error_time=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no singular limits
+        fig = figures.tracking({"stopped": stopped}, errors=True)
+    assert fig.axes[0].get_xlim() == (0.0, 1.0) and fig.axes[0].get_title() == "stopped\n(stopped at 0 s)"
