@@ -125,8 +125,8 @@ def run_cases(
     timings: Timings | None = None,
 ) -> dict[tuple[str, str], Result]:
     """Runs all ``cases`` with :func:`servohex.simulate_many`, ``batch`` at a time (default: a
-    quarter of them, at least one run per core and at most :data:`BATCH_PER_CORE`), calling
-    ``progress`` after each batch. A run that stops early comes back
+    quarter of those still to run, at least one run per core and at most
+    :data:`BATCH_PER_CORE` per core), calling ``progress`` after each batch. A run that stops early comes back
     with ``status == "failed"`` and what it recorded; bad arguments raise.
 
     With a ``manifest`` (:class:`servohex.manifest.Manifest`) the runs it lists as finished
@@ -146,7 +146,7 @@ def run_cases(
     results: dict[tuple[str, str], Result] = {} if manifest is None else manifest.finished(cases)
     todo = [c for c in cases if (c.signal, c.label) not in results]
     cores = os.cpu_count() or 1
-    # progress at least four times, a run per core or up to BATCH_PER_CORE
+    # four batches or more where there are four runs per core to go; one to BATCH_PER_CORE per core
     size = max(1, batch or min(BATCH_PER_CORE * cores, max(cores, math.ceil(len(todo) / 4))))
     clock = Timings() if timings is None else timings
     if progress is not None:
@@ -173,12 +173,12 @@ def run_cases(
 
 
 def _keep(finished: Sequence[tuple[Case, Result]], results: dict[tuple[str, str], Result], manifest: Manifest | None) -> None:
-    """Saves the ``finished`` runs of a batch (:meth:`Manifest.record`: a Ctrl-C while saving
-    lets the batch be saved, then raises) and adds them to ``results``."""
-    if manifest is not None:
-        manifest.record(finished)
+    """Adds the ``finished`` runs of a batch to ``results`` and saves them
+    (:meth:`Manifest.record`: a Ctrl-C while saving lets the batch be saved, then raises)."""
     for case, result in finished:
         results[(case.signal, case.label)] = result
+    if manifest is not None:
+        manifest.record(finished)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, cast
@@ -99,8 +100,9 @@ _BOX = {"boxstyle": "square,pad=0.15", "facecolor": "white", "edgecolor": "none"
 def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     """Saves ``fig`` to ``path`` atomically (none: not saved) and returns it. A PNG is
     written with a palette of :data:`PNG_COLOURS` colours (Pillow's fast octree), a third
-    of the size of the full-colour image for line figures; other formats as matplotlib
-    writes them (:func:`servohex.files.save_figure`)."""
+    of the size of the full-colour image for line figures, drawn at the figure's own dpi and
+    face colour (the ``savefig.*`` settings do not apply); other formats as matplotlib writes
+    them (:func:`servohex.files.save_figure`)."""
     if path is None:
         return fig
     path = Path(path)
@@ -114,10 +116,14 @@ def save(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     # the pixels straight from Agg's buffer: through savefig they were encoded as a full-colour
     # PNG and decoded again before the palette (0.1-0.2 s a grid figure); glyphs unhinted, which
     # at these sizes looks the same and halves the cost of a text (most of a grid's drawing)
+    own = fig.canvas  # a pyplot or GUI figure keeps its canvas
     canvas: Any = FigureCanvasAgg(fig)
-    with rc_context({"text.hinting": "none"}):
-        canvas.draw()
-    full = Image.fromarray(np.asarray(canvas.buffer_rgba()))
+    try:
+        with rc_context({"text.hinting": "none"}):
+            canvas.draw()
+        full = Image.fromarray(np.asarray(canvas.buffer_rgba()))
+    finally:
+        fig.set_canvas(own)
     palette = full.convert("RGB").quantize(colors=PNG_COLOURS, method=Image.Quantize.FASTOCTREE)
     with files.atomic(path) as f:
         palette.save(f, format="png")
@@ -177,13 +183,16 @@ def tracking(
             act = (run.acceleration if acc else run.pose)[:, k]
             panel = panels[r][c]
             error = ref - act
-            largest = float(np.max(np.abs(error))) if len(error) else 0.0
+            # the largest finite error (a series with none is drawn, and _grid says so)
+            finite = np.abs(error[np.isfinite(error)])
+            largest = float(finite.max()) if len(finite) else (math.nan if len(error) else 0.0)
             if errors:
                 if largest < TINY:
                     panel.note = _below(si)
                     continue
                 panel.lines.append((*_thin(run.t, error * scale), {"color": "C3"}))
-                panel.corner = f"max {largest * scale:.3g} {unit}"
+                if math.isfinite(largest):
+                    panel.corner = f"max {largest * scale:.3g} {unit}"
             elif rest and largest < TINY:
                 panel.note = _below(si)
             else:
@@ -197,19 +206,24 @@ def tracking(
         run = runs[label]
         titles.append(label + ("" if run.status == "completed" else f"\n(stopped at {run.error_time:.3g} s)"))
     cols = len(titles)
-    width, height = 1.2 + 2.2 * cols, 1.2 + 1.15 * len(shown)
-    fig = Figure(figsize=(width, height), dpi=80)
-    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - 0.9 / height, wspace=0.45)
-    # a run that stopped at its first sample still gets a time axis (of 1 s)
-    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t) and r.t[-1] > 0] or [1.0]))
-    # the errors figure: every panel on its own scale; the tracking figure: its run columns
-    # on one scale per row
-    _grid(fig, panels, titles, span=span, shared=len(titles) if errors else lead)
     kind = first.signal.get("kind", "signal")
     what = "control errors (desired − actual), each run on its own scale" if errors else "tracking and decoupling"
     heading = title or f"{first.config.name}, {first.plant}: {what}, {kind}"
     if not errors and len(shown) < 12:
         heading += f"\n{', '.join(_SYMBOLS[k] for k in resting)} at rest in the input, not shown (what they do anyway: the errors figure)"
+    width = 1.2 + 2.2 * cols
+    # the heading wrapped to the figure's width (about 11 characters an inch at 12 pt), and
+    # room above the panels for it and for two-line column titles
+    heading = "\n".join(textwrap.fill(line, width=int(11 * width)) for line in heading.split("\n"))
+    room = 0.5 + 0.25 * (heading.count("\n") + 1) + 0.2 * max(t.count("\n") for t in titles)
+    height = 0.75 + room + 1.15 * len(shown)
+    fig = Figure(figsize=(width, height), dpi=80)
+    fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - room / height, wspace=0.45)
+    # a run that stopped at its first sample still gets a time axis (of 1 s)
+    span = (0.0, max([float(r.t[-1]) for r in runs.values() if len(r.t) and r.t[-1] > 0] or [1.0]))
+    # the errors figure: every panel on its own scale; the tracking figure: its run columns
+    # on one scale per row
+    _grid(fig, panels, titles, span=span, shared=len(titles) if errors else lead)
     fig.suptitle(heading)
     return save(fig, path)
 
@@ -229,13 +243,14 @@ _GAP = 0.3
 """Space between the panels of a column of :func:`_grid` (panel heights)."""
 _TICK = 3.5
 """Length of the y tick marks and their labels' distance from the panel (points)."""
-_LABEL = 30.0
-"""Distance of a row's label from its panel (points): room for tick labels such as −1.005."""
+_DIGIT = 4.2
+"""Width of a character of an x-small tick label (points, DejaVu Sans at 6.9 pt): the row
+labels of :func:`_grid` stand clear of the longest tick label of their column."""
 
 
 def _scale(lines: Sequence[tuple[Any, Any, dict[str, Any]]]) -> tuple[float, float] | None:
     """The y range of a panel showing ``lines``: their finite values with a margin of 5 % each
-    side (matplotlib's default), a flat line widened; none without values."""
+    side (matplotlib's default), a flat line widened; none without finite values."""
     from matplotlib.ticker import MaxNLocator
 
     finite = [y[np.isfinite(y)] for _, y, _ in lines]
@@ -245,6 +260,30 @@ def _scale(lines: Sequence[tuple[Any, Any, dict[str, Any]]]) -> tuple[float, flo
     lo, hi = MaxNLocator().nonsingular(min(float(y.min()) for y in finite), max(float(y.max()) for y in finite))
     margin = 0.05 * (hi - lo)
     return lo - margin, hi + margin
+
+
+@dataclasses.dataclass(frozen=True)
+class _Ticks:
+    """The y ticks of a panel of :func:`_grid`: values, their labels and the formatter's
+    offset text (empty without one)."""
+
+    values: list[float]
+    labels: list[str]
+    offset: str
+
+
+def _ticks(lo: float, hi: float) -> _Ticks:
+    """Ticks of a panel spanning ``lo``..``hi``: :class:`~matplotlib.ticker.MaxNLocator` (two
+    bins) and :class:`~matplotlib.ticker.ScalarFormatter`, which writes values below 1e-3 or
+    from 1e4 with an offset text, so that a label stays short."""
+    from matplotlib.ticker import MaxNLocator, ScalarFormatter
+
+    values = [float(v) for v in MaxNLocator(nbins=2).tick_values(lo, hi) if lo <= v <= hi]
+    formatter = ScalarFormatter()
+    formatter.set_powerlimits((-3, 4))
+    formatter.create_dummy_axis()
+    cast(Any, formatter.axis).set_view_interval(lo, hi)  # its offset is chosen from the panel's range
+    return _Ticks(values, list(formatter.format_ticks(values)), formatter.get_offset())
 
 
 def _grid(
@@ -263,24 +302,29 @@ def _grid(
     errors figure of four runs draws 2.1× and the tracking figure 2.7× faster
     (docs/performance.md, 2026-12-18). The time axis is the Axes' own (tick labels under
     the last row, grid lines in every panel); the y ticks of a panel are placed as its scale
-    gives them (:class:`matplotlib.ticker.MaxNLocator`, labels by
-    :class:`~matplotlib.ticker.ScalarFormatter` with its offset text) and drawn as texts, grid
-    lines and tick marks. Columns from ``shared`` on have one y scale per row, labelled in
-    the first of them; the others each panel its own. ``log``: the x axis (``xlabel``, over
-    ``span``) is logarithmic, with grid lines at 1, 2 and 5 of each decade."""
+    gives them (:func:`_ticks`) and drawn as texts, grid lines and tick marks. Columns from
+    ``shared`` on have one y scale per row, labelled in the first of them that draws the
+    row; the others each panel its own. A panel with lines but no finite value says so.
+    ``log``: the x axis (``xlabel``, over ``span``) is logarithmic, with grid lines at 1, 2
+    and 5 of each decade."""
     from matplotlib.collections import LineCollection
     from matplotlib.markers import TICKLEFT
-    from matplotlib.ticker import FixedLocator, LogLocator, MaxNLocator, NullLocator, ScalarFormatter
+    from matplotlib.ticker import FixedLocator, LogLocator, MaxNLocator, NullLocator
     from matplotlib.transforms import offset_copy
 
     rows, cols = len(panels), len(titles)
     top = rows + (rows - 1) * _GAP
     locator = LogLocator(subs=(1.0, 2.0, 5.0)) if log else MaxNLocator(nbins=3)
     times = [x for x in locator.tick_values(*span) if span[0] <= x <= span[1]]
-    scales = [[_scale(panels[r][c].lines) for c in range(cols)] for r in range(rows)]
+    notes = [[p.note if p.note is not None or not p.lines or _scale(p.lines) is not None else "no finite values" for p in row] for row in panels]
+    scales = [[None if notes[r][c] is not None else _scale(panels[r][c].lines) for c in range(cols)] for r in range(rows)]
+    labelled = [[scales[r][c] is not None for c in range(cols)] for r in range(rows)]
     for r in range(rows):
-        row = _scale([line for c in range(shared, cols) for line in panels[r][c].lines])
-        scales[r][shared:] = [row] * (cols - shared)
+        drawn = [c for c in range(shared, cols) if scales[r][c] is not None]
+        row = _scale([line for c in drawn for line in panels[r][c].lines])
+        scales[r][shared:] = [row if notes[r][c] is None else None for c in range(shared, cols)]
+        labelled[r][shared:] = [c == drawn[0] if drawn else False for c in range(shared, cols)]
+    ticks = [[_ticks(*band) if band is not None else None for band in row] for row in scales]
     axes = fig.subplots(1, cols, squeeze=False)[0]
     for c, ax in enumerate(axes):
         if log:
@@ -294,15 +338,19 @@ def _grid(
         ax.tick_params(axis="x", labelsize="x-small")
         for spine in ax.spines.values():
             spine.set_visible(False)
-        ax.set_title(titles[c], y=1.0)  # a fixed position: placing it measures the axes
+        shown = [ticks[r][c] for r in range(rows) if labelled[r][c]]
+        # a fixed position (placing it measures the axes), above an offset text of the top row
+        head = ticks[0][c]
+        ax.set_title(titles[c], y=1.0, pad=15.0 if labelled[0][c] and head is not None and head.offset else 6.0)
         ax.set_xlabel(xlabel)
+        longest = max((len(label) for t in shown if t is not None for label in t.labels), default=0)
         left = ax.get_yaxis_transform()  # x in axes fractions, y in the bands
         beside = offset_copy(left, fig=fig, x=-_TICK, units="points")
-        outside = offset_copy(left, fig=fig, x=-_LABEL, units="points")
+        outside = offset_copy(left, fig=fig, x=-(2 * _TICK + _DIGIT * max(longest, 6)), units="points")
         frames, grid, marks = [], [], []
         for r in range(rows):
             base = (rows - 1 - r) * (1.0 + _GAP)
-            panel, band = panels[r][c], scales[r][c]
+            panel, band, tick = panels[r][c], scales[r][c], ticks[r][c]
             gid = f"panel {r} {c}"
             frames.append([(span[0], base), (span[1], base), (span[1], base + 1.0), (span[0], base + 1.0), (span[0], base)])
             grid += [[(x, base), (x, base + 1.0)] for x in times]
@@ -319,28 +367,24 @@ def _grid(
                     fontsize="small",
                     gid=f"label {r} {c}",
                 )
-            if panel.note is not None:
-                ax.text(0.5, base + 0.5, panel.note, transform=left, ha="center", va="center", fontsize="small", color="0.35", gid=gid)
-            if panel.note is not None or band is None:
+            if notes[r][c] is not None:
+                ax.text(0.5, base + 0.5, notes[r][c], transform=left, ha="center", va="center", fontsize="small", color="0.35", gid=gid)
+            if band is None or tick is None:
                 continue
             lo, hi = band
             for t, y, style in panel.lines:
                 ax.plot(t, base + (y - lo) / (hi - lo), gid=gid, **{"lw": 0.8, **style})
             if panel.corner is not None:
                 ax.text(0.02, base + 0.95, panel.corner, transform=left, ha="left", va="top", fontsize="x-small", bbox=_BOX, gid=gid)
-            ticks = [v for v in MaxNLocator(nbins=2).tick_values(lo, hi) if lo <= v <= hi]
-            at = [base + (v - lo) / (hi - lo) for v in ticks]
+            at = [base + (v - lo) / (hi - lo) for v in tick.values]
             grid += [[(span[0], y), (span[1], y)] for y in at]
             marks += at
-            if c > shared:
+            if not labelled[r][c]:
                 continue  # labelled in the first column of the shared scale
-            formatter = ScalarFormatter()
-            formatter.create_dummy_axis()
-            cast(Any, formatter.axis).set_view_interval(lo, hi)  # its offset is chosen from the panel's range
-            for y, text in zip(at, formatter.format_ticks(ticks), strict=True):
+            for y, text in zip(at, tick.labels, strict=True):
                 ax.text(0.0, y, text, transform=beside, ha="right", va="center", fontsize="x-small", gid=f"ticks {r} {c}")
-            if formatter.get_offset():
-                ax.text(0.0, base + 1.0, formatter.get_offset(), transform=left, ha="left", va="bottom", fontsize="x-small", gid=f"ticks {r} {c}")
+            if tick.offset:
+                ax.text(0.0, base + 1.0, tick.offset, transform=left, ha="left", va="bottom", fontsize="x-small", gid=f"ticks {r} {c}")
         ax.add_collection(LineCollection(grid, colors="0.85", linewidths=0.5, zorder=0.5), autolim=False)
         # the frames on the Axes' edges: not clipped to half their width
         ax.add_collection(LineCollection(frames, colors="black", linewidths=0.8, zorder=2.5, clip_on=False), autolim=False)
@@ -451,9 +495,11 @@ def frequency_responses(
     fig = Figure(figsize=(16.0, 6.5))
     fig.subplots_adjust(left=0.055, right=0.99, bottom=0.19, top=0.88, wspace=0.32)
     _grid(fig, panels, _SYMBOLS, span=span, shared=6, xlabel="frequency (Hz)", log=True)
-    labelled = next((ax for ax in fig.axes if ax.get_legend_handles_labels()[0]), None)
-    if labelled is not None:
-        fig.legend(*labelled.get_legend_handles_labels(), ncols=min(len(labels), 8), fontsize="small", loc="lower center")
+    # one entry per run, from whichever DOF it moved
+    entries = {name: handle for ax in fig.axes for handle, name in zip(*ax.get_legend_handles_labels(), strict=True)}
+    if entries:
+        names = [name for name in labels if name in entries]
+        fig.legend([entries[name] for name in names], names, ncols=min(len(labels), 8), fontsize="small", loc="lower center")
     first = runs[labels[0]]
     fig.suptitle(
         title or f"{first.config.name}, {first.plant}: closed-loop frequency response per DOF, {first.signal.get('kind', 'signal')} (coherence ≥ {threshold:g})"

@@ -227,38 +227,58 @@ class Manifest:
 
     def record(self, finished: Sequence[tuple[Case, Result]]) -> list[Path]:
         """Saves the ``finished`` results of a batch to ``results/<signal>__<label>.parquet``,
-        all at once (a thread each: writing Parquet and syncing the file release the GIL, two
-        files take about the time of one), then lists them in the manifest (written once);
-        returns their paths.
+        all at once (a thread each: writing Parquet and syncing the file release the GIL),
+        then lists the saved ones in the manifest (written once); returns their paths.
 
-        A Ctrl-C while they are written lets them finish (a save it interrupted is done
-        again; a second Ctrl-C stops at once), lists them, then raises.
+        A Ctrl-C while they are written lets them finish, lists them, then raises; a second
+        one stops at once, listing those already written. A save that fails (a full disk, a
+        result of the wrong shape) fails the batch once the others are written and listed.
         """
+        saved: list[tuple[Case, Result]] = []
         interrupt: KeyboardInterrupt | None = None
-        todo = list(finished)
-        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, len(todo))) as pool:
+        failure: BaseException | None = None
+        stopped = False
+        pool = concurrent.futures.ThreadPoolExecutor(max_workers=max(1, len(finished)))
+        try:
+            todo = list(finished)
             while todo:
                 futures = [(pool.submit(result.save, self.folder / result_file(case.signal, case.label)), (case, result)) for case, result in todo]
                 todo = []
                 for future, pair in futures:
-                    while not future.done() or future.exception() is not None:
+                    while not future.done():
                         try:
-                            future.result()
+                            concurrent.futures.wait([future])
                         except KeyboardInterrupt as exc:
-                            if interrupt is not None:
+                            stopped = interrupt is not None
+                            if stopped:
                                 raise
                             interrupt = exc
-                            if future.done():  # the save itself was interrupted: again
-                                todo.append(pair)
-                                break
-        done = {(case.signal, case.label) for case, _ in finished}
-        runs = [r for r in self._data["runs"] if (r["signal"], r["label"]) not in done]
-        runs += [{"signal": c.signal, "label": c.label, "file": result_file(c.signal, c.label), "status": r.status} for c, r in finished]
-        self._data["runs"] = runs
-        self._write()
+                    error = future.exception()
+                    if error is None:
+                        saved.append(pair)
+                    elif isinstance(error, KeyboardInterrupt):
+                        # the save itself was stopped (a Ctrl-C reaches only this thread, so
+                        # only a save run here could be): once is written again, twice stops
+                        stopped = interrupt is not None
+                        if stopped:
+                            raise error
+                        interrupt = error
+                        todo.append(pair)
+                    elif failure is None:
+                        failure = error
+        finally:
+            pool.shutdown(wait=not stopped, cancel_futures=stopped)
+            if saved:
+                done = {(case.signal, case.label) for case, _ in saved}
+                runs = [r for r in self._data["runs"] if (r["signal"], r["label"]) not in done]
+                runs += [{"signal": c.signal, "label": c.label, "file": result_file(c.signal, c.label), "status": r.status} for c, r in saved]
+                self._data["runs"] = runs
+                self._write()
         if interrupt is not None:
             raise interrupt
-        return [self.folder / result_file(case.signal, case.label) for case, _ in finished]
+        if failure is not None:
+            raise failure
+        return [self.folder / result_file(case.signal, case.label) for case, _ in saved]
 
     def result_path(self, key: tuple[str, str]) -> Path:
         """Where the result of run ``key`` = (signal, label) is saved.

@@ -171,3 +171,26 @@ def test_a_run_stopped_at_its_first_sample_gets_a_time_axis(circles):
         warnings.simplefilter("error")  # no singular limits
         fig = figures.tracking({"stopped": stopped}, errors=True)
     assert fig.axes[0].get_xlim() == (0.0, 1.0) and fig.axes[0].get_title() == "stopped\n(stopped at 0 s)"
+
+
+def test_shared_rows_are_labelled_where_drawn_and_labels_stand_clear(circles):
+    run = circles["FL-RMNP"]
+    # every DOF at rest in the input: one run holds it to round-off, one moves by micrometres
+    still = np.repeat(run.pose_ref[:1], len(run.t), axis=0)
+    wobble = 2.5e-6 * np.sin(2 * np.pi * run.t)[:, None] * np.ones(6)
+    held = dataclasses.replace(run, pose_ref=still, pose=still + 1e-14, acceleration_ref=0 * still, acceleration=0 * still + 1e-12)
+    moving = dataclasses.replace(held, pose=still + wobble)
+    fig = figures.tracking({"held": held, "moving": moving})
+    assert words(panel(fig, 0, 1)) == ["< 1e-9 m"] and curves(panel(fig, 0, 2))
+    assert panel(fig, 0, 2, "ticks") and not panel(fig, 0, 1, "ticks")  # labelled where it is drawn
+    # sub-millimetre values: short labels with an offset text, the row label left of them
+    fig = figures.tracking({"moving": moving}, errors=True)
+    fig.canvas.draw()
+    ticks = [t.get_window_extent() for t in panel(fig, 0, 0, "ticks")]
+    assert any("e" in t.get_text() for t in panel(fig, 0, 0, "ticks"))  # the offset text
+    (label,) = panel(fig, 0, 0, "label")
+    assert label.get_window_extent().x1 < min(b.x0 for b in ticks)
+    assert fig.axes[0].title.get_window_extent().y0 > max(b.y1 for b in ticks)
+    # no finite value: said, not left blank
+    broken = dataclasses.replace(moving, pose=moving.pose * np.nan)
+    assert words(panel(figures.tracking({"broken": broken}, errors=True), 0, 0)) == ["no finite values"]

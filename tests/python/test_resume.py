@@ -8,6 +8,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pytest
@@ -145,10 +146,13 @@ def test_a_batch_the_core_stopped_keeps_its_finished_runs(tmp_path, monkeypatch)
 def test_ctrl_c_while_saving_saves_the_rest_of_the_batch(tmp_path, monkeypatch):
     save = Result.save
     calls = []
+    lock = threading.Lock()  # the batch's files are written by a thread each
 
     def interrupted_once(self, path):
-        calls.append(path.name)
-        if len(calls) == 1:
+        with lock:
+            calls.append(path.name)
+            first = len(calls) == 1
+        if first:
             raise KeyboardInterrupt
         return save(self, path)
 
@@ -158,6 +162,22 @@ def test_ctrl_c_while_saving_saves_the_rest_of_the_batch(tmp_path, monkeypatch):
     # the batch's two files are written at once; the interrupted one is written again
     assert sorted(calls) == ["circle__MS.parquet", "circle__PD.parquet", "circle__PD.parquet"]
     assert info.value.manifest.saved == 2 and sound(tmp_path) == ["circle__MS.parquet", "circle__PD.parquet"]
+    assert manifest(tmp_path)["state"] == "incomplete"
+
+
+def test_a_failed_save_fails_the_batch_once_the_others_are_saved_and_listed(tmp_path, monkeypatch):
+    save = Result.save
+
+    def full_disk_for_pd(self, path):
+        if path.name == "circle__PD.parquet":
+            raise OSError(28, "No space left on device")
+        return save(self, path)
+
+    monkeypatch.setattr(Result, "save", full_disk_for_pd)
+    monkeypatch.setattr(compare.os, "cpu_count", lambda: 2)  # both runs in one batch
+    with pytest.raises(OSError, match="No space left on device"):
+        compare.compare("hahn-map", signals=["circle"], controllers=["PD", "MS"], t_end=0.05, out=tmp_path)
+    assert [r["label"] for r in manifest(tmp_path)["runs"]] == ["MS"] and sound(tmp_path) == ["circle__MS.parquet"]
     assert manifest(tmp_path)["state"] == "incomplete"
 
 
