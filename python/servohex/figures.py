@@ -458,7 +458,8 @@ def frequency_responses(
     """A sine sweep (or a noise run) read against frequency: magnitude (dB) and phase (deg)
     of the closed loop from the reference pose to the pose, per DOF, one colour per run, from
     :func:`servohex.frequency_response` (H1 estimate, drawn where the coherence is at least
-    ``threshold``). A DOF the input does not move is said to be at rest."""
+    ``threshold`` in two neighbouring bins or more). A DOF the input does not move is said to
+    be at rest."""
     from matplotlib.figure import Figure
 
     from .linear import frequency_response
@@ -474,6 +475,12 @@ def frequency_responses(
             continue
         fr = frequency_response(run, threshold=threshold)
         keep = fr.band & (fr.frequency[:, None] > 0)
+        # a coherent bin alone between incoherent ones draws no line, so it would only set the
+        # panel's range: drawn are bins with a coherent neighbour
+        paired = np.zeros_like(keep)
+        paired[1:] |= keep[:-1]
+        paired[:-1] |= keep[1:]
+        keep &= paired
         with np.errstate(divide="ignore"):
             magnitude = np.where(keep, 20.0 * np.log10(fr.magnitude), np.nan)
         phase = np.where(keep, fr.phase, np.nan)

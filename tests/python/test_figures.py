@@ -126,7 +126,9 @@ def test_the_sweep_is_read_against_frequency():
     fr = sx.frequency_response(runs["PD"], threshold=0.9)
     f = curves(panel(fig, 0, 0))[0].get_xdata()
     db = read_back(fig, 0, 0)
-    keep = fr.band[1:, 0]
+    band = fr.band[:, 0] & (fr.frequency > 0)
+    paired = np.r_[False, band[:-1]] | np.r_[band[1:], False]
+    keep = (band & paired)[1:]  # coherent bins with a coherent neighbour
     np.testing.assert_allclose(f, fr.frequency[1:])
     np.testing.assert_allclose(db[keep], 20 * np.log10(fr.magnitude[1:, 0][keep]), rtol=1e-9, atol=1e-9)
     assert keep.sum() >= 3 and np.isnan(db[~keep]).all()
