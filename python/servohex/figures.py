@@ -215,7 +215,7 @@ def tracking(
     # the heading wrapped to the figure's width (about 11 characters an inch at 12 pt), and
     # room above the panels for it and for two-line column titles
     heading = "\n".join(textwrap.fill(line, width=int(11 * width)) for line in heading.split("\n"))
-    room = 0.5 + 0.25 * (heading.count("\n") + 1) + 0.2 * max(t.count("\n") for t in titles)
+    room = 0.65 + 0.25 * (heading.count("\n") + 1) + 0.2 * max(t.count("\n") for t in titles)
     height = 0.75 + room + 1.15 * len(shown)
     fig = Figure(figsize=(width, height), dpi=80)
     fig.subplots_adjust(left=1.0 / width, right=1.0 - 0.2 / width, bottom=0.6 / height, top=1.0 - room / height, wspace=0.45)
