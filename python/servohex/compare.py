@@ -18,6 +18,7 @@ result is saved as soon as its batch returns, the manifest says what is finished
 
 from __future__ import annotations
 
+import concurrent.futures
 import csv
 import dataclasses
 import functools
@@ -32,7 +33,7 @@ from typing import Any
 
 from . import _core, figures, files, signals as _signals, user_controller
 from .config import Config, load
-from .manifest import RESULTS, Manifest, file_name, result_file, signal_spec
+from .manifest import RESULTS, Manifest, file_name, result_file, signal_spec, wait_for
 from .quality import Quality, quality
 from .result import Result
 from .signals import Signal
@@ -131,7 +132,8 @@ def run_cases(
 
     With a ``manifest`` (:class:`servohex.manifest.Manifest`) the runs it lists as finished
     are loaded from the study folder instead of run, and each batch's results are saved as
-    soon as the batch returns. ``timings`` adds the time spent simulating and saving.
+    soon as the batch returns, in a thread while the next batch runs. ``timings`` adds the
+    time spent simulating and the time spent waiting for the saving.
 
     Returns the results keyed by (signal, label), in the order of ``cases``.
 
@@ -151,25 +153,52 @@ def run_cases(
     clock = Timings() if timings is None else timings
     if progress is not None:
         progress(len(results), len(cases), "runs")
-    for start in range(0, len(todo), size):
-        chunk = todo[start : start + size]
-        begin = time.perf_counter()
-        try:
-            batch_results = simulate_many([dict(c.arguments) for c in chunk], raise_on_error=False)
-        except KeyboardInterrupt as exc:
-            # the core stopped the batch: keep the runs that had finished (complete or failed)
-            done = getattr(exc, "results", None) or []
-            _keep([(c, r) for c, r in zip(chunk, done, strict=False) if r.status != "interrupted"], results, manifest)
-            raise
-        saving = time.perf_counter()
-        clock.simulate += saving - begin
-        try:
-            _keep(list(zip(chunk, batch_results, strict=True)), results, manifest)
-        finally:
-            clock.results += time.perf_counter() - saving
+    # a batch's files are written while the next batch runs (the core, Parquet writing and
+    # fsync release the GIL); the study waits for them before it saves the next
+    saver = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="servohex-save")
+    saving: concurrent.futures.Future[Any] | None = None
+    try:
+        for start in range(0, len(todo), size):
+            chunk = todo[start : start + size]
+            begin = time.perf_counter()
+            try:
+                batch_results = simulate_many([dict(c.arguments) for c in chunk], raise_on_error=False)
+            except KeyboardInterrupt as exc:
+                # the core stopped the batch: keep the runs that had finished (complete or failed)
+                done = getattr(exc, "results", None) or []
+                _saved(saving, clock)
+                _keep([(c, r) for c, r in zip(chunk, done, strict=False) if r.status != "interrupted"], results, manifest)
+                raise
+            clock.simulate += time.perf_counter() - begin
+            _saved(saving, clock)
+            finished = list(zip(chunk, batch_results, strict=True))
+            _keep(finished, results, None)
+            saving = None if manifest is None else saver.submit(manifest.record, finished)
             if progress is not None:
                 progress(len(results), len(cases), "runs")
+        _saved(saving, clock)
+    except BaseException as exc:
+        # a second Ctrl-C stops at once; anything else lets the files being written finish
+        saver.shutdown(wait=not isinstance(exc, KeyboardInterrupt))
+        raise
+    saver.shutdown()
     return {k: results[k] for k in keys}
+
+
+def _saved(saving: concurrent.futures.Future[Any] | None, clock: Timings) -> None:
+    """Waits for the files of the batch before (:meth:`Manifest.record` in the saver thread),
+    adding the wait to ``clock.results``, and raises its error; a Ctrl-C while waiting lets
+    them be written, then raises (a second one stops at once)."""
+    if saving is None:
+        return
+    begin = time.perf_counter()
+    try:
+        interrupt = wait_for(saving, None)
+        saving.result()
+    finally:
+        clock.results += time.perf_counter() - begin
+    if interrupt is not None:
+        raise interrupt
 
 
 def _keep(finished: Sequence[tuple[Case, Result]], results: dict[tuple[str, str], Result], manifest: Manifest | None) -> None:

@@ -34,7 +34,7 @@ from .simulation import _plain
 if TYPE_CHECKING:
     from .compare import Case
 
-__all__ = ["FORMAT", "NAME", "RESULTS", "Manifest", "config_digest", "file_name", "result_file", "signal_spec"]
+__all__ = ["FORMAT", "NAME", "RESULTS", "Manifest", "config_digest", "file_name", "result_file", "signal_spec", "wait_for"]
 
 NAME = "manifest.json"
 """File name of the manifest in a study folder."""
@@ -245,14 +245,11 @@ class Manifest:
                 futures = [(pool.submit(result.save, self.folder / result_file(case.signal, case.label)), (case, result)) for case, result in todo]
                 todo = []
                 for future, pair in futures:
-                    while not future.done():
-                        try:
-                            concurrent.futures.wait([future])
-                        except KeyboardInterrupt as exc:
-                            stopped = interrupt is not None
-                            if stopped:
-                                raise
-                            interrupt = exc
+                    try:
+                        interrupt = wait_for(future, interrupt)
+                    except KeyboardInterrupt:
+                        stopped = True
+                        raise
                     error = future.exception()
                     if error is None:
                         saved.append(pair)
@@ -319,6 +316,20 @@ class Manifest:
     def _write(self) -> None:
         self._data["updated"] = _now()
         files.write_json(self.path, self._data)
+
+
+def wait_for(future: concurrent.futures.Future[Any], interrupt: KeyboardInterrupt | None) -> KeyboardInterrupt | None:
+    """Waits until ``future`` is done and returns the Ctrl-C that came meanwhile (to be raised
+    once the work is done; else ``interrupt``); a second one, with ``interrupt`` already
+    set, is raised at once."""
+    while not future.done():
+        try:
+            concurrent.futures.wait([future])
+        except KeyboardInterrupt as exc:
+            if interrupt is not None:
+                raise
+            interrupt = exc
+    return interrupt
 
 
 def _differences(old: Mapping[str, Any], wanted: Mapping[str, Any]) -> list[str]:

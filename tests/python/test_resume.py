@@ -181,6 +181,29 @@ def test_a_failed_save_fails_the_batch_once_the_others_are_saved_and_listed(tmp_
     assert manifest(tmp_path)["state"] == "incomplete"
 
 
+def test_a_batch_is_saved_while_the_next_one_runs(tmp_path, monkeypatch):
+    real, save = sx.simulation.simulate_many, Result.save
+    batches, second = [], threading.Event()
+
+    def simulate_many(runs, **kw):
+        batches.append(len(runs))
+        if len(batches) == 2:
+            second.set()
+        return real(runs, **kw)
+
+    def save_once_the_next_batch_runs(self, path):
+        if path.name == "circle__PD.parquet":  # the first batch's file
+            assert second.wait(timeout=30), "the first batch was saved before the second ran"
+        return save(self, path)
+
+    monkeypatch.setattr(compare, "simulate_many", simulate_many)
+    monkeypatch.setattr(Result, "save", save_once_the_next_batch_runs)
+    monkeypatch.setattr(compare.os, "cpu_count", lambda: 1)  # batches of one run
+    compare.compare("hahn-map", signals=["circle"], controllers=["PD", "MS"], t_end=0.05, out=tmp_path)
+    assert batches == [1, 1] and sound(tmp_path) == ["circle__MS.parquet", "circle__PD.parquet"]
+    assert manifest(tmp_path)["state"] == "complete"
+
+
 def test_resume_refuses_a_folder_of_another_study_and_a_new_study_an_incomplete_folder(tmp_path, monkeypatch):
     args = {"signals": ["circle"], "controllers": ["PD", "MS", "SM"], "t_end": 0.05}
     Interrupts(monkeypatch, at=1)
