@@ -111,7 +111,7 @@ class Case:
 
 BATCH_PER_CORE = 4
 """Runs per core in a batch of :func:`run_cases`. A batch waits for its slowest run while the
-other cores idle, and its results are saved between batches: the 66 runs of
+other cores idle: the 66 runs of
 ``reproduce.hahn2005`` simulated in 12.8–15.4 s in batches of one run per core, 12.8–14.0 s
 with four per core (2-core Xeon, one process, three interleaved rounds). Progress is shown,
 and a Ctrl-C keeps the finished runs, either way."""
@@ -127,8 +127,8 @@ def run_cases(
 ) -> dict[tuple[str, str], Result]:
     """Runs all ``cases`` with :func:`servohex.simulate_many`, ``batch`` at a time (default: a
     quarter of those still to run, at least one run per core and at most
-    :data:`BATCH_PER_CORE` per core), calling ``progress`` after each batch. A run that stops early comes back
-    with ``status == "failed"`` and what it recorded; bad arguments raise.
+    :data:`BATCH_PER_CORE` per core), calling ``progress`` after each batch. A run that stops
+    early comes back with ``status == "failed"`` and what it recorded; bad arguments raise.
 
     With a ``manifest`` (:class:`servohex.manifest.Manifest`) the runs it lists as finished
     are loaded from the study folder instead of run, and each batch's results are saved as
@@ -172,7 +172,7 @@ def run_cases(
             clock.simulate += time.perf_counter() - begin
             _saved(saving, clock)
             finished = list(zip(chunk, batch_results, strict=True))
-            _keep(finished, results, None)
+            results.update({(c.signal, c.label): r for c, r in finished})
             saving = None if manifest is None else saver.submit(manifest.record, finished)
             if progress is not None:
                 progress(len(results), len(cases), "runs")

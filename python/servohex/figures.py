@@ -316,13 +316,18 @@ def _grid(
     top = rows + (rows - 1) * _GAP
     locator = LogLocator(subs=(1.0, 2.0, 5.0)) if log else MaxNLocator(nbins=3)
     times = [x for x in locator.tick_values(*span) if span[0] <= x <= span[1]]
-    notes = [[p.note if p.note is not None or not p.lines or _scale(p.lines) is not None else "no finite values" for p in row] for row in panels]
-    scales = [[None if notes[r][c] is not None else _scale(panels[r][c].lines) for c in range(cols)] for r in range(rows)]
+    own = [[_scale(p.lines) for p in row] for row in panels]
+    # a panel with lines but no finite value says so
+    notes = [
+        [p.note if p.note is not None or not p.lines or band is not None else "no finite values" for p, band in zip(row, bands, strict=True)]
+        for row, bands in zip(panels, own, strict=True)
+    ]
+    scales = [[None if notes[r][c] is not None else own[r][c] for c in range(cols)] for r in range(rows)]
     labelled = [[scales[r][c] is not None for c in range(cols)] for r in range(rows)]
     for r in range(rows):
         drawn = [c for c in range(shared, cols) if scales[r][c] is not None]
         row = _scale([line for c in drawn for line in panels[r][c].lines])
-        scales[r][shared:] = [row if notes[r][c] is None else None for c in range(shared, cols)]
+        scales[r][shared:] = [row if c in drawn else None for c in range(shared, cols)]
         labelled[r][shared:] = [c == drawn[0] if drawn else False for c in range(shared, cols)]
     ticks = [[_ticks(*band) if band is not None else None for band in row] for row in scales]
     axes = fig.subplots(1, cols, squeeze=False)[0]

@@ -234,6 +234,7 @@ class Manifest:
         one stops at once, listing those already written. A save that fails (a full disk, a
         result of the wrong shape) fails the batch once the others are written and listed.
         """
+        name = {(c.signal, c.label): result_file(c.signal, c.label) for c, _ in finished}
         saved: list[tuple[Case, Result]] = []
         interrupt: KeyboardInterrupt | None = None
         failure: BaseException | None = None
@@ -242,7 +243,7 @@ class Manifest:
         try:
             todo = list(finished)
             while todo:
-                futures = [(pool.submit(result.save, self.folder / result_file(case.signal, case.label)), (case, result)) for case, result in todo]
+                futures = [(pool.submit(result.save, self.folder / name[(case.signal, case.label)]), (case, result)) for case, result in todo]
                 todo = []
                 for future, pair in futures:
                     try:
@@ -268,14 +269,14 @@ class Manifest:
             if saved:
                 done = {(case.signal, case.label) for case, _ in saved}
                 runs = [r for r in self._data["runs"] if (r["signal"], r["label"]) not in done]
-                runs += [{"signal": c.signal, "label": c.label, "file": result_file(c.signal, c.label), "status": r.status} for c, r in saved]
+                runs += [{"signal": c.signal, "label": c.label, "file": name[(c.signal, c.label)], "status": r.status} for c, r in saved]
                 self._data["runs"] = runs
                 self._write()
         if interrupt is not None:
             raise interrupt
         if failure is not None:
             raise failure
-        return [self.folder / result_file(case.signal, case.label) for case, _ in saved]
+        return [self.folder / name[(case.signal, case.label)] for case, _ in saved]
 
     def result_path(self, key: tuple[str, str]) -> Path:
         """Where the result of run ``key`` = (signal, label) is saved.
