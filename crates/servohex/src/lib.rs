@@ -14,6 +14,8 @@ pub mod control;
 pub mod error;
 pub mod geometry;
 pub mod kinematics;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 pub mod linear;
 pub mod mechanics;
 pub mod metrics;

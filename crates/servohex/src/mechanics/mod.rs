@@ -49,6 +49,8 @@ mod factor;
 mod inertia;
 pub mod linear;
 pub mod multibody;
+#[cfg(target_arch = "x86_64")]
+mod multibody_lanes;
 pub mod reduced;
 pub mod reference_dae;
 pub mod state_space;

@@ -68,7 +68,11 @@
 //! from [`LegMotion`], checked against the kinematics room's Jacobians and their AD time
 //! derivatives in the unit tests.
 //!
-//! Everything is generic over the scalar; with f64 it allocates nothing.
+//! Everything is generic over the scalar; with f64 it allocates nothing. For f64 on a machine
+//! with AVX and FMA the sums over the legs run in the lane kernel (`multibody_lanes`),
+//! every leg in a SIMD lane, the same terms in the same order per leg; `leg_sums`
+//! is their scalar form, which dual numbers (the AD linearisation, the start's stability
+//! check), other machines and any pose the kernel leaves to it (gimbal lock) take.
 
 use super::inertia::JointInertia;
 use super::reduced::{gravity_vector, rm_terms};
@@ -80,6 +84,8 @@ use crate::kinematics::leg::UNIVERSAL_JOINT_MIN_SINE;
 use crate::kinematics::InverseKinematics;
 use crate::platform::Platform;
 use nalgebra::{Matrix3, RealField, Vector3, Vector6};
+#[cfg(target_arch = "x86_64")]
+use std::any::Any;
 
 /// Velocities and velocity-product accelerations of the two bodies of one leg, all in R.
 ///
@@ -350,16 +356,78 @@ pub fn nm_dynamics<T: RealField + Copy>(platform: &Platform, p0: &Vector6<T>, v0
     super::dynamics(platform, super::Model::Nm, p0, v0)
 }
 
+/// The legs' shares of M, q_G and q_W in the coordinates (ṙ, ω in R), summed over the legs:
+/// M_tt, M_tr, M_rr the blocks of M, q_t, q_r of q_G, f_t, f_r of the weight forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct LegSums<T: RealField + Copy> {
+    pub m_tt: Matrix3<T>,
+    pub m_tr: Matrix3<T>,
+    pub m_rr: Matrix3<T>,
+    pub q_t: Vector3<T>,
+    pub q_r: Vector3<T>,
+    pub f_t: Vector3<T>,
+    pub f_r: Vector3<T>,
+}
+
 /// NM terms at the pose of `ik`; the velocity is checked by the caller
 /// ([`super::dynamics`]).
 pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
-    let (legs, a) = (&ik.legs, ik.rotation);
+    let a = ik.rotation;
     let mut out = rm_terms(platform, ik, v0);
     let rdot = Vector3::new(v0[0], v0[1], v0[2]);
     let w0 = a * Vector3::new(v0[3], v0[4], v0[5]);
     let g = gravity_vector::<T>(platform);
+    let s = match lane_sums(platform, ik, &rdot, &w0, &g) {
+        Some(s) => s,
+        None => leg_sums(platform, ik, &rdot, &w0, &g)?,
+    };
+    // ω in R = A ω in L0: M += Tᵀ M' T, q += Tᵀ q' with T = diag(I, A) (Ṫ v0 = 0).
+    let m_tr_a = s.m_tr * a;
+    let m_rr_a = a.transpose() * s.m_rr * a;
+    let mut add = nalgebra::Matrix6::<T>::zeros();
+    add.fixed_view_mut::<3, 3>(0, 0).copy_from(&s.m_tt);
+    add.fixed_view_mut::<3, 3>(0, 3).copy_from(&m_tr_a);
+    add.fixed_view_mut::<3, 3>(3, 0).copy_from(&m_tr_a.transpose());
+    add.fixed_view_mut::<3, 3>(3, 3).copy_from(&m_rr_a);
+    out.mass += add;
+    let q_r_l = a.tr_mul(&s.q_r);
+    let f_r_l = a.tr_mul(&s.f_r);
+    out.bias += Vector6::new(s.q_t.x, s.q_t.y, s.q_t.z, q_r_l.x, q_r_l.y, q_r_l.z);
+    out.weight -= Vector6::new(s.f_t.x, s.f_t.y, s.f_t.z, f_r_l.x, f_r_l.y, f_r_l.z);
+    Ok(out)
+}
+
+/// The lane kernel's sums ([`super::multibody_lanes`]) when the scalar is f64 and the kernel
+/// takes the pose; None otherwise (dual numbers, a machine without one, a pose for the scalar
+/// loop to refuse).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn lane_sums<T: RealField + Copy>(platform: &Platform, ik: &InverseKinematics<T>, rdot: &Vector3<T>, w0: &Vector3<T>, g: &Vector3<T>) -> Option<LegSums<T>> {
+    let f64_of = |v: &Vector3<T>| (v as &dyn Any).downcast_ref::<Vector3<f64>>().copied();
+    let ik = (ik as &dyn Any).downcast_ref::<InverseKinematics<f64>>()?;
+    let sums = super::multibody_lanes::leg_sums(platform, ik, &f64_of(rdot)?, &f64_of(w0)?, &f64_of(g)?)?;
+    let mut out: Option<LegSums<T>> = None;
+    *(&mut out as &mut dyn Any).downcast_mut::<Option<LegSums<f64>>>()? = Some(sums);
+    out
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+#[inline]
+fn lane_sums<T: RealField + Copy>(_: &Platform, _: &InverseKinematics<T>, _: &Vector3<T>, _: &Vector3<T>, _: &Vector3<T>) -> Option<LegSums<T>> {
+    None
+}
+
+/// The legs' sums, leg after leg, for any scalar: the reference of the lane kernel.
+pub(super) fn leg_sums<T: RealField + Copy>(
+    platform: &Platform,
+    ik: &InverseKinematics<T>,
+    rdot: &Vector3<T>,
+    w0: &Vector3<T>,
+    g: &Vector3<T>,
+) -> Result<LegSums<T>> {
+    let (legs, a) = (&ik.legs, ik.rotation);
+    let (rdot, w0, g) = (*rdot, *w0, *g);
     let upu = platform.leg_type == LegType::Upu;
-    // Accumulated in the coordinates (ṙ, ω in R); the last step maps ω in R to ω in L0.
     let (mut m_tt, mut m_tr, mut m_rr) = (Matrix3::<T>::zeros(), Matrix3::<T>::zeros(), Matrix3::<T>::zeros());
     let (mut q_t, mut q_r) = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
     let (mut f_t, mut f_r) = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
@@ -432,20 +500,7 @@ pub(crate) fn nm_terms<T: RealField + Copy>(platform: &Platform, ik: &InverseKin
         f_t += g_s;
         f_r += leg.arm.cross(&g_s);
     }
-    // ω in R = A ω in L0: M += Tᵀ M' T, q += Tᵀ q' with T = diag(I, A) (Ṫ v0 = 0).
-    let m_tr_a = m_tr * a;
-    let m_rr_a = a.transpose() * m_rr * a;
-    let mut add = nalgebra::Matrix6::<T>::zeros();
-    add.fixed_view_mut::<3, 3>(0, 0).copy_from(&m_tt);
-    add.fixed_view_mut::<3, 3>(0, 3).copy_from(&m_tr_a);
-    add.fixed_view_mut::<3, 3>(3, 0).copy_from(&m_tr_a.transpose());
-    add.fixed_view_mut::<3, 3>(3, 3).copy_from(&m_rr_a);
-    out.mass += add;
-    let q_r_l = a.tr_mul(&q_r);
-    let f_r_l = a.tr_mul(&f_r);
-    out.bias += Vector6::new(q_t.x, q_t.y, q_t.z, q_r_l.x, q_r_l.y, q_r_l.z);
-    out.weight -= Vector6::new(f_t.x, f_t.y, f_t.z, f_r_l.x, f_r_l.y, f_r_l.z);
-    Ok(out)
+    Ok(LegSums { m_tt, m_tr, m_rr, q_t, q_r, f_t, f_r })
 }
 
 #[cfg(test)]
