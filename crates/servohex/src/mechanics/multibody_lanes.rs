@@ -87,7 +87,7 @@ struct Legs {
     unit: [[f64; LANES]; 3],
     length: [f64; LANES],
     base_axis: [[f64; LANES]; 3],
-    /// The table joint's fixed axis in R (UPU).
+    /// The table joint's fixed axis in R (UPU legs; zero for UPS legs).
     table_axis: [[f64; LANES]; 3],
     rdot: Vector3<f64>,
     w0: Vector3<f64>,
@@ -119,13 +119,16 @@ impl Legs {
         let upu = platform.leg_type == LegType::Upu;
         for i in 0..LANES {
             let k = if i < n { i } else { 0 };
-            let (geometry, table_axis) = (&ik.legs[k], ik.rotation * platform.table_axes[k]);
+            let geometry = &ik.legs[k];
             legs.length[i] = geometry.length;
             for r in 0..3 {
                 legs.arm[r][i] = geometry.arm[r];
                 legs.unit[r][i] = geometry.unit[r];
                 legs.base_axis[r][i] = platform.base_axes[k][r];
-                if upu {
+            }
+            if upu {
+                let table_axis = ik.rotation * platform.table_axes[k];
+                for r in 0..3 {
                     legs.table_axis[r][i] = table_axis[r];
                 }
             }
