@@ -258,7 +258,9 @@ def test_a_finished_study_is_compacted_and_reads_back_the_same(tmp_path, monkeyp
     keep = ["run_id", "control.pd.kp", "q_x", "status"]
     assert [{k: r[k] for k in keep} for r in cat.rows()] == [{k: r[k] for k in keep} for r in loose.rows()]
     assert cat.done() == loose.done()
-    assert cat.query("SELECT count(*), sum(q_x) FROM runs")[1] == loose.query("SELECT count(*), sum(q_x) FROM runs")[1]
+    # DuckDB adds in the order its threads read the files: the sum agrees to rounding, not to the bit
+    (n_part, sum_part), (n_loose, sum_loose) = (c.query("SELECT count(*), sum(q_x) FROM runs")[1][0] for c in (cat, loose))
+    assert n_part == n_loose == 4 and sum_part == pytest.approx(sum_loose, rel=1e-14)
     again = study.run(s, tmp_path / "s")
     assert (again.ran, again.loaded) == (0, 4)
     # a row file beside the part that holds the same run (a crash between writing the part and
