@@ -80,20 +80,20 @@ fn seeded(x_c: &State, u_c: &LegVector<f64>, nx: usize, k: usize) -> (DualState,
     (DualState::from_fn(|i, _| seed(x_c[i], i)), LegVector::from_fn(|i, _| seed(u_c[i], nx + i)))
 }
 
-/// A = ∂f/∂x of `plant` at (x_c, u_c) on `side` alone (no inputs, no outputs): one
-/// [`Plant::rhs_dual`] per state. Entries are as computed, non-finite ones included.
-pub(crate) fn rate_jacobian(plant: &dyn Plant, x_c: &State, u_c: &LegVector<f64>, side: SpoolSide) -> Result<DMatrix<f64>> {
+/// The columns `directions` (states) of A = ∂f/∂x of `plant` at (x_c, u_c) on `side` alone
+/// (no inputs, no outputs), into `a` (n_states × n_states): one [`Plant::rhs_dual`] per
+/// direction. Entries are as computed, non-finite ones included.
+pub(crate) fn rate_columns(plant: &dyn Plant, x_c: &State, u_c: &LegVector<f64>, side: SpoolSide, directions: &[usize], a: &mut DMatrix<f64>) -> Result<()> {
     let nx = plant.n_states();
-    let mut a = DMatrix::zeros(nx, nx);
     let mut dx = DualState::zeros();
-    for k in 0..nx {
+    for &k in directions {
         let (x, u) = seeded(x_c, u_c, nx, k);
         plant.rhs_dual(&x, &u, side, &mut dx)?;
         for r in 0..nx {
             a[(r, k)] = dx[r].eps;
         }
     }
-    Ok(a)
+    Ok(())
 }
 
 // a non-finite derivative names its entry: a law with an infinite slope at the point

@@ -448,6 +448,23 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         true
     }
 
+    /// The actuator states on which a leg's spool opening ([`Actuator::spool`]) depends at
+    /// (x, u), by a forward-mode derivative along each (the LV and servovalve spool states; none
+    /// for TV, whose spool follows the command).
+    fn spool_directions(&self, x: &State, u: &LegVector<f64>) -> Option<Vec<usize>> {
+        let mut directions = Vec::new();
+        for i in 0..self.platform.n {
+            let o = Self::offset(i);
+            for j in 0..A::N_STATES {
+                let seeded: Vec<Dual64> = (0..A::N_STATES).map(|k| Dual64::new(x[o + k], if k == j { 1.0 } else { 0.0 })).collect();
+                if self.actuator.spool(&seeded, Dual64::from(u[i])).eps != 0.0 {
+                    directions.push(o + j);
+                }
+            }
+        }
+        Some(directions)
+    }
+
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         self.rate(x, u, side_at_zero, dx)
     }

@@ -304,6 +304,10 @@ impl Plant for LinearPlant {
     fn has_derivatives(&self) -> bool {
         true
     }
+    /// None of them: the linear model has no kink, so no direction depends on the side.
+    fn spool_directions(&self, _x: &State, _u: &LegVector<f64>) -> Option<Vec<usize>> {
+        Some(Vec::new())
+    }
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, _side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         dx.fixed_rows_mut::<LMLP_DIM>(0).copy_from(&self.rate(x, u));
         Ok(())

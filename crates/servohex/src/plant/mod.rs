@@ -164,6 +164,14 @@ pub trait Plant: Send + Sync {
     fn rhs_dual(&self, _x: &DualState, _u: &LegVector<Dual64>, _side_at_zero: SpoolSide, _dx: &mut DualState) -> Result<()> {
         Err(Error::Argument(format!("plant {} has no forward-mode derivative of its right-hand side", self.name())))
     }
+    /// The state directions along which [`Plant::rhs_dual`]'s derivative at (x, u) may depend
+    /// on `side_at_zero`: those that move a valve's spool at (x, u). The kink is in the edges'
+    /// areas as functions of the spool's opening, so along every other direction both branches
+    /// agree. None where the plant does not say: every direction is then taken on both
+    /// branches ([`crate::sim::stability`] takes the second branch's Jacobian by these columns).
+    fn spool_directions(&self, _x: &State, _u: &LegVector<f64>) -> Option<Vec<usize>> {
+        None
+    }
     /// Whether [`Plant::rhs_dual`] is implemented; the loop then checks RK4's stability for
     /// the plant's modes at the start of a run ([`crate::sim::stability`]).
     fn has_derivatives(&self) -> bool {

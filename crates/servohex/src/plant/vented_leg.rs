@@ -124,6 +124,9 @@ impl Plant for VentedLeg {
     fn has_derivatives(&self) -> bool {
         true
     }
+    fn spool_directions(&self, x: &State, u: &LegVector<f64>) -> Option<Vec<usize>> {
+        self.inner.spool_directions(x, u)
+    }
     /// The inner plant's: a linearisation sees the leg as built, not vented.
     fn rhs_dual(&self, x: &DualState, u: &LegVector<Dual64>, side_at_zero: SpoolSide, dx: &mut DualState) -> Result<()> {
         self.inner.rhs_dual(x, u, side_at_zero, dx)

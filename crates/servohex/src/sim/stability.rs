@@ -12,7 +12,9 @@
 //! check accepts there, gives 103.4.
 //!
 //! So before the first sample the loop takes A = ∂f/∂x at the start state (forward-mode AD,
-//! [`crate::linear`]) on both branches of a centred spool, balances it (diagonal scaling by
+//! [`crate::linear`]) on both branches of a centred spool (the second branch only along the
+//! directions that move a spool, [`Plant::spool_directions`]: elsewhere the branches agree),
+//! balances it (diagonal scaling by
 //! powers of two, as LAPACK's `gebal`: the states mix pascals and metres), finds its
 //! eigenvalues (real Schur form) and refuses the run when a mode has
 //! |R(hλ)| > max(1, e^{h Re λ}) at h = [`STEP_MARGIN`] T_s / substeps (a growing mode of the
@@ -32,7 +34,7 @@ use super::run::{StepCheck, MAX_SUBSTEPS};
 use crate::actuator::{CommandKind, SpoolSide};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
-use crate::linear::plant::rate_jacobian;
+use crate::linear::plant::rate_columns;
 use crate::plant::{Plant, State};
 use nalgebra::{Complex, DMatrix, Schur};
 
@@ -67,32 +69,45 @@ pub fn grows(lambda: Complex<f64>, h: f64) -> bool {
 
 /// The eigenvalues of A = ∂f/∂x of `plant` at (x, u) on both branches of a centred spool (1/s,
 /// complex pairs both listed); an error when A has a non-finite entry or its Schur form does not
-/// converge (neither seen on the presets).
+/// converge (neither seen on the presets). The second branch's A is the first's with the
+/// columns of [`Plant::spool_directions`] taken again (all of them where the plant does not
+/// say), and its eigenvalues are taken only where it differs.
 pub fn modes(plant: &dyn Plant, x: &State, u: &LegVector<f64>) -> Result<Vec<Complex<f64>>> {
-    let (n, mut all) = (plant.n_states(), Vec::new());
-    for side in [SpoolSide::Extend, SpoolSide::Retract] {
-        let mut a = rate_jacobian(plant, x, u, side)?;
-        if let Some(k) = a.iter().position(|v| !v.is_finite()) {
-            let names = plant.state_names();
-            return Err(Error::Argument(format!(
-                "plant {}: the derivative of d/dt {} by {} is {} at the start, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
-                plant.name(),
-                names[k % n],
-                names[k / n],
-                a[k]
-            )));
-        }
-        balance(&mut a);
-        let schur = Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS_PER_STATE * n).ok_or_else(|| {
-            Error::Argument(format!(
-                "plant {}: the eigenvalues of its Jacobian at the start did not converge in {} iterations, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
-                plant.name(),
-                SCHUR_ITERATIONS_PER_STATE * n
-            ))
-        })?;
-        all.extend(schur.complex_eigenvalues().iter().copied());
+    let n = plant.n_states();
+    let every: Vec<usize> = (0..n).collect();
+    let mut extend = DMatrix::zeros(n, n);
+    rate_columns(plant, x, u, SpoolSide::Extend, &every, &mut extend)?;
+    let mut retract = extend.clone();
+    rate_columns(plant, x, u, SpoolSide::Retract, &plant.spool_directions(x, u).unwrap_or(every), &mut retract)?;
+    let mut all = eigenvalues(plant, extend.clone())?;
+    if retract != extend {
+        all.extend(eigenvalues(plant, retract)?);
     }
     Ok(all)
+}
+
+// the eigenvalues of one branch's A, balanced first
+fn eigenvalues(plant: &dyn Plant, mut a: DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
+    let n = plant.n_states();
+    if let Some(k) = a.iter().position(|v| !v.is_finite()) {
+        let names = plant.state_names();
+        return Err(Error::Argument(format!(
+            "plant {}: the derivative of d/dt {} by {} is {} at the start, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+            plant.name(),
+            names[k % n],
+            names[k / n],
+            a[k]
+        )));
+    }
+    balance(&mut a);
+    let schur = Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS_PER_STATE * n).ok_or_else(|| {
+        Error::Argument(format!(
+            "plant {}: the eigenvalues of its Jacobian at the start did not converge in {} iterations, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+            plant.name(),
+            SCHUR_ITERATIONS_PER_STATE * n
+        ))
+    })?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
 }
 
 /// Scales `a` to D⁻¹ A D (same eigenvalues) with D a diagonal of powers of two that bring each
@@ -178,6 +193,52 @@ mod tests {
         assert!(!grows(Complex::new(0.0, 1.0), 2.8 / m) && grows(Complex::new(0.0, 1.0), 2.9 / m));
         // a mode the plant grows is not the integrator's
         assert!(!grows(Complex::new(50.0, 0.0), 1e-3));
+    }
+
+    /// The second branch's A from the spool directions' columns alone is the whole second
+    /// branch's A, on a spool state (LV, servovalve, proportional valve) and a spool that
+    /// follows the command (TV), centred and open.
+    #[test]
+    fn the_spool_directions_carry_every_difference_of_the_branches() {
+        use crate::actuator::HydraulicValveKind;
+        use crate::config::Config;
+        use crate::plant::build;
+        use nalgebra::Vector6;
+        for (preset, name, valve, spool_state) in [
+            ("hahn-map", "NMNPLV", HydraulicValveKind::Servovalve, Some(4)),
+            ("hahn-map", "NMNPTV", HydraulicValveKind::Servovalve, None),
+            ("nanua-hydraulic", "NMHY", HydraulicValveKind::Servovalve, Some(2)),
+            ("nanua-hydraulic", "NMHY", HydraulicValveKind::Proportional, Some(2)),
+        ] {
+            let cfg = Config::preset(preset).unwrap();
+            let plant = build(&cfg, name, valve).unwrap();
+            let (n, legs) = (plant.n_states(), plant.n_legs());
+            let stride = (n - 12) / legs;
+            let x0 = plant.equilibrium(&Vector6::from_column_slice(&cfg.geometry.home_pose)).unwrap();
+            for opened in [0.0, 0.3] {
+                // centred spools and commands, then every leg's spool state and command moved
+                let (mut x, mut u) = (x0, LegVector::zeros());
+                for i in 0..legs {
+                    u[i] = opened * plant.full_command() * if i % 2 == 0 { 1.0 } else { -1.0 };
+                    if let Some(j) = spool_state {
+                        x[12 + i * stride + j] = if opened == 0.0 { 0.0 } else { 1e-5 * u[i].signum() };
+                    }
+                }
+                let directions = plant.spool_directions(&x, &u).unwrap();
+                let expected: Vec<usize> = spool_state.map(|j| (0..legs).map(|i| 12 + i * stride + j).collect()).unwrap_or_default();
+                assert_eq!(directions, expected, "{name} {valve:?}");
+                let every: Vec<usize> = (0..n).collect();
+                let (mut extend, mut whole) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+                rate_columns(plant.as_ref(), &x, &u, SpoolSide::Extend, &every, &mut extend).unwrap();
+                rate_columns(plant.as_ref(), &x, &u, SpoolSide::Retract, &every, &mut whole).unwrap();
+                let mut by_columns = extend.clone();
+                rate_columns(plant.as_ref(), &x, &u, SpoolSide::Retract, &directions, &mut by_columns).unwrap();
+                assert_eq!(by_columns, whole, "{name} {valve:?} at {opened}");
+                if opened == 0.0 && spool_state.is_some() {
+                    assert_ne!(whole, extend, "{name} {valve:?}: the branches differ at a centred spool");
+                }
+            }
+        }
     }
 
     #[test]
