@@ -62,6 +62,8 @@ pub(crate) use crate::geometry::to_f64;
 use crate::kinematics::{inverse_kinematics, InverseKinematics, LegMatrix, LegVector};
 use crate::platform::Platform;
 use nalgebra::{Matrix6, RealField, Vector6};
+use num_dual::Dual64;
+use std::any::Any;
 
 pub use factor::MassFactor;
 
@@ -207,10 +209,37 @@ pub fn dynamics_at<T: RealField + Copy>(platform: &Platform, model: Model, ik: &
 /// The terms of `model` at the pose of `ik` and the velocity v0 (checked by the callers).
 #[inline]
 fn terms<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Result<Dynamics<T>> {
+    if let Some(constant) = constant_terms(platform, model, ik, v0) {
+        return constant;
+    }
     match model {
         Model::Nm => multibody::nm_terms(platform, ik, v0),
         Model::Rm => Ok(reduced::rm_terms(platform, ik, v0)),
     }
+}
+
+/// The terms in dual numbers along a direction that moves neither the pose nor the velocity
+/// (an actuator's state: most columns of a plant's Jacobian, [`crate::linear`]): constant along
+/// it, so computed in f64 (NM's lane kernel where the machine has one) and carried with zero
+/// derivative. None for f64 and for a direction that moves the platform.
+fn constant_terms<T: RealField + Copy>(platform: &Platform, model: Model, ik: &InverseKinematics<T>, v0: &Vector6<T>) -> Option<Result<Dynamics<T>>> {
+    let pose = (&ik.pose as &dyn Any).downcast_ref::<Vector6<Dual64>>()?;
+    let v0 = (v0 as &dyn Any).downcast_ref::<Vector6<Dual64>>()?;
+    if pose.iter().chain(v0.iter()).any(|d| d.eps != 0.0) {
+        return None;
+    }
+    let values = inverse_kinematics(platform, &pose.map(|d| d.re)).and_then(|ik| terms(platform, model, &ik, &v0.map(|d| d.re)));
+    let lifted = values.map(|d| Dynamics {
+        mass: d.mass.map(Dual64::from),
+        bias: d.bias.map(Dual64::from),
+        weight: d.weight.map(Dual64::from),
+        jacobian: d.jacobian.map(Dual64::from),
+        z: d.z.map(Dual64::from),
+        z_dot: d.z_dot.map(Dual64::from),
+    });
+    let mut out: Option<Result<Dynamics<T>>> = None;
+    *(&mut out as &mut dyn Any).downcast_mut::<Option<Result<Dynamics<Dual64>>>>()? = Some(lifted);
+    out
 }
 
 /// Largest |F_i| of a leg force given to the mechanics (N): a hundred times the largest
@@ -248,4 +277,45 @@ pub fn forward_dynamics<T: RealField + Copy>(
 /// The generalised mass matrix M(p0) of `model` (kg, kg m, kg m²).
 pub fn mass_matrix<T: RealField + Copy>(platform: &Platform, model: Model, p0: &Vector6<T>) -> Result<Matrix6<T>> {
     Ok(dynamics(platform, model, p0, &Vector6::zeros())?.mass)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    /// Along a direction that moves neither pose nor velocity the dual terms are the f64 ones
+    /// with zero derivative (both models, UPS and UPU legs); along one that moves the platform
+    /// they are NM's dual evaluation, whose values agree with them to rounding.
+    #[test]
+    fn terms_along_a_direction_that_keeps_the_platform_still_are_constants() {
+        for preset in ["hahn-map", "nanua-hydraulic"] {
+            let platform = Platform::new(&Config::preset(preset).unwrap()).unwrap();
+            let p0 = platform.home_pose + Vector6::new(0.01, -0.005, 0.02, 0.03, -0.02, 0.05);
+            let v0 = Vector6::new(0.1, -0.2, 0.05, 0.3, 0.1, -0.4);
+            for model in [Model::Nm, Model::Rm] {
+                let exact = dynamics(&platform, model, &p0, &v0).unwrap();
+                let dual = |along: Option<usize>| {
+                    let seed = |v: &Vector6<f64>, offset: usize| Vector6::from_fn(|i, _| Dual64::new(v[i], if along == Some(i + offset) { 1.0 } else { 0.0 }));
+                    dynamics(&platform, model, &seed(&p0, 0), &seed(&v0, 6)).unwrap()
+                };
+                let still = dual(None);
+                assert_eq!(still.mass.map(|d| d.re), exact.mass, "{preset} {model:?}");
+                assert_eq!(still.bias.map(|d| d.re), exact.bias);
+                assert!(still.mass.iter().chain(still.bias.iter()).chain(still.weight.iter()).all(|d| d.eps == 0.0));
+                for k in 0..12 {
+                    let moved = dual(Some(k));
+                    let scale = exact.mass.amax();
+                    assert!((moved.mass.map(|d| d.re) - exact.mass).amax() <= 1e-13 * scale, "{preset} {model:?} along {k}");
+                    assert!((moved.bias.map(|d| d.re) - exact.bias).amax() <= 1e-12 * (1.0 + exact.bias.amax()));
+                }
+                // the angular velocity moves q_G; the orientation moves NM's M through the legs
+                // (RM's single body keeps it constant on nanua-hydraulic)
+                assert!(dual(Some(9)).bias.iter().any(|d| d.eps != 0.0), "{preset} {model:?}: q_G along ω");
+                if model == Model::Nm {
+                    assert!(dual(Some(3)).mass.iter().any(|d| d.eps != 0.0), "{preset}: NM's M along the orientation");
+                }
+            }
+        }
+    }
 }
