@@ -455,11 +455,13 @@ impl<A: RestActuator> Plant for ActuatedPlant<A> {
         let mut directions = Vec::new();
         for i in 0..self.platform.n {
             let o = Self::offset(i);
+            let mut seeded: Vec<Dual64> = x.as_slice()[o..o + A::N_STATES].iter().map(|&v| Dual64::from(v)).collect();
             for j in 0..A::N_STATES {
-                let seeded: Vec<Dual64> = (0..A::N_STATES).map(|k| Dual64::new(x[o + k], if k == j { 1.0 } else { 0.0 })).collect();
+                seeded[j].eps = 1.0;
                 if self.actuator.spool(&seeded, Dual64::from(u[i])).eps != 0.0 {
                     directions.push(o + j);
                 }
+                seeded[j].eps = 0.0;
             }
         }
         Some(directions)

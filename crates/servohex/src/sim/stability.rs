@@ -79,8 +79,9 @@ pub fn modes(plant: &dyn Plant, x: &State, u: &LegVector<f64>) -> Result<Vec<Com
     rate_columns(plant, x, u, SpoolSide::Extend, &every, &mut extend)?;
     let mut retract = extend.clone();
     rate_columns(plant, x, u, SpoolSide::Retract, &plant.spool_directions(x, u).unwrap_or(every), &mut retract)?;
-    let mut all = eigenvalues(plant, extend.clone())?;
-    if retract != extend {
+    let differs = retract != extend;
+    let mut all = eigenvalues(plant, extend)?;
+    if differs {
         all.extend(eigenvalues(plant, retract)?);
     }
     Ok(all)
