@@ -14,9 +14,11 @@
 //! So before the first sample the loop takes A = ∂f/∂x at the start state (forward-mode AD,
 //! [`crate::linear`]) on both branches of a centred spool (the second branch only along the
 //! directions that move a spool, [`Plant::spool_directions`]: elsewhere the branches agree),
-//! balances it (diagonal scaling by
-//! powers of two, as LAPACK's `gebal`: the states mix pascals and metres), finds its
-//! eigenvalues (real Schur form) and refuses the run when a mode has
+//! splits it into the blocks of states that drive each other (its strongly connected
+//! components: ordered by them A is block triangular, so its eigenvalues are the blocks'; a valve
+//! drives its chambers but nothing drives it back, a temperature at rest drives nothing), balances
+//! each block (diagonal scaling by powers of two, as LAPACK's `gebal`: the states mix pascals and
+//! metres), finds its eigenvalues (real Schur form) and refuses the run when a mode has
 //! |R(hλ)| > max(1, e^{h Re λ}) at h = [`STEP_MARGIN`] T_s / substeps (a growing mode of the
 //! plant itself, an unstable open loop, is the physics, not the integrator; the margin covers
 //! the modes' drift as the plant moves away from the start). The error
@@ -35,7 +37,7 @@ use crate::actuator::{CommandKind, SpoolSide};
 use crate::error::{Error, Result};
 use crate::kinematics::LegVector;
 use crate::linear::plant::rate_columns;
-use crate::plant::{Plant, State};
+use crate::plant::{Plant, State, MAX_STATES};
 use nalgebra::{Complex, DMatrix, Schur};
 
 /// Iteration cap of the real Schur decomposition (per eigenvalue, as LAPACK's `hseqr`).
@@ -68,10 +70,11 @@ pub fn grows(lambda: Complex<f64>, h: f64) -> bool {
 }
 
 /// The eigenvalues of A = ∂f/∂x of `plant` at (x, u) on both branches of a centred spool (1/s,
-/// complex pairs both listed); an error when A has a non-finite entry or its Schur form does not
-/// converge (neither seen on the presets). The second branch's A is the first's with the
-/// columns of [`Plant::spool_directions`] taken again (all of them where the plant does not
-/// say), and its eigenvalues are taken only where it differs.
+/// complex pairs both listed): all n of the first branch, then those of the second branch's
+/// diagonal blocks ([`blocks`]) that differ from the first's. An error when A has a non-finite
+/// entry or a block's Schur form does not converge (neither seen on the presets). The second
+/// branch's A is the first's with the columns of [`Plant::spool_directions`] taken again (all of
+/// them where the plant does not say).
 pub fn modes(plant: &dyn Plant, x: &State, u: &LegVector<f64>) -> Result<Vec<Complex<f64>>> {
     let n = plant.n_states();
     let every: Vec<usize> = (0..n).collect();
@@ -79,33 +82,90 @@ pub fn modes(plant: &dyn Plant, x: &State, u: &LegVector<f64>) -> Result<Vec<Com
     rate_columns(plant, x, u, SpoolSide::Extend, &every, &mut extend)?;
     let mut retract = extend.clone();
     rate_columns(plant, x, u, SpoolSide::Retract, &plant.spool_directions(x, u).unwrap_or(every), &mut retract)?;
-    let differs = retract != extend;
-    let mut all = eigenvalues(plant, extend)?;
-    if differs {
-        all.extend(eigenvalues(plant, retract)?);
+    check_finite(plant, &extend)?;
+    check_finite(plant, &retract)?;
+    let first = blocks(&extend);
+    let mut all = Vec::with_capacity(n);
+    for b in &first {
+        all.extend(eigenvalues(plant, b)?);
+    }
+    if retract != extend {
+        for b in blocks(&retract) {
+            if !first.contains(&b) {
+                all.extend(eigenvalues(plant, &b)?);
+            }
+        }
     }
     Ok(all)
 }
 
-// the eigenvalues of one branch's A, balanced first
-fn eigenvalues(plant: &dyn Plant, mut a: DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
-    let n = plant.n_states();
-    if let Some(k) = a.iter().position(|v| !v.is_finite()) {
-        let names = plant.state_names();
-        return Err(Error::Argument(format!(
-            "plant {}: the derivative of d/dt {} by {} is {} at the start, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
-            plant.name(),
-            names[k % n],
-            names[k / n],
-            a[k]
-        )));
+/// A diagonal block of A: the states of one strongly connected component and A on them.
+#[derive(Debug, PartialEq)]
+struct Block {
+    states: Vec<usize>,
+    a: DMatrix<f64>,
+}
+
+/// An error naming A's first non-finite entry, if it has one.
+fn check_finite(plant: &dyn Plant, a: &DMatrix<f64>) -> Result<()> {
+    let Some(k) = a.iter().position(|v| !v.is_finite()) else {
+        return Ok(());
+    };
+    let (n, names) = (a.nrows(), plant.state_names());
+    Err(Error::Argument(format!(
+        "plant {}: the derivative of d/dt {} by {} is {} at the start, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+        plant.name(),
+        names[k % n],
+        names[k / n],
+        a[k]
+    )))
+}
+
+/// A's diagonal blocks: state j drives state i where A_ij ≠ 0 (i ≠ j), and a block holds the
+/// states that drive each other through such chains (a state in no cycle is a block of one).
+/// Ordered by the blocks A is block triangular, so the blocks' eigenvalues are A's.
+fn blocks(a: &DMatrix<f64>) -> Vec<Block> {
+    const _: () = assert!(MAX_STATES <= 64, "the reach of a state is a 64-bit set");
+    let n = a.nrows();
+    debug_assert!(n <= MAX_STATES, "{n} states: a plant's state has at most {MAX_STATES}");
+    // reach[i]: the states that state i drives, directly or through others (Warshall)
+    let mut reach: Vec<u64> = (0..n).map(|i| (0..n).filter(|&j| j != i && a[(j, i)] != 0.0).fold(0, |r, j| r | 1 << j)).collect();
+    for k in 0..n {
+        for i in 0..n {
+            if reach[i] >> k & 1 == 1 {
+                reach[i] |= reach[k];
+            }
+        }
     }
+    let mut placed = 0u64;
+    let mut out = Vec::new();
+    for i in 0..n {
+        if placed >> i & 1 == 1 {
+            continue;
+        }
+        let states: Vec<usize> = (0..n).filter(|&j| j == i || (reach[i] >> j & 1 == 1 && reach[j] >> i & 1 == 1)).collect();
+        placed |= states.iter().fold(0, |m, &j| m | 1 << j);
+        let a = DMatrix::from_fn(states.len(), states.len(), |r, c| a[(states[r], states[c])]);
+        out.push(Block { states, a });
+    }
+    out
+}
+
+// the eigenvalues of one diagonal block, balanced first
+fn eigenvalues(plant: &dyn Plant, block: &Block) -> Result<Vec<Complex<f64>>> {
+    let m = block.states.len();
+    if m == 1 {
+        return Ok(vec![Complex::new(block.a[(0, 0)], 0.0)]);
+    }
+    let mut a = block.a.clone();
     balance(&mut a);
-    let schur = Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS_PER_STATE * n).ok_or_else(|| {
+    let schur = Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS_PER_STATE * m).ok_or_else(|| {
         Error::Argument(format!(
-            "plant {}: the eigenvalues of its Jacobian at the start did not converge in {} iterations, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
+            "plant {}: the eigenvalues of its Jacobian at the start (the block of {} states from {}) did not converge in {} iterations, so RK4's stability cannot be checked; use the adaptive integrator (dopri5)",
             plant.name(),
-            SCHUR_ITERATIONS_PER_STATE * n
+            m,
+            plant.state_names()[block.states[0]],
+            SCHUR_ITERATIONS_PER_STATE * m
         ))
     })?;
     Ok(schur.complex_eigenvalues().iter().copied().collect())
@@ -238,6 +298,77 @@ mod tests {
                 if opened == 0.0 && spool_state.is_some() {
                     assert_ne!(whole, extend, "{name} {valve:?}: the branches differ at a centred spool");
                 }
+            }
+        }
+    }
+
+    // each of `p` within `tol` of its own one of `q` (nearest first), as many of both
+    fn assert_same_spectrum(p: &[Complex<f64>], q: &[Complex<f64>], tol: f64, what: &str) {
+        assert_eq!(p.len(), q.len(), "{what}");
+        let mut left = q.to_vec();
+        for l in p {
+            let (k, d) = left.iter().enumerate().map(|(k, m)| (k, (l - m).norm())).min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+            assert!(d < tol, "{what}: {l} is {d:e} from the nearest of {left:?}");
+            left.swap_remove(k);
+        }
+    }
+
+    #[test]
+    fn a_block_triangular_matrix_splits_into_its_cycles() {
+        // 0 ⇄ 3 and 2 ⇄ 4 are cycles, 0 drives 2, 1 drives 3 and is driven by nothing
+        let a = DMatrix::from_row_slice(
+            5,
+            5,
+            &[-1.0, 0.0, 0.0, 2.0, 0.0, 0.0, -7.0, 0.0, 0.0, 0.0, 3.0, 0.0, -2.0, 0.0, 1.0, -4.0, 5.0, 0.0, -3.0, 0.0, 0.0, 0.0, -6.0, 0.0, 0.5],
+        );
+        let b = blocks(&a);
+        let states: Vec<&[usize]> = b.iter().map(|b| b.states.as_slice()).collect();
+        assert_eq!(states, [&[0, 3][..], &[1], &[2, 4]]);
+        assert_eq!(b[2].a, DMatrix::from_row_slice(2, 2, &[-2.0, 1.0, -6.0, 0.5]));
+        let by_blocks: Vec<Complex<f64>> = b.iter().flat_map(|b| b.a.complex_eigenvalues().iter().copied().collect::<Vec<_>>()).collect();
+        assert_same_spectrum(&by_blocks, a.complex_eigenvalues().as_slice(), 1e-12, "5 states");
+    }
+
+    /// The modes by blocks are the eigenvalues of the whole Jacobian (balanced, one Schur form),
+    /// at rest and in motion away from the chambers' equilibrium, and the blocks are smaller.
+    #[test]
+    fn the_modes_by_blocks_are_the_eigenvalues_of_the_whole_jacobian() {
+        use crate::actuator::HydraulicValveKind;
+        use crate::config::Config;
+        use crate::plant::build;
+        use nalgebra::Vector6;
+        for (preset, name) in [("hahn-map", "NMNPLV"), ("hahn-map", "NMNPTV"), ("nanua-hydraulic", "NMHY")] {
+            let cfg = Config::preset(preset).unwrap();
+            let plant = build(&cfg, name, HydraulicValveKind::Proportional).unwrap();
+            let n = plant.n_states();
+            let rest = plant.equilibrium(&Vector6::from_column_slice(&cfg.geometry.home_pose)).unwrap();
+            let mut moving = rest;
+            for j in 0..n {
+                moving[j] += if j < 6 {
+                    0.01
+                } else if j < 12 {
+                    0.05
+                } else {
+                    0.02 * rest[j].abs().max(1e-3)
+                } * if j % 3 == 0 { -1.0 } else { 1.0 };
+            }
+            let u = LegVector::from_fn(|i, _| if i < plant.n_legs() { 0.1 * plant.full_command() } else { 0.0 });
+            for x in [rest, moving] {
+                let every: Vec<usize> = (0..n).collect();
+                let mut a = DMatrix::zeros(n, n);
+                rate_columns(plant.as_ref(), &x, &u, SpoolSide::Extend, &every, &mut a).unwrap();
+                let largest = blocks(&a).iter().map(|b| b.states.len()).max().unwrap();
+                assert!(largest < n, "{name}: one block of {largest} states");
+                let mut whole = a.clone();
+                balance(&mut whole);
+                let whole = whole.complex_eigenvalues();
+                let scale = whole.iter().map(|l| l.norm()).fold(0.0, f64::max);
+                assert_same_spectrum(
+                    &modes(plant.as_ref(), &x, &u).unwrap()[..n],
+                    whole.as_slice(),
+                    1e-9 * scale,
+                    &format!("{name}, largest block {largest} of {n}"),
+                );
             }
         }
     }

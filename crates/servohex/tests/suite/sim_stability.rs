@@ -27,7 +27,7 @@ fn fastest(cfg: &Config) -> Complex<f64> {
     let run = RunSpec::default().build(cfg, &signal).unwrap();
     let x = run.plant.equilibrium(&Vector6::from_column_slice(&cfg.geometry.home_pose)).unwrap();
     let m = modes(run.plant.as_ref(), &x, &LegVector::zeros()).unwrap();
-    assert_eq!(m.len(), 2 * run.plant.n_states(), "both spool branches, every eigenvalue");
+    assert!(m.len() >= run.plant.n_states(), "every eigenvalue of the first spool branch, then the second's that differ");
     m.into_iter().min_by(|a, b| a.re.total_cmp(&b.re)).unwrap()
 }
 
