@@ -5,7 +5,7 @@
 //! binary cannot be this extension itself: that links against Python, an FMU must load in
 //! processes without it. Without the feature (clippy, `cargo test`) the binary is empty and
 //! the extension says so when asked to export. With `SERVOHEX_FMU_BINARY` set to a built
-//! `libservohex_fmi.so` (scripts/test: the one `cargo test -p servohex-fmi` has just built) that
+//! `libservohex_fmi.so` (scripts/test: a copy of the one its `cargo test` has just built) that
 //! file is carried instead of building another.
 
 use std::path::PathBuf;
